@@ -1,0 +1,6 @@
+//! Pure mathematics of the robot and its world: no solver, no I/O.
+
+pub mod channel;
+pub mod geometry;
+pub mod kinematics;
+pub mod learning;

@@ -1,0 +1,275 @@
+//! The coarse guide: a collision-free polyline around inflated obstacles, by a visibility
+//! graph (shortest path among the inflated obstacles' vertices), and a rollout that follows it.
+//!
+//! Linearised collision rows cannot choose a side of an obstacle; the guide does. Its polyline
+//! seeds the MM iterate (through [`follow`]), while the cost still tracks the user's reference.
+//! The visibility graph among obstacle vertices depends only on the obstacles and the
+//! inflation, so it is kept and reused until they change; start and goal are connected per call.
+
+use super::reference::{approach_speed, Polyline};
+use crate::model::geometry::{segment_crosses, ConvexPolygon2, Vec2};
+use crate::model::kinematics::{angle_diff, Control, ControlLimits, Kinematics, State};
+
+/// A visibility graph around a set of inflated obstacles.
+#[derive(Debug, Clone)]
+pub struct Guide {
+    blocked: Vec<ConvexPolygon2>,
+    nodes: Vec<Vec2>,
+    visible: Vec<Vec<(usize, f64)>>,
+    fingerprint: u64,
+}
+
+/// A fingerprint of obstacles and inflation, to tell when a guide must be rebuilt.
+pub fn fingerprint(obstacles: &[ConvexPolygon2], inflation: f64) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    inflation.to_bits().hash(&mut h);
+    for o in obstacles {
+        for v in o.vertices() {
+            v.x.to_bits().hash(&mut h);
+            v.y.to_bits().hash(&mut h);
+        }
+        u64::MAX.hash(&mut h);
+    }
+    h.finish()
+}
+
+impl Guide {
+    /// Builds the graph: obstacles are inflated by `inflation` for blocking, and their vertices,
+    /// inflated 5 % further, are the nodes (a node inside another blocked polygon is dropped).
+    pub fn build(obstacles: &[ConvexPolygon2], inflation: f64) -> Self {
+        let blocked: Vec<ConvexPolygon2> =
+            obstacles.iter().map(|o| o.inflated(inflation)).collect();
+        let nodes: Vec<Vec2> = obstacles
+            .iter()
+            .flat_map(|o| o.inflated(inflation * 1.05 + 1e-3).vertices().to_vec())
+            .filter(|p| !blocked.iter().any(|b| b.contains(*p)))
+            .collect();
+        let mut visible = vec![Vec::new(); nodes.len()];
+        for i in 0..nodes.len() {
+            for j in i + 1..nodes.len() {
+                if !blocked
+                    .iter()
+                    .any(|b| segment_crosses(b, nodes[i], nodes[j]))
+                {
+                    let d = (nodes[i] - nodes[j]).norm();
+                    visible[i].push((j, d));
+                    visible[j].push((i, d));
+                }
+            }
+        }
+        Self {
+            blocked,
+            nodes,
+            visible,
+            fingerprint: fingerprint(obstacles, inflation),
+        }
+    }
+
+    /// The fingerprint of the obstacles and inflation this graph was built for.
+    pub fn fingerprint(&self) -> u64 {
+        self.fingerprint
+    }
+
+    fn clear(&self, a: Vec2, b: Vec2, skip: &[usize]) -> bool {
+        self.blocked
+            .iter()
+            .enumerate()
+            .all(|(i, poly)| skip.contains(&i) || !segment_crosses(poly, a, b))
+    }
+
+    /// Shortest collision-free polyline from `start` to `goal`. Polygons that contain the start
+    /// (or the goal) do not block its own edges, so a robot already inside an inflated margin can
+    /// leave it. Returns the straight segment when no path exists.
+    pub fn path(&self, start: Vec2, goal: Vec2) -> Vec<Vec2> {
+        let in_start: Vec<usize> = (0..self.blocked.len())
+            .filter(|&i| self.blocked[i].contains(start))
+            .collect();
+        let in_goal: Vec<usize> = (0..self.blocked.len())
+            .filter(|&i| self.blocked[i].contains(goal))
+            .collect();
+        let both: Vec<usize> = in_start.iter().chain(&in_goal).copied().collect();
+        if self.clear(start, goal, &both) {
+            return vec![start, goal];
+        }
+        // Dijkstra over nodes 0..n (obstacle vertices), n = start, n + 1 = goal.
+        let n = self.nodes.len();
+        let (s, g) = (n, n + 1);
+        let point = |i: usize| {
+            if i == s {
+                start
+            } else if i == g {
+                goal
+            } else {
+                self.nodes[i]
+            }
+        };
+        let mut dist = vec![f64::INFINITY; n + 2];
+        let mut prev = vec![usize::MAX; n + 2];
+        let mut done = vec![false; n + 2];
+        dist[s] = 0.0;
+        loop {
+            let Some(u) = (0..n + 2)
+                .filter(|&i| !done[i] && dist[i].is_finite())
+                .min_by(|&a, &b| dist[a].total_cmp(&dist[b]))
+            else {
+                break;
+            };
+            done[u] = true;
+            if u == g {
+                break;
+            }
+            let mut relax = |v: usize, w: f64| {
+                if dist[u] + w < dist[v] {
+                    dist[v] = dist[u] + w;
+                    prev[v] = u;
+                }
+            };
+            if u < n {
+                for &(v, w) in &self.visible[u] {
+                    relax(v, w);
+                }
+            } else {
+                for v in 0..n {
+                    if self.clear(start, self.nodes[v], &in_start) {
+                        relax(v, (start - self.nodes[v]).norm());
+                    }
+                }
+            }
+            if u != s && self.clear(point(u), goal, &in_goal) {
+                relax(g, (point(u) - goal).norm());
+            }
+        }
+        if !dist[g].is_finite() {
+            return vec![start, goal];
+        }
+        let mut out = vec![goal];
+        let mut k = g;
+        while prev[k] != usize::MAX {
+            k = prev[k];
+            out.push(point(k));
+        }
+        out.reverse();
+        out
+    }
+}
+
+/// Parameters of the path follower that turns a guide polyline into a dynamically feasible seed.
+#[derive(Debug, Clone, Copy)]
+pub struct Follower {
+    /// Kinematics of the robot.
+    pub kinematics: Kinematics,
+    /// Control limits.
+    pub limits: ControlLimits,
+    /// Cruising speed, m/s.
+    pub nominal_speed: f64,
+    /// Step length, seconds.
+    pub dt: f64,
+}
+
+/// Follows `path` from `s0` with a pure-pursuit law for `horizon` steps, starting from the
+/// applied control `u_prev`. Returns the controls; every control respects the box and rate limits,
+/// so the exact rollout of the result is a consistent linearization point for the MM loop.
+///
+/// Law: look-ahead point at `L = max(0.6, 3 v_nom T0)` along the path; turn rate
+/// `omega = 2 v sin(a) / L` with `a` the bearing of the look-ahead point; speed
+/// `v = approach_speed(remaining) * max(0, cos a)`.
+pub fn follow(
+    f: &Follower,
+    path: &Polyline,
+    s0: State,
+    u_prev: Control,
+    horizon: usize,
+) -> Vec<Control> {
+    let lookahead = (3.0 * f.nominal_speed * f.dt).max(0.6);
+    let decel = 0.5 * f.limits.rate[0];
+    let mut s = s0;
+    let mut u = u_prev;
+    let mut progress = 0.0;
+    let mut controls = Vec::with_capacity(horizon);
+    for _ in 0..horizon {
+        let p = Vec2::new(s[0], s[1]);
+        progress = path.project(p, progress);
+        let (target, _) = path.at(progress + lookahead);
+        let bearing = angle_diff((target.y - p.y).atan2(target.x - p.x), s[2]);
+        let remaining = path.length() - progress;
+        let near = (target - p).norm().max(1e-3);
+        let v_goal = approach_speed(f.nominal_speed, decel, remaining) * bearing.cos().max(0.0);
+        let v_goal = if remaining < 0.02 { 0.0 } else { v_goal };
+        // Keep turning while slowed down for a target behind: curvature times at least 0.2 m/s.
+        let omega = 2.0 * v_goal.max(0.2) * bearing.sin() / near.max(0.2);
+        let psi_goal = match f.kinematics {
+            Kinematics::Unicycle => omega,
+            Kinematics::Ackermann { wheelbase } => (omega * wheelbase / v_goal.max(0.05)).atan(),
+        };
+        let goal = [v_goal, psi_goal];
+        for i in 0..2 {
+            let step = f.limits.rate[i] * f.dt;
+            u[i] = (u[i] + (goal[i] - u[i]).clamp(-step, step))
+                .clamp(f.limits.min[i], f.limits.max[i]);
+        }
+        controls.push(u);
+        s = f.kinematics.step(s, u, f.dt);
+    }
+    controls
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn boxes() -> Vec<ConvexPolygon2> {
+        vec![
+            ConvexPolygon2::rectangle(Vec2::new(5.0, 0.0), Vec2::new(2.0, 2.0), 0.0).unwrap(),
+            ConvexPolygon2::rectangle(Vec2::new(9.0, 0.5), Vec2::new(1.0, 3.0), 0.3).unwrap(),
+        ]
+    }
+
+    #[test]
+    fn guide_goes_around_and_stays_clear() {
+        let obs = boxes();
+        let g = Guide::build(&obs, 0.4);
+        let path = g.path(Vec2::new(0.0, 0.0), Vec2::new(14.0, 0.0));
+        assert!(path.len() > 2, "must bend around the boxes: {path:?}");
+        for w in path.windows(2) {
+            for o in &obs {
+                assert!(
+                    !segment_crosses(&o.inflated(0.4), w[0], w[1]),
+                    "segment {w:?} crosses"
+                );
+            }
+        }
+        let len: f64 = path.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+        assert!(len < 16.0, "shortest path is short: {len}");
+        assert_eq!(g.fingerprint(), fingerprint(&obs, 0.4));
+        assert_ne!(g.fingerprint(), fingerprint(&obs, 0.5));
+    }
+
+    #[test]
+    fn follower_respects_limits_and_progresses() {
+        let f = Follower {
+            kinematics: Kinematics::Unicycle,
+            limits: ControlLimits {
+                min: [0.0, -1.5],
+                max: [1.0, 1.5],
+                rate: [1.0, 3.0],
+            },
+            nominal_speed: 0.8,
+            dt: 0.2,
+        };
+        let path = Polyline::new(&[
+            Vec2::new(0.0, 0.0),
+            Vec2::new(3.0, 0.0),
+            Vec2::new(3.0, 3.0),
+        ]);
+        let u = follow(&f, &path, [0.0, 0.5, 0.0], [0.0, 0.0], 40);
+        let mut prev = [0.0, 0.0];
+        for c in &u {
+            assert!(c[0] >= 0.0 && c[0] <= 1.0 && c[1].abs() <= 1.5);
+            assert!((c[0] - prev[0]).abs() <= 0.2 + 1e-12 && (c[1] - prev[1]).abs() <= 0.6 + 1e-12);
+            prev = *c;
+        }
+        let end = f.kinematics.rollout([0.0, 0.5, 0.0], &u, 0.2)[40];
+        assert!(end[1] > 1.0, "turned up the second leg: {end:?}");
+    }
+}

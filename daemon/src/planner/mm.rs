@@ -1,0 +1,670 @@
+//! The majorization-minimization loop of one replan.
+//!
+//! 1. Context: obstacles within reach of the horizon, the reference window, the terms of the
+//!    scheme, the learning stages.
+//! 2. Seeds: the previous plan shifted by the elapsed steps (warm) and a pure-pursuit rollout of
+//!    the guide path; the one with the lower true merit starts MM.
+//! 3. Each MM iteration linearizes at the iterate (dynamics, collision normals from parry, rate
+//!    surrogates), solves one conic program, rolls its controls out with the exact model and
+//!    accepts the rollout only if the true merit (objective plus `rho * sum_h` of safety
+//!    violations) does not increase; otherwise the trust region is halved. The merit is thus
+//!    monotone by construction, and each accepted iterate is an exact trajectory.
+//! 4. Stop when the relative merit change is below `objective_tolerance` and the surrogate gap
+//!    below `gap_tolerance`, when the trust region collapses (no improving step: stationary), or
+//!    at `max_mm_iterations` (then the plan is `Degraded`).
+//! 5. Verify the final rollout against every obstacle of the snapshot with parry.
+
+use std::time::Instant;
+
+use clarabel::solver::{DefaultSettings, SolverStatus};
+
+use super::guide::{follow, Follower, Guide};
+use super::reference::{Polyline, ReferenceWindow};
+use super::scheme::CollisionModel;
+use super::verify::{braking_controls, verify};
+use super::{
+    Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, Snapshot,
+    WarmStart,
+};
+use crate::model::geometry::{distance, separation, ConvexPolygon2, Pose2, Vec2};
+use crate::model::kinematics::{angle_diff, position, Control, State};
+use crate::problem::builder::ProgramBuilder;
+use crate::problem::terms::{
+    collision_dual::CollisionDual, dynamics::Dynamics, input_bounds::InputBounds,
+    learning::learning_scale, learning::Learning, link_rate::LinkRate, point_mass::PointMass,
+    rate::Rate, safety_distance::SafetyDistance, smoothness::Smoothness, speed::Speed,
+    tracking::Tracking, trust_region::TrustRegionBox,
+};
+use crate::problem::{
+    CollisionPair, Evaluation, Iterate, Layout, LearningStage, SensorStage, Stage, Term,
+    TrustRegion,
+};
+
+/// Clearance added to `d_min` inside the program, so that the exact rollout of a plan whose
+/// rows are active still verifies (the rollout differs from the linear model to second order).
+const VERIFY_MARGIN: f64 = 2e-3;
+/// The trust region is not shrunk below this (metres); reaching it means no improving step.
+const MIN_TRUST: f64 = 0.02;
+
+/// Per-replan constants.
+struct Context<'a> {
+    snap: &'a Snapshot<'a>,
+    obstacles: Vec<ConvexPolygon2>,
+    window: ReferenceWindow,
+    terms: Vec<Box<dyn Term>>,
+    models: Vec<LearningStage>,
+    learning_scale: f64,
+    safety_range: (f64, f64),
+    collision: CollisionModel,
+}
+
+fn clarabel_settings(max_step_fraction: f64) -> DefaultSettings<f64> {
+    DefaultSettings {
+        verbose: false,
+        max_step_fraction,
+        max_iter: 100,
+        ..DefaultSettings::default()
+    }
+}
+
+fn finite_state(s: &super::RobotState) -> bool {
+    s.pose.iter().chain(&s.control).all(|v| v.is_finite()) && s.time_s.is_finite()
+}
+
+/// Clamps controls into the box and rate limits, sequentially from `u_prev` (removes the
+/// solver's last-digit violations; a no-op on feasible input).
+fn project_controls(snap: &Snapshot<'_>, u_prev: Control, controls: &mut [Control]) {
+    let lim = &snap.mission.robot.limits;
+    let dt = snap.mission.settings.step_s;
+    let mut prev = u_prev;
+    for u in controls.iter_mut() {
+        for i in 0..2 {
+            let step = lim.rate[i] * dt;
+            u[i] = u[i]
+                .clamp(prev[i] - step, prev[i] + step)
+                .clamp(lim.min[i], lim.max[i]);
+        }
+        prev = *u;
+    }
+}
+
+fn build_terms(snap: &Snapshot<'_>) -> Vec<Box<dyn Term>> {
+    let m = snap.mission;
+    let w = &m.weights;
+    let scheme = m.scheme;
+    let mut terms: Vec<Box<dyn Term>> = vec![
+        Box::new(Dynamics),
+        Box::new(InputBounds),
+        Box::new(TrustRegionBox),
+        Box::new(SafetyDistance {
+            reward: scheme.uses_safety_reward(),
+            weight: w.safety,
+        }),
+    ];
+    match scheme.collision() {
+        CollisionModel::PointMass => terms.push(Box::new(PointMass)),
+        _ => terms.push(Box::new(CollisionDual)),
+    }
+    terms.push(Box::new(Tracking {
+        weight: w.tracking,
+        heading: w.heading,
+    }));
+    terms.push(Box::new(Speed { weight: w.speed }));
+    terms.push(Box::new(Smoothness {
+        weight: w.smoothness,
+    }));
+    let rate = scheme.uses_rate() && !m.sensors.is_empty();
+    let learning = scheme.uses_learning() && !m.sensors.is_empty() && !m.models.is_empty();
+    if rate || learning {
+        terms.push(Box::new(LinkRate));
+    }
+    if rate {
+        terms.push(Box::new(Rate { weight: w.rate }));
+    }
+    if learning {
+        terms.push(Box::new(Learning { weight: w.learning }));
+    }
+    terms
+}
+
+impl Context<'_> {
+    fn horizon(&self) -> usize {
+        self.snap.mission.settings.horizon
+    }
+
+    fn dt(&self) -> f64 {
+        self.snap.mission.settings.step_s
+    }
+
+    /// The stage at `iterate`: pairs kept where the constraint can bind within the trust region
+    /// (the distance is 1-Lipschitz in position and `r_max`-Lipschitz in heading).
+    fn stage(&self, iterate: &Iterate, trust: TrustRegion) -> Stage {
+        let m = self.snap.mission;
+        let st = &m.settings;
+        let robot = &m.robot;
+        let r_max = robot.radius();
+        let reach =
+            std::f64::consts::SQRT_2 * trust.position + r_max * trust.heading + st.prune_margin;
+        let mut pairs = Vec::new();
+        for (i, o) in self.obstacles.iter().enumerate() {
+            let c = o.centroid();
+            let r_o = o.radius_about(c);
+            for h in 1..=self.horizon() {
+                let s = iterate.states[h];
+                match self.collision {
+                    CollisionModel::PointMass => {
+                        let d = position(&s) - c;
+                        let gap = d.norm() - r_max - r_o;
+                        if gap <= st.pmm_margin + reach {
+                            let normal = if d.norm() > 1e-9 {
+                                d / d.norm()
+                            } else {
+                                Vec2::new(1.0, 0.0)
+                            };
+                            pairs.push(CollisionPair {
+                                step: h,
+                                obstacle: i,
+                                normal,
+                            });
+                        }
+                    }
+                    _ => {
+                        let sep = separation(&robot.footprint, Pose2::new(s[0], s[1], s[2]), o);
+                        if sep.distance <= self.safety_range.1 + reach {
+                            pairs.push(CollisionPair {
+                                step: h,
+                                obstacle: i,
+                                normal: sep.normal,
+                            });
+                        }
+                    }
+                }
+            }
+        }
+        let sensors = m
+            .sensors
+            .iter()
+            .map(|sensor| SensorStage {
+                position: sensor.position,
+                model: sensor.model,
+                surrogates: (1..=self.horizon())
+                    .map(|h| sensor.surrogate_at(position(&iterate.states[h]), &m.link))
+                    .collect(),
+            })
+            .collect();
+        let reference = self
+            .window
+            .poses
+            .iter()
+            .zip(&iterate.states[1..])
+            .map(|(r, s)| [r[0], r[1], s[2] + angle_diff(r[2], s[2])])
+            .collect();
+        Stage {
+            horizon: self.horizon(),
+            dt: self.dt(),
+            origin: position(&iterate.states[0]),
+            kinematics: robot.kinematics,
+            limits: robot.limits,
+            u_prev: self.snap.state.control,
+            iterate: iterate.clone(),
+            reference,
+            speeds: self.window.speeds.clone(),
+            trust,
+            footprint: robot.footprint.clone(),
+            obstacles: self.obstacles.clone(),
+            pairs,
+            sensors,
+            models: self.models.clone(),
+            learning_scale: self.learning_scale,
+            safety_range: self.safety_range,
+            pmm_margin: st.pmm_margin,
+            slack_penalty: st.slack_penalty,
+        }
+    }
+
+    /// True values, objective and merit of the exact rollout of `controls`.
+    fn evaluate(
+        &self,
+        stage: &Stage,
+        controls: &[Control],
+    ) -> (Evaluation, ObjectiveBreakdown, f64) {
+        let m = self.snap.mission;
+        let robot = &m.robot;
+        let states = robot
+            .kinematics
+            .rollout(self.snap.state.pose, controls, self.dt());
+        let rates = m
+            .sensors
+            .iter()
+            .map(|s| {
+                states[1..]
+                    .iter()
+                    .map(|x| s.rate(position(x), &m.link))
+                    .collect()
+            })
+            .collect();
+        let clearance = super::verify::clearances(robot, &states, &self.obstacles);
+        let eval = Evaluation {
+            states,
+            controls: controls.to_vec(),
+            rates,
+            clearance,
+        };
+        let mut obj = ObjectiveBreakdown::default();
+        for t in &self.terms {
+            if let Some(v) = t.value(stage, &eval) {
+                match t.name() {
+                    "tracking" => obj.c0 = v,
+                    "rate" => obj.c1 = v,
+                    "learning" => obj.c2 = v,
+                    "safety" => obj.c3 = v,
+                    "speed" => obj.speed = v,
+                    "smoothness" => obj.smoothness = v,
+                    other => unreachable!("cost term {other} has no slot in the breakdown"),
+                }
+                obj.total += t.weight() * v;
+            }
+        }
+        let violation: f64 = match self.collision {
+            CollisionModel::PointMass => {
+                let r_max = robot.radius();
+                eval.states[1..]
+                    .iter()
+                    .map(|s| {
+                        self.obstacles
+                            .iter()
+                            .map(|o| {
+                                let c = o.centroid();
+                                let gap = (position(s) - c).norm() - r_max - o.radius_about(c);
+                                (m.settings.pmm_margin - gap).max(0.0)
+                            })
+                            .fold(0.0, f64::max)
+                    })
+                    .sum()
+            }
+            _ => eval
+                .clearance
+                .iter()
+                .map(|c| (self.safety_range.0 - c).max(0.0))
+                .sum(),
+        };
+        let merit = obj.total + m.settings.slack_penalty * violation;
+        (eval, obj, merit)
+    }
+
+    fn gap(&self, stage: &Stage, eval: &Evaluation) -> f64 {
+        if !self.terms.iter().any(|t| t.name() == "link_rate") {
+            return 0.0;
+        }
+        let mut worst: f64 = 0.0;
+        for (k, sensor) in stage.sensors.iter().enumerate() {
+            for h in 1..=stage.horizon {
+                let r = (position(&eval.states[h]) - sensor.position).norm();
+                let g = sensor.surrogates[h - 1].value(r);
+                worst = worst.max((eval.rates[k][h - 1] - g).abs());
+            }
+        }
+        worst
+    }
+}
+
+/// One replan (see the module documentation).
+pub(crate) fn plan(
+    program: &mut ProgramBuilder,
+    snap: &Snapshot<'_>,
+    warm: &mut WarmStart,
+) -> PlanOutcome {
+    let started = Instant::now();
+    let m = snap.mission;
+    let st = &m.settings;
+    let robot = &m.robot;
+    let (horizon, dt) = (st.horizon, st.step_s);
+    if !finite_state(&snap.state) {
+        return bad_input("state has a NaN or infinite number");
+    }
+    if horizon == 0 {
+        return bad_input("horizon is 0");
+    }
+    let s0 = snap.state.pose;
+    let pose0 = Pose2::new(s0[0], s0[1], s0[2]);
+    let collision = m.scheme.collision();
+
+    // Obstacles that cannot matter within the horizon are dropped.
+    let v_reach = robot.limits.max[0].abs().max(robot.limits.min[0].abs()) * horizon as f64 * dt;
+    let reach = v_reach + st.d_max.max(st.pmm_margin) + robot.radius() + st.prune_margin;
+    let obstacles: Vec<ConvexPolygon2> = snap
+        .obstacles
+        .iter()
+        .filter(|o| distance(&robot.footprint, pose0, o) <= reach)
+        .cloned()
+        .collect();
+
+    let path = Polyline::new(&m.reference);
+    let decel = 0.5 * robot.limits.rate[0];
+    let window = ReferenceWindow::sample(
+        &path,
+        position(&s0),
+        warm.progress - 0.5,
+        horizon,
+        dt,
+        robot.nominal_speed,
+        decel,
+    );
+    let models: Vec<LearningStage> = m
+        .models
+        .iter()
+        .enumerate()
+        .map(|(i, md)| LearningStage {
+            a: md.a,
+            b: md.b,
+            samples_before: md.historical_samples
+                + snap.ledger.samples_per_model.get(i).copied().unwrap_or(0.0),
+            samples_per_rate_step: m.link.bandwidth_hz * dt / md.bits_per_sample,
+        })
+        .collect();
+    let scale_inputs: Vec<(f64, f64, f64, f64)> = m
+        .models
+        .iter()
+        .map(|md| {
+            (
+                md.a,
+                md.b,
+                md.historical_samples,
+                m.link.bandwidth_hz * dt / md.bits_per_sample,
+            )
+        })
+        .collect();
+    let safety_range = match collision {
+        CollisionModel::PointMass => (0.0, 0.0),
+        CollisionModel::DualFixed => {
+            let d = st.fixed_distance.max(st.d_min + VERIFY_MARGIN);
+            (d, d)
+        }
+        CollisionModel::DualTimeVarying => (
+            st.d_min + VERIFY_MARGIN,
+            st.d_max.max(st.d_min + VERIFY_MARGIN),
+        ),
+    };
+    let ctx = Context {
+        snap,
+        obstacles,
+        window,
+        terms: build_terms(snap),
+        models,
+        learning_scale: learning_scale(&scale_inputs, horizon),
+        safety_range,
+        collision,
+    };
+
+    // Seeds.
+    let inflation = match collision {
+        CollisionModel::PointMass => robot.radius() + st.pmm_margin,
+        _ => {
+            robot
+                .footprint
+                .offsets()
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min)
+                + st.d_min
+        }
+    } + st.guide_margin;
+    let guide_obstacles: Vec<ConvexPolygon2> = match collision {
+        CollisionModel::PointMass => snap.obstacles.iter().map(disc_polygon).collect(),
+        _ => snap.obstacles.to_vec(),
+    };
+    let fp = super::guide::fingerprint(&guide_obstacles, inflation);
+    if warm.guide.as_ref().is_none_or(|g| g.fingerprint() != fp) {
+        warm.guide = Some(Guide::build(&guide_obstacles, inflation));
+    }
+    let guide = warm.guide.as_ref().expect("just built");
+    let mut waypoints = vec![position(&s0)];
+    let mut acc = 0.0;
+    for w in m.reference.windows(2) {
+        acc += (w[1] - w[0]).norm();
+        if acc > ctx.window.progress + 1e-6 {
+            waypoints.push(w[1]);
+        }
+    }
+    if waypoints.len() == 1 {
+        waypoints.push(m.goal());
+    }
+    let mut guide_points = vec![position(&s0)];
+    for leg in waypoints.windows(2) {
+        guide_points.extend(guide.path(leg[0], leg[1]).into_iter().skip(1));
+    }
+    let follower = Follower {
+        kinematics: robot.kinematics,
+        limits: robot.limits,
+        nominal_speed: robot.nominal_speed,
+        dt,
+    };
+    let guide_controls = follow(
+        &follower,
+        &Polyline::new(&guide_points),
+        s0,
+        snap.state.control,
+        horizon,
+    );
+    let mut seeds: Vec<(&'static str, Vec<Control>)> = vec![("guide", guide_controls)];
+    if let Some((t_prev, prev)) = &warm.previous {
+        let shift = ((snap.state.time_s - t_prev) / dt).round().max(0.0) as usize;
+        if shift < prev.len() {
+            let mut c: Vec<Control> = prev[shift..].to_vec();
+            let last = *c.last().expect("non-empty");
+            c.resize(horizon, last);
+            project_controls(snap, snap.state.control, &mut c);
+            seeds.push(("warm", c));
+        }
+    }
+    let probe = ctx.stage(
+        &Iterate {
+            states: vec![s0; horizon + 1],
+            controls: vec![[0.0; 2]; horizon],
+        },
+        initial_trust(st),
+    );
+    let (seed_name, seed_controls, seed_merit) = seeds
+        .into_iter()
+        .map(|(name, c)| {
+            let merit = ctx.evaluate(&probe, &c).2;
+            (name, c, merit)
+        })
+        .min_by(|a, b| a.2.total_cmp(&b.2))
+        .expect("at least the guide seed");
+
+    // MM.
+    let mut trust = initial_trust(st);
+    let mut iterate_controls = seed_controls;
+    let mut iterate = Iterate {
+        states: robot.kinematics.rollout(s0, &iterate_controls, dt),
+        controls: iterate_controls.clone(),
+    };
+    let mut stage = ctx.stage(&iterate, trust);
+    let (mut eval, mut objective, mut merit) = ctx.evaluate(&stage, &iterate_controls);
+    let mut diag = Diagnostics {
+        seed: seed_name,
+        seed_merit,
+        obstacles_in_reach: ctx.obstacles.len(),
+        ..Default::default()
+    };
+    let mut converged = false;
+    let mut any_solved = false;
+    let mut infeasible = false;
+    for _ in 0..st.max_mm_iterations {
+        let it_start = Instant::now();
+        program.clear();
+        let mut layout = Layout::new(&stage, program);
+        for t in &ctx.terms {
+            t.stamp(&stage, &mut layout, program);
+        }
+        let size = program.size();
+        let mut sol = program.solve(&clarabel_settings(0.99));
+        if sol
+            .as_ref()
+            .is_ok_and(|s| s.status == SolverStatus::InsufficientProgress || !s.usable())
+        {
+            // Clarabel sometimes stalls on this family at the default step fraction; a shorter
+            // step recovers it (FIELD-NOTES). Treat its status as data: retry, then degrade.
+            sol = program.solve(&clarabel_settings(0.9));
+        }
+        let (status_name, ip_iters) = match &sol {
+            Ok(s) => (format!("{:?}", s.status), s.iterations),
+            Err(e) => (format!("error: {e}"), 0),
+        };
+        let mut record = MmIteration {
+            solver_status: status_name,
+            solver_iterations: ip_iters,
+            accepted: false,
+            merit,
+            objective: objective.total,
+            surrogate_gap: f64::NAN,
+            trust_position: trust.position,
+            solve_ms: 0.0,
+            size,
+        };
+        match sol {
+            Ok(s) if s.usable() => {
+                any_solved = true;
+                let mut controls = layout.controls_of(&s.x);
+                project_controls(snap, snap.state.control, &mut controls);
+                let (cand_eval, cand_obj, cand_merit) = ctx.evaluate(&stage, &controls);
+                let gap = ctx.gap(&stage, &cand_eval);
+                record.surrogate_gap = gap;
+                if cand_merit <= merit + 1e-9 * merit.abs().max(1.0) {
+                    let rel = (merit - cand_merit) / merit.abs().max(1.0);
+                    record.accepted = true;
+                    record.merit = cand_merit;
+                    record.objective = cand_obj.total;
+                    iterate_controls = controls;
+                    iterate = Iterate {
+                        states: cand_eval.states.clone(),
+                        controls: iterate_controls.clone(),
+                    };
+                    eval = cand_eval;
+                    objective = cand_obj;
+                    merit = cand_merit;
+                    if rel < st.objective_tolerance && gap < st.gap_tolerance {
+                        converged = true;
+                    }
+                } else {
+                    trust.position *= 0.5;
+                    trust.heading *= 0.5;
+                }
+            }
+            Ok(s) => {
+                if matches!(
+                    s.status,
+                    SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible
+                ) {
+                    infeasible = true;
+                }
+                trust.position *= 0.5;
+                trust.heading *= 0.5;
+            }
+            Err(_) => {
+                trust.position *= 0.5;
+                trust.heading *= 0.5;
+            }
+        }
+        record.solve_ms = it_start.elapsed().as_secs_f64() * 1e3;
+        diag.iterations.push(record);
+        if trust.position < MIN_TRUST {
+            converged = any_solved;
+        }
+        if converged {
+            break;
+        }
+        stage = ctx.stage(&iterate, trust);
+    }
+    diag.converged = converged;
+    diag.objective = objective;
+
+    let verification = verify(robot, &eval.states, snap.obstacles, st.d_min);
+    let rates = eval.rates.clone();
+    let (status, plan) = if verification.passed() && any_solved {
+        let status = if converged {
+            PlanStatus::Ok
+        } else {
+            PlanStatus::Degraded
+        };
+        (
+            status,
+            Plan {
+                states: eval.states,
+                controls: iterate_controls,
+                clearance: verification.clearance,
+                rates,
+            },
+        )
+    } else {
+        let status = if !any_solved || infeasible {
+            PlanStatus::Infeasible
+        } else {
+            PlanStatus::Unsafe
+        };
+        (status, braking_plan(snap, &ctx))
+    };
+    warm.previous = Some((snap.state.time_s, plan.controls.clone()));
+    warm.progress = ctx.window.progress;
+    diag.solve_ms = started.elapsed().as_secs_f64() * 1e3;
+    PlanOutcome {
+        status,
+        plan,
+        diagnostics: diag,
+    }
+}
+
+fn initial_trust(st: &super::settings::PlannerSettings) -> TrustRegion {
+    TrustRegion {
+        position: st.trust_position_m,
+        heading: st.trust_heading_rad,
+    }
+}
+
+fn braking_plan(snap: &Snapshot<'_>, ctx: &Context<'_>) -> Plan {
+    let m = snap.mission;
+    let controls = braking_controls(&m.robot, snap.state.control, ctx.horizon(), ctx.dt());
+    let states: Vec<State> = m
+        .robot
+        .kinematics
+        .rollout(snap.state.pose, &controls, ctx.dt());
+    let clearance = super::verify::clearances(&m.robot, &states, snap.obstacles);
+    let rates = m
+        .sensors
+        .iter()
+        .map(|s| {
+            states[1..]
+                .iter()
+                .map(|x| s.rate(position(x), &m.link))
+                .collect()
+        })
+        .collect();
+    Plan {
+        states,
+        controls,
+        clearance,
+        rates,
+    }
+}
+
+/// A 16-gon circumscribing the obstacle's disc about its centroid (the PMM guide's obstacle).
+fn disc_polygon(o: &ConvexPolygon2) -> ConvexPolygon2 {
+    let c = o.centroid();
+    let r = o.radius_about(c) / (std::f64::consts::PI / 16.0).cos();
+    let pts: Vec<Vec2> = (0..16)
+        .map(|i| {
+            let a = i as f64 * std::f64::consts::TAU / 16.0;
+            c + Vec2::new(a.cos(), a.sin()) * r
+        })
+        .collect();
+    ConvexPolygon2::new(&pts).expect("a regular polygon is convex")
+}
+
+fn bad_input(reason: &str) -> PlanOutcome {
+    PlanOutcome {
+        status: PlanStatus::BadInput(reason.to_string()),
+        plan: Plan::default(),
+        diagnostics: Diagnostics::default(),
+    }
+}

@@ -1,0 +1,109 @@
+//! Planner settings with documented defaults, and the run-time weights of the cost terms.
+
+use serde::{Deserialize, Serialize};
+
+/// Weights of the objective's terms. Each term is normalised (see `problem::terms`) so that a
+/// weight of 1 is a comparable pull for each.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Weights {
+    /// alpha0: path tracking, mean squared position error (m^2) per step.
+    pub tracking: f64,
+    /// Heading error weight inside the tracking term, per rad^2.
+    pub heading: f64,
+    /// Speed tracking, mean squared speed error ((m/s)^2) per step (RDA's w_u).
+    pub speed: f64,
+    /// Control smoothness, mean squared change of the controls per step.
+    pub smoothness: f64,
+    /// alpha1: communication, mean sum-rate (bit/s/Hz) per step, negated.
+    pub rate: f64,
+    /// alpha2: learning, the models' error after the horizon, scaled to the rate term.
+    pub learning: f64,
+    /// alpha3: safety, mean safety distance (m) per step, negated.
+    pub safety: f64,
+}
+
+impl Default for Weights {
+    fn default() -> Self {
+        Self {
+            tracking: 1.0,
+            heading: 0.05,
+            speed: 1.0,
+            smoothness: 0.1,
+            rate: 0.2,
+            learning: 1.0,
+            safety: 1.0,
+        }
+    }
+}
+
+/// How the planner solves one replan. Defaults follow the paper's parameters where it has them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerSettings {
+    /// Steps in the horizon, H (default 20).
+    pub horizon: usize,
+    /// Step length T0 in seconds (default 0.2, the paper's).
+    pub step_s: f64,
+    /// Smallest clearance a plan may have, metres (default 0.1). Verification checks it.
+    pub d_min: f64,
+    /// Largest safety distance the C3 term rewards, metres (default 0.5).
+    pub d_max: f64,
+    /// The fixed safety distance of OBCA, metres (default 0.2).
+    pub fixed_distance: f64,
+    /// PMM+Commu's clearance between the discs, metres (default 0.5, "a large safety margin").
+    pub pmm_margin: f64,
+    /// Cap on MM iterations in one replan (default 6).
+    pub max_mm_iterations: usize,
+    /// Surrogate gap below which MM may stop, bit/s/Hz (default 0.01).
+    pub gap_tolerance: f64,
+    /// Relative objective change below which MM may stop (default 1e-3).
+    pub objective_tolerance: f64,
+    /// Initial trust-region half-width on positions, metres (default 0.6).
+    pub trust_position_m: f64,
+    /// Initial trust-region half-width on headings, radians (default 0.6).
+    pub trust_heading_rad: f64,
+    /// Penalty per metre of safety slack (exact penalty; default 1000).
+    pub slack_penalty: f64,
+    /// Extra clearance of the coarse guide path beyond the robot's radius and d_max, metres
+    /// (default 0.1).
+    pub guide_margin: f64,
+    /// Extra distance beyond the trust region within which (obstacle, step) pairs are kept,
+    /// metres (default 0.3).
+    pub prune_margin: f64,
+}
+
+impl Default for PlannerSettings {
+    fn default() -> Self {
+        Self {
+            horizon: 20,
+            step_s: 0.2,
+            d_min: 0.1,
+            d_max: 0.5,
+            fixed_distance: 0.2,
+            pmm_margin: 0.5,
+            max_mm_iterations: 6,
+            gap_tolerance: 0.01,
+            objective_tolerance: 1e-3,
+            trust_position_m: 0.6,
+            trust_heading_rad: 0.6,
+            slack_penalty: 1000.0,
+            guide_margin: 0.1,
+            prune_margin: 0.3,
+        }
+    }
+}
+
+impl PlannerSettings {
+    /// Sets the horizon.
+    pub fn with_horizon(mut self, h: usize) -> Self {
+        self.horizon = h;
+        self
+    }
+
+    /// Sets the cap on MM iterations.
+    pub fn with_max_mm_iterations(mut self, n: usize) -> Self {
+        self.max_mm_iterations = n;
+        self
+    }
+}

@@ -1,0 +1,36 @@
+//! Point-mass collision avoidance (PMM): robot and obstacles as discs,
+//! `||p_h - c_m|| >= r_robot + r_m + margin`.
+//!
+//! The constraint is reverse-convex; by Cauchy-Schwarz `||p - c|| >= n*^T (p - c)` for the unit
+//! `n* = (p* - c) / ||p* - c||`, so the row `n*^T (p_h - c_m) - (r_robot + r_m + margin) + xi_h >= 0`
+//! is an inner approximation, tight at the iterate. The pair's `normal` carries `n*`.
+
+use crate::problem::builder::{Affine, ProgramBuilder};
+use crate::problem::{Layout, Stage, Term};
+
+/// The disc rows of every kept pair.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PointMass;
+
+impl Term for PointMass {
+    fn name(&self) -> &'static str {
+        "point_mass"
+    }
+
+    fn stamp(&self, stage: &Stage, layout: &mut Layout, program: &mut ProgramBuilder) {
+        let r_robot = stage.footprint.radius_about(nalgebra::Vector2::zeros());
+        for pair in &stage.pairs {
+            let obstacle = &stage.obstacles[pair.obstacle];
+            let c = obstacle.centroid();
+            let required = r_robot + obstacle.radius_about(c) + stage.pmm_margin;
+            let cl = stage.local(c);
+            let n = pair.normal;
+            let row = Affine::default()
+                .add_scaled(&layout.state(pair.step, 0).plus(-cl.x), n.x)
+                .add_scaled(&layout.state(pair.step, 1).plus(-cl.y), n.y)
+                .plus(-required)
+                .add(layout.slack[pair.step - 1], 1.0);
+            program.nonneg(&row);
+        }
+    }
+}

@@ -1,0 +1,1 @@
+//! Cross-process tests for cldnav live in `tests/`; this library only locates the built binary.

@@ -10,3 +10,5 @@
 pub mod model;
 pub mod planner;
 pub mod problem;
+pub mod scenario;
+pub mod sim;

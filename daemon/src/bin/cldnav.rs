@@ -1,1 +1,159 @@
-fn main() {}
+//! The `cldnav` command-line tool: each subcommand is a few lines calling the library.
+
+use std::process::ExitCode;
+
+use anyhow::{anyhow, Context, Result};
+use clap::{Parser, Subcommand};
+use cldnav::model::learning::DataLedger;
+use cldnav::planner::scheme::Scheme;
+use cldnav::planner::{PlanOutcome, Planner, RobotState, Snapshot, WarmStart};
+use cldnav::scenario::Scenario;
+
+#[derive(Parser)]
+#[command(name = "cldnav", version, about = "Communication-and-learning dual-driven navigation planner")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// One replan from the scenario's start state.
+    Solve {
+        /// A scenario file, or the name of a built-in scenario (factory).
+        #[arg(long, default_value = "factory")]
+        scenario: String,
+        /// Scheme: cld, rda-commu, rda, obca or pmm-commu (default: the scenario's).
+        #[arg(long)]
+        scheme: Option<String>,
+        /// Print one JSON object instead of the human summary.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn parse_scheme(s: &str) -> Result<Scheme> {
+    Scheme::parse(s).ok_or_else(|| anyhow!("unknown scheme \"{s}\" (expected cld, rda-commu, rda, obca or pmm-commu)"))
+}
+
+fn solve(scenario: &str, scheme: Option<&str>, json: bool) -> Result<bool> {
+    let mut sc = Scenario::load(scenario).with_context(|| format!("loading scenario \"{scenario}\""))?;
+    if let Some(s) = scheme {
+        sc.mission.scheme = parse_scheme(s)?;
+    }
+    let ledger = DataLedger::new(sc.mission.sensors.len(), sc.mission.models.len());
+    let snapshot = Snapshot {
+        state: RobotState { pose: sc.start, control: [0.0, 0.0], time_s: 0.0 },
+        obstacles: &sc.obstacles,
+        mission: &sc.mission,
+        ledger: &ledger,
+    };
+    let outcome = Planner::new().plan(&snapshot, &mut WarmStart::default());
+    if json {
+        println!("{}", serde_json::to_string(&solve_json(&sc, &outcome))?);
+    } else {
+        print_human(&sc, &outcome);
+    }
+    Ok(matches!(outcome.status, cldnav::planner::PlanStatus::Ok | cldnav::planner::PlanStatus::Degraded))
+}
+
+fn solve_json(sc: &Scenario, o: &PlanOutcome) -> serde_json::Value {
+    let d = &o.diagnostics;
+    let reason = match &o.status {
+        cldnav::planner::PlanStatus::BadInput(r) => Some(r.clone()),
+        _ => None,
+    };
+    serde_json::json!({
+        "scenario": sc.mission.name,
+        "scheme": sc.mission.scheme.name(),
+        "status": o.status.name(),
+        "reason": reason,
+        "solve_ms": d.solve_ms,
+        "mm_iterations": d.iterations.len(),
+        "converged": d.converged,
+        "seed": d.seed,
+        "objective": d.objective,
+        "states": o.plan.states,
+        "controls": o.plan.controls,
+        "clearance_m": o.plan.clearance,
+        "rate_bps_hz": sc.mission.sensors.iter().zip(&o.plan.rates)
+            .map(|(s, r)| (s.name.clone(), serde_json::json!(r)))
+            .collect::<serde_json::Map<_, _>>(),
+        "iterations": d.iterations,
+        "obstacles_in_reach": d.obstacles_in_reach,
+    })
+}
+
+fn print_human(sc: &Scenario, o: &PlanOutcome) {
+    let d = &o.diagnostics;
+    println!("scenario {} / scheme {}: {}", sc.mission.name, sc.mission.scheme, o.status.name());
+    if let cldnav::planner::PlanStatus::BadInput(r) = &o.status {
+        println!("  reason: {r}");
+    }
+    println!(
+        "  solve {:.1} ms, {} MM iterations ({}), seed {}",
+        d.solve_ms,
+        d.iterations.len(),
+        if d.converged { "converged" } else { "not converged" },
+        d.seed
+    );
+    for (i, it) in d.iterations.iter().enumerate() {
+        println!(
+            "  iter {i}: {} in {} IP iterations, {:.1} ms, merit {:.5}, gap {:.4}, trust {:.3} m{}",
+            it.solver_status,
+            it.solver_iterations,
+            it.solve_ms,
+            it.merit,
+            it.surrogate_gap,
+            it.trust_position,
+            if it.accepted { "" } else { " (rejected)" }
+        );
+    }
+    if let Some(it) = d.iterations.last() {
+        let s = &it.size;
+        println!(
+            "  program: {} variables, {} rows ({} eq, {} ineq, {} SOC, {} exp, {} power)",
+            s.variables,
+            s.rows,
+            s.zero_rows,
+            s.nonnegative_rows,
+            s.second_order_cones,
+            s.exponential_cones,
+            s.power_cones
+        );
+    }
+    let ob = &d.objective;
+    println!(
+        "  objective {:.5}: c0 {:.5}  c1 {:.4}  c2 {:.5}  c3 {:.4}  speed {:.5}  smooth {:.5}",
+        ob.total, ob.c0, ob.c1, ob.c2, ob.c3, ob.speed, ob.smoothness
+    );
+    let min_c = o.plan.clearance.iter().copied().fold(f64::INFINITY, f64::min);
+    println!(
+        "  min clearance {:.3} m over {} steps (d_min {})",
+        min_c,
+        o.plan.clearance.len(),
+        sc.mission.settings.d_min
+    );
+    if let Some(last) = o.plan.states.last() {
+        println!("  end of horizon: x {:.3}, y {:.3}, theta {:.3}", last[0], last[1], last[2]);
+    }
+    for (s, r) in sc.mission.sensors.iter().zip(&o.plan.rates) {
+        let mean = r.iter().sum::<f64>() / r.len().max(1) as f64;
+        println!("  sensor {}: mean rate {:.3} bit/s/Hz", s.name, mean);
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Solve { scenario, scheme, json } => solve(&scenario, scheme.as_deref(), json),
+    };
+    match result {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(2),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -101,18 +101,12 @@ impl RateSurrogate {
 impl Sensor {
     /// Path loss at `z`: that of the first region containing `z`, else the default.
     pub fn loss_at(&self, z: Vec2) -> PathLoss {
-        self.regions
-            .iter()
-            .find(|r| point_in_simple_polygon(&r.vertices, z))
-            .map_or(self.default_loss, |r| r.loss)
+        self.regions.iter().find(|r| point_in_simple_polygon(&r.vertices, z)).map_or(self.default_loss, |r| r.loss)
     }
 
     /// Whether `z` is in a line-of-sight region (or in no region).
     pub fn los_at(&self, z: Vec2) -> bool {
-        self.regions
-            .iter()
-            .find(|r| point_in_simple_polygon(&r.vertices, z))
-            .is_none_or(|r| r.los)
+        self.regions.iter().find(|r| point_in_simple_polygon(&r.vertices, z)).is_none_or(|r| r.los)
     }
 
     /// Signal-to-noise ratio `N beta r^-alpha p / sigma^2` at `z`.
@@ -131,13 +125,8 @@ impl Sensor {
     pub fn surrogate_at(&self, z_star: Vec2, link: &LinkBudget) -> RateSurrogate {
         let loss = self.loss_at(z_star);
         let r_star = (z_star - self.position).norm().max(SURROGATE_MIN_RANGE);
-        let c =
-            link.array_gain * loss.beta * self.power_w / (link.noise_w * r_star.powf(loss.alpha));
-        RateSurrogate {
-            r_star,
-            alpha: loss.alpha,
-            c,
-        }
+        let c = link.array_gain * loss.beta * self.power_w / (link.noise_w * r_star.powf(loss.alpha));
+        RateSurrogate { r_star, alpha: loss.alpha, c }
     }
 }
 
@@ -156,11 +145,7 @@ mod tests {
     use super::*;
 
     fn link() -> LinkBudget {
-        LinkBudget {
-            noise_w: dbm_to_watts(-70.0),
-            bandwidth_hz: 1e5,
-            array_gain: 16.0,
-        }
+        LinkBudget { noise_w: dbm_to_watts(-70.0), bandwidth_hz: 1e5, array_gain: 16.0 }
     }
 
     fn sensor() -> Sensor {
@@ -169,22 +154,11 @@ mod tests {
             position: Vec2::new(0.0, 0.0),
             power_w: 0.02,
             model: 0,
-            default_loss: PathLoss {
-                beta: db_to_linear(-30.0),
-                alpha: 2.2,
-            },
+            default_loss: PathLoss { beta: db_to_linear(-30.0), alpha: 2.2 },
             regions: vec![Region {
                 name: "shadow".into(),
-                vertices: vec![
-                    Vec2::new(2.0, -1.0),
-                    Vec2::new(8.0, -1.0),
-                    Vec2::new(8.0, 1.0),
-                    Vec2::new(2.0, 1.0),
-                ],
-                loss: PathLoss {
-                    beta: db_to_linear(-42.0),
-                    alpha: 3.5,
-                },
+                vertices: vec![Vec2::new(2.0, -1.0), Vec2::new(8.0, -1.0), Vec2::new(8.0, 1.0), Vec2::new(2.0, 1.0)],
+                loss: PathLoss { beta: db_to_linear(-42.0), alpha: 3.5 },
                 los: false,
             }],
         }
@@ -206,35 +180,21 @@ mod tests {
     #[test]
     fn surrogate_is_a_tight_lower_bound() {
         let (s, l) = (sensor(), link());
-        for z_star in [
-            Vec2::new(0.0, 3.0),
-            Vec2::new(4.0, 0.5),
-            Vec2::new(0.1, 0.1),
-            Vec2::new(-6.0, 5.0),
-        ] {
+        for z_star in [Vec2::new(0.0, 3.0), Vec2::new(4.0, 0.5), Vec2::new(0.1, 0.1), Vec2::new(-6.0, 5.0)] {
             let sur = s.surrogate_at(z_star, &l);
             let loss = s.loss_at(z_star);
-            let region_rate = |r: f64| {
-                (1.0 + l.array_gain * loss.beta * r.powf(-loss.alpha) * s.power_w / l.noise_w)
-                    .log2()
-            };
+            let region_rate =
+                |r: f64| (1.0 + l.array_gain * loss.beta * r.powf(-loss.alpha) * s.power_w / l.noise_w).log2();
             for i in 1..200 {
                 let r = i as f64 * 0.05;
-                assert!(
-                    sur.value(r) <= region_rate(r) + 1e-9,
-                    "bound fails at r={r}, r*={}",
-                    sur.r_star
-                );
+                assert!(sur.value(r) <= region_rate(r) + 1e-9, "bound fails at r={r}, r*={}", sur.r_star);
             }
             let r0 = sur.r_star;
             assert!((sur.value(r0) - region_rate(r0)).abs() < 1e-9);
             let h = 1e-6;
             let slope_true = (region_rate(r0 + h) - region_rate(r0 - h)) / (2.0 * h);
             let slope_sur = (sur.value(r0 + h) - sur.value(r0 - h)) / (2.0 * h);
-            assert!(
-                (slope_true - slope_sur).abs() < 1e-5 * slope_true.abs().max(1.0),
-                "{slope_true} vs {slope_sur}"
-            );
+            assert!((slope_true - slope_sur).abs() < 1e-5 * slope_true.abs().max(1.0), "{slope_true} vs {slope_sur}");
         }
     }
 }

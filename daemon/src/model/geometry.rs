@@ -53,16 +53,11 @@ impl ConvexPolygon2 {
         if n < 3 {
             return Err(PolygonError::TooFewVertices(n));
         }
-        if let Some(i) = vertices
-            .iter()
-            .position(|v| !v.x.is_finite() || !v.y.is_finite())
-        {
+        if let Some(i) = vertices.iter().position(|v| !v.x.is_finite() || !v.y.is_finite()) {
             return Err(PolygonError::NotFinite(i));
         }
         let scale = vertices.iter().map(|v| v.norm()).fold(1.0_f64, f64::max);
-        let area2: f64 = (0..n)
-            .map(|i| vertices[i].perp(&vertices[(i + 1) % n]))
-            .sum();
+        let area2: f64 = (0..n).map(|i| vertices[i].perp(&vertices[(i + 1) % n])).sum();
         if area2.abs() <= 1e-12 * scale * scale {
             return Err(PolygonError::Degenerate(0));
         }
@@ -100,22 +95,16 @@ impl ConvexPolygon2 {
             normals.push(normal);
         }
         let points: Vec<Vector> = verts.iter().map(|v| Vector::new(v.x, v.y)).collect();
-        let shape = ConvexPolygon::from_convex_polyline_unmodified(points)
-            .ok_or(PolygonError::Degenerate(0))?;
-        Ok(Self {
-            vertices: verts,
-            normals,
-            offsets,
-            shape,
-        })
+        let shape = ConvexPolygon::from_convex_polyline_unmodified(points).ok_or(PolygonError::Degenerate(0))?;
+        Ok(Self { vertices: verts, normals, offsets, shape })
     }
 
     /// Axis-aligned rectangle centred at `center` with the given full sizes, rotated by `angle`.
     pub fn rectangle(center: Vec2, size: Vec2, angle: f64) -> Result<Self, PolygonError> {
         let (hx, hy) = (size.x / 2.0, size.y / 2.0);
         let (c, s) = (angle.cos(), angle.sin());
-        let corners = [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)]
-            .map(|(x, y)| center + Vec2::new(c * x - s * y, s * x + c * y));
+        let corners =
+            [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)].map(|(x, y)| center + Vec2::new(c * x - s * y, s * x + c * y));
         Self::new(&corners)
     }
 
@@ -141,10 +130,7 @@ impl ConvexPolygon2 {
 
     /// `max_i ||v_i - c||`: the radius of the smallest disc about `c` that holds the polygon.
     pub fn radius_about(&self, c: Vec2) -> f64 {
-        self.vertices
-            .iter()
-            .map(|v| (v - c).norm())
-            .fold(0.0, f64::max)
+        self.vertices.iter().map(|v| (v - c).norm()).fold(0.0, f64::max)
     }
 
     /// Vertex average (inside the polygon because it is convex).
@@ -154,10 +140,7 @@ impl ConvexPolygon2 {
 
     /// Whether `p` lies in the closed polygon: `H p <= h`.
     pub fn contains(&self, p: Vec2) -> bool {
-        self.normals
-            .iter()
-            .zip(&self.offsets)
-            .all(|(n, h)| n.dot(&p) <= *h + 1e-12)
+        self.normals.iter().zip(&self.offsets).all(|(n, h)| n.dot(&p) <= *h + 1e-12)
     }
 
     /// The polygon translated by `-origin` (coordinates relative to `origin`).
@@ -195,10 +178,7 @@ pub struct Pose2 {
 impl Pose2 {
     /// Builds a pose from coordinates.
     pub fn new(x: f64, y: f64, theta: f64) -> Self {
-        Self {
-            p: Vec2::new(x, y),
-            theta,
-        }
+        Self { p: Vec2::new(x, y), theta }
     }
 
     /// `R(theta) z + p`: a body-frame point in the world frame.
@@ -223,41 +203,23 @@ pub struct Separation {
 
 /// Signed distance from `footprint` placed at `pose` to `obstacle` (world frame), with the
 /// separating direction, computed by parry on the true shapes.
-pub fn separation(
-    footprint: &ConvexPolygon2,
-    pose: Pose2,
-    obstacle: &ConvexPolygon2,
-) -> Separation {
+pub fn separation(footprint: &ConvexPolygon2, pose: Pose2, obstacle: &ConvexPolygon2) -> Separation {
     let identity = Pose::new(Vector::new(0.0, 0.0), 0.0);
-    let contact = query::contact(
-        &pose.parry(),
-        footprint.shape(),
-        &identity,
-        obstacle.shape(),
-        f64::MAX,
-    )
-    .expect("convex polygon pairs are supported by parry")
-    .expect("a contact always exists with an unbounded prediction");
+    let contact = query::contact(&pose.parry(), footprint.shape(), &identity, obstacle.shape(), f64::MAX)
+        .expect("convex polygon pairs are supported by parry")
+        .expect("a contact always exists with an unbounded prediction");
     // normal1 is the robot's outward normal at its witness point (towards the obstacle).
     let normal = -Vec2::new(contact.normal1.x, contact.normal1.y);
-    Separation {
-        distance: contact.dist,
-        normal,
-    }
+    Separation { distance: contact.dist, normal }
 }
 
 /// Exact unsigned distance (0 when touching or overlapping) between the footprint at `pose` and
 /// `obstacle`, from parry's distance query.
 pub fn distance(footprint: &ConvexPolygon2, pose: Pose2, obstacle: &ConvexPolygon2) -> f64 {
     let identity = Pose::new(Vector::new(0.0, 0.0), 0.0);
-    query::distance(
-        &pose.parry(),
-        footprint.shape(),
-        &identity,
-        obstacle.shape(),
-    )
-    .expect("convex polygon pairs are supported by parry")
-    .distance
+    query::distance(&pose.parry(), footprint.shape(), &identity, obstacle.shape())
+        .expect("convex polygon pairs are supported by parry")
+        .distance
 }
 
 /// Whether the open segment from `a` to `b` passes through the interior of `poly`
@@ -315,14 +277,8 @@ mod tests {
 
     #[test]
     fn refuses_bad_polygons() {
-        assert_eq!(
-            ConvexPolygon2::new(&[v(0., 0.), v(1., 0.)]).unwrap_err(),
-            PolygonError::TooFewVertices(2)
-        );
-        assert!(matches!(
-            ConvexPolygon2::new(&[v(0., 0.), v(1., 0.), v(2., 0.)]),
-            Err(PolygonError::Degenerate(_))
-        ));
+        assert_eq!(ConvexPolygon2::new(&[v(0., 0.), v(1., 0.)]).unwrap_err(), PolygonError::TooFewVertices(2));
+        assert!(matches!(ConvexPolygon2::new(&[v(0., 0.), v(1., 0.), v(2., 0.)]), Err(PolygonError::Degenerate(_))));
         assert!(matches!(
             ConvexPolygon2::new(&[v(0., 0.), v(2., 0.), v(1., 0.5), v(2., 2.), v(0., 2.)]),
             Err(PolygonError::NotConvex(_))
@@ -338,10 +294,7 @@ mod tests {
                 v(a.cos(), a.sin())
             })
             .collect();
-        assert!(matches!(
-            ConvexPolygon2::new(&star),
-            Err(PolygonError::NotConvex(_))
-        ));
+        assert!(matches!(ConvexPolygon2::new(&star), Err(PolygonError::NotConvex(_))));
     }
 
     #[test]
@@ -365,18 +318,10 @@ mod tests {
         assert!((sep.distance - 2.0).abs() < 1e-9);
         assert!((sep.normal - v(-1., 0.)).norm() < 1e-9);
         // Rotated by 45 degrees the robot's corner reaches sqrt(2)/2 instead of 1/2.
-        let d = distance(
-            &robot,
-            Pose2::new(0., 0., std::f64::consts::FRAC_PI_4),
-            &obstacle,
-        );
+        let d = distance(&robot, Pose2::new(0., 0., std::f64::consts::FRAC_PI_4), &obstacle);
         assert!((d - (2.5 - std::f64::consts::SQRT_2 / 2.0)).abs() < 1e-9);
         let pen = separation(&robot, Pose2::new(2.3, 0., 0.), &obstacle);
-        assert!(
-            (pen.distance + 0.3).abs() < 1e-9,
-            "penetration is negative: {}",
-            pen.distance
-        );
+        assert!((pen.distance + 0.3).abs() < 1e-9, "penetration is negative: {}", pen.distance);
     }
 
     #[test]
@@ -393,28 +338,15 @@ mod tests {
     fn segment_crossing() {
         let p = ConvexPolygon2::rectangle(v(0., 0.), v(2., 2.), 0.0).unwrap();
         assert!(segment_crosses(&p, v(-2., 0.), v(2., 0.)));
-        assert!(
-            !segment_crosses(&p, v(-2., 1.), v(2., 1.)),
-            "an edge-touching segment does not cross"
-        );
+        assert!(!segment_crosses(&p, v(-2., 1.), v(2., 1.)), "an edge-touching segment does not cross");
         assert!(!segment_crosses(&p, v(-2., 3.), v(3., 2.)));
         assert!(!segment_crosses(&p, v(-1., -1.), v(1., -1.)));
-        assert!(
-            segment_crosses(&p, v(-1., -1.), v(1., 1.)),
-            "a diagonal crosses"
-        );
+        assert!(segment_crosses(&p, v(-1., -1.), v(1., 1.)), "a diagonal crosses");
     }
 
     #[test]
     fn simple_polygon_membership() {
-        let l_shape = [
-            v(0., 0.),
-            v(2., 0.),
-            v(2., 1.),
-            v(1., 1.),
-            v(1., 2.),
-            v(0., 2.),
-        ];
+        let l_shape = [v(0., 0.), v(2., 0.), v(2., 1.), v(1., 1.), v(1., 2.), v(0., 2.)];
         assert!(point_in_simple_polygon(&l_shape, v(0.5, 1.5)));
         assert!(!point_in_simple_polygon(&l_shape, v(1.5, 1.5)));
     }

@@ -77,11 +77,7 @@ impl Kinematics {
             Kinematics::Ackermann { wheelbase } => {
                 let t = u[1].tan();
                 let c = u[1].cos();
-                (
-                    u[0] * t / wheelbase,
-                    t / wheelbase,
-                    u[0] / (wheelbase * c * c),
-                )
+                (u[0] * t / wheelbase, t / wheelbase, u[0] / (wheelbase * c * c))
             }
         }
     }
@@ -93,11 +89,7 @@ impl Kinematics {
         let (sinc, _) = sinc_and_derivative(half);
         let phi = s[2] + half;
         let arc = u[0] * dt * sinc;
-        [
-            s[0] + arc * phi.cos(),
-            s[1] + arc * phi.sin(),
-            s[2] + omega * dt,
-        ]
+        [s[0] + arc * phi.cos(), s[1] + arc * phi.sin(), s[2] + omega * dt]
     }
 
     /// Rolls `controls` out from `s0`: returns `H + 1` states, the first being `s0`.
@@ -132,9 +124,7 @@ impl Kinematics {
         let f = self.step(s, u, dt);
         let mut c = [0.0; 3];
         for i in 0..3 {
-            c[i] = f[i]
-                - (0..3).map(|j| a[i][j] * s[j]).sum::<f64>()
-                - (0..2).map(|j| b[i][j] * u[j]).sum::<f64>();
+            c[i] = f[i] - (0..3).map(|j| a[i][j] * s[j]).sum::<f64>() - (0..2).map(|j| b[i][j] * u[j]).sum::<f64>();
         }
         Linearization { a, b, c }
     }
@@ -145,8 +135,7 @@ impl Linearization {
     pub fn apply(&self, s: State, u: Control) -> State {
         let mut out = self.c;
         for (i, o) in out.iter_mut().enumerate() {
-            *o += (0..3).map(|j| self.a[i][j] * s[j]).sum::<f64>()
-                + (0..2).map(|j| self.b[i][j] * u[j]).sum::<f64>();
+            *o += (0..3).map(|j| self.a[i][j] * s[j]).sum::<f64>() + (0..2).map(|j| self.b[i][j] * u[j]).sum::<f64>();
         }
         out
     }
@@ -166,10 +155,7 @@ pub fn angle_diff(a: f64, b: f64) -> f64 {
 mod tests {
     use super::*;
 
-    const MODELS: [Kinematics; 2] = [
-        Kinematics::Unicycle,
-        Kinematics::Ackermann { wheelbase: 0.6 },
-    ];
+    const MODELS: [Kinematics; 2] = [Kinematics::Unicycle, Kinematics::Ackermann { wheelbase: 0.6 }];
 
     #[test]
     fn straight_and_turning_steps_are_exact() {
@@ -182,21 +168,16 @@ mod tests {
         assert!(end[0].abs() < 1e-12 && end[1].abs() < 1e-12, "{end:?}");
         // A quarter circle of radius 1 from heading 0 ends at (1, 1).
         let q = k.step([0.0, 0.0, 0.0], [1.0, 1.0], std::f64::consts::FRAC_PI_2);
-        assert!(
-            (q[0] - 1.0).abs() < 1e-12 && (q[1] - 1.0).abs() < 1e-12,
-            "{q:?}"
-        );
+        assert!((q[0] - 1.0).abs() < 1e-12 && (q[1] - 1.0).abs() < 1e-12, "{q:?}");
     }
 
     #[test]
     fn jacobians_match_finite_differences() {
         let eps = 1e-6;
         for k in MODELS {
-            for &(s, u) in &[
-                ([0.3, -1.0, 0.7], [0.8, 0.4]),
-                ([0.0, 0.0, -2.0], [0.5, 1e-7]),
-                ([1.0, 1.0, 3.0], [0.0, -0.3]),
-            ] {
+            for &(s, u) in
+                &[([0.3, -1.0, 0.7], [0.8, 0.4]), ([0.0, 0.0, -2.0], [0.5, 1e-7]), ([1.0, 1.0, 3.0], [0.0, -0.3])]
+            {
                 let lin = k.linearize(s, u, 0.2);
                 for j in 0..3 {
                     let (mut sp, mut sm) = (s, s);
@@ -205,11 +186,7 @@ mod tests {
                     let (fp, fm) = (k.step(sp, u, 0.2), k.step(sm, u, 0.2));
                     for i in 0..3 {
                         let fd = (fp[i] - fm[i]) / (2.0 * eps);
-                        assert!(
-                            (fd - lin.a[i][j]).abs() < 1e-7,
-                            "{k:?} A[{i}][{j}] {fd} vs {}",
-                            lin.a[i][j]
-                        );
+                        assert!((fd - lin.a[i][j]).abs() < 1e-7, "{k:?} A[{i}][{j}] {fd} vs {}", lin.a[i][j]);
                     }
                 }
                 for j in 0..2 {
@@ -219,11 +196,7 @@ mod tests {
                     let (fp, fm) = (k.step(s, up, 0.2), k.step(s, um, 0.2));
                     for i in 0..3 {
                         let fd = (fp[i] - fm[i]) / (2.0 * eps);
-                        assert!(
-                            (fd - lin.b[i][j]).abs() < 1e-7,
-                            "{k:?} B[{i}][{j}] {fd} vs {}",
-                            lin.b[i][j]
-                        );
+                        assert!((fd - lin.b[i][j]).abs() < 1e-7, "{k:?} B[{i}][{j}] {fd} vs {}", lin.b[i][j]);
                     }
                 }
                 let f = lin.apply(s, u);
@@ -239,16 +212,11 @@ mod tests {
     /// around a nominal trajectory, and the exact rollout of controls perturbed by `delta`.
     fn horizon_error(k: Kinematics, delta: f64) -> f64 {
         let dt = 0.2;
-        let nominal: Vec<Control> = (0..20)
-            .map(|h| [0.8, 0.3 * ((h as f64) * 0.3).sin()])
-            .collect();
+        let nominal: Vec<Control> = (0..20).map(|h| [0.8, 0.3 * ((h as f64) * 0.3).sin()]).collect();
         let s0 = [0.0, 0.0, 0.2];
         let ref_states = k.rollout(s0, &nominal, dt);
-        let perturbed: Vec<Control> = nominal
-            .iter()
-            .enumerate()
-            .map(|(h, u)| [u[0] + delta * (h as f64).cos(), u[1] - delta])
-            .collect();
+        let perturbed: Vec<Control> =
+            nominal.iter().enumerate().map(|(h, u)| [u[0] + delta * (h as f64).cos(), u[1] - delta]).collect();
         let exact = k.rollout(s0, &perturbed, dt);
         let mut lin_state = s0;
         let mut worst: f64 = 0.0;
@@ -256,8 +224,7 @@ mod tests {
             let lin = k.linearize(ref_states[h], nominal[h], dt);
             lin_state = lin.apply(lin_state, perturbed[h]);
             let e = exact[h + 1];
-            worst =
-                worst.max(((lin_state[0] - e[0]).powi(2) + (lin_state[1] - e[1]).powi(2)).sqrt());
+            worst = worst.max(((lin_state[0] - e[0]).powi(2) + (lin_state[1] - e[1]).powi(2)).sqrt());
         }
         worst
     }
@@ -272,10 +239,7 @@ mod tests {
             let (e1, e2) = (horizon_error(k, 0.05), horizon_error(k, 0.025));
             assert!(e1 < 0.05, "{k:?}: linearized horizon error {e1} m");
             let ratio = e1 / e2;
-            assert!(
-                (3.5..4.5).contains(&ratio),
-                "{k:?}: error ratio {ratio} is not second order"
-            );
+            assert!((3.5..4.5).contains(&ratio), "{k:?}: error ratio {ratio} is not second order");
         }
     }
 

@@ -43,10 +43,7 @@ pub struct DataLedger {
 impl DataLedger {
     /// An empty ledger for `sensors` sensors and `models` models.
     pub fn new(sensors: usize, models: usize) -> Self {
-        Self {
-            bits_per_sensor: vec![0.0; sensors],
-            samples_per_model: vec![0.0; models],
-        }
+        Self { bits_per_sensor: vec![0.0; sensors], samples_per_model: vec![0.0; models] }
     }
 
     /// Credits `bits` received from `sensor`, which feeds `model`.
@@ -62,13 +59,8 @@ mod tests {
 
     #[test]
     fn paper_curves() {
-        let cnn = LearningModel {
-            name: "cnn".into(),
-            a: 1.718,
-            b: 0.3781,
-            historical_samples: 100.0,
-            bits_per_sample: 1e4,
-        };
+        let cnn =
+            LearningModel { name: "cnn".into(), a: 1.718, b: 0.3781, historical_samples: 100.0, bits_per_sample: 1e4 };
         assert!((cnn.error(100.0) - 1.718 * 100f64.powf(-0.3781)).abs() < 1e-12);
         let h = 1e-4;
         let fd = (cnn.error(500.0 + h) - cnn.error(500.0 - h)) / (2.0 * h);

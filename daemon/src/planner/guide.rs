@@ -38,8 +38,7 @@ impl Guide {
     /// Builds the graph: obstacles are inflated by `inflation` for blocking, and their vertices,
     /// inflated 5 % further, are the nodes (a node inside another blocked polygon is dropped).
     pub fn build(obstacles: &[ConvexPolygon2], inflation: f64) -> Self {
-        let blocked: Vec<ConvexPolygon2> =
-            obstacles.iter().map(|o| o.inflated(inflation)).collect();
+        let blocked: Vec<ConvexPolygon2> = obstacles.iter().map(|o| o.inflated(inflation)).collect();
         let nodes: Vec<Vec2> = obstacles
             .iter()
             .flat_map(|o| o.inflated(inflation * 1.05 + 1e-3).vertices().to_vec())
@@ -48,22 +47,14 @@ impl Guide {
         let mut visible = vec![Vec::new(); nodes.len()];
         for i in 0..nodes.len() {
             for j in i + 1..nodes.len() {
-                if !blocked
-                    .iter()
-                    .any(|b| segment_crosses(b, nodes[i], nodes[j]))
-                {
+                if !blocked.iter().any(|b| segment_crosses(b, nodes[i], nodes[j])) {
                     let d = (nodes[i] - nodes[j]).norm();
                     visible[i].push((j, d));
                     visible[j].push((i, d));
                 }
             }
         }
-        Self {
-            blocked,
-            nodes,
-            visible,
-            fingerprint: fingerprint(obstacles, inflation),
-        }
+        Self { blocked, nodes, visible, fingerprint: fingerprint(obstacles, inflation) }
     }
 
     /// The fingerprint of the obstacles and inflation this graph was built for.
@@ -72,22 +63,15 @@ impl Guide {
     }
 
     fn clear(&self, a: Vec2, b: Vec2, skip: &[usize]) -> bool {
-        self.blocked
-            .iter()
-            .enumerate()
-            .all(|(i, poly)| skip.contains(&i) || !segment_crosses(poly, a, b))
+        self.blocked.iter().enumerate().all(|(i, poly)| skip.contains(&i) || !segment_crosses(poly, a, b))
     }
 
     /// Shortest collision-free polyline from `start` to `goal`. Polygons that contain the start
     /// (or the goal) do not block its own edges, so a robot already inside an inflated margin can
     /// leave it. Returns the straight segment when no path exists.
     pub fn path(&self, start: Vec2, goal: Vec2) -> Vec<Vec2> {
-        let in_start: Vec<usize> = (0..self.blocked.len())
-            .filter(|&i| self.blocked[i].contains(start))
-            .collect();
-        let in_goal: Vec<usize> = (0..self.blocked.len())
-            .filter(|&i| self.blocked[i].contains(goal))
-            .collect();
+        let in_start: Vec<usize> = (0..self.blocked.len()).filter(|&i| self.blocked[i].contains(start)).collect();
+        let in_goal: Vec<usize> = (0..self.blocked.len()).filter(|&i| self.blocked[i].contains(goal)).collect();
         let both: Vec<usize> = in_start.iter().chain(&in_goal).copied().collect();
         if self.clear(start, goal, &both) {
             return vec![start, goal];
@@ -109,9 +93,8 @@ impl Guide {
         let mut done = vec![false; n + 2];
         dist[s] = 0.0;
         loop {
-            let Some(u) = (0..n + 2)
-                .filter(|&i| !done[i] && dist[i].is_finite())
-                .min_by(|&a, &b| dist[a].total_cmp(&dist[b]))
+            let Some(u) =
+                (0..n + 2).filter(|&i| !done[i] && dist[i].is_finite()).min_by(|&a, &b| dist[a].total_cmp(&dist[b]))
             else {
                 break;
             };
@@ -174,13 +157,7 @@ pub struct Follower {
 /// Law: look-ahead point at `L = max(0.6, 3 v_nom T0)` along the path; turn rate
 /// `omega = 2 v sin(a) / L` with `a` the bearing of the look-ahead point; speed
 /// `v = approach_speed(remaining) * max(0, cos a)`.
-pub fn follow(
-    f: &Follower,
-    path: &Polyline,
-    s0: State,
-    u_prev: Control,
-    horizon: usize,
-) -> Vec<Control> {
+pub fn follow(f: &Follower, path: &Polyline, s0: State, u_prev: Control, horizon: usize) -> Vec<Control> {
     let lookahead = (3.0 * f.nominal_speed * f.dt).max(0.6);
     let decel = 0.5 * f.limits.rate[0];
     let mut s = s0;
@@ -205,8 +182,7 @@ pub fn follow(
         let goal = [v_goal, psi_goal];
         for i in 0..2 {
             let step = f.limits.rate[i] * f.dt;
-            u[i] = (u[i] + (goal[i] - u[i]).clamp(-step, step))
-                .clamp(f.limits.min[i], f.limits.max[i]);
+            u[i] = (u[i] + (goal[i] - u[i]).clamp(-step, step)).clamp(f.limits.min[i], f.limits.max[i]);
         }
         controls.push(u);
         s = f.kinematics.step(s, u, f.dt);
@@ -233,10 +209,7 @@ mod tests {
         assert!(path.len() > 2, "must bend around the boxes: {path:?}");
         for w in path.windows(2) {
             for o in &obs {
-                assert!(
-                    !segment_crosses(&o.inflated(0.4), w[0], w[1]),
-                    "segment {w:?} crosses"
-                );
+                assert!(!segment_crosses(&o.inflated(0.4), w[0], w[1]), "segment {w:?} crosses");
             }
         }
         let len: f64 = path.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
@@ -249,19 +222,11 @@ mod tests {
     fn follower_respects_limits_and_progresses() {
         let f = Follower {
             kinematics: Kinematics::Unicycle,
-            limits: ControlLimits {
-                min: [0.0, -1.5],
-                max: [1.0, 1.5],
-                rate: [1.0, 3.0],
-            },
+            limits: ControlLimits { min: [0.0, -1.5], max: [1.0, 1.5], rate: [1.0, 3.0] },
             nominal_speed: 0.8,
             dt: 0.2,
         };
-        let path = Polyline::new(&[
-            Vec2::new(0.0, 0.0),
-            Vec2::new(3.0, 0.0),
-            Vec2::new(3.0, 3.0),
-        ]);
+        let path = Polyline::new(&[Vec2::new(0.0, 0.0), Vec2::new(3.0, 0.0), Vec2::new(3.0, 3.0)]);
         let u = follow(&f, &path, [0.0, 0.5, 0.0], [0.0, 0.0], 40);
         let mut prev = [0.0, 0.0];
         for c in &u {

@@ -55,10 +55,7 @@ pub struct Mission {
 impl Mission {
     /// The goal: the reference's last point.
     pub fn goal(&self) -> Vec2 {
-        *self
-            .reference
-            .last()
-            .expect("a validated mission has a reference")
+        *self.reference.last().expect("a validated mission has a reference")
     }
 }
 

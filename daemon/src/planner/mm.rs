@@ -21,28 +21,27 @@ use clarabel::solver::{DefaultSettings, SolverStatus};
 use super::guide::{follow, Follower, Guide};
 use super::reference::{Polyline, ReferenceWindow};
 use super::scheme::CollisionModel;
-use super::verify::{braking_controls, verify};
-use super::{
-    Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, Snapshot,
-    WarmStart,
-};
+use super::verify::{self, braking_controls, verify};
+use super::{Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, Snapshot, WarmStart};
 use crate::model::geometry::{distance, separation, ConvexPolygon2, Pose2, Vec2};
 use crate::model::kinematics::{angle_diff, position, Control, State};
 use crate::problem::builder::ProgramBuilder;
 use crate::problem::terms::{
-    collision_dual::CollisionDual, dynamics::Dynamics, input_bounds::InputBounds,
-    learning::learning_scale, learning::Learning, link_rate::LinkRate, point_mass::PointMass,
-    rate::Rate, safety_distance::SafetyDistance, smoothness::Smoothness, speed::Speed,
-    tracking::Tracking, trust_region::TrustRegionBox,
+    collision_dual::CollisionDual, dynamics::Dynamics, input_bounds::InputBounds, learning::learning_scale,
+    learning::Learning, link_rate::LinkRate, point_mass::PointMass, rate::Rate, safety_distance::SafetyDistance,
+    smoothness::Smoothness, speed::Speed, tracking::Tracking, trust_region::TrustRegionBox,
 };
 use crate::problem::{
-    CollisionPair, Evaluation, Iterate, Layout, LearningStage, SensorStage, Stage, Term,
-    TrustRegion,
+    CollisionPair, Evaluation, Iterate, Layout, LearningStage, SafetySpec, SensorStage, Stage, Term, TrustRegion,
 };
 
-/// Clearance added to `d_min` inside the program, so that the exact rollout of a plan whose
-/// rows are active still verifies (the rollout differs from the linear model to second order).
-const VERIFY_MARGIN: f64 = 2e-3;
+/// Clearance added to the required distance inside the program, so that the exact rollout of a
+/// plan whose rows are active still verifies (the rollout differs from the linearized model to
+/// second order: about 1 cm at a 0.3 m trust region, see `kinematics` tests).
+const VERIFY_MARGIN: f64 = 0.01;
+/// Penalty per metre per step inside the margin band (`SafetySpec::band_penalty`): enough to keep
+/// plans out of the band when the gain is small, far below the slack penalty below `required`.
+const BAND_PENALTY: f64 = 10.0;
 /// The trust region is not shrunk below this (metres); reaching it means no improving step.
 const MIN_TRUST: f64 = 0.02;
 
@@ -54,7 +53,7 @@ struct Context<'a> {
     terms: Vec<Box<dyn Term>>,
     models: Vec<LearningStage>,
     learning_scale: f64,
-    safety_range: (f64, f64),
+    safety: SafetySpec,
     collision: CollisionModel,
 }
 
@@ -63,6 +62,12 @@ fn clarabel_settings(max_step_fraction: f64) -> DefaultSettings<f64> {
         verbose: false,
         max_step_fraction,
         max_iter: 100,
+        tol_gap_abs: 1e-7,
+        tol_gap_rel: 1e-7,
+        tol_feas: 1e-7,
+        iterative_refinement_reltol: 1e-10,
+        iterative_refinement_abstol: 1e-10,
+        iterative_refinement_max_iter: 4,
         ..DefaultSettings::default()
     }
 }
@@ -80,9 +85,7 @@ fn project_controls(snap: &Snapshot<'_>, u_prev: Control, controls: &mut [Contro
     for u in controls.iter_mut() {
         for i in 0..2 {
             let step = lim.rate[i] * dt;
-            u[i] = u[i]
-                .clamp(prev[i] - step, prev[i] + step)
-                .clamp(lim.min[i], lim.max[i]);
+            u[i] = u[i].clamp(prev[i] - step, prev[i] + step).clamp(lim.min[i], lim.max[i]);
         }
         prev = *u;
     }
@@ -96,23 +99,15 @@ fn build_terms(snap: &Snapshot<'_>) -> Vec<Box<dyn Term>> {
         Box::new(Dynamics),
         Box::new(InputBounds),
         Box::new(TrustRegionBox),
-        Box::new(SafetyDistance {
-            reward: scheme.uses_safety_reward(),
-            weight: w.safety,
-        }),
+        Box::new(SafetyDistance { reward: scheme.uses_safety_reward(), weight: w.safety }),
     ];
     match scheme.collision() {
         CollisionModel::PointMass => terms.push(Box::new(PointMass)),
         _ => terms.push(Box::new(CollisionDual)),
     }
-    terms.push(Box::new(Tracking {
-        weight: w.tracking,
-        heading: w.heading,
-    }));
+    terms.push(Box::new(Tracking { weight: w.tracking, heading: w.heading }));
     terms.push(Box::new(Speed { weight: w.speed }));
-    terms.push(Box::new(Smoothness {
-        weight: w.smoothness,
-    }));
+    terms.push(Box::new(Smoothness { weight: w.smoothness }));
     let rate = scheme.uses_rate() && !m.sensors.is_empty();
     let learning = scheme.uses_learning() && !m.sensors.is_empty() && !m.models.is_empty();
     if rate || learning {
@@ -143,8 +138,7 @@ impl Context<'_> {
         let st = &m.settings;
         let robot = &m.robot;
         let r_max = robot.radius();
-        let reach =
-            std::f64::consts::SQRT_2 * trust.position + r_max * trust.heading + st.prune_margin;
+        let reach = std::f64::consts::SQRT_2 * trust.position + r_max * trust.heading + st.prune_margin;
         let mut pairs = Vec::new();
         for (i, o) in self.obstacles.iter().enumerate() {
             let c = o.centroid();
@@ -155,27 +149,15 @@ impl Context<'_> {
                     CollisionModel::PointMass => {
                         let d = position(&s) - c;
                         let gap = d.norm() - r_max - r_o;
-                        if gap <= st.pmm_margin + reach {
-                            let normal = if d.norm() > 1e-9 {
-                                d / d.norm()
-                            } else {
-                                Vec2::new(1.0, 0.0)
-                            };
-                            pairs.push(CollisionPair {
-                                step: h,
-                                obstacle: i,
-                                normal,
-                            });
+                        if gap <= self.safety.required + self.safety.margin + reach {
+                            let normal = if d.norm() > 1e-9 { d / d.norm() } else { Vec2::new(1.0, 0.0) };
+                            pairs.push(CollisionPair { step: h, obstacle: i, normal });
                         }
                     }
                     _ => {
                         let sep = separation(&robot.footprint, Pose2::new(s[0], s[1], s[2]), o);
-                        if sep.distance <= self.safety_range.1 + reach {
-                            pairs.push(CollisionPair {
-                                step: h,
-                                obstacle: i,
-                                normal: sep.normal,
-                            });
+                        if sep.distance <= self.safety.d_max + self.safety.margin + reach {
+                            pairs.push(CollisionPair { step: h, obstacle: i, normal: sep.normal });
                         }
                     }
                 }
@@ -216,40 +198,37 @@ impl Context<'_> {
             sensors,
             models: self.models.clone(),
             learning_scale: self.learning_scale,
-            safety_range: self.safety_range,
-            pmm_margin: st.pmm_margin,
-            slack_penalty: st.slack_penalty,
+            safety: self.safety,
         }
     }
 
     /// True values, objective and merit of the exact rollout of `controls`.
-    fn evaluate(
-        &self,
-        stage: &Stage,
-        controls: &[Control],
-    ) -> (Evaluation, ObjectiveBreakdown, f64) {
+    fn evaluate(&self, stage: &Stage, controls: &[Control]) -> (Evaluation, ObjectiveBreakdown, f64) {
         let m = self.snap.mission;
         let robot = &m.robot;
-        let states = robot
-            .kinematics
-            .rollout(self.snap.state.pose, controls, self.dt());
-        let rates = m
-            .sensors
-            .iter()
-            .map(|s| {
+        let states = robot.kinematics.rollout(self.snap.state.pose, controls, self.dt());
+        let rates =
+            m.sensors.iter().map(|s| states[1..].iter().map(|x| s.rate(position(x), &m.link)).collect()).collect();
+        let clearance = super::verify::clearances(robot, &states, &self.obstacles);
+        let guarded = match self.collision {
+            CollisionModel::PointMass => {
+                let r_max = robot.radius();
                 states[1..]
                     .iter()
-                    .map(|x| s.rate(position(x), &m.link))
+                    .map(|s| {
+                        self.obstacles
+                            .iter()
+                            .map(|o| {
+                                let c = o.centroid();
+                                (position(s) - c).norm() - r_max - o.radius_about(c)
+                            })
+                            .fold(f64::INFINITY, f64::min)
+                    })
                     .collect()
-            })
-            .collect();
-        let clearance = super::verify::clearances(robot, &states, &self.obstacles);
-        let eval = Evaluation {
-            states,
-            controls: controls.to_vec(),
-            rates,
-            clearance,
+            }
+            _ => clearance.clone(),
         };
+        let eval = Evaluation { states, controls: controls.to_vec(), rates, clearance, guarded };
         let mut obj = ObjectiveBreakdown::default();
         for t in &self.terms {
             if let Some(v) = t.value(stage, &eval) {
@@ -265,30 +244,7 @@ impl Context<'_> {
                 obj.total += t.weight() * v;
             }
         }
-        let violation: f64 = match self.collision {
-            CollisionModel::PointMass => {
-                let r_max = robot.radius();
-                eval.states[1..]
-                    .iter()
-                    .map(|s| {
-                        self.obstacles
-                            .iter()
-                            .map(|o| {
-                                let c = o.centroid();
-                                let gap = (position(s) - c).norm() - r_max - o.radius_about(c);
-                                (m.settings.pmm_margin - gap).max(0.0)
-                            })
-                            .fold(0.0, f64::max)
-                    })
-                    .sum()
-            }
-            _ => eval
-                .clearance
-                .iter()
-                .map(|c| (self.safety_range.0 - c).max(0.0))
-                .sum(),
-        };
-        let merit = obj.total + m.settings.slack_penalty * violation;
+        let merit = obj.total + eval.guarded.iter().map(|c| self.safety.penalty(*c)).sum::<f64>();
         (eval, obj, merit)
     }
 
@@ -309,11 +265,7 @@ impl Context<'_> {
 }
 
 /// One replan (see the module documentation).
-pub(crate) fn plan(
-    program: &mut ProgramBuilder,
-    snap: &Snapshot<'_>,
-    warm: &mut WarmStart,
-) -> PlanOutcome {
+pub(crate) fn plan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &mut WarmStart) -> PlanOutcome {
     let started = Instant::now();
     let m = snap.mission;
     let st = &m.settings;
@@ -332,24 +284,13 @@ pub(crate) fn plan(
     // Obstacles that cannot matter within the horizon are dropped.
     let v_reach = robot.limits.max[0].abs().max(robot.limits.min[0].abs()) * horizon as f64 * dt;
     let reach = v_reach + st.d_max.max(st.pmm_margin) + robot.radius() + st.prune_margin;
-    let obstacles: Vec<ConvexPolygon2> = snap
-        .obstacles
-        .iter()
-        .filter(|o| distance(&robot.footprint, pose0, o) <= reach)
-        .cloned()
-        .collect();
+    let obstacles: Vec<ConvexPolygon2> =
+        snap.obstacles.iter().filter(|o| distance(&robot.footprint, pose0, o) <= reach).cloned().collect();
 
     let path = Polyline::new(&m.reference);
     let decel = 0.5 * robot.limits.rate[0];
-    let window = ReferenceWindow::sample(
-        &path,
-        position(&s0),
-        warm.progress - 0.5,
-        horizon,
-        dt,
-        robot.nominal_speed,
-        decel,
-    );
+    let window =
+        ReferenceWindow::sample(&path, position(&s0), warm.progress - 0.5, horizon, dt, robot.nominal_speed, decel);
     let models: Vec<LearningStage> = m
         .models
         .iter()
@@ -357,33 +298,26 @@ pub(crate) fn plan(
         .map(|(i, md)| LearningStage {
             a: md.a,
             b: md.b,
-            samples_before: md.historical_samples
-                + snap.ledger.samples_per_model.get(i).copied().unwrap_or(0.0),
+            samples_before: md.historical_samples + snap.ledger.samples_per_model.get(i).copied().unwrap_or(0.0),
             samples_per_rate_step: m.link.bandwidth_hz * dt / md.bits_per_sample,
         })
         .collect();
     let scale_inputs: Vec<(f64, f64, f64, f64)> = m
         .models
         .iter()
-        .map(|md| {
-            (
-                md.a,
-                md.b,
-                md.historical_samples,
-                m.link.bandwidth_hz * dt / md.bits_per_sample,
-            )
-        })
+        .map(|md| (md.a, md.b, md.historical_samples, m.link.bandwidth_hz * dt / md.bits_per_sample))
         .collect();
-    let safety_range = match collision {
-        CollisionModel::PointMass => (0.0, 0.0),
-        CollisionModel::DualFixed => {
-            let d = st.fixed_distance.max(st.d_min + VERIFY_MARGIN);
-            (d, d)
-        }
-        CollisionModel::DualTimeVarying => (
-            st.d_min + VERIFY_MARGIN,
-            st.d_max.max(st.d_min + VERIFY_MARGIN),
-        ),
+    let (required, d_max) = match collision {
+        CollisionModel::PointMass => (st.pmm_margin, st.pmm_margin),
+        CollisionModel::DualFixed => (st.fixed_distance.max(st.d_min), st.fixed_distance.max(st.d_min)),
+        CollisionModel::DualTimeVarying => (st.d_min, st.d_max.max(st.d_min)),
+    };
+    let safety = SafetySpec {
+        required,
+        d_max,
+        margin: VERIFY_MARGIN,
+        band_penalty: BAND_PENALTY,
+        slack_penalty: st.slack_penalty,
     };
     let ctx = Context {
         snap,
@@ -392,22 +326,14 @@ pub(crate) fn plan(
         terms: build_terms(snap),
         models,
         learning_scale: learning_scale(&scale_inputs, horizon),
-        safety_range,
+        safety,
         collision,
     };
 
     // Seeds.
     let inflation = match collision {
         CollisionModel::PointMass => robot.radius() + st.pmm_margin,
-        _ => {
-            robot
-                .footprint
-                .offsets()
-                .iter()
-                .copied()
-                .fold(f64::INFINITY, f64::min)
-                + st.d_min
-        }
+        _ => robot.footprint.offsets().iter().copied().fold(f64::INFINITY, f64::min) + st.d_min,
     } + st.guide_margin;
     let guide_obstacles: Vec<ConvexPolygon2> = match collision {
         CollisionModel::PointMass => snap.obstacles.iter().map(disc_polygon).collect(),
@@ -433,58 +359,47 @@ pub(crate) fn plan(
     for leg in waypoints.windows(2) {
         guide_points.extend(guide.path(leg[0], leg[1]).into_iter().skip(1));
     }
-    let follower = Follower {
-        kinematics: robot.kinematics,
-        limits: robot.limits,
-        nominal_speed: robot.nominal_speed,
-        dt,
-    };
-    let guide_controls = follow(
-        &follower,
-        &Polyline::new(&guide_points),
-        s0,
-        snap.state.control,
-        horizon,
-    );
+    let follower =
+        Follower { kinematics: robot.kinematics, limits: robot.limits, nominal_speed: robot.nominal_speed, dt };
+    let guide_path = Polyline::new(&guide_points);
+    let guide_controls = follow(&follower, &guide_path, s0, snap.state.control, horizon);
     let mut seeds: Vec<(&'static str, Vec<Control>)> = vec![("guide", guide_controls)];
     if let Some((t_prev, prev)) = &warm.previous {
         let shift = ((snap.state.time_s - t_prev) / dt).round().max(0.0) as usize;
         if shift < prev.len() {
+            // The previous plan shifted by the elapsed steps; the steps it does not cover are
+            // continued along the guide, so that the new tail does not run into what lies ahead.
             let mut c: Vec<Control> = prev[shift..].to_vec();
-            let last = *c.last().expect("non-empty");
-            c.resize(horizon, last);
             project_controls(snap, snap.state.control, &mut c);
+            let end = *robot.kinematics.rollout(s0, &c, dt).last().expect("non-empty");
+            let last = *c.last().expect("non-empty");
+            c.extend(follow(&follower, &guide_path, end, last, horizon - c.len()));
             seeds.push(("warm", c));
         }
     }
-    let probe = ctx.stage(
-        &Iterate {
-            states: vec![s0; horizon + 1],
-            controls: vec![[0.0; 2]; horizon],
-        },
-        initial_trust(st),
-    );
-    let (seed_name, seed_controls, seed_merit) = seeds
+    let probe =
+        ctx.stage(&Iterate { states: vec![s0; horizon + 1], controls: vec![[0.0; 2]; horizon] }, initial_trust(st));
+    let scored: Vec<(&'static str, Vec<Control>, f64)> = seeds
         .into_iter()
         .map(|(name, c)| {
             let merit = ctx.evaluate(&probe, &c).2;
             (name, c, merit)
         })
-        .min_by(|a, b| a.2.total_cmp(&b.2))
-        .expect("at least the guide seed");
+        .collect();
+    let seed_merits: Vec<(&'static str, f64)> = scored.iter().map(|(n, _, m)| (*n, *m)).collect();
+    let (seed_name, seed_controls, _) =
+        scored.into_iter().min_by(|a, b| a.2.total_cmp(&b.2)).expect("at least the guide seed");
 
     // MM.
     let mut trust = initial_trust(st);
     let mut iterate_controls = seed_controls;
-    let mut iterate = Iterate {
-        states: robot.kinematics.rollout(s0, &iterate_controls, dt),
-        controls: iterate_controls.clone(),
-    };
+    let mut iterate =
+        Iterate { states: robot.kinematics.rollout(s0, &iterate_controls, dt), controls: iterate_controls.clone() };
     let mut stage = ctx.stage(&iterate, trust);
     let (mut eval, mut objective, mut merit) = ctx.evaluate(&stage, &iterate_controls);
     let mut diag = Diagnostics {
         seed: seed_name,
-        seed_merit,
+        seeds: seed_merits,
         obstacles_in_reach: ctx.obstacles.len(),
         ..Default::default()
     };
@@ -500,10 +415,7 @@ pub(crate) fn plan(
         }
         let size = program.size();
         let mut sol = program.solve(&clarabel_settings(0.99));
-        if sol
-            .as_ref()
-            .is_ok_and(|s| s.status == SolverStatus::InsufficientProgress || !s.usable())
-        {
+        if sol.as_ref().is_ok_and(|s| s.status == SolverStatus::InsufficientProgress || !s.usable()) {
             // Clarabel sometimes stalls on this family at the default step fraction; a shorter
             // step recovers it (FIELD-NOTES). Treat its status as data: retry, then degrade.
             sol = program.solve(&clarabel_settings(0.9));
@@ -518,6 +430,7 @@ pub(crate) fn plan(
             accepted: false,
             merit,
             objective: objective.total,
+            predicted_merit: f64::NAN,
             surrogate_gap: f64::NAN,
             trust_position: trust.position,
             solve_ms: 0.0,
@@ -526,6 +439,10 @@ pub(crate) fn plan(
         match sol {
             Ok(s) if s.usable() => {
                 any_solved = true;
+                record.predicted_merit = s.objective;
+                // The program is tight at the iterate, so `merit - s.objective` is the decrease
+                // it predicts; when that is negligible the iterate is stationary.
+                let predicted_decrease = merit - s.objective;
                 let mut controls = layout.controls_of(&s.x);
                 project_controls(snap, snap.state.control, &mut controls);
                 let (cand_eval, cand_obj, cand_merit) = ctx.evaluate(&stage, &controls);
@@ -537,10 +454,7 @@ pub(crate) fn plan(
                     record.merit = cand_merit;
                     record.objective = cand_obj.total;
                     iterate_controls = controls;
-                    iterate = Iterate {
-                        states: cand_eval.states.clone(),
-                        controls: iterate_controls.clone(),
-                    };
+                    iterate = Iterate { states: cand_eval.states.clone(), controls: iterate_controls.clone() };
                     eval = cand_eval;
                     objective = cand_obj;
                     merit = cand_merit;
@@ -551,12 +465,12 @@ pub(crate) fn plan(
                     trust.position *= 0.5;
                     trust.heading *= 0.5;
                 }
+                if predicted_decrease < st.objective_tolerance * merit.abs().max(1.0) && gap < st.gap_tolerance {
+                    converged = true;
+                }
             }
             Ok(s) => {
-                if matches!(
-                    s.status,
-                    SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible
-                ) {
+                if matches!(s.status, SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible) {
                     infeasible = true;
                 }
                 trust.position *= 0.5;
@@ -569,83 +483,51 @@ pub(crate) fn plan(
         }
         record.solve_ms = it_start.elapsed().as_secs_f64() * 1e3;
         diag.iterations.push(record);
+        // Stationary is not enough while the iterate still violates the required clearance:
+        // keep iterating (up to the cap) to remove the violation.
+        let safe = eval.guarded.iter().all(|c| *c >= ctx.safety.required);
         if trust.position < MIN_TRUST {
-            converged = any_solved;
-        }
-        if converged {
+            converged = any_solved && safe;
             break;
         }
+        if converged && safe {
+            break;
+        }
+        converged = false;
         stage = ctx.stage(&iterate, trust);
     }
     diag.converged = converged;
     diag.objective = objective;
 
-    let verification = verify(robot, &eval.states, snap.obstacles, st.d_min);
+    // A robot already closer than d_min (pushed, or an obstacle appeared) may still move if its
+    // plan never gets closer than it is now: the threshold is min(d_min, clearance now).
+    let now = verify::clearances(robot, &[s0, s0], snap.obstacles)[0];
+    let verification = verify(robot, &eval.states, snap.obstacles, st.d_min.min(now));
     let rates = eval.rates.clone();
     let (status, plan) = if verification.passed() && any_solved {
-        let status = if converged {
-            PlanStatus::Ok
-        } else {
-            PlanStatus::Degraded
-        };
-        (
-            status,
-            Plan {
-                states: eval.states,
-                controls: iterate_controls,
-                clearance: verification.clearance,
-                rates,
-            },
-        )
+        let status = if converged { PlanStatus::Ok } else { PlanStatus::Degraded };
+        (status, Plan { states: eval.states, controls: iterate_controls, clearance: verification.clearance, rates })
     } else {
-        let status = if !any_solved || infeasible {
-            PlanStatus::Infeasible
-        } else {
-            PlanStatus::Unsafe
-        };
+        let status = if !any_solved || infeasible { PlanStatus::Infeasible } else { PlanStatus::Unsafe };
         (status, braking_plan(snap, &ctx))
     };
     warm.previous = Some((snap.state.time_s, plan.controls.clone()));
     warm.progress = ctx.window.progress;
     diag.solve_ms = started.elapsed().as_secs_f64() * 1e3;
-    PlanOutcome {
-        status,
-        plan,
-        diagnostics: diag,
-    }
+    PlanOutcome { status, plan, diagnostics: diag }
 }
 
 fn initial_trust(st: &super::settings::PlannerSettings) -> TrustRegion {
-    TrustRegion {
-        position: st.trust_position_m,
-        heading: st.trust_heading_rad,
-    }
+    TrustRegion { position: st.trust_position_m, heading: st.trust_heading_rad }
 }
 
 fn braking_plan(snap: &Snapshot<'_>, ctx: &Context<'_>) -> Plan {
     let m = snap.mission;
     let controls = braking_controls(&m.robot, snap.state.control, ctx.horizon(), ctx.dt());
-    let states: Vec<State> = m
-        .robot
-        .kinematics
-        .rollout(snap.state.pose, &controls, ctx.dt());
+    let states: Vec<State> = m.robot.kinematics.rollout(snap.state.pose, &controls, ctx.dt());
     let clearance = super::verify::clearances(&m.robot, &states, snap.obstacles);
-    let rates = m
-        .sensors
-        .iter()
-        .map(|s| {
-            states[1..]
-                .iter()
-                .map(|x| s.rate(position(x), &m.link))
-                .collect()
-        })
-        .collect();
-    Plan {
-        states,
-        controls,
-        clearance,
-        rates,
-    }
+    let rates = m.sensors.iter().map(|s| states[1..].iter().map(|x| s.rate(position(x), &m.link)).collect()).collect();
+    Plan { states, controls, clearance, rates }
 }
 
 /// A 16-gon circumscribing the obstacle's disc about its centroid (the PMM guide's obstacle).

@@ -118,6 +118,8 @@ pub struct MmIteration {
     pub merit: f64,
     /// True objective of the iterate after this iteration.
     pub objective: f64,
+    /// The convex program's optimal value: the surrogate merit it predicts for its solution.
+    pub predicted_merit: f64,
     /// Largest `|Gamma - Gamma~|` at the candidate, bit/s/Hz.
     pub surrogate_gap: f64,
     /// Trust-region half-width on positions used, metres.
@@ -133,8 +135,8 @@ pub struct MmIteration {
 pub struct Diagnostics {
     /// Which seed started MM: `"warm"` or `"guide"`.
     pub seed: &'static str,
-    /// Merit of the seed.
-    pub seed_merit: f64,
+    /// Every seed considered, with its true merit.
+    pub seeds: Vec<(&'static str, f64)>,
     /// Every MM iteration.
     pub iterations: Vec<MmIteration>,
     /// Whether MM met its stopping rule.

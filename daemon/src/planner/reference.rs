@@ -100,15 +100,7 @@ pub struct ReferenceWindow {
 
 impl ReferenceWindow {
     /// Samples the window: `s_h = s_0 + h v_nom T0`.
-    pub fn sample(
-        path: &Polyline,
-        robot: Vec2,
-        s_min: f64,
-        horizon: usize,
-        dt: f64,
-        v_nom: f64,
-        decel: f64,
-    ) -> Self {
+    pub fn sample(path: &Polyline, robot: Vec2, s_min: f64, horizon: usize, dt: f64, v_nom: f64, decel: f64) -> Self {
         let s0 = path.project(robot, s_min);
         let poses = (1..=horizon)
             .map(|h| {
@@ -116,14 +108,9 @@ impl ReferenceWindow {
                 [p.x, p.y, th]
             })
             .collect();
-        let speeds = (0..horizon)
-            .map(|h| approach_speed(v_nom, decel, path.length() - (s0 + h as f64 * v_nom * dt)))
-            .collect();
-        Self {
-            poses,
-            speeds,
-            progress: s0,
-        }
+        let speeds =
+            (0..horizon).map(|h| approach_speed(v_nom, decel, path.length() - (s0 + h as f64 * v_nom * dt))).collect();
+        Self { poses, speeds, progress: s0 }
     }
 }
 
@@ -136,16 +123,10 @@ mod tests {
         let p = Polyline::new(&[Vec2::new(0., 0.), Vec2::new(4., 0.), Vec2::new(4., 3.)]);
         assert_eq!(p.length(), 7.0);
         let (q, th) = p.at(5.0);
-        assert!(
-            (q - Vec2::new(4., 1.)).norm() < 1e-12
-                && (th - std::f64::consts::FRAC_PI_2).abs() < 1e-12
-        );
+        assert!((q - Vec2::new(4., 1.)).norm() < 1e-12 && (th - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
         assert!((p.project(Vec2::new(2., 1.), 0.0) - 2.0).abs() < 1e-12);
         assert!((p.project(Vec2::new(2., 1.), 4.5) - 5.0).abs() < 1e-12);
-        assert!(
-            (p.project(Vec2::new(2., -1.), 4.5) - 4.5).abs() < 1e-12,
-            "never behind s_min"
-        );
+        assert!((p.project(Vec2::new(2., -1.), 4.5) - 4.5).abs() < 1e-12, "never behind s_min");
         let w = ReferenceWindow::sample(&p, Vec2::new(0., 0.5), 0.0, 50, 0.2, 1.0, 0.5);
         assert_eq!(w.poses.len(), 50);
         assert_eq!(w.poses[49][..2], [4.0, 3.0]);

@@ -31,13 +31,7 @@ pub enum CollisionModel {
 
 impl Scheme {
     /// All schemes, in the paper's order.
-    pub const ALL: [Scheme; 5] = [
-        Scheme::PmmCommu,
-        Scheme::Obca,
-        Scheme::Rda,
-        Scheme::RdaCommu,
-        Scheme::Cld,
-    ];
+    pub const ALL: [Scheme; 5] = [Scheme::PmmCommu, Scheme::Obca, Scheme::Rda, Scheme::RdaCommu, Scheme::Cld];
 
     /// The command-line name.
     pub fn name(self) -> &'static str {

@@ -25,15 +25,7 @@ pub struct Weights {
 
 impl Default for Weights {
     fn default() -> Self {
-        Self {
-            tracking: 1.0,
-            heading: 0.05,
-            speed: 1.0,
-            smoothness: 0.1,
-            rate: 0.2,
-            learning: 1.0,
-            safety: 1.0,
-        }
+        Self { tracking: 1.0, heading: 0.05, speed: 1.0, smoothness: 0.1, rate: 0.2, learning: 1.0, safety: 1.0 }
     }
 }
 
@@ -85,8 +77,8 @@ impl Default for PlannerSettings {
             max_mm_iterations: 6,
             gap_tolerance: 0.01,
             objective_tolerance: 1e-3,
-            trust_position_m: 0.6,
-            trust_heading_rad: 0.6,
+            trust_position_m: 0.3,
+            trust_heading_rad: 0.2,
             slack_penalty: 1000.0,
             guide_margin: 0.1,
             prune_margin: 0.3,

@@ -11,10 +11,7 @@ pub fn clearances(robot: &Robot, states: &[State], obstacles: &[ConvexPolygon2])
         .iter()
         .map(|s| {
             let pose = Pose2::new(s[0], s[1], s[2]);
-            obstacles
-                .iter()
-                .map(|o| separation(&robot.footprint, pose, o).distance)
-                .fold(f64::INFINITY, f64::min)
+            obstacles.iter().map(|o| separation(&robot.footprint, pose, o).distance).fold(f64::INFINITY, f64::min)
         })
         .collect()
 }
@@ -41,23 +38,10 @@ impl Verification {
 }
 
 /// Checks every step of `states` against every obstacle: clearance `>= d_min`.
-pub fn verify(
-    robot: &Robot,
-    states: &[State],
-    obstacles: &[ConvexPolygon2],
-    d_min: f64,
-) -> Verification {
+pub fn verify(robot: &Robot, states: &[State], obstacles: &[ConvexPolygon2], d_min: f64) -> Verification {
     let clearance = clearances(robot, states, obstacles);
-    let failing_steps = clearance
-        .iter()
-        .enumerate()
-        .filter(|(_, c)| **c < d_min)
-        .map(|(h, _)| h + 1)
-        .collect();
-    Verification {
-        clearance,
-        failing_steps,
-    }
+    let failing_steps = clearance.iter().enumerate().filter(|(_, c)| **c < d_min).map(|(h, _)| h + 1).collect();
+    Verification { clearance, failing_steps }
 }
 
 /// Controls that brake as hard as the rate limits allow, from the applied control to a stop

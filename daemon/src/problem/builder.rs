@@ -28,18 +28,12 @@ pub struct Affine {
 impl Affine {
     /// The constant expression `c`.
     pub fn constant(c: f64) -> Self {
-        Self {
-            terms: Vec::new(),
-            constant: c,
-        }
+        Self { terms: Vec::new(), constant: c }
     }
 
     /// The expression `a x`.
     pub fn var(x: Var, a: f64) -> Self {
-        Self {
-            terms: vec![(x, a)],
-            constant: 0.0,
-        }
+        Self { terms: vec![(x, a)], constant: 0.0 }
     }
 
     /// Adds `a x` to the expression.
@@ -136,10 +130,7 @@ pub struct ConicSolution {
 impl ConicSolution {
     /// Whether the status carries a usable primal point.
     pub fn usable(&self) -> bool {
-        matches!(
-            self.status,
-            SolverStatus::Solved | SolverStatus::AlmostSolved
-        )
+        matches!(self.status, SolverStatus::Solved | SolverStatus::AlmostSolved)
     }
 }
 
@@ -212,8 +203,9 @@ impl ProgramBuilder {
 
     fn block(&mut self, kind: ConeKind, dim: usize) {
         match (self.blocks.last_mut(), kind) {
-            (Some((ConeKind::Zero, d)), ConeKind::Zero)
-            | (Some((ConeKind::Nonnegative, d)), ConeKind::Nonnegative) => *d += dim,
+            (Some((ConeKind::Zero, d)), ConeKind::Zero) | (Some((ConeKind::Nonnegative, d)), ConeKind::Nonnegative) => {
+                *d += dim
+            }
             _ => self.blocks.push((kind, dim)),
         }
     }
@@ -270,12 +262,7 @@ impl ProgramBuilder {
 
     /// Sizes of the program built so far.
     pub fn size(&self) -> ProgramSize {
-        let mut s = ProgramSize {
-            variables: self.n,
-            rows: self.b.len(),
-            nonzeros: self.a.len(),
-            ..Default::default()
-        };
+        let mut s = ProgramSize { variables: self.n, rows: self.b.len(), nonzeros: self.a.len(), ..Default::default() };
         for &(kind, dim) in &self.blocks {
             match kind {
                 ConeKind::Zero => s.zero_rows += dim,
@@ -306,8 +293,8 @@ impl ProgramBuilder {
                 ConeKind::Power(a) => SupportedConeT::PowerConeT(a),
             })
             .collect();
-        let mut solver = DefaultSolver::new(&p, &self.q, &a, &self.b, &cones, settings.clone())
-            .map_err(|e| e.to_string())?;
+        let mut solver =
+            DefaultSolver::new(&p, &self.q, &a, &self.b, &cones, settings.clone()).map_err(|e| e.to_string())?;
         solver.solve();
         let sol = &solver.solution;
         Ok(ConicSolution {
@@ -336,10 +323,7 @@ mod tests {
     use super::*;
 
     fn settings() -> DefaultSettings<f64> {
-        DefaultSettings {
-            verbose: false,
-            ..DefaultSettings::default()
-        }
+        DefaultSettings { verbose: false, ..DefaultSettings::default() }
     }
 
     fn fix(b: &mut ProgramBuilder, x: Var, v: f64) {
@@ -359,11 +343,7 @@ mod tests {
         let det = 64.0 - 36.0;
         let xs = (4.0 * 8.0 - 6.0 * 2.0) / det;
         let ys = (8.0 * -2.0 + 6.0 * 4.0) / det;
-        assert!(
-            (s.x[0] - xs).abs() < 1e-6 && (s.x[1] - ys).abs() < 1e-6,
-            "{:?}",
-            s.x
-        );
+        assert!((s.x[0] - xs).abs() < 1e-6 && (s.x[1] - ys).abs() < 1e-6, "{:?}", s.x);
         let obj = (xs - 2.0f64).powi(2) + 3.0 * (xs - ys).powi(2) + (ys + 1.0).powi(2);
         assert!((s.objective - obj).abs() < 1e-6);
     }
@@ -376,11 +356,7 @@ mod tests {
         b.linear_cost(t, 1.0);
         fix(&mut b, x, 0.0);
         fix(&mut b, y, 0.0);
-        b.second_order(&[
-            Affine::var(t, 1.0),
-            Affine::var(x, 1.0).plus(-3.0),
-            Affine::var(y, 1.0).plus(-4.0),
-        ]);
+        b.second_order(&[Affine::var(t, 1.0), Affine::var(x, 1.0).plus(-3.0), Affine::var(y, 1.0).plus(-4.0)]);
         let s = b.solve(&settings()).unwrap();
         assert!((s.x[0] - 5.0).abs() < 1e-6, "{:?}", s.x);
         assert_eq!(b.size().second_order_cones, 1);
@@ -394,10 +370,7 @@ mod tests {
         b.linear_cost(t, 1.0);
         fix(&mut b, x, 1.5);
         fix(&mut b, y, -2.0);
-        b.square_bound(
-            &Affine::var(t, 1.0),
-            &[Affine::var(x, 1.0), Affine::var(y, 1.0)],
-        );
+        b.square_bound(&Affine::var(t, 1.0), &[Affine::var(x, 1.0), Affine::var(y, 1.0)]);
         let s = b.solve(&settings()).unwrap();
         assert!((s.x[0] - 6.25).abs() < 1e-6, "{:?}", s.x);
     }
@@ -409,11 +382,7 @@ mod tests {
         let (g, w) = (b.var(), b.var());
         b.linear_cost(g, -1.0);
         fix(&mut b, w, 3.0);
-        b.exponential(
-            &Affine::var(g, 1.0),
-            &Affine::constant(1.0),
-            &Affine::var(w, 1.0).plus(1.0),
-        );
+        b.exponential(&Affine::var(g, 1.0), &Affine::constant(1.0), &Affine::var(w, 1.0).plus(1.0));
         let s = b.solve(&settings()).unwrap();
         assert!((s.x[0] - 4f64.ln()).abs() < 1e-6, "{:?}", s.x);
     }
@@ -426,12 +395,7 @@ mod tests {
         let (t, n) = (b.var(), b.var());
         b.linear_cost(t, 1.0);
         fix(&mut b, n, 2.0);
-        b.power(
-            1.0 / (1.0 + bexp),
-            &Affine::var(t, 1.0),
-            &Affine::var(n, 1.0),
-            &Affine::constant(1.0),
-        );
+        b.power(1.0 / (1.0 + bexp), &Affine::var(t, 1.0), &Affine::var(n, 1.0), &Affine::constant(1.0));
         let s = b.solve(&settings()).unwrap();
         assert!((s.x[0] - 2f64.powf(-bexp)).abs() < 1e-6, "{:?}", s.x);
 
@@ -440,12 +404,7 @@ mod tests {
         let (q, r) = (b.var(), b.var());
         b.linear_cost(q, 1.0);
         fix(&mut b, r, 1.3);
-        b.power(
-            1.0 / 2.5,
-            &Affine::var(q, 1.0),
-            &Affine::constant(1.0),
-            &Affine::var(r, 1.0),
-        );
+        b.power(1.0 / 2.5, &Affine::var(q, 1.0), &Affine::constant(1.0), &Affine::var(r, 1.0));
         let s = b.solve(&settings()).unwrap();
         assert!((s.x[0] - 1.3f64.powf(2.5)).abs() < 1e-6, "{:?}", s.x);
         assert_eq!(b.size().power_cones, 1);
@@ -462,11 +421,7 @@ mod tests {
         b.bounds(x, 0.0, 3.0);
         b.nonneg(&Affine::var(y, 1.0));
         let s = b.solve(&settings()).unwrap();
-        assert!(
-            (s.x[0] - 3.0).abs() < 1e-6 && (s.x[1] - 0.5).abs() < 1e-6,
-            "{:?}",
-            s.x
-        );
+        assert!((s.x[0] - 3.0).abs() < 1e-6 && (s.x[1] - 0.5).abs() < 1e-6, "{:?}", s.x);
         assert_eq!(b.size().nonnegative_rows, 4);
     }
 }

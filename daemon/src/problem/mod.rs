@@ -102,12 +102,43 @@ pub struct Stage {
     /// Scale `S2` that makes the learning term comparable to the rate term (see
     /// `terms::learning`).
     pub learning_scale: f64,
-    /// `[d_min, d_max]` for the time-varying safety distance (equal for a fixed one).
-    pub safety_range: (f64, f64),
-    /// Required clearance between discs for the point-mass model, metres.
-    pub pmm_margin: f64,
-    /// Penalty per metre of safety slack.
+    /// The clearance required and how shortfalls are charged.
+    pub safety: SafetySpec,
+}
+
+/// The clearance a scheme requires, and how the program and the merit charge a shortfall.
+///
+/// Per step, with `c` the clearance (exact distance, or the disc gap for the point-mass model):
+/// the program asks `c >= d_h + margin - zeta_h - xi_h` with `d_h` in `[required, d_max]`,
+/// `0 <= zeta_h <= margin` charged `band_penalty` per metre and `xi_h >= 0` charged
+/// `slack_penalty` per metre. The merit charges the same amounts at a trajectory
+/// ([`SafetySpec::penalty`]), so the program is tight at its iterate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SafetySpec {
+    /// Clearance required (d_min, OBCA's fixed distance, or PMM's disc margin), metres.
+    pub required: f64,
+    /// Largest safety distance `d_h` (equal to `required` when it is fixed).
+    pub d_max: f64,
+    /// Band above `required` kept clear when possible, so that the exact rollout of a plan whose
+    /// rows are active still verifies, metres.
+    pub margin: f64,
+    /// Penalty per metre per step inside the band.
+    pub band_penalty: f64,
+    /// Penalty per metre per step below `required`.
     pub slack_penalty: f64,
+}
+
+impl SafetySpec {
+    /// `band_penalty * clamp(required + margin - c, 0, margin) + slack_penalty * max(0, required - c)`.
+    pub fn penalty(&self, c: f64) -> f64 {
+        self.band_penalty * (self.required + self.margin - c).clamp(0.0, self.margin)
+            + self.slack_penalty * (self.required - c).max(0.0)
+    }
+
+    /// The safety distance a clearance `c` keeps: `clamp(c - margin, required, d_max)`.
+    pub fn kept(&self, c: f64) -> f64 {
+        (c - self.margin).clamp(self.required, self.d_max)
+    }
 }
 
 impl Stage {
@@ -126,8 +157,10 @@ pub struct Layout {
     pub controls: Vec<[Var; 2]>,
     /// Safety distance `d_h`, steps `1..=H`.
     pub safety: Vec<Var>,
-    /// Safety slack `xi_h >= 0`, steps `1..=H`.
+    /// Safety slack `xi_h >= 0` below the required clearance, steps `1..=H`.
     pub slack: Vec<Var>,
+    /// Band slack `0 <= zeta_h <= margin` inside the margin, steps `1..=H`.
+    pub band: Vec<Var>,
     /// `Gamma~_{k,h}` as affine expressions, `[sensor][h - 1]`, once the rate link is stamped.
     pub rate: Vec<Vec<Affine>>,
     /// Stage data kept to write state expressions: `s_0` in program coordinates.
@@ -143,12 +176,11 @@ impl Layout {
         let s0 = stage.iterate.states[0];
         let o = stage.origin;
         let layout = Layout {
-            states: (0..h)
-                .map(|_| [program.var(), program.var(), program.var()])
-                .collect(),
+            states: (0..h).map(|_| [program.var(), program.var(), program.var()]).collect(),
             controls: (0..h).map(|_| [program.var(), program.var()]).collect(),
             safety: (0..h).map(|_| program.var()).collect(),
             slack: (0..h).map(|_| program.var()).collect(),
+            band: (0..h).map(|_| program.var()).collect(),
             rate: Vec::new(),
             s0: [s0[0] - o.x, s0[1] - o.y, s0[2]],
             position_error: vec![None; h],
@@ -187,26 +219,24 @@ impl Layout {
         }
         let e = program.var();
         let th = stage.iterate.states[h][2];
-        program.nonneg(
-            &Affine::var(e, 1.0)
-                .add_scaled(&self.state(h, 2), -1.0)
-                .plus(th),
-        );
-        program.nonneg(
-            &Affine::var(e, 1.0)
-                .add_scaled(&self.state(h, 2), 1.0)
-                .plus(-th),
-        );
+        program.nonneg(&Affine::var(e, 1.0).add_scaled(&self.state(h, 2), -1.0).plus(th));
+        program.nonneg(&Affine::var(e, 1.0).add_scaled(&self.state(h, 2), 1.0).plus(-th));
         self.heading_error[h - 1] = Some(e);
         e
     }
 
+    /// `-(d_h + margin) + zeta_h + xi_h`: what every collision row of step h subtracts from its
+    /// clearance bound.
+    pub fn safety_terms(&self, stage: &Stage, h: usize) -> Affine {
+        Affine::var(self.safety[h - 1], -1.0)
+            .plus(-stage.safety.margin)
+            .add(self.band[h - 1], 1.0)
+            .add(self.slack[h - 1], 1.0)
+    }
+
     /// Reads the controls out of a solution.
     pub fn controls_of(&self, x: &[f64]) -> Vec<Control> {
-        self.controls
-            .iter()
-            .map(|[v, p]| [x[v.0], x[p.0]])
-            .collect()
+        self.controls.iter().map(|[v, p]| [x[v.0], x[p.0]]).collect()
     }
 }
 
@@ -221,6 +251,9 @@ pub struct Evaluation {
     pub rates: Vec<Vec<f64>>,
     /// Exact signed clearance of steps `1..=H` to the stage's obstacles, metres.
     pub clearance: Vec<f64>,
+    /// The clearance the scheme's collision model guards, per step: `clearance` for the dual
+    /// models, the gap between the discs for the point-mass model.
+    pub guarded: Vec<f64>,
 }
 
 /// One piece of the objective or one family of constraints, at one linearization.

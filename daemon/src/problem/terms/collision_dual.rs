@@ -14,10 +14,10 @@
 //!   `r_max |theta - theta*|` (`r_max` the footprint's largest vertex norm), charged to the row.
 //!
 //! The row per kept (obstacle m, step h):
-//! `lambda^T (H p* - h) + w*^T (p - p*) - tau - sigma_h - g^T mu - r_max e_h - d_h + xi_h >= 0`,
+//! `lambda^T (H p* - h) + w*^T (p - p*) - tau - sigma_h - g^T mu - r_max e_h >= d_h + margin - zeta_h - xi_h`,
 //! `2 tau >= ||H^T lambda - w*||^2`, `2 sigma_h >= ||p_h - p*_h||^2`, `e_h >= |theta_h - theta*_h|`.
 //!
-//! Each accepted row therefore implies `dist(true footprint at (p_h, theta_h), O_m) >= d_h - xi_h`
+//! Each row therefore implies `dist(true footprint at (p_h, theta_h), O_m) >= d_h + margin - zeta_h - xi_h`
 //! for the program's states; with `w*` the exact separating normal at the iterate (from parry)
 //! the iterate itself satisfies the row with `tau = sigma = e = 0`, so MM never loses feasibility.
 
@@ -51,11 +51,7 @@ impl Term for CollisionDual {
             let mut w = [Affine::default(), Affine::default()];
             let mut rotated = [Affine::default(), Affine::default()];
             let mut main = Affine::default();
-            for ((l, n), off) in lambdas
-                .iter()
-                .zip(obstacle.normals())
-                .zip(obstacle.offsets())
-            {
+            for ((l, n), off) in lambdas.iter().zip(obstacle.normals()).zip(obstacle.offsets()) {
                 program.nonneg(&Affine::var(*l, 1.0));
                 w[0].push(*l, n.x);
                 w[1].push(*l, n.y);
@@ -75,10 +71,7 @@ impl Term for CollisionDual {
             program.second_order(&[Affine::constant(1.0), w[0].clone(), w[1].clone()]);
             program.square_bound(
                 &Affine::var(tau, 2.0),
-                &[
-                    w[0].clone().plus(-pair.normal.x),
-                    w[1].clone().plus(-pair.normal.y),
-                ],
+                &[w[0].clone().plus(-pair.normal.x), w[1].clone().plus(-pair.normal.y)],
             );
             let main = main
                 .add_scaled(&layout.state(h, 0).plus(-p_star.x), pair.normal.x)
@@ -86,8 +79,7 @@ impl Term for CollisionDual {
                 .add(tau, -1.0)
                 .add(sigma, -1.0)
                 .add(e, -r_max)
-                .add(layout.safety[h - 1], -1.0)
-                .add(layout.slack[h - 1], 1.0);
+                .add_scaled(&layout.safety_terms(stage, h), 1.0);
             program.nonneg(&main);
         }
     }

@@ -14,11 +14,7 @@ impl Term for Dynamics {
 
     fn stamp(&self, stage: &Stage, layout: &mut Layout, program: &mut ProgramBuilder) {
         for h in 0..stage.horizon {
-            let lin = stage.kinematics.linearize(
-                stage.iterate.states[h],
-                stage.iterate.controls[h],
-                stage.dt,
-            );
+            let lin = stage.kinematics.linearize(stage.iterate.states[h], stage.iterate.controls[h], stage.dt);
             // The position rows of A are the identity in x, y, so the map is translation
             // invariant: the same c holds in program coordinates.
             for i in 0..3 {

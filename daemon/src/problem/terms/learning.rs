@@ -29,26 +29,15 @@ pub fn learning_scale(models: &[(f64, f64, f64, f64)], horizon: usize) -> f64 {
         return 1.0;
     }
     let e = models.len() as f64;
-    let mean: f64 = models
-        .iter()
-        .map(|&(a, b, a0, per)| a * b / e * a0.powf(-b - 1.0) * per)
-        .sum::<f64>()
-        / e;
+    let mean: f64 = models.iter().map(|&(a, b, a0, per)| a * b / e * a0.powf(-b - 1.0) * per).sum::<f64>() / e;
     mean * horizon as f64
 }
 
-fn samples_after(
-    stage: &Stage,
-    model: usize,
-    m: &LearningStage,
-    rates: impl Fn(usize, usize) -> f64,
-) -> f64 {
+fn samples_after(stage: &Stage, model: usize, m: &LearningStage, rates: impl Fn(usize, usize) -> f64) -> f64 {
     let mut n = m.samples_before;
     for (k, sensor) in stage.sensors.iter().enumerate() {
         if sensor.model == model {
-            n += (1..=stage.horizon)
-                .map(|h| m.samples_per_rate_step * rates(k, h))
-                .sum::<f64>();
+            n += (1..=stage.horizon).map(|h| m.samples_per_rate_step * rates(k, h)).sum::<f64>();
         }
     }
     n
@@ -60,11 +49,7 @@ impl Term for Learning {
     }
 
     fn stamp(&self, stage: &Stage, layout: &mut Layout, program: &mut ProgramBuilder) {
-        assert_eq!(
-            layout.rate.len(),
-            stage.sensors.len(),
-            "the rate link must be stamped before the learning term"
-        );
+        assert_eq!(layout.rate.len(), stage.sensors.len(), "the rate link must be stamped before the learning term");
         let e = stage.models.len() as f64;
         for (i, m) in stage.models.iter().enumerate() {
             let mut nu = Affine::constant(1.0);
@@ -76,16 +61,8 @@ impl Term for Learning {
                 }
             }
             let t = program.var();
-            program.power(
-                1.0 / (1.0 + m.b),
-                &Affine::var(t, 1.0),
-                &nu,
-                &Affine::constant(1.0),
-            );
-            program.linear_cost(
-                t,
-                self.weight * m.a / e * m.samples_before.powf(-m.b) / stage.learning_scale,
-            );
+            program.power(1.0 / (1.0 + m.b), &Affine::var(t, 1.0), &nu, &Affine::constant(1.0));
+            program.linear_cost(t, self.weight * m.a / e * m.samples_before.powf(-m.b) / stage.learning_scale);
         }
     }
 

@@ -33,12 +33,7 @@ impl Term for LinkRate {
                     layout.state(h, 0).plus(-a.x),
                     layout.state(h, 1).plus(-a.y),
                 ]);
-                program.power(
-                    1.0 / sur.alpha,
-                    &Affine::var(rho, 1.0),
-                    &Affine::constant(1.0),
-                    &Affine::var(u, 1.0),
-                );
+                program.power(1.0 / sur.alpha, &Affine::var(rho, 1.0), &Affine::constant(1.0), &Affine::var(u, 1.0));
                 program.exponential(
                     &Affine::var(g, 1.0),
                     &Affine::constant(1.0),

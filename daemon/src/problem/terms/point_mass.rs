@@ -1,9 +1,10 @@
 //! Point-mass collision avoidance (PMM): robot and obstacles as discs,
-//! `||p_h - c_m|| >= r_robot + r_m + margin`.
+//! `||p_h - c_m|| - r_robot - r_m >= d_h + margin - zeta_h - xi_h` with `d_h` fixed at the
+//! scheme's disc margin (`SafetySpec::required`).
 //!
 //! The constraint is reverse-convex; by Cauchy-Schwarz `||p - c|| >= n*^T (p - c)` for the unit
-//! `n* = (p* - c) / ||p* - c||`, so the row `n*^T (p_h - c_m) - (r_robot + r_m + margin) + xi_h >= 0`
-//! is an inner approximation, tight at the iterate. The pair's `normal` carries `n*`.
+//! `n* = (p* - c) / ||p* - c||`, so the row with `n*^T (p_h - c_m)` in place of the norm is an
+//! inner approximation, tight at the iterate. The pair's `normal` carries `n*`.
 
 use crate::problem::builder::{Affine, ProgramBuilder};
 use crate::problem::{Layout, Stage, Term};
@@ -22,14 +23,14 @@ impl Term for PointMass {
         for pair in &stage.pairs {
             let obstacle = &stage.obstacles[pair.obstacle];
             let c = obstacle.centroid();
-            let required = r_robot + obstacle.radius_about(c) + stage.pmm_margin;
+            let radii = r_robot + obstacle.radius_about(c);
             let cl = stage.local(c);
             let n = pair.normal;
             let row = Affine::default()
                 .add_scaled(&layout.state(pair.step, 0).plus(-cl.x), n.x)
                 .add_scaled(&layout.state(pair.step, 1).plus(-cl.y), n.y)
-                .plus(-required)
-                .add(layout.slack[pair.step - 1], 1.0);
+                .plus(-radii)
+                .add_scaled(&layout.safety_terms(stage, pair.step), 1.0);
             program.nonneg(&row);
         }
     }

@@ -17,11 +17,7 @@ impl Term for Rate {
     }
 
     fn stamp(&self, stage: &Stage, layout: &mut Layout, program: &mut ProgramBuilder) {
-        assert_eq!(
-            layout.rate.len(),
-            stage.sensors.len(),
-            "the rate link must be stamped before the rate term"
-        );
+        assert_eq!(layout.rate.len(), stage.sensors.len(), "the rate link must be stamped before the rate term");
         let k = -self.weight / stage.horizon as f64;
         for gammas in &layout.rate {
             for g in gammas {

@@ -1,15 +1,16 @@
-//! The safety distance `d_h` and its slack: `d_min <= d_h <= d_max` (equal bounds for a fixed
-//! distance), `xi_h >= 0` with the exact penalty `rho sum_h xi_h`, and the reward
-//! C3 = `-(1/H) sum_h d_h` (metres) when the scheme uses it.
+//! The safety distance `d_h` and the slacks of the collision rows (see `SafetySpec`):
+//! `required <= d_h <= d_max` (fixed when equal), `0 <= zeta_h <= margin` and `xi_h >= 0` with
+//! their linear penalties, and the reward C3 = `-(1/H) sum_h d_h` (metres) when the scheme uses
+//! it.
 //!
-//! True value of C3 at a trajectory: `-(1/H) sum_h min(d_max, clearance_h)`, the largest safety
-//! distance the trajectory actually keeps (clearance is the exact distance to the nearest
-//! obstacle).
+//! True value of C3 at a trajectory: `-(1/H) sum_h clamp(c_h - margin, required, d_max)`, the
+//! safety distance the trajectory keeps (`c_h` the exact clearance), which is what the program's
+//! `d_h` equals at its iterate.
 
 use crate::problem::builder::{Affine, ProgramBuilder};
 use crate::problem::{Evaluation, Layout, Stage, Term};
 
-/// Bounds of `d_h`, the slack's penalty, and (when `reward` is set) the C3 cost.
+/// Bounds and penalties of the safety variables, and (when `reward` is set) the C3 cost.
 #[derive(Debug, Clone, Copy)]
 pub struct SafetyDistance {
     /// Whether C3 is in the objective.
@@ -24,21 +25,22 @@ impl Term for SafetyDistance {
     }
 
     fn stamp(&self, stage: &Stage, layout: &mut Layout, program: &mut ProgramBuilder) {
-        let (lo, hi) = stage.safety_range;
+        let spec = &stage.safety;
         let per_step = 1.0 / stage.horizon as f64;
         for h in 0..stage.horizon {
             let d = layout.safety[h];
-            if hi > lo {
-                program.bounds(d, lo, hi);
+            if spec.d_max > spec.required {
+                program.bounds(d, spec.required, spec.d_max);
             } else {
-                program.zero(&Affine::var(d, 1.0).plus(-lo));
+                program.zero(&Affine::var(d, 1.0).plus(-spec.required));
             }
             if self.reward {
                 program.linear_cost(d, -self.weight * per_step);
             }
-            let xi = layout.slack[h];
-            program.nonneg(&Affine::var(xi, 1.0));
-            program.linear_cost(xi, stage.slack_penalty);
+            program.bounds(layout.band[h], 0.0, spec.margin);
+            program.linear_cost(layout.band[h], spec.band_penalty);
+            program.nonneg(&Affine::var(layout.slack[h], 1.0));
+            program.linear_cost(layout.slack[h], spec.slack_penalty);
         }
     }
 
@@ -46,8 +48,7 @@ impl Term for SafetyDistance {
         if !self.reward {
             return None;
         }
-        let hi = stage.safety_range.1;
-        Some(-eval.clearance.iter().map(|c| c.min(hi)).sum::<f64>() / stage.horizon as f64)
+        Some(-eval.clearance.iter().map(|c| stage.safety.kept(*c)).sum::<f64>() / stage.horizon as f64)
     }
 
     fn weight(&self) -> f64 {

@@ -25,10 +25,7 @@ impl Term for Smoothness {
                 } else {
                     Affine::var(layout.controls[h - 1][i], 1.0)
                 };
-                program.square_cost(
-                    &Affine::var(layout.controls[h][i], 1.0).add_scaled(&prev, -1.0),
-                    k,
-                );
+                program.square_cost(&Affine::var(layout.controls[h][i], 1.0).add_scaled(&prev, -1.0), k);
             }
         }
     }

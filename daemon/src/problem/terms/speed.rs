@@ -19,17 +19,12 @@ impl Term for Speed {
     fn stamp(&self, stage: &Stage, layout: &mut Layout, program: &mut ProgramBuilder) {
         let k = self.weight / stage.horizon as f64;
         for h in 0..stage.horizon {
-            program.square_cost(
-                &Affine::var(layout.controls[h][0], 1.0).plus(-stage.speeds[h]),
-                k,
-            );
+            program.square_cost(&Affine::var(layout.controls[h][0], 1.0).plus(-stage.speeds[h]), k);
         }
     }
 
     fn value(&self, stage: &Stage, eval: &Evaluation) -> Option<f64> {
-        let total: f64 = (0..stage.horizon)
-            .map(|h| (eval.controls[h][0] - stage.speeds[h]).powi(2))
-            .sum();
+        let total: f64 = (0..stage.horizon).map(|h| (eval.controls[h][0] - stage.speeds[h]).powi(2)).sum();
         Some(total / stage.horizon as f64)
     }
 

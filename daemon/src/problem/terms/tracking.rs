@@ -33,9 +33,7 @@ impl Term for Tracking {
         let total: f64 = (1..=stage.horizon)
             .map(|h| {
                 let (s, r) = (eval.states[h], stage.reference[h - 1]);
-                (s[0] - r[0]).powi(2)
-                    + (s[1] - r[1]).powi(2)
-                    + self.heading * angle_diff(s[2], r[2]).powi(2)
+                (s[0] - r[0]).powi(2) + (s[1] - r[1]).powi(2) + self.heading * angle_diff(s[2], r[2]).powi(2)
             })
             .sum();
         Some(total / stage.horizon as f64)

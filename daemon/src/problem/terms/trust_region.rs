@@ -20,17 +20,9 @@ impl Term for TrustRegionBox {
         for h in 1..=stage.horizon {
             let s = stage.iterate.states[h];
             let star = [s[0] - stage.origin.x, s[1] - stage.origin.y, s[2]];
-            let widths = [
-                stage.trust.position,
-                stage.trust.position,
-                stage.trust.heading,
-            ];
+            let widths = [stage.trust.position, stage.trust.position, stage.trust.heading];
             for i in 0..3 {
-                program.bounds(
-                    layout.states[h - 1][i],
-                    star[i] - widths[i],
-                    star[i] + widths[i],
-                );
+                program.bounds(layout.states[h - 1][i], star[i] - widths[i], star[i] + widths[i]);
             }
         }
     }

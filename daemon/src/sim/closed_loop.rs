@@ -1,0 +1,148 @@
+//! One mission in closed loop: at each step the planner solves from the current state, the
+//! first control is applied to the exact robot model for T0, the true channel is integrated into
+//! the data ledger, and collisions are checked exactly with parry.
+//!
+//! The run ends at the goal (within the scenario's tolerance), at a collision (exact clearance
+//! <= 0), at a deadlock (less than `deadlock_progress_m` of progress along the reference in
+//! `deadlock_window_s`), or at the step cap.
+
+use serde::Serialize;
+
+use super::ledger::credit_step;
+use crate::model::geometry::{separation, Pose2};
+use crate::model::kinematics::{position, Control, State};
+use crate::model::learning::DataLedger;
+use crate::planner::reference::Polyline;
+use crate::planner::{PlanStatus, Planner, RobotState, Snapshot, WarmStart};
+use crate::scenario::Scenario;
+
+/// Limits of a closed-loop run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunLimits {
+    /// Step cap (default 600: two minutes at T0 = 0.2 s).
+    pub max_steps: usize,
+    /// Window for deadlock detection, seconds (default 6).
+    pub deadlock_window_s: f64,
+    /// Progress along the reference below which the window counts as a deadlock (default 0.1 m).
+    pub deadlock_progress_m: f64,
+}
+
+impl Default for RunLimits {
+    fn default() -> Self {
+        Self { max_steps: 600, deadlock_window_s: 6.0, deadlock_progress_m: 0.1 }
+    }
+}
+
+/// Why a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EndReason {
+    /// Within the goal tolerance.
+    Goal,
+    /// The exact footprint touched an obstacle.
+    Collision,
+    /// No progress along the reference for the deadlock window.
+    Deadlock,
+    /// The step cap was reached.
+    StepCap,
+}
+
+/// One simulated step.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StepRecord {
+    /// State before the step.
+    pub state: State,
+    /// Control applied for the step.
+    pub control: Control,
+    /// The plan's status.
+    pub status: String,
+    /// Replan wall time, ms.
+    pub solve_ms: f64,
+    /// MM iterations of the replan.
+    pub mm_iterations: usize,
+    /// Exact clearance of the state after the step to the nearest obstacle, metres.
+    pub clearance: f64,
+}
+
+/// A finished run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    /// Every step.
+    pub steps: Vec<StepRecord>,
+    /// The final state.
+    pub final_state: State,
+    /// Data collected.
+    pub ledger: DataLedger,
+    /// Why it ended.
+    pub end: EndReason,
+}
+
+/// Runs the scenario's mission in closed loop; `progress` is called after every step with the
+/// step index and the distance left to the goal.
+pub fn run(scenario: &Scenario, limits: &RunLimits, mut progress: impl FnMut(usize, f64)) -> Run {
+    let m = &scenario.mission;
+    let dt = m.settings.step_s;
+    let mut planner = Planner::new();
+    let mut warm = WarmStart::default();
+    let mut ledger = DataLedger::new(m.sensors.len(), m.models.len());
+    let mut state = scenario.start;
+    let mut control: Control = [0.0, 0.0];
+    let reference = Polyline::new(&m.reference);
+    let window = (limits.deadlock_window_s / dt).ceil() as usize;
+    let mut progress_log: Vec<f64> = Vec::new();
+    let mut steps = Vec::new();
+    let mut end = EndReason::StepCap;
+    for i in 0..limits.max_steps {
+        if (position(&state) - m.goal()).norm() <= m.goal_tolerance {
+            end = EndReason::Goal;
+            break;
+        }
+        let snapshot = Snapshot {
+            state: RobotState { pose: state, control, time_s: i as f64 * dt },
+            obstacles: &scenario.obstacles,
+            mission: m,
+            ledger: &ledger,
+        };
+        let outcome = planner.plan(&snapshot, &mut warm);
+        if let PlanStatus::BadInput(_) = outcome.status {
+            end = EndReason::Collision;
+            break;
+        }
+        control = outcome.plan.controls[0];
+        let next = m.robot.kinematics.step(state, control, dt);
+        credit_step(&mut ledger, &m.sensors, &m.models, &m.link, position(&state), position(&next), dt);
+        let pose = Pose2::new(next[0], next[1], next[2]);
+        let clearance = scenario
+            .obstacles
+            .iter()
+            .map(|o| separation(&m.robot.footprint, pose, o).distance)
+            .fold(f64::INFINITY, f64::min);
+        steps.push(StepRecord {
+            state,
+            control,
+            status: outcome.status.name().to_string(),
+            solve_ms: outcome.diagnostics.solve_ms,
+            mm_iterations: outcome.diagnostics.iterations.len(),
+            clearance,
+        });
+        state = next;
+        progress(i, (position(&state) - m.goal()).norm());
+        if clearance <= 0.0 {
+            end = EndReason::Collision;
+            break;
+        }
+        let s_min = progress_log.last().copied().unwrap_or(0.0) - 0.5;
+        progress_log.push(reference.project(position(&state), s_min));
+        if progress_log.len() > window {
+            let then = progress_log[progress_log.len() - 1 - window];
+            if progress_log.last().expect("non-empty") - then < limits.deadlock_progress_m {
+                end = EndReason::Deadlock;
+                break;
+            }
+        }
+    }
+    if end == EndReason::StepCap && (position(&state) - m.goal()).norm() <= m.goal_tolerance {
+        end = EndReason::Goal;
+    }
+    Run { steps, final_state: state, ledger, end }
+}

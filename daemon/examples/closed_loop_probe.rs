@@ -9,7 +9,32 @@ fn main() {
     for scheme in Scheme::ALL {
         let mut sc = Scenario::load(&name).expect("scenario");
         sc.mission.scheme = scheme;
-        let r = run(&sc, &RunLimits::default(), |_, _| {});
+        let diag = std::env::var("PROBE_DIAG").is_ok_and(|v| v == scheme.name());
+        let r = run(&sc, &RunLimits::default(), |rec, out, _| {
+            if diag {
+                let its: Vec<String> = out
+                    .diagnostics
+                    .iterations
+                    .iter()
+                    .map(|it| {
+                        format!(
+                            "{}{:+.4}/{:+.4}",
+                            if it.accepted { "A" } else { "R" },
+                            it.merit - it.predicted_merit,
+                            it.surrogate_gap
+                        )
+                    })
+                    .collect();
+                println!(
+                    "  {} {:.1}ms {:?} seeds {:?} {}",
+                    rec.status,
+                    rec.solve_ms,
+                    out.diagnostics.seed,
+                    out.diagnostics.seeds.iter().map(|(n, m)| format!("{n}:{m:.3}")).collect::<Vec<_>>(),
+                    its.join(" ")
+                );
+            }
+        });
         let mut ms: Vec<f64> = r.steps.iter().map(|s| s.solve_ms).collect();
         ms.sort_by(f64::total_cmp);
         let pct = |p: f64| ms[((ms.len() - 1) as f64 * p) as usize];

@@ -11,8 +11,16 @@
 //! `rho = (r / r*)^alpha`, tight in value and gradient at `r = r*`. It is evaluated as
 //! `log2(c) + log2(k - rho)` with `k = 2 + 1/c`, which keeps the exponential cone's argument
 //! near 1 instead of near the SNR.
+//!
+//! Region boundaries make the true rate jump. The surrogate fixes the iterate's region, so on
+//! its own it over-rates a step into a region of lower gain (an NLoS shadow). For each such
+//! region within reach, a [`RegionCut`] subtracts `slope * max(0, offset - n.z)`: zero at and
+//! near the iterate, at least the largest rate drop everywhere inside the region's convex hull.
+//! The cut surrogate stays concave, tight in value and gradient at the iterate, and a lower
+//! bound of the region-aware rate within reach, so MM keeps its monotone descent across region
+//! boundaries.
 
-use super::geometry::{point_in_simple_polygon, Vec2};
+use super::geometry::{point_in_simple_polygon, ConvexPolygon2, PolygonError, Vec2};
 
 /// Smallest distance to a sensor the surrogate is built at, metres: keeps `r*` away from 0.
 pub const SURROGATE_MIN_RANGE: f64 = 0.2;
@@ -29,7 +37,7 @@ pub struct PathLoss {
 }
 
 /// One sub-region of the map with its own path loss (for example the NLoS shadow of a box).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Region {
     /// A name for reports.
     pub name: String,
@@ -39,10 +47,47 @@ pub struct Region {
     pub loss: PathLoss,
     /// Whether the region is line-of-sight.
     pub los: bool,
+    hull: ConvexPolygon2,
+}
+
+impl Region {
+    /// A region; its convex hull (computed by parry) carries the cuts of the surrogate.
+    pub fn new(name: String, vertices: Vec<Vec2>, loss: PathLoss, los: bool) -> Result<Self, PolygonError> {
+        let points: Vec<parry2d_f64::math::Vector> =
+            vertices.iter().map(|v| parry2d_f64::math::Vector::new(v.x, v.y)).collect();
+        let hull = parry2d_f64::shape::ConvexPolygon::from_convex_hull(&points).ok_or(PolygonError::Degenerate(0))?;
+        let hull_vertices: Vec<Vec2> = hull.points().iter().map(|p| Vec2::new(p.x, p.y)).collect();
+        let hull = ConvexPolygon2::new(&hull_vertices)?;
+        Ok(Self { name, vertices, loss, los, hull })
+    }
+
+    /// The region's convex hull.
+    pub fn hull(&self) -> &ConvexPolygon2 {
+        &self.hull
+    }
+}
+
+/// A linear cut of the rate surrogate in front of a region of lower gain: the surrogate loses
+/// `slope * max(0, offset - normal . z)` bit/s/Hz.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RegionCut {
+    /// Outward unit normal of the hull edge that separates the iterate from the region.
+    pub normal: Vec2,
+    /// `c + eps`: the edge's offset moved halfway towards the iterate.
+    pub offset: f64,
+    /// `(largest rate drop + 0.05) / eps`, bit/s/Hz per metre.
+    pub slope: f64,
+}
+
+impl RegionCut {
+    /// The loss `slope * max(0, offset - normal . z)` at `z`.
+    pub fn loss(&self, z: Vec2) -> f64 {
+        self.slope * (self.offset - self.normal.dot(&z)).max(0.0)
+    }
 }
 
 /// A wireless sensor and the regions of its map.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Sensor {
     /// A name for reports.
     pub name: String,
@@ -123,12 +168,79 @@ impl Sensor {
 
     /// The surrogate at iterate position `z*`, with the region fixed to that of `z*`.
     pub fn surrogate_at(&self, z_star: Vec2, link: &LinkBudget) -> RateSurrogate {
-        let loss = self.loss_at(z_star);
+        self.surrogate_with_loss(z_star, self.loss_at(z_star), link)
+    }
+
+    /// The surrogate at `z*` built with path loss `loss`.
+    fn surrogate_with_loss(&self, z_star: Vec2, loss: PathLoss, link: &LinkBudget) -> RateSurrogate {
         let r_star = (z_star - self.position).norm().max(SURROGATE_MIN_RANGE);
         let c = link.array_gain * loss.beta * self.power_w / (link.noise_w * r_star.powf(loss.alpha));
         RateSurrogate { r_star, alpha: loss.alpha, c }
     }
 }
+
+impl Sensor {
+    /// Rate at range `r` with the given path loss.
+    fn rate_with(&self, loss: PathLoss, r: f64, link: &LinkBudget) -> f64 {
+        (link.array_gain * loss.beta * r.max(TRUE_MIN_RANGE).powf(-loss.alpha) * self.power_w / link.noise_w).ln_1p()
+            / std::f64::consts::LN_2
+    }
+
+    /// The surrogate at `z*` and the cuts that keep it a lower bound of the region-aware rate
+    /// within `reach` metres of `z*`. For each region not containing `z*` whose rate is lower
+    /// than the iterate region's somewhere in range, and whose convex hull lies within reach:
+    /// - if a hull edge separates `z*` from the region by more than [`CUT_MIN_SEPARATION`], a
+    ///   cut in front of that edge (tight at `z*`);
+    /// - if `z*` is closer than that (or inside the hull) and the region's rate is lower over the
+    ///   whole range, the surrogate is built with the region's path loss instead: a valid but not
+    ///   tight bound, which spares the program a near-vertical cut;
+    /// - otherwise nothing (MM may then reject a step into the region and shrink its trust
+    ///   region).
+    pub fn surrogate_with_cuts(&self, z_star: Vec2, reach: f64, link: &LinkBudget) -> (RateSurrogate, Vec<RegionCut>) {
+        let here = self.loss_at(z_star);
+        let r_star = (z_star - self.position).norm();
+        let (r_lo, r_hi) = ((r_star - reach).max(TRUE_MIN_RANGE), r_star + reach);
+        let mut loss = here;
+        let mut cuts = Vec::new();
+        for region in &self.regions {
+            if point_in_simple_polygon(&region.vertices, z_star) {
+                continue;
+            }
+            let drops: Vec<f64> = (0..=8)
+                .map(|i| {
+                    let r = r_lo + (r_hi - r_lo) * i as f64 / 8.0;
+                    self.rate_with(here, r, link) - self.rate_with(region.loss, r, link)
+                })
+                .collect();
+            let jump = drops.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            if jump <= 0.0 {
+                continue;
+            }
+            let hull = region.hull();
+            let (normal, c, delta) = hull
+                .normals()
+                .iter()
+                .zip(hull.offsets())
+                .map(|(n, c)| (*n, *c, n.dot(&z_star) - c))
+                .max_by(|a, b| a.2.total_cmp(&b.2))
+                .expect("a hull has edges");
+            if delta > reach {
+                continue;
+            }
+            if delta > CUT_MIN_SEPARATION {
+                let eps = delta / 2.0;
+                cuts.push(RegionCut { normal, offset: c + eps, slope: (jump + 0.05) / eps });
+            } else if drops.iter().all(|d| *d > 0.0) && cuts.is_empty() {
+                loss = region.loss;
+            }
+        }
+        (self.surrogate_with_loss(z_star, loss, link), if loss == here { cuts } else { Vec::new() })
+    }
+}
+
+/// Below this separation from a region of lower rate (metres) the surrogate takes the region's
+/// path loss rather than a cut (see [`Sensor::surrogate_with_cuts`]).
+pub const CUT_MIN_SEPARATION: f64 = 0.02;
 
 /// Converts decibels to a linear ratio.
 pub fn db_to_linear(db: f64) -> f64 {
@@ -155,12 +267,58 @@ mod tests {
             power_w: 0.02,
             model: 0,
             default_loss: PathLoss { beta: db_to_linear(-30.0), alpha: 2.2 },
-            regions: vec![Region {
-                name: "shadow".into(),
-                vertices: vec![Vec2::new(2.0, -1.0), Vec2::new(8.0, -1.0), Vec2::new(8.0, 1.0), Vec2::new(2.0, 1.0)],
-                loss: PathLoss { beta: db_to_linear(-42.0), alpha: 3.5 },
-                los: false,
-            }],
+            regions: vec![Region::new(
+                "shadow".into(),
+                vec![Vec2::new(2.0, -1.0), Vec2::new(8.0, -1.0), Vec2::new(8.0, 1.0), Vec2::new(2.0, 1.0)],
+                PathLoss { beta: db_to_linear(-42.0), alpha: 3.5 },
+                false,
+            )
+            .unwrap()],
+        }
+    }
+
+    /// With its region cuts, the surrogate at an iterate in line of sight next to the NLoS shadow
+    /// is a lower bound of the region-aware rate on a grid around the iterate (inside the shadow
+    /// too), and tight in value and gradient at the iterate.
+    #[test]
+    fn cut_surrogate_bounds_the_region_aware_rate() {
+        let (s, l) = (sensor(), link());
+        let reach = 0.8;
+        for z_star in [Vec2::new(4.0, 1.3), Vec2::new(1.5, 0.2), Vec2::new(5.0, -1.6)] {
+            assert!(s.los_at(z_star));
+            let (sur, cuts) = s.surrogate_with_cuts(z_star, reach, &l);
+            assert_eq!(sur, s.surrogate_at(z_star, &l));
+            assert_eq!(cuts.len(), 1, "one shadow within reach of {z_star:?}");
+            let value = |z: Vec2| sur.value((z - s.position).norm()) - cuts.iter().map(|c| c.loss(z)).sum::<f64>();
+            let mut inside = 0;
+            for i in -20..=20 {
+                for j in -20..=20 {
+                    let z = z_star + Vec2::new(i as f64, j as f64) * (reach / 20.0);
+                    inside += usize::from(!s.los_at(z));
+                    assert!(value(z) <= s.rate(z, &l) + 1e-9, "bound fails at {z:?} (iterate {z_star:?})");
+                }
+            }
+            assert!(inside > 0, "the grid reaches into the shadow");
+            assert!((value(z_star) - s.rate(z_star, &l)).abs() < 1e-9);
+            let h = 1e-6;
+            for d in [Vec2::new(h, 0.0), Vec2::new(0.0, h)] {
+                let slope_true = (s.rate(z_star + d, &l) - s.rate(z_star - d, &l)) / (2.0 * h);
+                let slope_cut = (value(z_star + d) - value(z_star - d)) / (2.0 * h);
+                assert!((slope_true - slope_cut).abs() < 1e-5, "{slope_true} vs {slope_cut}");
+            }
+        }
+        // Far from the shadow no cut is needed.
+        assert!(s.surrogate_with_cuts(Vec2::new(-5.0, 5.0), reach, &l).1.is_empty());
+        // On the shadow's edge the surrogate takes the shadow's path loss: still a lower bound.
+        let edge = Vec2::new(4.0, 1.01);
+        let (sur, cuts) = s.surrogate_with_cuts(edge, reach, &l);
+        assert!(cuts.is_empty());
+        assert_eq!(sur.alpha, 3.5);
+        for i in -20..=20 {
+            for j in -20..=20 {
+                let z = edge + Vec2::new(i as f64, j as f64) * (reach / 20.0);
+                assert!(sur.value((z - s.position).norm()) <= s.rate(z, &l) + 1e-9, "bound fails at {z:?}");
+            }
         }
     }
 

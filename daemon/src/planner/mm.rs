@@ -62,12 +62,12 @@ fn clarabel_settings(max_step_fraction: f64) -> DefaultSettings<f64> {
         verbose: false,
         max_step_fraction,
         max_iter: 100,
-        tol_gap_abs: 1e-7,
-        tol_gap_rel: 1e-7,
-        tol_feas: 1e-7,
+        tol_gap_abs: 1e-6,
+        tol_gap_rel: 1e-6,
+        tol_feas: 1e-6,
         iterative_refinement_reltol: 1e-10,
         iterative_refinement_abstol: 1e-10,
-        iterative_refinement_max_iter: 4,
+        iterative_refinement_max_iter: 1,
         ..DefaultSettings::default()
     }
 }
@@ -163,15 +163,15 @@ impl Context<'_> {
                 }
             }
         }
-        let sensors = m
-            .sensors
+        let linked = if self.terms.iter().any(|t| t.name() == "link_rate") { m.sensors.len() } else { 0 };
+        let sensors = m.sensors[..linked]
             .iter()
-            .map(|sensor| SensorStage {
-                position: sensor.position,
-                model: sensor.model,
-                surrogates: (1..=self.horizon())
-                    .map(|h| sensor.surrogate_at(position(&iterate.states[h]), &m.link))
-                    .collect(),
+            .map(|sensor| {
+                let reach = std::f64::consts::SQRT_2 * trust.position;
+                let (surrogates, cuts) = (1..=self.horizon())
+                    .map(|h| sensor.surrogate_with_cuts(position(&iterate.states[h]), reach, &m.link))
+                    .unzip();
+                SensorStage { position: sensor.position, model: sensor.model, surrogates, cuts }
             })
             .collect();
         let reference = self
@@ -255,8 +255,7 @@ impl Context<'_> {
         let mut worst: f64 = 0.0;
         for (k, sensor) in stage.sensors.iter().enumerate() {
             for h in 1..=stage.horizon {
-                let r = (position(&eval.states[h]) - sensor.position).norm();
-                let g = sensor.surrogates[h - 1].value(r);
+                let g = sensor.surrogate_value(h, position(&eval.states[h]));
                 worst = worst.max((eval.rates[k][h - 1] - g).abs());
             }
         }
@@ -373,8 +372,14 @@ pub(crate) fn plan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &mut
             project_controls(snap, snap.state.control, &mut c);
             let end = *robot.kinematics.rollout(s0, &c, dt).last().expect("non-empty");
             let last = *c.last().expect("non-empty");
-            c.extend(follow(&follower, &guide_path, end, last, horizon - c.len()));
+            let missing = horizon - c.len();
+            let mut braking = c.clone();
+            braking.extend(braking_controls(robot, last, missing, dt));
+            c.extend(follow(&follower, &guide_path, end, last, missing));
             seeds.push(("warm", c));
+            // The same with a tail that brakes: often the safe choice when what lies beyond the
+            // previous horizon is blocked.
+            seeds.push(("warm-brake", braking));
         }
     }
     let probe =

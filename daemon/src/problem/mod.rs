@@ -7,7 +7,7 @@
 pub mod builder;
 pub mod terms;
 
-use crate::model::channel::RateSurrogate;
+use crate::model::channel::{RateSurrogate, RegionCut};
 use crate::model::geometry::{ConvexPolygon2, Vec2};
 use crate::model::kinematics::{position, Control, ControlLimits, Kinematics, State};
 use builder::{Affine, ProgramBuilder, Var};
@@ -42,6 +42,16 @@ pub struct SensorStage {
     pub model: usize,
     /// Surrogate at the iterate, for steps `1..=H` (index `h - 1`).
     pub surrogates: Vec<RateSurrogate>,
+    /// Region cuts of each step's surrogate (index `h - 1`).
+    pub cuts: Vec<Vec<RegionCut>>,
+}
+
+impl SensorStage {
+    /// The cut surrogate `Gamma~` of step `h` at world position `z`.
+    pub fn surrogate_value(&self, h: usize, z: Vec2) -> f64 {
+        self.surrogates[h - 1].value((z - self.position).norm())
+            - self.cuts[h - 1].iter().map(|c| c.loss(z)).sum::<f64>()
+    }
 }
 
 /// What the learning term needs of one model.

@@ -488,12 +488,12 @@ impl ScenarioFile {
                 if vertices.len() < 3 {
                     return Err(invalid(format!("{rf}.vertices"), "a region needs at least 3 vertices"));
                 }
-                regions.push(Region {
-                    name: if r.name.is_empty() { format!("region{j}") } else { r.name.clone() },
-                    vertices,
-                    loss: path_loss(&format!("{rf}.loss"), &r.loss)?,
-                    los: r.los,
-                });
+                let name = if r.name.is_empty() { format!("region{j}") } else { r.name.clone() };
+                let loss = path_loss(&format!("{rf}.loss"), &r.loss)?;
+                regions.push(
+                    Region::new(name, vertices, loss, r.los)
+                        .map_err(|e| invalid(format!("{rf}.vertices"), e.to_string()))?,
+                );
             }
             sensors.push(Sensor { name: s.name.clone(), position, power_w: s.power_w, model, default_loss, regions });
         }

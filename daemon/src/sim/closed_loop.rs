@@ -13,7 +13,7 @@ use crate::model::geometry::{separation, Pose2};
 use crate::model::kinematics::{position, Control, State};
 use crate::model::learning::DataLedger;
 use crate::planner::reference::Polyline;
-use crate::planner::{PlanStatus, Planner, RobotState, Snapshot, WarmStart};
+use crate::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart};
 use crate::scenario::Scenario;
 
 /// Limits of a closed-loop run.
@@ -77,9 +77,9 @@ pub struct Run {
     pub end: EndReason,
 }
 
-/// Runs the scenario's mission in closed loop; `progress` is called after every step with the
-/// step index and the distance left to the goal.
-pub fn run(scenario: &Scenario, limits: &RunLimits, mut progress: impl FnMut(usize, f64)) -> Run {
+/// Runs the scenario's mission in closed loop; `observe` is called after every step with its
+/// record, the replan's outcome and the distance left to the goal.
+pub fn run(scenario: &Scenario, limits: &RunLimits, mut observe: impl FnMut(&StepRecord, &PlanOutcome, f64)) -> Run {
     let m = &scenario.mission;
     let dt = m.settings.step_s;
     let mut planner = Planner::new();
@@ -117,16 +117,17 @@ pub fn run(scenario: &Scenario, limits: &RunLimits, mut progress: impl FnMut(usi
             .iter()
             .map(|o| separation(&m.robot.footprint, pose, o).distance)
             .fold(f64::INFINITY, f64::min);
-        steps.push(StepRecord {
+        let record = StepRecord {
             state,
             control,
             status: outcome.status.name().to_string(),
             solve_ms: outcome.diagnostics.solve_ms,
             mm_iterations: outcome.diagnostics.iterations.len(),
             clearance,
-        });
+        };
+        observe(&record, &outcome, (position(&next) - m.goal()).norm());
+        steps.push(record);
         state = next;
-        progress(i, (position(&state) - m.goal()).norm());
         if clearance <= 0.0 {
             end = EndReason::Collision;
             break;

@@ -7,6 +7,9 @@
 //!
 //! so that `Gamma~ = log2(c) + g / ln 2 <= log2(1 + c (2 - (r/r*)^alpha)) <= Gamma`. Every
 //! relaxation is tight at the optimum because the objective wants `g` large.
+//!
+//! Each region cut of the step (`model::channel::RegionCut`) adds `z >= 0`,
+//! `z >= offset - n . p_h` and subtracts `slope z` from `Gamma~`.
 
 use crate::problem::builder::{Affine, ProgramBuilder};
 use crate::problem::{Layout, Stage, Term};
@@ -39,7 +42,19 @@ impl Term for LinkRate {
                     &Affine::constant(1.0),
                     &Affine::var(rho, -1.0).plus(sur.k()),
                 );
-                gammas.push(Affine::var(g, std::f64::consts::LOG2_E).plus(sur.c.log2()));
+                let mut gamma = Affine::var(g, std::f64::consts::LOG2_E).plus(sur.c.log2());
+                for cut in &sensor.cuts[h - 1] {
+                    let z = program.var();
+                    program.nonneg(&Affine::var(z, 1.0));
+                    let offset = cut.offset - cut.normal.dot(&stage.origin);
+                    let row = Affine::var(z, 1.0)
+                        .plus(-offset)
+                        .add_scaled(&layout.state(h, 0), cut.normal.x)
+                        .add_scaled(&layout.state(h, 1), cut.normal.y);
+                    program.nonneg(&row);
+                    gamma.push(z, -cut.slope);
+                }
+                gammas.push(gamma);
             }
             layout.rate.push(gammas);
         }

@@ -7,6 +7,7 @@
 //! built-in scenes). Nothing below imports upward.
 #![deny(missing_docs)]
 
+pub mod bench;
 pub mod model;
 pub mod planner;
 pub mod problem;

@@ -30,6 +30,13 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Replan timing on the built-in factory scene, printed as JSON (percentiles, MM iterations,
+    /// program sizes, growth with the horizon and with the obstacles). Build with --release.
+    Bench {
+        /// Repetitions of each cold replan.
+        #[arg(long, default_value_t = 30)]
+        repeats: usize,
+    },
 }
 
 fn parse_scheme(s: &str) -> Result<Scheme> {
@@ -147,6 +154,11 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Solve { scenario, scheme, json } => solve(&scenario, scheme.as_deref(), json),
+        Command::Bench { repeats } => {
+            eprintln!("benchmarking (cold replans x{repeats}, one closed-loop run, scaling) ...");
+            println!("{}", serde_json::to_string_pretty(&cldnav::bench::report(repeats.max(1))).expect("serializable"));
+            Ok(true)
+        }
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

@@ -54,7 +54,9 @@ pub fn braking_controls(robot: &Robot, u_prev: Control, horizon: usize, dt: f64)
         .map(|_| {
             for i in 0..2 {
                 let step = lim.rate[i] * dt;
-                u[i] = (u[i] + (target[i] - u[i]).clamp(-step, step)).clamp(lim.min[i], lim.max[i]);
+                let change = target[i] - u[i];
+                u[i] = if change.abs() <= step * (1.0 + 1e-9) { target[i] } else { u[i] + step.copysign(change) };
+                u[i] = u[i].clamp(lim.min[i], lim.max[i]);
             }
             u
         })

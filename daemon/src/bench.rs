@@ -1,0 +1,181 @@
+//! Workloads shared by the criterion benchmarks (`benches/replan.rs`) and `cldnav bench`, which
+//! prints percentiles as JSON.
+
+use crate::model::geometry::{ConvexPolygon2, Vec2};
+use crate::model::learning::DataLedger;
+use crate::planner::{Planner, RobotState, Snapshot, WarmStart};
+use crate::scenario::Scenario;
+use crate::sim::closed_loop::{run, RunLimits};
+use crate::sim::ledger::credit_step;
+
+/// One replan as it happened in a closed-loop run: the state, the warm start and the ledger the
+/// planner saw.
+#[derive(Debug, Clone)]
+pub struct ReplanCase {
+    /// The state at the replan.
+    pub state: RobotState,
+    /// The warm start before the replan.
+    pub warm: WarmStart,
+    /// The data collected before the replan.
+    pub ledger: DataLedger,
+}
+
+/// Drives the scenario's mission in closed loop and records every replan's inputs, so that a
+/// benchmark can re-solve warm replans one at a time.
+pub fn closed_loop_cases(scenario: &Scenario, max_steps: usize) -> Vec<ReplanCase> {
+    let m = &scenario.mission;
+    let dt = m.settings.step_s;
+    let mut planner = Planner::new();
+    let mut warm = WarmStart::default();
+    let mut ledger = DataLedger::new(m.sensors.len(), m.models.len());
+    let mut state = RobotState { pose: scenario.start, control: [0.0, 0.0], time_s: 0.0 };
+    let mut cases = Vec::new();
+    for i in 0..max_steps {
+        if (Vec2::new(state.pose[0], state.pose[1]) - m.goal()).norm() <= m.goal_tolerance {
+            break;
+        }
+        cases.push(ReplanCase { state, warm: warm.clone(), ledger: ledger.clone() });
+        let snap = Snapshot { state, obstacles: &scenario.obstacles, mission: m, ledger: &ledger };
+        let out = planner.plan(&snap, &mut warm);
+        let u = out.plan.controls[0];
+        let next = m.robot.kinematics.step(state.pose, u, dt);
+        let (from, to) = (Vec2::new(state.pose[0], state.pose[1]), Vec2::new(next[0], next[1]));
+        credit_step(&mut ledger, &m.sensors, &m.models, &m.link, from, to, dt);
+        state = RobotState { pose: next, control: u, time_s: (i + 1) as f64 * dt };
+    }
+    cases
+}
+
+/// The factory scenario with `count` small boxes scattered (deterministically) near the
+/// reference line within the first horizon, off the line itself, instead of its own obstacles.
+pub fn obstacle_field(count: usize) -> Scenario {
+    let mut sc = Scenario::load("factory").expect("built-in scenario");
+    let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut obstacles = Vec::with_capacity(count);
+    while obstacles.len() < count {
+        let x = 2.0 + 4.0 * next();
+        let side = if next() < 0.5 { -1.0 } else { 1.0 };
+        let y = 5.0 + side * (0.6 + 1.6 * next());
+        let angle = next() * std::f64::consts::PI;
+        let candidate = ConvexPolygon2::rectangle(Vec2::new(x, y), Vec2::new(0.3, 0.3), angle).expect("a box");
+        let overlaps = obstacles.iter().any(|o: &ConvexPolygon2| (o.centroid() - candidate.centroid()).norm() < 0.5);
+        if !overlaps {
+            obstacles.push(candidate);
+        }
+    }
+    sc.obstacles = obstacles;
+    sc.obstacle_names = (0..count).map(|i| format!("box{i}")).collect();
+    sc
+}
+
+/// `p`-quantile (0..=1) of `values` (sorted in place), nearest rank.
+pub fn quantile(values: &mut [f64], p: f64) -> f64 {
+    values.sort_by(f64::total_cmp);
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    values[((values.len() - 1) as f64 * p).round() as usize]
+}
+
+/// Runs the mission in closed loop with default limits and returns the replan times, ms.
+pub fn closed_loop_solve_ms(scenario: &Scenario) -> Vec<f64> {
+    run(scenario, &RunLimits::default(), |_, _, _| {}).steps.iter().map(|s| s.solve_ms).collect()
+}
+
+/// Timing of one workload: replan times and what the programs looked like.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Timing {
+    /// Replans measured.
+    pub replans: usize,
+    /// Median replan time, ms.
+    pub p50_ms: f64,
+    /// 90th percentile, ms.
+    pub p90_ms: f64,
+    /// 99th percentile, ms.
+    pub p99_ms: f64,
+    /// Slowest, ms.
+    pub max_ms: f64,
+    /// Mean MM iterations per replan.
+    pub mean_mm_iterations: f64,
+    /// Median time of one MM iteration (build, solve, roll out, evaluate), ms.
+    pub p50_ms_per_mm_iteration: f64,
+    /// Size of the last program solved.
+    pub size: crate::problem::builder::ProgramSize,
+}
+
+fn timing(outcomes: &[crate::planner::PlanOutcome]) -> Timing {
+    let mut total: Vec<f64> = outcomes.iter().map(|o| o.diagnostics.solve_ms).collect();
+    let mut per_it: Vec<f64> =
+        outcomes.iter().flat_map(|o| o.diagnostics.iterations.iter().map(|i| i.solve_ms)).collect();
+    let its =
+        outcomes.iter().map(|o| o.diagnostics.iterations.len()).sum::<usize>() as f64 / outcomes.len().max(1) as f64;
+    let size = outcomes.iter().rev().find_map(|o| o.diagnostics.iterations.last()).map(|i| i.size).unwrap_or_default();
+    Timing {
+        replans: outcomes.len(),
+        p50_ms: quantile(&mut total, 0.5),
+        p90_ms: quantile(&mut total, 0.9),
+        p99_ms: quantile(&mut total, 0.99),
+        max_ms: quantile(&mut total, 1.0),
+        mean_mm_iterations: its,
+        p50_ms_per_mm_iteration: quantile(&mut per_it, 0.5),
+        size,
+    }
+}
+
+fn cold_outcomes(sc: &Scenario, planner: &mut Planner, repeats: usize) -> Vec<crate::planner::PlanOutcome> {
+    let ledger = DataLedger::new(sc.mission.sensors.len(), sc.mission.models.len());
+    let snap = Snapshot {
+        state: RobotState { pose: sc.start, control: [0.0, 0.0], time_s: 0.0 },
+        obstacles: &sc.obstacles,
+        mission: &sc.mission,
+        ledger: &ledger,
+    };
+    (0..repeats).map(|_| planner.plan(&snap, &mut WarmStart::default())).collect()
+}
+
+/// The benchmark report of `cldnav bench`: the CLD replan on `factory` cold (from the start,
+/// `repeats` times) and warm (every replan of a closed-loop run to the goal, re-solved from its
+/// recorded warm start), and the cold replan's growth with the horizon (10, 20, 40) and with the
+/// number of obstacles near the path (4, 8, 16, 32).
+pub fn report(repeats: usize) -> serde_json::Value {
+    let sc = Scenario::load("factory").expect("built-in scenario");
+    let mut planner = Planner::new();
+    let cold = timing(&cold_outcomes(&sc, &mut planner, repeats));
+    let cases = closed_loop_cases(&sc, 600);
+    let warm: Vec<_> = cases
+        .iter()
+        .map(|c| {
+            let mut w = c.warm.clone();
+            let snap = Snapshot { state: c.state, obstacles: &sc.obstacles, mission: &sc.mission, ledger: &c.ledger };
+            planner.plan(&snap, &mut w)
+        })
+        .collect();
+    let warm = timing(&warm);
+    let horizon: Vec<serde_json::Value> = [10, 20, 40]
+        .into_iter()
+        .map(|h| {
+            let mut s = sc.clone();
+            s.mission.settings.horizon = h;
+            serde_json::json!({ "horizon": h, "timing": timing(&cold_outcomes(&s, &mut planner, repeats)) })
+        })
+        .collect();
+    let obstacles: Vec<serde_json::Value> = [4, 8, 16, 32]
+        .into_iter()
+        .map(|n| {
+            let s = obstacle_field(n);
+            serde_json::json!({ "obstacles": n, "timing": timing(&cold_outcomes(&s, &mut planner, repeats)) })
+        })
+        .collect();
+    serde_json::json!({
+        "scenario": "factory",
+        "scheme": "cld",
+        "cold_replan_h20": cold,
+        "closed_loop_replans_h20": warm,
+        "horizon_scaling": horizon,
+        "obstacle_scaling": obstacles,
+    })
+}

@@ -18,10 +18,13 @@ fn main() {
                     .iter()
                     .map(|it| {
                         format!(
-                            "{}{:+.4}/{:+.4}",
+                            "{}{:+.4}/{:+.4}/{}ip/{:.1}ms/{}v",
                             if it.accepted { "A" } else { "R" },
                             it.merit - it.predicted_merit,
-                            it.surrogate_gap
+                            it.surrogate_gap,
+                            it.solver_iterations,
+                            it.solver_ms,
+                            it.size.variables
                         )
                     })
                     .collect();

@@ -248,14 +248,21 @@ impl Context<'_> {
         (eval, obj, merit)
     }
 
+    /// Largest `|Gamma - Gamma~|` over the steps of `eval` that lie in the same region as their
+    /// iterate, with `Gamma~` the region-fixed surrogate without its cuts. A step that crossed a
+    /// region boundary is left out (the rate jumps there, no smooth surrogate can match it, and
+    /// the acceptance test already judged the jump), and so are the cuts, which by design
+    /// under-rate the band in front of a region so that MM approaches its edge without crossing.
     fn gap(&self, stage: &Stage, eval: &Evaluation) -> f64 {
-        if !self.terms.iter().any(|t| t.name() == "link_rate") {
-            return 0.0;
-        }
+        let m = self.snap.mission;
         let mut worst: f64 = 0.0;
         for (k, sensor) in stage.sensors.iter().enumerate() {
             for h in 1..=stage.horizon {
-                let g = sensor.surrogate_value(h, position(&eval.states[h]));
+                let (z, z_star) = (position(&eval.states[h]), position(&stage.iterate.states[h]));
+                if m.sensors[k].loss_at(z) != m.sensors[k].loss_at(z_star) {
+                    continue;
+                }
+                let g = sensor.surrogates[h - 1].value((z - sensor.position).norm());
                 worst = worst.max((eval.rates[k][h - 1] - g).abs());
             }
         }
@@ -420,10 +427,12 @@ pub(crate) fn plan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &mut
         }
         let size = program.size();
         let mut sol = program.solve(&clarabel_settings(0.99));
+        let mut solver_ms = sol.as_ref().map_or(0.0, |s| s.solver_ms);
         if sol.as_ref().is_ok_and(|s| s.status == SolverStatus::InsufficientProgress || !s.usable()) {
             // Clarabel sometimes stalls on this family at the default step fraction; a shorter
             // step recovers it (FIELD-NOTES). Treat its status as data: retry, then degrade.
             sol = program.solve(&clarabel_settings(0.9));
+            solver_ms += sol.as_ref().map_or(0.0, |s| s.solver_ms);
         }
         let (status_name, ip_iters) = match &sol {
             Ok(s) => (format!("{:?}", s.status), s.iterations),
@@ -439,6 +448,7 @@ pub(crate) fn plan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &mut
             surrogate_gap: f64::NAN,
             trust_position: trust.position,
             solve_ms: 0.0,
+            solver_ms,
             size,
         };
         match sol {

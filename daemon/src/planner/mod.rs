@@ -124,8 +124,10 @@ pub struct MmIteration {
     pub surrogate_gap: f64,
     /// Trust-region half-width on positions used, metres.
     pub trust_position: f64,
-    /// Wall time of building and solving, milliseconds.
+    /// Wall time of the whole iteration (build, solve, roll out, evaluate), milliseconds.
     pub solve_ms: f64,
+    /// Of which Clarabel (setup and solve), milliseconds.
+    pub solver_ms: f64,
     /// Program size.
     pub size: ProgramSize,
 }

@@ -45,15 +45,16 @@ pub struct PlannerSettings {
     pub fixed_distance: f64,
     /// PMM+Commu's clearance between the discs, metres (default 0.5, "a large safety margin").
     pub pmm_margin: f64,
-    /// Cap on MM iterations in one replan (default 6).
+    /// Cap on MM iterations in one replan (default 4: warm replans continue where the previous
+    /// one stopped, real-time-iteration style).
     pub max_mm_iterations: usize,
     /// Surrogate gap below which MM may stop, bit/s/Hz (default 0.01).
     pub gap_tolerance: f64,
-    /// Relative objective change below which MM may stop (default 1e-3).
+    /// Merit change, relative to `max(1, |merit|)`, below which MM may stop (default 3e-3).
     pub objective_tolerance: f64,
-    /// Initial trust-region half-width on positions, metres (default 0.6).
+    /// Initial trust-region half-width on positions, metres (default 0.3).
     pub trust_position_m: f64,
-    /// Initial trust-region half-width on headings, radians (default 0.6).
+    /// Initial trust-region half-width on headings, radians (default 0.2).
     pub trust_heading_rad: f64,
     /// Penalty per metre of safety slack (exact penalty; default 1000).
     pub slack_penalty: f64,
@@ -74,9 +75,9 @@ impl Default for PlannerSettings {
             d_max: 0.5,
             fixed_distance: 0.2,
             pmm_margin: 0.5,
-            max_mm_iterations: 6,
+            max_mm_iterations: 4,
             gap_tolerance: 0.01,
-            objective_tolerance: 1e-3,
+            objective_tolerance: 3e-3,
             trust_position_m: 0.3,
             trust_heading_rad: 0.2,
             slack_penalty: 1000.0,

@@ -125,6 +125,8 @@ pub struct ConicSolution {
     pub iterations: u32,
     /// Objective value including the constant.
     pub objective: f64,
+    /// Wall time of Clarabel's setup and solve, milliseconds.
+    pub solver_ms: f64,
 }
 
 impl ConicSolution {
@@ -293,15 +295,18 @@ impl ProgramBuilder {
                 ConeKind::Power(a) => SupportedConeT::PowerConeT(a),
             })
             .collect();
+        let started = std::time::Instant::now();
         let mut solver =
             DefaultSolver::new(&p, &self.q, &a, &self.b, &cones, settings.clone()).map_err(|e| e.to_string())?;
         solver.solve();
+        let solver_ms = started.elapsed().as_secs_f64() * 1e3;
         let sol = &solver.solution;
         Ok(ConicSolution {
             x: sol.x.clone(),
             status: sol.status,
             iterations: sol.iterations,
             objective: sol.obj_val + self.objective_constant,
+            solver_ms,
         })
     }
 }

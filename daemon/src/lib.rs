@@ -8,8 +8,10 @@
 #![deny(missing_docs)]
 
 pub mod bench;
+pub mod demo;
 pub mod model;
 pub mod planner;
 pub mod problem;
 pub mod scenario;
+pub mod service;
 pub mod sim;

@@ -30,6 +30,37 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run the planner daemon over iceoryx2 shared memory until SIGINT or SIGTERM.
+    Daemon {
+        /// A scenario file, or the name of a built-in scenario (factory).
+        #[arg(long, default_value = "factory")]
+        scenario: String,
+        /// Prefix of the service names.
+        #[arg(long, default_value = cldnav::service::DEFAULT_PREFIX)]
+        prefix: String,
+        /// Scheme (default: the scenario's).
+        #[arg(long)]
+        scheme: Option<String>,
+        /// Log level (error, warn, info, debug, trace); RUST_LOG overrides it.
+        #[arg(long, default_value = "info")]
+        log_level: String,
+    },
+    /// Start the daemon on a scenario and a simulated robot as a separate process that drives
+    /// with its plans through shared memory; prints progress and a summary.
+    Demo {
+        /// A scenario file, or the name of a built-in scenario (factory).
+        #[arg(long, default_value = "factory")]
+        scenario: String,
+        /// State publications per second (default: 1 / T0, lockstep with the planner).
+        #[arg(long)]
+        rate_hz: Option<f64>,
+        /// Do not pace the robot in real time (lockstep mode only).
+        #[arg(long)]
+        fast: bool,
+        /// Directory for the daemon's log and the summary.
+        #[arg(long, default_value = "out/demo")]
+        out: std::path::PathBuf,
+    },
     /// Replan timing on the built-in factory scene, printed as JSON (percentiles, MM iterations,
     /// program sizes, growth with the horizon and with the obstacles). Build with --release.
     Bench {
@@ -150,10 +181,98 @@ fn print_human(sc: &Scenario, o: &PlanOutcome) {
     }
 }
 
+fn daemon(scenario: &str, prefix: &str, scheme: Option<&str>, log_level: &str) -> Result<bool> {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .or_else(|_| tracing_subscriber::EnvFilter::try_new(log_level))
+        .with_context(|| format!("bad log level \"{log_level}\""))?;
+    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).init();
+    let mut sc = Scenario::load(scenario).with_context(|| format!("loading scenario \"{scenario}\""))?;
+    if let Some(s) = scheme {
+        sc.mission.scheme = parse_scheme(s)?;
+    }
+    let settings = cldnav::service::DaemonSettings { prefix: prefix.to_string(), ..Default::default() };
+    cldnav::service::run(sc.mission, sc.obstacles, &settings, |_| {})?;
+    Ok(true)
+}
+
+fn demo(scenario: &str, rate_hz: Option<f64>, fast: bool, out: &std::path::Path) -> Result<bool> {
+    let sc = Scenario::load(scenario).with_context(|| format!("loading scenario \"{scenario}\""))?;
+    let t0 = sc.mission.settings.step_s;
+    let rate_hz = rate_hz.unwrap_or(1.0 / t0);
+    if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= 1000.0) {
+        return Err(anyhow!("--rate-hz must be in (0, 1000], got {rate_hz}"));
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let prefix = format!("cldnav-demo-{}", std::process::id());
+    let log_path = out.join("daemon.log");
+    let log = std::fs::File::create(&log_path).with_context(|| format!("creating {}", log_path.display()))?;
+    let exe = std::env::current_exe().context("locating the cldnav binary")?;
+    eprintln!("starting the daemon (prefix {prefix}, log {})", log_path.display());
+    let mut child = std::process::Command::new(exe)
+        .args(["daemon", "--scenario", scenario, "--prefix", &prefix])
+        .stdout(log.try_clone()?)
+        .stderr(log)
+        .spawn()
+        .context("starting the daemon process")?;
+    let result = (|| -> Result<cldnav::demo::DemoSummary> {
+        let mut client = cldnav::demo::connect_when_ready(&prefix, sc.start, std::time::Duration::from_secs(20))
+            .map_err(|e| anyhow!(e))?;
+        let settings = cldnav::demo::RobotSettings {
+            rate_hz,
+            fast,
+            max_steps: (120.0 / (1.0 / rate_hz)) as usize,
+            plan_timeout: std::time::Duration::from_secs(2),
+        };
+        eprintln!("driving {} at {rate_hz} Hz{} ...", sc.mission.name, if fast { " (unpaced)" } else { "" });
+        let every = (rate_hz as usize).max(1);
+        cldnav::demo::drive(&mut client, &sc, &settings, |step, left, status| {
+            if step % every == 0 {
+                eprintln!("  t = {:5.1} s  {:6.2} m to go  last plan {status}", step as f64 / rate_hz, left);
+            }
+        })
+        .map_err(|e| anyhow!(e))
+    })();
+    // SIGINT: the daemon's iceoryx2 signal handling stops its loop and it shuts down cleanly.
+    let _ = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status();
+    let status = child.wait().context("waiting for the daemon")?;
+    let summary = result?;
+    let summary_path = out.join("summary.json");
+    std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)?)?;
+    println!(
+        "demo on {}: {:?} after {} steps ({:.1} s simulated, {:.1} s wall)",
+        sc.mission.name, summary.end, summary.steps, summary.time_s, summary.wall_s
+    );
+    for (name, bits) in &summary.data_bits {
+        println!("  data from {name}: {:.3} Mbit", bits / 1e6);
+    }
+    for (name, e) in &summary.classification_error {
+        println!("  classification error of {name}: {e:.4}");
+    }
+    let p = |v: &[f64; 4]| format!("p50 {:.2}  p90 {:.2}  p99 {:.2}  max {:.2}", v[0], v[1], v[2], v[3]);
+    println!("  solve ms:        {}", p(&summary.solve_ms));
+    println!("  round trip ms:   {}", p(&summary.round_trip_ms));
+    println!("  overhead us:     {}", p(&summary.overhead_us));
+    println!(
+        "  plans {} for {} states ({} skipped by the daemon, {} ticks without a new plan); statuses {:?}",
+        summary.plans_received,
+        summary.states_published,
+        summary.states_skipped_by_daemon,
+        summary.ticks_without_new_plan,
+        summary.statuses
+    );
+    println!("  min clearance {:.3} m; daemon exited with {status}", summary.min_clearance_m);
+    println!("  wrote {} and {}", summary_path.display(), out.join("daemon.log").display());
+    Ok(summary.end == cldnav::demo::DemoEnd::Goal)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Solve { scenario, scheme, json } => solve(&scenario, scheme.as_deref(), json),
+        Command::Daemon { scenario, prefix, scheme, log_level } => {
+            daemon(&scenario, &prefix, scheme.as_deref(), &log_level)
+        }
+        Command::Demo { scenario, rate_hz, fast, out } => demo(&scenario, rate_hz, fast, &out),
         Command::Bench { repeats } => {
             eprintln!("benchmarking (cold replans x{repeats}, one closed-loop run, scaling) ...");
             println!("{}", serde_json::to_string_pretty(&cldnav::bench::report(repeats.max(1))).expect("serializable"));

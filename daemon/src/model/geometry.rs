@@ -3,6 +3,7 @@
 //! A polygon is stored counter-clockwise. Its H-representation `{z : H z <= h}` has unit-norm
 //! rows, so that for the dual collision constraints `||H^T lambda||_2 <= 1` bounds a distance.
 
+use cldnav_schema::validate::{check_convex, PolygonIssue};
 use nalgebra::Vector2;
 use parry2d_f64::math::{Pose, Vector};
 use parry2d_f64::query;
@@ -38,11 +39,6 @@ pub struct ConvexPolygon2 {
     shape: ConvexPolygon,
 }
 
-/// Twice the signed area of the triangle (a, b, c): positive when counter-clockwise.
-fn cross3(a: Vec2, b: Vec2, c: Vec2) -> f64 {
-    (b - a).perp(&(c - a))
-}
-
 impl ConvexPolygon2 {
     /// Validates `vertices` (either orientation) and builds the polygon.
     ///
@@ -56,35 +52,17 @@ impl ConvexPolygon2 {
         if let Some(i) = vertices.iter().position(|v| !v.x.is_finite() || !v.y.is_finite()) {
             return Err(PolygonError::NotFinite(i));
         }
-        let scale = vertices.iter().map(|v| v.norm()).fold(1.0_f64, f64::max);
+        // The wire schema holds the one convexity check (the daemon validates incoming samples
+        // with it too).
+        let raw: Vec<[f64; 2]> = vertices.iter().map(|v| [v.x, v.y]).collect();
+        check_convex(&raw).map_err(|issue| match issue {
+            PolygonIssue::Degenerate(i) => PolygonError::Degenerate(i),
+            PolygonIssue::NotConvex(i) => PolygonError::NotConvex(i),
+        })?;
         let area2: f64 = (0..n).map(|i| vertices[i].perp(&vertices[(i + 1) % n])).sum();
-        if area2.abs() <= 1e-12 * scale * scale {
-            return Err(PolygonError::Degenerate(0));
-        }
         let mut verts: Vec<Vec2> = vertices.to_vec();
         if area2 < 0.0 {
             verts.reverse();
-        }
-        let mut winding = 0.0;
-        for i in 0..n {
-            let (a, b, c) = (verts[i], verts[(i + 1) % n], verts[(i + 2) % n]);
-            let edge = (b - a).norm();
-            if edge <= 1e-9 * scale {
-                return Err(PolygonError::Degenerate((i + 1) % n));
-            }
-            let turn = cross3(a, b, c);
-            if turn.abs() <= 1e-9 * scale * scale {
-                return Err(PolygonError::Degenerate((i + 1) % n));
-            }
-            if turn < 0.0 {
-                return Err(PolygonError::NotConvex((i + 1) % n));
-            }
-            let (d1, d2) = (b - a, c - b);
-            winding += d1.perp(&d2).atan2(d1.dot(&d2));
-        }
-        // A star polygon turns left at every vertex but winds more than once.
-        if (winding - std::f64::consts::TAU).abs() > 1e-6 {
-            return Err(PolygonError::NotConvex(0));
         }
         let mut normals = Vec::with_capacity(n);
         let mut offsets = Vec::with_capacity(n);
@@ -143,7 +121,7 @@ impl ConvexPolygon2 {
         self.normals.iter().zip(&self.offsets).all(|(n, h)| n.dot(&p) <= *h + 1e-12)
     }
 
-    /// The polygon translated by `-origin` (coordinates relative to `origin`).
+    /// The polygon moved by `offset`.
     pub fn translated(&self, offset: Vec2) -> Self {
         let verts: Vec<Vec2> = self.vertices.iter().map(|v| v + offset).collect();
         Self::new(&verts).expect("a translated valid polygon stays valid")

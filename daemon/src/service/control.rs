@@ -1,0 +1,115 @@
+//! Control requests: validated, applied to the mission between solves, answered with what was
+//! applied or why it was refused.
+
+use cldnav_schema::{ControlKind, ControlRequest, MAX_WAYPOINTS};
+
+use crate::model::geometry::{ConvexPolygon2, Vec2};
+use crate::planner::mission::Mission;
+use crate::planner::scheme::Scheme;
+use crate::planner::settings::Weights;
+
+/// Why a control request was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ControlRefusal {
+    /// Unknown request kind byte.
+    #[error("unknown request kind {0}")]
+    UnknownKind(u8),
+    /// Unknown scheme byte.
+    #[error("unknown scheme {0} (0 pmm-commu, 1 obca, 2 rda, 3 rda-commu, 4 cld)")]
+    UnknownScheme(u8),
+    /// A weight is negative, NaN or infinite.
+    #[error("weight {0} must be a finite number >= 0")]
+    BadWeight(&'static str),
+    /// Too few or too many waypoints.
+    #[error("a reference needs 1 to {MAX_WAYPOINTS} waypoints, got {0}")]
+    WaypointCount(u32),
+    /// A waypoint is NaN or infinite, or the goal is inside an obstacle.
+    #[error("waypoint {0} is not usable: {1}")]
+    BadWaypoint(usize, &'static str),
+    /// No such sensor.
+    #[error("no sensor {0} (the mission has {1})")]
+    NoSensor(u32, usize),
+    /// A sensor's new position or power is not usable.
+    #[error("sensor {0}: {1}")]
+    BadSensor(u32, &'static str),
+}
+
+/// Applies `r` to `mission` (the robot's current position starts a new reference); returns a
+/// description of what changed.
+pub fn apply(
+    r: &ControlRequest,
+    mission: &mut Mission,
+    robot_position: Vec2,
+    obstacles: &[ConvexPolygon2],
+) -> Result<String, ControlRefusal> {
+    match ControlKind::from_u8(r.kind).ok_or(ControlRefusal::UnknownKind(r.kind))? {
+        ControlKind::SetWeights => {
+            let w = &r.weights;
+            let named = [
+                ("tracking", w.tracking),
+                ("heading", w.heading),
+                ("speed", w.speed),
+                ("smoothness", w.smoothness),
+                ("rate", w.rate),
+                ("learning", w.learning),
+                ("safety", w.safety),
+            ];
+            if let Some((name, _)) = named.iter().find(|(_, v)| !v.is_finite() || *v < 0.0) {
+                return Err(ControlRefusal::BadWeight(name));
+            }
+            mission.weights = Weights {
+                tracking: w.tracking,
+                heading: w.heading,
+                speed: w.speed,
+                smoothness: w.smoothness,
+                rate: w.rate,
+                learning: w.learning,
+                safety: w.safety,
+            };
+            Ok(format!("weights set to {:?}", mission.weights))
+        }
+        ControlKind::SetScheme => {
+            let scheme = *Scheme::ALL.get(r.scheme as usize).ok_or(ControlRefusal::UnknownScheme(r.scheme))?;
+            mission.scheme = scheme;
+            Ok(format!("scheme set to {scheme}"))
+        }
+        ControlKind::SetReference => {
+            let n = r.waypoint_count as usize;
+            if n == 0 || n > MAX_WAYPOINTS {
+                return Err(ControlRefusal::WaypointCount(r.waypoint_count));
+            }
+            let mut reference = vec![robot_position];
+            for (i, w) in r.waypoints[..n].iter().enumerate() {
+                if !w[0].is_finite() || !w[1].is_finite() {
+                    return Err(ControlRefusal::BadWaypoint(i, "not a finite number"));
+                }
+                reference.push(Vec2::new(w[0], w[1]));
+            }
+            let goal = *reference.last().expect("non-empty");
+            if obstacles.iter().any(|o| o.contains(goal)) {
+                return Err(ControlRefusal::BadWaypoint(n - 1, "the goal is inside an obstacle"));
+            }
+            mission.reference = reference;
+            Ok(format!("reference set: {n} waypoints, goal ({:.2}, {:.2})", goal.x, goal.y))
+        }
+        ControlKind::SetSensor => {
+            let i = r.sensor_index as usize;
+            let count = mission.sensors.len();
+            let sensor = mission.sensors.get_mut(i).ok_or(ControlRefusal::NoSensor(r.sensor_index, count))?;
+            let p = r.sensor_position;
+            if !p[0].is_finite() || !p[1].is_finite() {
+                return Err(ControlRefusal::BadSensor(r.sensor_index, "position is not a finite number"));
+            }
+            if !r.sensor_power_w.is_finite() || r.sensor_power_w <= 0.0 {
+                return Err(ControlRefusal::BadSensor(r.sensor_index, "power must be a positive finite number"));
+            }
+            let position = Vec2::new(p[0], p[1]);
+            if obstacles.iter().any(|o| o.contains(position)) {
+                return Err(ControlRefusal::BadSensor(r.sensor_index, "position is inside an obstacle"));
+            }
+            sensor.position = position;
+            sensor.power_w = r.sensor_power_w;
+            Ok(format!("sensor {} moved to ({:.2}, {:.2}), power {} W", sensor.name, p[0], p[1], r.sensor_power_w))
+        }
+    }
+}

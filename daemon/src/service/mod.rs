@@ -1,0 +1,397 @@
+//! The daemon: the planner served over iceoryx2 shared memory.
+//!
+//! Loop: block on the wake event (clients notify after every send; a WaitSet, no busy loop),
+//! answer control requests, take the newest obstacles and the newest state (older samples in
+//! the buffers are dropped: the daemon never works through a backlog), validate them, plan,
+//! write the plan in place into a loaned sample, publish, notify, hand the solve to the
+//! observer (the trace writer). Bad input never crashes it: it answers with a `BadInput` plan
+//! and serves the next sample.
+
+pub mod control;
+
+use std::time::Duration;
+
+use cldnav_schema::services::{self, Service};
+use cldnav_schema::validate::{self, InputError};
+use cldnav_schema::{
+    now_ns, write_text, ControlResponse, PlanSample, PlanStatusCode, StateSample, MAX_HORIZON, MAX_SENSORS,
+};
+use iceoryx2::prelude::*;
+use iceoryx2::waitset::WaitSetRunResult;
+use tracing::{info, info_span, warn};
+
+use crate::model::geometry::{ConvexPolygon2, Vec2};
+use crate::model::learning::DataLedger;
+use crate::planner::mission::Mission;
+use crate::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart};
+use crate::sim::ledger::credit_step;
+
+/// The default service prefix.
+pub const DEFAULT_PREFIX: &str = cldnav_schema::DEFAULT_PREFIX;
+
+/// Settings of the daemon.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DaemonSettings {
+    /// Service prefix (default "cldnav").
+    pub prefix: String,
+    /// A state older than this when the daemon takes it is answered with `StaleInput`
+    /// (default 1 s).
+    pub stale_after: Duration,
+}
+
+impl Default for DaemonSettings {
+    fn default() -> Self {
+        Self { prefix: cldnav_schema::DEFAULT_PREFIX.to_string(), stale_after: Duration::from_secs(1) }
+    }
+}
+
+/// Why the daemon could not start or stopped with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum DaemonError {
+    /// The mission exceeds a wire capacity.
+    #[error("the mission does not fit the wire format: {0}")]
+    Capacity(String),
+    /// iceoryx2 failed.
+    #[error("iceoryx2: {0}")]
+    Transport(String),
+    /// A service could not be opened.
+    #[error(transparent)]
+    Service(#[from] services::OpenServiceError),
+}
+
+fn transport(what: &str, e: impl std::fmt::Debug) -> DaemonError {
+    DaemonError::Transport(format!("{what}: {e:?}"))
+}
+
+/// What the daemon hands to its observer after every published plan.
+#[derive(Debug)]
+pub struct SolveEvent<'a> {
+    /// The state planned from (`None` when the input was refused before planning).
+    pub state: Option<RobotState>,
+    /// The obstacles in force.
+    pub obstacles: &'a [ConvexPolygon2],
+    /// The mission in force.
+    pub mission: &'a Mission,
+    /// Its version.
+    pub config_version: u64,
+    /// The ledger the planner saw.
+    pub ledger: &'a DataLedger,
+    /// The outcome (for refused input: a `BadInput`/`StaleInput` outcome with an empty plan).
+    pub outcome: &'a PlanOutcome,
+    /// The published plan's sequence number.
+    pub plan_sequence: u64,
+    /// The answered state's sequence number.
+    pub state_sequence: u64,
+}
+
+/// Removes the shared-memory resources of dead iceoryx2 nodes (for example a daemon killed with
+/// SIGKILL); returns how many nodes were cleaned.
+pub fn clean_dead_nodes() -> usize {
+    let mut cleaned = 0;
+    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::<ipc::Service>::Dead(view) = state {
+            if view.try_remove_stale_resources().is_ok() {
+                cleaned += 1;
+            }
+        }
+        CallbackProgression::Continue
+    });
+    cleaned
+}
+
+fn status_code(s: &PlanStatus) -> PlanStatusCode {
+    match s {
+        PlanStatus::Ok => PlanStatusCode::Ok,
+        PlanStatus::Degraded => PlanStatusCode::Degraded,
+        PlanStatus::Infeasible => PlanStatusCode::Infeasible,
+        PlanStatus::Unsafe => PlanStatusCode::Unsafe,
+        PlanStatus::BadInput(_) => PlanStatusCode::BadInput,
+    }
+}
+
+/// Everything written into a plan sample besides the outcome.
+struct PlanHeader {
+    epoch: u64,
+    sequence: u64,
+    state_epoch: u64,
+    state_sequence: u64,
+    config_version: u64,
+}
+
+/// Writes `outcome` into a plan sample in place (no intermediate copy of the sample).
+fn fill_plan(p: &mut PlanSample, h: &PlanHeader, code: PlanStatusCode, reason: &str, outcome: &PlanOutcome) {
+    p.epoch = h.epoch;
+    p.sequence = h.sequence;
+    p.state_epoch = h.state_epoch;
+    p.state_sequence = h.state_sequence;
+    p.config_version = h.config_version;
+    p.stamp_ns = now_ns();
+    p.status = code as u8;
+    p.reason_len = write_text(&mut p.reason, reason);
+    let d = &outcome.diagnostics;
+    p.solve_us = (d.solve_ms * 1e3) as u64;
+    p.mm_iterations = d.iterations.len() as u32;
+    let o = &d.objective;
+    p.objective = cldnav_schema::ObjectiveWire {
+        c0: o.c0,
+        c1: o.c1,
+        c2: o.c2,
+        c3: o.c3,
+        speed: o.speed,
+        smoothness: o.smoothness,
+        total: o.total,
+    };
+    let plan = &outcome.plan;
+    p.horizon = plan.controls.len() as u32;
+    p.sensors = plan.rates.len() as u32;
+    for (dst, src) in p.states.iter_mut().zip(&plan.states) {
+        *dst = *src;
+    }
+    for (dst, src) in p.controls.iter_mut().zip(&plan.controls) {
+        *dst = *src;
+    }
+    for (dst, src) in p.clearance.iter_mut().zip(&plan.clearance) {
+        *dst = *src;
+    }
+    for (dst, src) in p.rates.iter_mut().zip(&plan.rates) {
+        for (d, s) in dst.iter_mut().zip(src) {
+            *d = *s;
+        }
+    }
+}
+
+fn refused(reason: String) -> PlanOutcome {
+    PlanOutcome {
+        status: PlanStatus::BadInput(reason),
+        plan: crate::planner::Plan::default(),
+        diagnostics: crate::planner::Diagnostics::default(),
+    }
+}
+
+/// Runs the daemon until SIGINT or SIGTERM: serves `mission` from `initial_obstacles` (used until
+/// a perception client publishes obstacles), calling `observe` after every published plan.
+pub fn run(
+    mut mission: Mission,
+    initial_obstacles: Vec<ConvexPolygon2>,
+    settings: &DaemonSettings,
+    mut observe: impl FnMut(&SolveEvent<'_>),
+) -> Result<(), DaemonError> {
+    if mission.settings.horizon > MAX_HORIZON {
+        return Err(DaemonError::Capacity(format!("horizon {} > {MAX_HORIZON}", mission.settings.horizon)));
+    }
+    if mission.sensors.len() > MAX_SENSORS {
+        return Err(DaemonError::Capacity(format!("{} sensors > {MAX_SENSORS}", mission.sensors.len())));
+    }
+    let cleaned = clean_dead_nodes();
+    if cleaned > 0 {
+        info!(cleaned, "removed resources of dead iceoryx2 nodes");
+    }
+    let prefix = settings.prefix.as_str();
+    let node = NodeBuilder::new().create::<ipc::Service>().map_err(|e| transport("node", e))?;
+    let states = services::state(&node, prefix)?.subscriber_builder().create().map_err(|e| transport("state", e))?;
+    let obstacle_sub =
+        services::obstacles(&node, prefix)?.subscriber_builder().create().map_err(|e| transport("obstacles", e))?;
+    let plans = services::plan(&node, prefix)?.publisher_builder().create().map_err(|e| transport("plan", e))?;
+    let server = services::control(&node, prefix)?.server_builder().create().map_err(|e| transport("control", e))?;
+    let wake =
+        services::event(&node, prefix, Service::Wake)?.listener_builder().create().map_err(|e| transport("wake", e))?;
+    let plan_ready = services::event(&node, prefix, Service::PlanReady)?
+        .notifier_builder()
+        .create()
+        .map_err(|e| transport("plan-ready", e))?;
+    let waitset = WaitSetBuilder::new().create::<ipc::Service>().map_err(|e| transport("waitset", e))?;
+    let _guard = waitset.attach_notification(&wake).map_err(|e| transport("waitset attach", e))?;
+    info!(prefix, horizon = mission.settings.horizon, scheme = %mission.scheme, "cldnav daemon serving");
+
+    let epoch = now_ns();
+    let mut plan_sequence = 0u64;
+    let mut config_version = 1u64;
+    let mut obstacles = initial_obstacles;
+    let mut planner = Planner::new();
+    let mut warm = WarmStart::default();
+    let mut ledger = DataLedger::new(mission.sensors.len(), mission.models.len());
+    let mut last_state: Option<StateSample> = None;
+
+    let mut publish = |outcome: &PlanOutcome,
+                       code: PlanStatusCode,
+                       reason: &str,
+                       state: &StateSample,
+                       config_version: u64|
+     -> Result<u64, DaemonError> {
+        plan_sequence += 1;
+        let mut loan = plans.loan_uninit().map_err(|e| transport("plan loan", e))?;
+        // SAFETY: placement_default initialises every field of the loaned sample in place.
+        let mut sample = unsafe {
+            PlanSample::placement_default(loan.payload_mut().as_mut_ptr());
+            loan.assume_init()
+        };
+        let header = PlanHeader {
+            epoch,
+            sequence: plan_sequence,
+            state_epoch: state.epoch,
+            state_sequence: state.sequence,
+            config_version,
+        };
+        fill_plan(sample.payload_mut(), &header, code, reason, outcome);
+        sample.send().map_err(|e| transport("plan send", e))?;
+        plan_ready.notify().map_err(|e| transport("plan-ready notify", e))?;
+        Ok(plan_sequence)
+    };
+
+    loop {
+        match waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, Duration::from_millis(500))
+        {
+            Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => break,
+            Ok(_) => {}
+            Err(e) => return Err(transport("waitset", e)),
+        }
+        // Clear the listener before receiving, so that a notification for a sample that
+        // arrives meanwhile wakes the next round.
+        wake.try_wait(|_| {}).map_err(|e| transport("wake", e))?;
+
+        while let Some(request) = server.receive().map_err(|e| transport("control receive", e))? {
+            let position = last_state.map_or(Vec2::new(0.0, 0.0), |s| Vec2::new(s.pose[0], s.pose[1]));
+            let result = control::apply(request.payload(), &mut mission, position, &obstacles);
+            let mut response = ControlResponse {
+                accepted: 0,
+                reserved: [0; 3],
+                message_len: 0,
+                config_version,
+                message: [0; cldnav_schema::TEXT_LEN],
+            };
+            match result {
+                Ok(message) => {
+                    config_version += 1;
+                    if request.payload().kind == cldnav_schema::ControlKind::SetReference as u8 {
+                        warm.reset();
+                    }
+                    info!(config_version, %message, "control request applied");
+                    response.accepted = 1;
+                    response.config_version = config_version;
+                    response.message_len = write_text(&mut response.message, &message);
+                }
+                Err(refusal) => {
+                    warn!(%refusal, "control request refused");
+                    response.message_len = write_text(&mut response.message, &refusal.to_string());
+                }
+            }
+            if let Err(e) = request.send_copy(response) {
+                warn!(error = ?e, "control response could not be sent (client gone?)");
+            }
+        }
+
+        let mut newest_obstacles = None;
+        while let Some(sample) = obstacle_sub.receive().map_err(|e| transport("obstacles receive", e))? {
+            newest_obstacles = Some(sample);
+        }
+        if let Some(sample) = newest_obstacles {
+            let checked = validate::obstacles(&sample).and_then(|()| {
+                sample
+                    .used()
+                    .iter()
+                    .enumerate()
+                    .map(|(i, p)| {
+                        let v: Vec<Vec2> = p.used().iter().map(|v| Vec2::new(v[0], v[1])).collect();
+                        ConvexPolygon2::new(&v).map_err(|_| InputError::BadPolygon {
+                            obstacle: i,
+                            issue: validate::PolygonIssue::Degenerate(0),
+                        })
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+            });
+            match checked {
+                Ok(polys) => obstacles = polys,
+                Err(e) => {
+                    let reason = format!("obstacle sample {} refused: {e}", sample.sequence);
+                    warn!(%reason, "bad input");
+                    let answered = last_state.unwrap_or_default();
+                    let outcome = refused(reason.clone());
+                    let seq = publish(&outcome, PlanStatusCode::BadInput, &reason, &answered, config_version)?;
+                    observe(&SolveEvent {
+                        state: None,
+                        obstacles: &obstacles,
+                        mission: &mission,
+                        config_version,
+                        ledger: &ledger,
+                        outcome: &outcome,
+                        plan_sequence: seq,
+                        state_sequence: answered.sequence,
+                    });
+                }
+            }
+        }
+
+        let mut newest_state = None;
+        while let Some(sample) = states.receive().map_err(|e| transport("state receive", e))? {
+            newest_state = Some(*sample);
+        }
+        let Some(state) = newest_state else { continue };
+        if let Err(e) = validate::state(&state) {
+            let reason = format!("state sample {} refused: {e}", state.sequence);
+            warn!(%reason, "bad input");
+            let outcome = refused(reason.clone());
+            let seq = publish(&outcome, PlanStatusCode::BadInput, &reason, &state, config_version)?;
+            observe(&SolveEvent {
+                state: None,
+                obstacles: &obstacles,
+                mission: &mission,
+                config_version,
+                ledger: &ledger,
+                outcome: &outcome,
+                plan_sequence: seq,
+                state_sequence: state.sequence,
+            });
+            continue;
+        }
+        let age_ns = now_ns().saturating_sub(state.stamp_ns);
+        if age_ns > settings.stale_after.as_nanos() as u64 {
+            let reason = format!("state sample {} is {:.3} s old", state.sequence, age_ns as f64 * 1e-9);
+            let outcome = refused(reason.clone());
+            publish(&outcome, PlanStatusCode::StaleInput, &reason, &state, config_version)?;
+            continue;
+        }
+        if let Some(prev) = last_state.filter(|p| p.epoch == state.epoch) {
+            let dt = (state.stamp_ns.saturating_sub(prev.stamp_ns) as f64 * 1e-9).min(1.0);
+            let (from, to) = (Vec2::new(prev.pose[0], prev.pose[1]), Vec2::new(state.pose[0], state.pose[1]));
+            credit_step(&mut ledger, &mission.sensors, &mission.models, &mission.link, from, to, dt);
+        }
+        last_state = Some(state);
+        let robot = RobotState { pose: state.pose, control: state.control, time_s: state.stamp_ns as f64 * 1e-9 };
+        let span = info_span!(
+            "solve",
+            seq = state.sequence,
+            status = tracing::field::Empty,
+            solve_ms = tracing::field::Empty,
+            mm_iterations = tracing::field::Empty,
+            min_clearance_m = tracing::field::Empty
+        );
+        let _entered = span.enter();
+        let snapshot = Snapshot { state: robot, obstacles: &obstacles, mission: &mission, ledger: &ledger };
+        let outcome = planner.plan(&snapshot, &mut warm);
+        let min_clearance = outcome.plan.clearance.iter().copied().fold(f64::INFINITY, f64::min);
+        span.record("status", outcome.status.name());
+        span.record("solve_ms", outcome.diagnostics.solve_ms);
+        span.record("mm_iterations", outcome.diagnostics.iterations.len());
+        span.record("min_clearance_m", min_clearance);
+        let reason = match &outcome.status {
+            PlanStatus::BadInput(r) => r.clone(),
+            PlanStatus::Unsafe => "plan failed verification; braking plan".to_string(),
+            PlanStatus::Infeasible => "no convex program could be solved; braking plan".to_string(),
+            _ => String::new(),
+        };
+        let seq = publish(&outcome, status_code(&outcome.status), &reason, &state, config_version)?;
+        tracing::debug!(plan = seq, "published");
+        observe(&SolveEvent {
+            state: Some(robot),
+            obstacles: &obstacles,
+            mission: &mission,
+            config_version,
+            ledger: &ledger,
+            outcome: &outcome,
+            plan_sequence: seq,
+            state_sequence: state.sequence,
+        });
+    }
+    info!(plans = plan_sequence, "cldnav daemon stopping");
+    Ok(())
+}

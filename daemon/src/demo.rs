@@ -79,6 +79,13 @@ pub struct DemoSummary {
     /// Round trip minus solve time: the daemon's and the transport's overhead, microseconds:
     /// p50, p90, p99, max (lockstep mode).
     pub overhead_us: [f64; 4],
+    /// Of the overhead: state published to taken by the daemon (wake-up), microseconds.
+    pub wake_us: [f64; 4],
+    /// Of the overhead: the daemon's own processing outside the solve (validation, ledger,
+    /// writing and sending the plan), microseconds.
+    pub daemon_us: [f64; 4],
+    /// Of the overhead: plan sent to received by the robot (its wake-up), microseconds.
+    pub delivery_us: [f64; 4],
     /// Smallest exact clearance along the driven path, metres.
     pub min_clearance_m: f64,
 }
@@ -137,9 +144,13 @@ pub fn drive(
         solve_ms: [f64::NAN; 4],
         round_trip_ms: [f64::NAN; 4],
         overhead_us: [f64::NAN; 4],
+        wake_us: [f64::NAN; 4],
+        daemon_us: [f64::NAN; 4],
+        delivery_us: [f64::NAN; 4],
         min_clearance_m: f64::INFINITY,
     };
     let (mut solve, mut round_trip, mut overhead) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut wake, mut daemon, mut delivery) = (Vec::new(), Vec::new(), Vec::new());
     // States before the first one driven here (the readiness probe) are not "skipped".
     let mut last_answered: Option<u64> = None;
     let mut current: Option<(PlanView, f64)> = None;
@@ -152,6 +163,7 @@ pub fn drive(
         let sim_time = step as f64 * dt;
         let stamp = sim_epoch + (sim_time * 1e9) as u64;
         let sent = Instant::now();
+        let sent_ns = cldnav_schema::now_ns();
         let seq = client.publish_state_at(state, control, stamp).map_err(|e| e.to_string())?;
         s.states_published += 1;
         let mut got_new = false;
@@ -175,6 +187,10 @@ pub fn drive(
                 let rt = sent.elapsed().as_secs_f64() * 1e3;
                 round_trip.push(rt);
                 overhead.push((rt - solve_ms) * 1e3);
+                let got_ns = cldnav_schema::now_ns();
+                wake.push(plan.received_ns.saturating_sub(sent_ns) as f64 * 1e-3);
+                daemon.push((plan.stamp_ns.saturating_sub(plan.received_ns) as f64 * 1e-3) - plan.solve_us as f64);
+                delivery.push(got_ns.saturating_sub(plan.stamp_ns) as f64 * 1e-3);
             }
             let answered_time = (plan.state_sequence - 1) as f64 * dt;
             current = Some((plan, answered_time));
@@ -240,5 +256,8 @@ pub fn drive(
     s.solve_ms = percentiles(&mut solve);
     s.round_trip_ms = percentiles(&mut round_trip);
     s.overhead_us = percentiles(&mut overhead);
+    s.wake_us = percentiles(&mut wake);
+    s.daemon_us = percentiles(&mut daemon);
+    s.delivery_us = percentiles(&mut delivery);
     Ok(s)
 }

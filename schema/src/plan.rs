@@ -84,6 +84,9 @@ pub struct PlanSample {
     pub state_sequence: u64,
     /// When the plan was published, ns since the Unix epoch.
     pub stamp_ns: u64,
+    /// When the daemon took the answered state from its buffer, ns since the Unix epoch
+    /// (`stamp_ns - received_ns - solve_us` is the daemon's own processing time).
+    pub received_ns: u64,
     /// Version of the mission configuration in force (incremented by every applied control
     /// request).
     pub config_version: u64,

@@ -252,6 +252,9 @@ fn demo(scenario: &str, rate_hz: Option<f64>, fast: bool, out: &std::path::Path)
     println!("  solve ms:        {}", p(&summary.solve_ms));
     println!("  round trip ms:   {}", p(&summary.round_trip_ms));
     println!("  overhead us:     {}", p(&summary.overhead_us));
+    println!("    wake-up us:    {}", p(&summary.wake_us));
+    println!("    daemon us:     {}", p(&summary.daemon_us));
+    println!("    delivery us:   {}", p(&summary.delivery_us));
     println!(
         "  plans {} for {} states ({} skipped by the daemon, {} ticks without a new plan); statuses {:?}",
         summary.plans_received,

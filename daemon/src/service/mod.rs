@@ -111,6 +111,7 @@ fn status_code(s: &PlanStatus) -> PlanStatusCode {
 
 /// Everything written into a plan sample besides the outcome.
 struct PlanHeader {
+    received_ns: u64,
     epoch: u64,
     sequence: u64,
     state_epoch: u64,
@@ -125,7 +126,7 @@ fn fill_plan(p: &mut PlanSample, h: &PlanHeader, code: PlanStatusCode, reason: &
     p.state_epoch = h.state_epoch;
     p.state_sequence = h.state_sequence;
     p.config_version = h.config_version;
-    p.stamp_ns = now_ns();
+    p.received_ns = h.received_ns;
     p.status = code as u8;
     p.reason_len = write_text(&mut p.reason, reason);
     let d = &outcome.diagnostics;
@@ -216,7 +217,8 @@ pub fn run(
                        code: PlanStatusCode,
                        reason: &str,
                        state: &StateSample,
-                       config_version: u64|
+                       config_version: u64,
+                       received_ns: u64|
      -> Result<u64, DaemonError> {
         plan_sequence += 1;
         let mut loan = plans.loan_uninit().map_err(|e| transport("plan loan", e))?;
@@ -226,6 +228,7 @@ pub fn run(
             loan.assume_init()
         };
         let header = PlanHeader {
+            received_ns,
             epoch,
             sequence: plan_sequence,
             state_epoch: state.epoch,
@@ -233,6 +236,7 @@ pub fn run(
             config_version,
         };
         fill_plan(sample.payload_mut(), &header, code, reason, outcome);
+        sample.payload_mut().stamp_ns = now_ns();
         sample.send().map_err(|e| transport("plan send", e))?;
         plan_ready.notify().map_err(|e| transport("plan-ready notify", e))?;
         Ok(plan_sequence)
@@ -306,7 +310,8 @@ pub fn run(
                     warn!(%reason, "bad input");
                     let answered = last_state.unwrap_or_default();
                     let outcome = refused(reason.clone());
-                    let seq = publish(&outcome, PlanStatusCode::BadInput, &reason, &answered, config_version)?;
+                    let seq =
+                        publish(&outcome, PlanStatusCode::BadInput, &reason, &answered, config_version, now_ns())?;
                     observe(&SolveEvent {
                         state: None,
                         obstacles: &obstacles,
@@ -326,11 +331,12 @@ pub fn run(
             newest_state = Some(*sample);
         }
         let Some(state) = newest_state else { continue };
+        let received_ns = now_ns();
         if let Err(e) = validate::state(&state) {
             let reason = format!("state sample {} refused: {e}", state.sequence);
             warn!(%reason, "bad input");
             let outcome = refused(reason.clone());
-            let seq = publish(&outcome, PlanStatusCode::BadInput, &reason, &state, config_version)?;
+            let seq = publish(&outcome, PlanStatusCode::BadInput, &reason, &state, config_version, received_ns)?;
             observe(&SolveEvent {
                 state: None,
                 obstacles: &obstacles,
@@ -347,7 +353,7 @@ pub fn run(
         if age_ns > settings.stale_after.as_nanos() as u64 {
             let reason = format!("state sample {} is {:.3} s old", state.sequence, age_ns as f64 * 1e-9);
             let outcome = refused(reason.clone());
-            publish(&outcome, PlanStatusCode::StaleInput, &reason, &state, config_version)?;
+            publish(&outcome, PlanStatusCode::StaleInput, &reason, &state, config_version, received_ns)?;
             continue;
         }
         if let Some(prev) = last_state.filter(|p| p.epoch == state.epoch) {
@@ -379,7 +385,7 @@ pub fn run(
             PlanStatus::Infeasible => "no convex program could be solved; braking plan".to_string(),
             _ => String::new(),
         };
-        let seq = publish(&outcome, status_code(&outcome.status), &reason, &state, config_version)?;
+        let seq = publish(&outcome, status_code(&outcome.status), &reason, &state, config_version, received_ns)?;
         tracing::debug!(plan = seq, "published");
         observe(&SolveEvent {
             state: Some(robot),

@@ -1,0 +1,60 @@
+//! A complete robot loop against the cldnav daemon: publish the obstacles you perceive and the
+//! state you measure, wait for the plan that answers it, apply its first control, repeat.
+//!
+//! Run a daemon first (`cargo run --release -- daemon --scenario factory`), then
+//! `cargo run --release -p cldnav-client --example robot_loop -- [prefix] [steps]`.
+//! The robot here is a unicycle integrated for T0 = 0.2 s per plan; replace `drive` with your
+//! robot's interface.
+
+use std::time::Duration;
+
+use cldnav_client::schema::PlanStatusCode;
+use cldnav_client::Client;
+
+const T0: f64 = 0.2;
+
+/// Stand-in for the robot: integrates a unicycle for one step.
+fn drive(pose: [f64; 3], control: [f64; 2]) -> [f64; 3] {
+    let [v, omega] = control;
+    [pose[0] + v * T0 * pose[2].cos(), pose[1] + v * T0 * pose[2].sin(), pose[2] + omega * T0]
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let prefix = args.next().unwrap_or_else(|| "cldnav".to_string());
+    let steps: usize = args.next().map(|s| s.parse()).transpose()?.unwrap_or(usize::MAX);
+    let mut client = Client::connect(&prefix)?;
+    // Perception: the obstacles around the robot (convex polygons, world frame).
+    client.publish_obstacles(&[vec![[3.4, 4.7], [4.6, 4.7], [4.6, 5.7], [3.4, 5.7]]])?;
+    let mut pose = [1.0, 5.0, 0.0];
+    let mut control = [0.0, 0.0];
+    for step in 0..steps {
+        if client.node().wait(Duration::ZERO).is_err() {
+            break; // SIGINT or SIGTERM
+        }
+        let sequence = client.publish_state(pose, control)?;
+        match client.next_plan(Duration::from_secs(1))? {
+            Some(plan) if plan.state_sequence == sequence => {
+                match plan.status_code() {
+                    Some(PlanStatusCode::Ok | PlanStatusCode::Degraded) => control = plan.controls()[0],
+                    Some(PlanStatusCode::Unsafe | PlanStatusCode::Infeasible) => {
+                        control = plan.controls().first().copied().unwrap_or([0.0, 0.0]);
+                        // a braking plan
+                    }
+                    other => {
+                        eprintln!("step {step}: no plan to follow ({other:?}): {}", plan.reason());
+                        control = [0.0, 0.0];
+                    }
+                }
+                println!("step {step}: pose {pose:.2?} control {control:.2?} solve {} us", plan.solve_us);
+            }
+            Some(plan) => eprintln!("step {step}: plan answers state {}, not {sequence}", plan.state_sequence),
+            None => {
+                eprintln!("step {step}: no plan within 1 s; stopping the robot");
+                control = [0.0, 0.0];
+            }
+        }
+        pose = drive(pose, control);
+    }
+    Ok(())
+}

@@ -1,0 +1,185 @@
+//! The daemon as a separate process, robots as clients over iceoryx2 shared memory.
+
+use std::time::{Duration, Instant};
+
+use cldnav_client::schema::{ControlKind, PlanStatusCode};
+use cldnav_client::{control_request, Client, PlanView};
+use cldnav_tests::{example_bin, unique_prefix, Daemon};
+
+const START: [f64; 3] = [1.0, 5.0, 0.0];
+
+/// Publishes `pose` until a plan answering one of the published states arrives (the daemon may
+/// still be starting); returns the answered sequence number and the plan.
+fn plan_for(client: &mut Client, pose: [f64; 3], within: Duration) -> (u64, PlanView) {
+    let deadline = Instant::now() + within;
+    while Instant::now() < deadline {
+        let seq = client.publish_state(pose, [0.0, 0.0]).unwrap();
+        let wait_until = Instant::now() + Duration::from_millis(500);
+        while let Some(plan) = client.next_plan(wait_until.saturating_duration_since(Instant::now())).unwrap() {
+            if plan.state_epoch == client.epoch() && plan.state_sequence == seq {
+                return (seq, plan);
+            }
+        }
+    }
+    panic!("no plan within {within:?}");
+}
+
+#[test]
+fn a_plan_answers_the_published_state() {
+    let prefix = unique_prefix("answer");
+    let mut daemon = Daemon::start(&prefix);
+    let mut client = Client::connect(&prefix).unwrap();
+    let (seq, plan) = plan_for(&mut client, START, Duration::from_secs(20));
+    assert_eq!(plan.state_sequence, seq);
+    assert!(
+        matches!(plan.status_code(), Some(PlanStatusCode::Ok | PlanStatusCode::Degraded)),
+        "{:?}",
+        plan.status_code()
+    );
+    assert_eq!(plan.horizon, 20);
+    assert_eq!(plan.states()[0], START);
+    assert!(plan.clearance().iter().all(|c| *c >= 0.1));
+    assert!(plan.solve_us > 0 && plan.mm_iterations >= 1);
+    drop(plan);
+    assert!(daemon.stop(), "the daemon shuts down cleanly on SIGINT");
+}
+
+#[test]
+fn control_requests_change_the_plan_or_are_refused_with_a_reason() {
+    let prefix = unique_prefix("control");
+    let _daemon = Daemon::start(&prefix);
+    let mut client = Client::connect(&prefix).unwrap();
+    let (_, before) = plan_for(&mut client, START, Duration::from_secs(20));
+    let (version, total_before) = (before.config_version, before.objective.total);
+    drop(before);
+
+    let mut r = control_request(ControlKind::SetWeights);
+    r.weights.tracking = 5.0;
+    r.weights.heading = 0.05;
+    r.weights.speed = 1.0;
+    r.weights.smoothness = 0.1;
+    r.weights.rate = 0.0;
+    r.weights.learning = 0.0;
+    r.weights.safety = 1.0;
+    let response = client.control(&r, Duration::from_secs(5)).unwrap();
+    assert_eq!(response.accepted, 1, "{}", response.message());
+    assert_eq!(response.config_version, version + 1);
+    let (_, after) = plan_for(&mut client, START, Duration::from_secs(10));
+    assert_eq!(after.config_version, version + 1, "the next plan is planned with the new weights");
+    assert!((after.objective.total - total_before).abs() > 1e-6, "{} vs {total_before}", after.objective.total);
+    drop(after);
+
+    let mut bad = control_request(ControlKind::SetWeights);
+    bad.weights.rate = f64::NAN;
+    let refused = client.control(&bad, Duration::from_secs(5)).unwrap();
+    assert_eq!(refused.accepted, 0);
+    assert!(refused.message().contains("weight"), "{}", refused.message());
+    assert_eq!(refused.config_version, version + 1, "a refused request changes nothing");
+
+    let mut scheme = control_request(ControlKind::SetScheme);
+    scheme.scheme = 9;
+    let refused = client.control(&scheme, Duration::from_secs(5)).unwrap();
+    assert_eq!(refused.accepted, 0);
+    assert!(refused.message().contains("unknown scheme"), "{}", refused.message());
+    let mut unknown = control_request(ControlKind::SetWeights);
+    unknown.kind = 77;
+    assert!(client.control(&unknown, Duration::from_secs(5)).unwrap().message().contains("unknown request kind"));
+}
+
+fn next_answer(client: &mut Client, within: Duration) -> PlanView {
+    client.next_plan(within).unwrap().expect("an answer")
+}
+
+#[test]
+fn bad_samples_get_bad_input_and_the_daemon_keeps_serving() {
+    let prefix = unique_prefix("bad");
+    let _daemon = Daemon::start(&prefix);
+    let mut client = Client::connect(&prefix).unwrap();
+    plan_for(&mut client, START, Duration::from_secs(20));
+
+    let seq = client.publish_state([f64::NAN, 5.0, 0.0], [0.0, 0.0]).unwrap();
+    let plan = next_answer(&mut client, Duration::from_secs(5));
+    assert_eq!(plan.state_sequence, seq);
+    assert_eq!(plan.status_code(), Some(PlanStatusCode::BadInput));
+    assert!(plan.reason().contains("not a finite number"), "{}", plan.reason());
+    drop(plan);
+
+    let cases: Vec<(&str, Box<dyn Fn(&mut cldnav_client::schema::ObstacleSample)>)> = vec![
+        (
+            "over the capacity of 16",
+            Box::new(|o| {
+                o.count = 1;
+                o.polygons[0].vertex_count = 40;
+            }),
+        ),
+        (
+            "not convex",
+            Box::new(|o| {
+                o.count = 1;
+                o.polygons[0].vertex_count = 5;
+                o.polygons[0].vertices[..5].copy_from_slice(&[[0., 0.], [2., 0.], [1., 0.5], [2., 2.], [0., 2.]]);
+            }),
+        ),
+        ("exceed the capacity of 64", Box::new(|o| o.count = 65)),
+    ];
+    for (needle, write) in cases {
+        client.publish_obstacles_raw(|o| write(o)).unwrap();
+        let plan = next_answer(&mut client, Duration::from_secs(5));
+        assert_eq!(plan.status_code(), Some(PlanStatusCode::BadInput));
+        assert!(plan.reason().contains(needle), "expected `{needle}` in: {}", plan.reason());
+    }
+    // The daemon serves the next good sample, with the last good obstacles.
+    let (_, plan) = plan_for(&mut client, START, Duration::from_secs(10));
+    assert!(matches!(plan.status_code(), Some(PlanStatusCode::Ok | PlanStatusCode::Degraded)));
+}
+
+#[test]
+fn a_killed_client_disturbs_neither_the_daemon_nor_another_client() {
+    let prefix = unique_prefix("killclient");
+    let _daemon = Daemon::start(&prefix);
+    let mut client = Client::connect(&prefix).unwrap();
+    plan_for(&mut client, START, Duration::from_secs(20));
+    let mut other = std::process::Command::new(example_bin("robot_loop"))
+        .args([prefix.as_str(), "100000"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(800));
+    other.kill().unwrap();
+    other.wait().unwrap();
+    for _ in 0..5 {
+        let (seq, plan) = plan_for(&mut client, START, Duration::from_secs(10));
+        assert_eq!(plan.state_sequence, seq);
+    }
+}
+
+#[test]
+fn a_daemon_killed_with_sigkill_restarts_at_once_on_the_same_prefix() {
+    let prefix = unique_prefix("restart");
+    let mut first = Daemon::start(&prefix);
+    let mut client = Client::connect(&prefix).unwrap();
+    plan_for(&mut client, START, Duration::from_secs(20));
+    first.kill_hard();
+    let _second = Daemon::start(&prefix);
+    let mut fresh = Client::connect(&prefix).unwrap();
+    let (seq, plan) = plan_for(&mut fresh, START, Duration::from_secs(20));
+    assert_eq!(plan.state_sequence, seq);
+}
+
+#[test]
+fn daemons_on_different_prefixes_do_not_see_each_other() {
+    let (pa, pb) = (unique_prefix("iso-a"), unique_prefix("iso-b"));
+    let _a = Daemon::start(&pa);
+    let _b = Daemon::start(&pb);
+    let mut ca = Client::connect(&pa).unwrap();
+    let mut cb = Client::connect(&pb).unwrap();
+    plan_for(&mut ca, START, Duration::from_secs(20));
+    plan_for(&mut cb, [1.0, 4.0, 0.0], Duration::from_secs(20));
+    // Traffic on A only: B's client sees nothing new, A's plans answer A's states.
+    for _ in 0..3 {
+        let (seq, plan) = plan_for(&mut ca, START, Duration::from_secs(10));
+        assert_eq!((plan.state_epoch, plan.state_sequence), (ca.epoch(), seq));
+    }
+    assert!(cb.next_plan(Duration::from_millis(300)).unwrap().is_none(), "B saw A's traffic");
+}

@@ -8,6 +8,7 @@
 #![deny(missing_docs)]
 
 pub mod bench;
+pub mod bench_ipc;
 pub mod demo;
 pub mod model;
 pub mod planner;

@@ -61,6 +61,19 @@ enum Command {
         #[arg(long, default_value = "out/demo")]
         out: std::path::PathBuf,
     },
+    /// Round trip of the plan type between two processes over iceoryx2 (event-woken and
+    /// busy-polling), printed as JSON.
+    BenchIpc {
+        /// Round trips to time.
+        #[arg(long, default_value_t = 2000)]
+        rounds: usize,
+        /// Internal: run as the echo process on this prefix.
+        #[arg(long, hide = true)]
+        echo: Option<String>,
+        /// Internal: the echo process busy-polls.
+        #[arg(long, hide = true)]
+        busy: bool,
+    },
     /// Replan timing on the built-in factory scene, printed as JSON (percentiles, MM iterations,
     /// program sizes, growth with the horizon and with the obstacles). Build with --release.
     Bench {
@@ -268,6 +281,18 @@ fn demo(scenario: &str, rate_hz: Option<f64>, fast: bool, out: &std::path::Path)
     Ok(summary.end == cldnav::demo::DemoEnd::Goal)
 }
 
+fn bench_ipc(rounds: usize, echo: Option<&str>, busy: bool) -> Result<bool> {
+    if let Some(prefix) = echo {
+        cldnav::bench_ipc::echo(prefix, rounds, busy).map_err(|e| anyhow!(e))?;
+        return Ok(true);
+    }
+    let exe = std::env::current_exe().context("locating the cldnav binary")?;
+    let event = cldnav::bench_ipc::measure(&exe, rounds.max(1), false).map_err(|e| anyhow!(e))?;
+    let busy = cldnav::bench_ipc::measure(&exe, rounds.max(1), true).map_err(|e| anyhow!(e))?;
+    println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "plan_round_trip": [event, busy] }))?);
+    Ok(true)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -276,6 +301,7 @@ fn main() -> ExitCode {
             daemon(&scenario, &prefix, scheme.as_deref(), &log_level)
         }
         Command::Demo { scenario, rate_hz, fast, out } => demo(&scenario, rate_hz, fast, &out),
+        Command::BenchIpc { rounds, echo, busy } => bench_ipc(rounds, echo.as_deref(), busy),
         Command::Bench { repeats } => {
             eprintln!("benchmarking (cold replans x{repeats}, one closed-loop run, scaling) ...");
             println!("{}", serde_json::to_string_pretty(&cldnav::bench::report(repeats.max(1))).expect("serializable"));

@@ -28,7 +28,7 @@ pub const SURROGATE_MIN_RANGE: f64 = 0.2;
 const TRUE_MIN_RANGE: f64 = 1e-6;
 
 /// Path-loss parameters of one region: gain at 1 m and exponent.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PathLoss {
     /// Linear path gain at 1 m (`beta`).
     pub beta: f64,
@@ -37,7 +37,9 @@ pub struct PathLoss {
 }
 
 /// One sub-region of the map with its own path loss (for example the NLoS shadow of a box).
-#[derive(Debug, Clone)]
+/// Serialized without its hull, which deserialization recomputes.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "RegionData", into = "RegionData")]
 pub struct Region {
     /// A name for reports.
     pub name: String,
@@ -48,6 +50,28 @@ pub struct Region {
     /// Whether the region is line-of-sight.
     pub los: bool,
     hull: ConvexPolygon2,
+}
+
+/// The serialized form of a [`Region`].
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct RegionData {
+    name: String,
+    vertices: Vec<Vec2>,
+    loss: PathLoss,
+    los: bool,
+}
+
+impl From<Region> for RegionData {
+    fn from(r: Region) -> Self {
+        Self { name: r.name, vertices: r.vertices, loss: r.loss, los: r.los }
+    }
+}
+
+impl TryFrom<RegionData> for Region {
+    type Error = PolygonError;
+    fn try_from(d: RegionData) -> Result<Self, PolygonError> {
+        Region::new(d.name, d.vertices, d.loss, d.los)
+    }
 }
 
 impl Region {
@@ -87,7 +111,7 @@ impl RegionCut {
 }
 
 /// A wireless sensor and the regions of its map.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Sensor {
     /// A name for reports.
     pub name: String,
@@ -104,7 +128,7 @@ pub struct Sensor {
 }
 
 /// Link-budget constants shared by all sensors.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LinkBudget {
     /// Noise power `sigma^2`, watts.
     pub noise_w: f64,

@@ -31,12 +31,27 @@ pub enum PolygonError {
 }
 
 /// A convex polygon with counter-clockwise vertices and its unit-row H-representation.
-#[derive(Debug, Clone)]
+/// Serialized as its vertex list; deserialization validates and rebuilds the rest.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "Vec<Vec2>", into = "Vec<Vec2>")]
 pub struct ConvexPolygon2 {
     vertices: Vec<Vec2>,
     normals: Vec<Vec2>,
     offsets: Vec<f64>,
     shape: ConvexPolygon,
+}
+
+impl From<ConvexPolygon2> for Vec<Vec2> {
+    fn from(p: ConvexPolygon2) -> Self {
+        p.vertices
+    }
+}
+
+impl TryFrom<Vec<Vec2>> for ConvexPolygon2 {
+    type Error = PolygonError;
+    fn try_from(v: Vec<Vec2>) -> Result<Self, PolygonError> {
+        ConvexPolygon2::new(&v)
+    }
 }
 
 impl ConvexPolygon2 {

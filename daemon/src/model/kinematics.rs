@@ -32,7 +32,7 @@ pub enum Kinematics {
 }
 
 /// Box and rate limits of the controls.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ControlLimits {
     /// Lowest control `(v, psi)`.
     pub min: Control,

@@ -5,7 +5,7 @@
 //! where a sensor of model e sending at `Gamma` bit/s/Hz for one step adds `B T0 Gamma / D_e`.
 
 /// One edge model's empirical learning curve and data format.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LearningModel {
     /// A name for reports (`cnn`, `svm`, ...).
     pub name: String,
@@ -32,7 +32,7 @@ impl LearningModel {
 }
 
 /// Data collected on this mission, per sensor and per model.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct DataLedger {
     /// Bits received from each sensor.
     pub bits_per_sensor: Vec<f64>,

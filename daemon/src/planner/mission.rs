@@ -8,7 +8,7 @@ use crate::model::kinematics::{ControlLimits, Kinematics};
 use crate::model::learning::LearningModel;
 
 /// The robot: kinematics, footprint and limits.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Robot {
     /// Kinematic model.
     pub kinematics: Kinematics,
@@ -28,7 +28,7 @@ impl Robot {
 }
 
 /// Everything the planner needs besides the state and the obstacles.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Mission {
     /// Name, for reports.
     pub name: String,

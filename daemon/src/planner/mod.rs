@@ -176,6 +176,36 @@ impl WarmStart {
     pub fn reset(&mut self) {
         *self = Self::default();
     }
+
+    /// What a replan reads of the warm start besides the guide graph (which is rebuilt
+    /// deterministically from the obstacles): enough to re-run a replan exactly.
+    pub fn state(&self) -> WarmState {
+        WarmState {
+            previous_time_s: self.previous.as_ref().map(|p| p.0),
+            previous_controls: self.previous.as_ref().map(|p| p.1.clone()).unwrap_or_default(),
+            progress: self.progress,
+        }
+    }
+
+    /// A warm start from a recorded [`WarmState`].
+    pub fn from_state(s: &WarmState) -> Self {
+        Self {
+            previous: s.previous_time_s.map(|t| (t, s.previous_controls.clone())),
+            progress: s.progress,
+            guide: None,
+        }
+    }
+}
+
+/// The recordable part of a [`WarmStart`].
+#[derive(Debug, Clone, PartialEq, Default, Serialize, serde::Deserialize)]
+pub struct WarmState {
+    /// Time of the previous plan's state.
+    pub previous_time_s: Option<f64>,
+    /// The previous plan's controls.
+    pub previous_controls: Vec<Control>,
+    /// Progress along the reference, metres.
+    pub progress: f64,
 }
 
 /// Solves replans; keeps the program builder's allocations between them.

@@ -26,6 +26,9 @@ use crate::planner::mission::Mission;
 use crate::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart};
 use crate::sim::ledger::credit_step;
 
+/// How long the daemon polls for a new sample before it blocks on the wake event.
+pub const SPIN_BEFORE_BLOCKING: Duration = Duration::from_micros(200);
+
 /// The default service prefix.
 pub const DEFAULT_PREFIX: &str = cldnav_schema::DEFAULT_PREFIX;
 

@@ -8,6 +8,7 @@
 #![deny(missing_docs)]
 
 pub mod bench;
+pub mod fit;
 pub mod model;
 pub mod planner;
 pub mod problem;

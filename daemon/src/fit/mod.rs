@@ -4,5 +4,6 @@
 //!
 //! The file formats and the commands that use these are documented in `docs/fitting.md`.
 
+pub mod regions;
 pub mod samples;
 pub mod table;

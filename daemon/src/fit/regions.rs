@@ -1,0 +1,281 @@
+//! Line-of-sight regions derived from the obstacle map, for sensors whose scenario gives none.
+//!
+//! Ground truth is the ray cast: a point `z` is in line of sight of a sensor at `s` when the
+//! segment from `s` to `z` enters no obstacle; [`line_of_sight`] casts the ray `s + t (z - s)`,
+//! `t in [0, 1]`, against every obstacle with parry (solid shapes, so a point inside an obstacle
+//! is NLoS too).
+//!
+//! Region polygons (the method, exact for convex obstacles): seen from `s` outside a convex
+//! obstacle `O = {z : n_i . z <= h_i}`, call an edge *visible* when `n_i . s > h_i`, and call the
+//! two vertices where a visible edge meets a hidden one the *silhouette* vertices `A`, `B`. A
+//! point `z` is blocked by `O` exactly when it lies in the cone from `s` spanned by `A` and `B`
+//! and behind every visible edge (`n_i . z <= h_i`): the ray towards `z` first meets `O` on a
+//! visible edge at `q`, and `z` is past `q` precisely when it is behind that edge, which, for a
+//! point of the cone, implies being behind all visible edges. That set is the intersection of
+//! half-planes, hence a convex polygon, and [`shadow`] builds it by clipping the floor's bounding
+//! rectangle with those half-planes (two through `s` and the silhouette vertices, one per
+//! visible edge). Shadows of different obstacles may overlap; all are NLoS, so the order of the
+//! regions does not matter. Outside the floor rectangle no region applies (line of sight).
+
+use parry2d_f64::math::{Pose, Vector};
+use parry2d_f64::query::{Ray, RayCast};
+
+use crate::model::channel::{PathLoss, Region};
+use crate::model::geometry::{point_in_simple_polygon, ConvexPolygon2, Vec2};
+use crate::scenario::Scenario;
+
+/// Margin added on every side of the scenario's bounding box to make the floor, metres.
+pub const FLOOR_MARGIN_M: f64 = 1.0;
+
+/// The floor: an axis-aligned rectangle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Floor {
+    /// Lower-left corner.
+    pub min: Vec2,
+    /// Upper-right corner.
+    pub max: Vec2,
+}
+
+impl Floor {
+    /// The bounding box of the obstacles' vertices, the sensors and the reference path, grown
+    /// by [`FLOOR_MARGIN_M`] on every side.
+    pub fn of_scenario(sc: &Scenario) -> Self {
+        let points = sc
+            .obstacles
+            .iter()
+            .flat_map(|o| o.vertices().iter().copied())
+            .chain(sc.mission.sensors.iter().map(|s| s.position))
+            .chain(sc.mission.reference.iter().copied());
+        let (mut min, mut max) = (Vec2::repeat(f64::INFINITY), Vec2::repeat(f64::NEG_INFINITY));
+        for p in points {
+            min = min.inf(&p);
+            max = max.sup(&p);
+        }
+        let m = Vec2::repeat(FLOOR_MARGIN_M);
+        Self { min: min - m, max: max + m }
+    }
+
+    /// The four corners, counter-clockwise from the lower left.
+    pub fn corners(&self) -> [Vec2; 4] {
+        [self.min, Vec2::new(self.max.x, self.min.y), self.max, Vec2::new(self.min.x, self.max.y)]
+    }
+
+    /// Width and height.
+    pub fn size(&self) -> Vec2 {
+        self.max - self.min
+    }
+
+    /// Whether `z` is in the closed rectangle.
+    pub fn contains(&self, z: Vec2) -> bool {
+        z.x >= self.min.x && z.x <= self.max.x && z.y >= self.min.y && z.y <= self.max.y
+    }
+}
+
+/// Whether the segment from `sensor` to `z` enters none of `obstacles`, by parry ray casts
+/// (`Ray::new(s, z - s)` with time of impact limited to 1, solid shapes).
+pub fn line_of_sight(sensor: Vec2, z: Vec2, obstacles: &[ConvexPolygon2]) -> bool {
+    let ray = Ray::new(Vector::new(sensor.x, sensor.y), Vector::new(z.x - sensor.x, z.y - sensor.y));
+    let identity = Pose::new(Vector::new(0.0, 0.0), 0.0);
+    obstacles.iter().all(|o| o.shape().cast_ray(&identity, &ray, 1.0, true).is_none())
+}
+
+/// Sutherland-Hodgman: the part of convex polygon `poly` with `m . z <= c`.
+fn clip(poly: &[Vec2], m: Vec2, c: f64) -> Vec<Vec2> {
+    let mut out = Vec::with_capacity(poly.len() + 1);
+    for i in 0..poly.len() {
+        let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
+        let (fp, fq) = (m.dot(&p) - c, m.dot(&q) - c);
+        if fp <= 0.0 {
+            out.push(p);
+        }
+        if (fp < 0.0 && fq > 0.0) || (fp > 0.0 && fq < 0.0) {
+            out.push(p + (q - p) * (fp / (fp - fq)));
+        }
+    }
+    out
+}
+
+/// Drops consecutive vertices closer than `tol` (and a last one equal to the first).
+fn dedup(poly: Vec<Vec2>, tol: f64) -> Vec<Vec2> {
+    let mut out: Vec<Vec2> = Vec::with_capacity(poly.len());
+    for p in poly {
+        if out.last().is_none_or(|q| (p - q).norm() > tol) {
+            out.push(p);
+        }
+    }
+    while out.len() > 1 && (out[0] - out[out.len() - 1]).norm() <= tol {
+        out.pop();
+    }
+    out
+}
+
+/// Twice the signed area of a polygon (positive when counter-clockwise).
+fn area2(poly: &[Vec2]) -> f64 {
+    (0..poly.len()).map(|i| poly[i].perp(&poly[(i + 1) % poly.len()])).sum()
+}
+
+/// The shadow of `obstacle` seen from `sensor`, cut at `floor` (see the module's method): the
+/// obstacle itself plus every floor point behind it. `None` when it has no area on the floor.
+/// `sensor` must be outside the obstacle (the scenario's validation ensures it).
+pub fn shadow(sensor: Vec2, obstacle: &ConvexPolygon2, floor: &Floor) -> Option<Vec<Vec2>> {
+    let (v, normals, offsets) = (obstacle.vertices(), obstacle.normals(), obstacle.offsets());
+    let n = v.len();
+    let visible: Vec<bool> = (0..n).map(|i| normals[i].dot(&sensor) > offsets[i]).collect();
+    let centroid = obstacle.centroid();
+    let mut poly: Vec<Vec2> = floor.corners().to_vec();
+    for i in 0..n {
+        if visible[i] {
+            poly = clip(&poly, normals[i], offsets[i]);
+        }
+        // Vertex i joins edge i-1 and edge i: a silhouette vertex where visibility changes.
+        if visible[(i + n - 1) % n] != visible[i] {
+            let d = v[i] - sensor;
+            let mut m = Vec2::new(-d.y, d.x) / d.norm();
+            if m.dot(&(centroid - sensor)) > 0.0 {
+                m = -m;
+            }
+            // Keep the side of the line through the sensor and v[i] that holds the obstacle.
+            poly = clip(&poly, m, m.dot(&sensor));
+        }
+    }
+    let scale = floor.size().norm();
+    let poly = dedup(poly, 1e-9 * scale);
+    (poly.len() >= 3 && area2(&poly).abs() > 1e-9 * scale * scale).then_some(poly)
+}
+
+/// One NLoS region per obstacle whose shadow from `sensor` reaches the floor, named
+/// `shadow-<obstacle name>`, each with path loss `loss`.
+pub fn derive_regions(
+    sensor: Vec2,
+    obstacles: &[ConvexPolygon2],
+    names: &[String],
+    floor: &Floor,
+    loss: PathLoss,
+) -> Vec<Region> {
+    obstacles
+        .iter()
+        .zip(names)
+        .filter_map(|(o, name)| {
+            let poly = shadow(sensor, o, floor)?;
+            Region::new(format!("shadow-{name}"), poly, loss, false).ok()
+        })
+        .collect()
+}
+
+/// Side of the grid cells [`probe_grid`] lays over a floor, metres.
+pub const PROBE_CELL_M: f64 = 0.1;
+
+/// The number of [`PROBE_CELL_M`] cells along each side of `floor` (at least 1).
+pub fn probe_grid(floor: &Floor) -> (usize, usize) {
+    let s = floor.size() / PROBE_CELL_M;
+    (s.x.ceil().max(1.0) as usize, s.y.ceil().max(1.0) as usize)
+}
+
+/// How well NLoS regions match the ray casts on a grid of probe points.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Agreement {
+    /// Probe points (cell centres of the grid, outside every obstacle).
+    pub probes: usize,
+    /// Probes the ray casts call NLoS.
+    pub nlos: usize,
+    /// Probes where "inside an NLoS region" differs from the ray cast.
+    pub disagreements: usize,
+}
+
+/// Compares the NLoS label from `regions` (inside a region with `los == false`) with
+/// [`line_of_sight`] at the centres of a `nx` by `ny` grid of cells over `floor`, skipping
+/// points inside obstacles.
+pub fn agreement(
+    sensor: Vec2,
+    regions: &[Region],
+    obstacles: &[ConvexPolygon2],
+    floor: &Floor,
+    nx: usize,
+    ny: usize,
+) -> Agreement {
+    let mut a = Agreement { probes: 0, nlos: 0, disagreements: 0 };
+    let size = floor.size();
+    for i in 0..nx {
+        for j in 0..ny {
+            let z = floor.min + Vec2::new(size.x * (i as f64 + 0.5) / nx as f64, size.y * (j as f64 + 0.5) / ny as f64);
+            if obstacles.iter().any(|o| o.contains(z)) {
+                continue;
+            }
+            let blocked = !line_of_sight(sensor, z, obstacles);
+            let in_region = regions.iter().find(|r| point_in_simple_polygon(&r.vertices, z)).is_some_and(|r| !r.los);
+            a.probes += 1;
+            a.nlos += usize::from(blocked);
+            a.disagreements += usize::from(blocked != in_region);
+        }
+    }
+    a
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::rngs::Xoshiro256PlusPlus;
+    use rand::{RngExt, SeedableRng};
+
+    fn factory() -> Scenario {
+        Scenario::load("factory").unwrap()
+    }
+
+    #[test]
+    fn ray_cast_sees_past_and_into_a_box() {
+        let o = [ConvexPolygon2::rectangle(Vec2::new(5.0, 0.0), Vec2::new(2.0, 2.0), 0.0).unwrap()];
+        let s = Vec2::zeros();
+        assert!(!line_of_sight(s, Vec2::new(8.0, 0.0), &o));
+        assert!(!line_of_sight(s, Vec2::new(5.0, 0.5), &o), "inside the obstacle is NLoS");
+        assert!(line_of_sight(s, Vec2::new(3.5, 0.0), &o), "in front of it");
+        assert!(line_of_sight(s, Vec2::new(8.0, 3.0), &o), "beside it");
+        // The shadow of a box seen head-on: the box and the wedge behind it.
+        let floor = Floor { min: Vec2::new(-1.0, -5.0), max: Vec2::new(10.0, 5.0) };
+        let sh = shadow(s, &o[0], &floor).unwrap();
+        assert!(point_in_simple_polygon(&sh, Vec2::new(9.0, 0.0)));
+        assert!(point_in_simple_polygon(&sh, Vec2::new(5.0, 0.0)));
+        assert!(!point_in_simple_polygon(&sh, Vec2::new(3.9, 0.0)));
+        // The wedge at x = 10 spans y in +-10 * 1/4 (rays through (4, +-1)), cut by the floor at 5.
+        assert!(point_in_simple_polygon(&sh, Vec2::new(9.99, 2.4)));
+        assert!(!point_in_simple_polygon(&sh, Vec2::new(9.99, 2.6)));
+    }
+
+    /// Derived regions agree with direct ray casts at random probe points on the factory floor,
+    /// for both sensors, except within a few millimetres of a shadow's boundary rays.
+    #[test]
+    fn derived_regions_agree_with_ray_casts_at_random_probes() {
+        let sc = factory();
+        let floor = Floor::of_scenario(&sc);
+        let loss = PathLoss { beta: 1e-4, alpha: 3.0 };
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        for sensor in &sc.mission.sensors {
+            let regions = derive_regions(sensor.position, &sc.obstacles, &sc.obstacle_names, &floor, loss);
+            assert_eq!(regions.len(), sc.obstacles.len(), "every obstacle casts a shadow on the floor");
+            let (mut nlos, mut checked) = (0, 0);
+            for _ in 0..20_000 {
+                let z =
+                    floor.min + Vec2::new(rng.random::<f64>() * floor.size().x, rng.random::<f64>() * floor.size().y);
+                let blocked = !line_of_sight(sensor.position, z, &sc.obstacles);
+                let in_region = regions.iter().any(|r| point_in_simple_polygon(&r.vertices, z));
+                checked += 1;
+                nlos += usize::from(blocked);
+                assert_eq!(blocked, in_region, "sensor {} at probe {z:?}", sensor.name);
+            }
+            assert!(nlos > checked / 50, "the probes reach the shadows ({nlos} of {checked})");
+        }
+    }
+
+    #[test]
+    fn grid_agreement_is_complete_for_derived_and_not_for_a_partial_map() {
+        let sc = factory();
+        let floor = Floor::of_scenario(&sc);
+        let s2 = &sc.mission.sensors[1];
+        let derived = derive_regions(s2.position, &sc.obstacles, &sc.obstacle_names, &floor, s2.default_loss);
+        let a = agreement(s2.position, &derived, &sc.obstacles, &floor, 120, 60);
+        assert_eq!(a.disagreements, 0, "{a:?}");
+        assert!(a.nlos > 0);
+        // The scenario's hand-drawn region covers only the machine's shadow up to y = 8.
+        let b = agreement(s2.position, &s2.regions, &sc.obstacles, &floor, 120, 60);
+        assert!(b.disagreements > 0, "{b:?}");
+    }
+}

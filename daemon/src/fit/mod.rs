@@ -4,6 +4,8 @@
 //!
 //! The file formats and the commands that use these are documented in `docs/fitting.md`.
 
+pub mod channel;
+pub mod generate;
 pub mod regions;
 pub mod samples;
 pub mod table;

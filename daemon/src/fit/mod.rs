@@ -6,6 +6,7 @@
 
 pub mod channel;
 pub mod generate;
+pub mod learning;
 pub mod regions;
 pub mod samples;
 pub mod table;

@@ -4,10 +4,17 @@ use std::process::ExitCode;
 
 use anyhow::{anyhow, Context, Result};
 use clap::{Parser, Subcommand};
+use cldnav::fit::channel::{fit_channel, SensorLayout};
+use cldnav::fit::generate::{check_sensors_match, generate_samples, GenerateOptions};
+use cldnav::fit::learning::fit_learning;
+use cldnav::fit::regions::{agreement, probe_grid, Floor};
+use cldnav::fit::regions_svg::regions_svg;
+use cldnav::fit::samples::{format_channel_samples, parse_channel_samples, parse_learning_results};
+use cldnav::fit::scenario_copy::{write_channel_fit, write_learning_fit};
 use cldnav::model::learning::DataLedger;
 use cldnav::planner::scheme::Scheme;
 use cldnav::planner::{PlanOutcome, Planner, RobotState, Snapshot, WarmStart};
-use cldnav::scenario::Scenario;
+use cldnav::scenario::{load_text, Scenario};
 
 #[derive(Parser)]
 #[command(name = "cldnav", version, about = "Communication-and-learning dual-driven navigation planner")]
@@ -37,6 +44,158 @@ enum Command {
         #[arg(long, default_value_t = 30)]
         repeats: usize,
     },
+    /// Fit channel or learning models from data (docs/fitting.md).
+    Fit {
+        #[command(subcommand)]
+        what: FitCommand,
+    },
+    /// Draw each sensor's LoS/NLoS regions (the scenario's, or derived from the obstacles) as SVG.
+    Regions {
+        /// A scenario file, or the name of a built-in scenario.
+        #[arg(long)]
+        scenario: String,
+        /// The SVG file to write.
+        #[arg(long)]
+        out: String,
+    },
+    /// Write synthetic received-power samples with log-normal shadowing (docs/fitting.md).
+    GenSamples {
+        /// The scenario the samples are for (its floor and sensor names).
+        #[arg(long)]
+        scenario: String,
+        /// The scenario whose channel generates the samples (default: --scenario's own).
+        #[arg(long)]
+        truth: Option<String>,
+        /// Standard deviation of the shadowing, dB.
+        #[arg(long)]
+        noise_db: f64,
+        /// Number of samples, all sensors together.
+        #[arg(long)]
+        n: usize,
+        /// The CSV file to write.
+        #[arg(long)]
+        out: String,
+        /// Seed of the generator.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
+}
+
+#[derive(Subcommand)]
+enum FitCommand {
+    /// Path loss (beta, alpha) per sensor and region from received-power samples.
+    Channel {
+        /// A scenario file, or the name of a built-in scenario.
+        #[arg(long)]
+        scenario: String,
+        /// CSV with columns x, y, sensor, rx_dbm.
+        #[arg(long)]
+        samples: String,
+        /// Write a copy of the scenario with the fitted parameters here.
+        #[arg(long)]
+        out: Option<String>,
+    },
+    /// Learning curves Psi = a n^-b per model from classification results.
+    Learning {
+        /// CSV with columns model, samples, error.
+        #[arg(long)]
+        results: String,
+        /// The scenario to copy with the fitted (a, b) (needs --out).
+        #[arg(long, requires = "out")]
+        scenario: Option<String>,
+        /// Write the copy here (needs --scenario).
+        #[arg(long, requires = "scenario")]
+        out: Option<String>,
+    },
+}
+
+fn load(scenario: &str) -> Result<Scenario> {
+    Scenario::load(scenario).with_context(|| format!("loading scenario \"{scenario}\""))
+}
+
+fn read(path: &str) -> Result<String> {
+    std::fs::read_to_string(path).with_context(|| format!("reading {path}"))
+}
+
+fn write(path: &str, text: &str) -> Result<()> {
+    std::fs::write(path, text).with_context(|| format!("writing {path}"))
+}
+
+fn layouts(sc: &Scenario, floor: &Floor) -> Vec<SensorLayout> {
+    sc.mission.sensors.iter().map(|s| SensorLayout::of(s, sc, floor)).collect()
+}
+
+fn fit_channel_command(scenario: &str, samples: &str, out: Option<&str>) -> Result<bool> {
+    let sc = load(scenario)?;
+    let data = parse_channel_samples(&read(samples)?, &sc.mission.sensors).with_context(|| format!("in {samples}"))?;
+    let floor = Floor::of_scenario(&sc);
+    let layouts = layouts(&sc, &floor);
+    let fits = fit_channel(&data, &sc.mission.sensors, &layouts, &sc.mission.link);
+    print!("{}", cldnav::fit::channel::format_report(&fits, &sc.mission.sensors));
+    if let Some(out) = out {
+        write(out, &write_channel_fit(&load_text(scenario)?, &fits, &layouts)?)?;
+        let written = fits.iter().filter(|g| g.writable().is_some()).count();
+        println!("wrote {out}: {written} of {} fits", fits.len());
+    }
+    Ok(true)
+}
+
+fn fit_learning_command(results: &str, scenario: Option<&str>, out: Option<&str>) -> Result<bool> {
+    let data = parse_learning_results(&read(results)?).with_context(|| format!("in {results}"))?;
+    let fits = fit_learning(&data);
+    print!("{}", cldnav::fit::learning::format_report(&fits));
+    if let (Some(scenario), Some(out)) = (scenario, out) {
+        write(out, &write_learning_fit(&load_text(scenario)?, &fits)?)?;
+        let written = fits.iter().filter(|m| m.writable().is_some()).count();
+        println!("wrote {out}: {written} of {} models", fits.len());
+    }
+    Ok(true)
+}
+
+fn regions_command(scenario: &str, out: &str) -> Result<bool> {
+    let sc = load(scenario)?;
+    let floor = Floor::of_scenario(&sc);
+    let layouts = layouts(&sc, &floor);
+    let (nx, ny) = probe_grid(&floor);
+    let agreements: Vec<_> = sc
+        .mission
+        .sensors
+        .iter()
+        .zip(&layouts)
+        .map(|(s, l)| agreement(s.position, &l.regions, &sc.obstacles, &floor, nx, ny))
+        .collect();
+    for ((s, l), a) in sc.mission.sensors.iter().zip(&layouts).zip(&agreements) {
+        let source = if l.derived { "derived" } else { "from the scenario" };
+        println!(
+            "sensor {}: {} regions {source}; {} of {} probes NLoS by ray cast; {} disagree with the regions",
+            s.name,
+            l.regions.len(),
+            a.nlos,
+            a.probes,
+            a.disagreements
+        );
+    }
+    write(out, &regions_svg(&sc, &floor, &layouts, &agreements))?;
+    println!("wrote {out}");
+    Ok(true)
+}
+
+fn gen_samples_command(
+    scenario: &str,
+    truth: Option<&str>,
+    noise_db: f64,
+    n: usize,
+    out: &str,
+    seed: u64,
+) -> Result<bool> {
+    let sc = load(scenario)?;
+    let truth = truth.map(load).transpose()?.unwrap_or_else(|| sc.clone());
+    check_sensors_match(&truth.mission.sensors, &sc.mission.sensors)?;
+    let opts = GenerateOptions { n, noise_db, seed, floor: Floor::of_scenario(&sc) };
+    let samples = generate_samples(&truth, &opts)?;
+    write(out, &format_channel_samples(&samples, &truth.mission.sensors))?;
+    println!("wrote {n} samples ({noise_db} dB shadowing, seed {seed}) to {out}");
+    Ok(true)
 }
 
 fn parse_scheme(s: &str) -> Result<Scheme> {
@@ -158,6 +317,16 @@ fn main() -> ExitCode {
             eprintln!("benchmarking (cold replans x{repeats}, one closed-loop run, scaling) ...");
             println!("{}", serde_json::to_string_pretty(&cldnav::bench::report(repeats.max(1))).expect("serializable"));
             Ok(true)
+        }
+        Command::Fit { what: FitCommand::Channel { scenario, samples, out } } => {
+            fit_channel_command(&scenario, &samples, out.as_deref())
+        }
+        Command::Fit { what: FitCommand::Learning { results, scenario, out } } => {
+            fit_learning_command(&results, scenario.as_deref(), out.as_deref())
+        }
+        Command::Regions { scenario, out } => regions_command(&scenario, &out),
+        Command::GenSamples { scenario, truth, noise_db, n, out, seed } => {
+            gen_samples_command(&scenario, truth.as_deref(), noise_db, n, &out, seed)
         }
     };
     match result {

@@ -8,5 +8,7 @@ pub mod channel;
 pub mod generate;
 pub mod learning;
 pub mod regions;
+pub mod regions_svg;
 pub mod samples;
+pub mod scenario_copy;
 pub mod table;

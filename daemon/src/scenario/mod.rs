@@ -514,15 +514,19 @@ impl ScenarioFile {
     }
 }
 
+/// The TOML text of a built-in scenario by name, or else of the file at that path.
+pub fn load_text(name_or_path: &str) -> Result<String, ScenarioError> {
+    match BUILT_IN.iter().find(|(n, _)| *n == name_or_path) {
+        Some((_, text)) => Ok(text.to_string()),
+        None => std::fs::read_to_string(name_or_path)
+            .map_err(|source| ScenarioError::Io { path: name_or_path.to_string(), source }),
+    }
+}
+
 impl Scenario {
     /// Loads a built-in scenario by name, or else a TOML file at that path.
     pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
-        let text = match BUILT_IN.iter().find(|(n, _)| *n == name_or_path) {
-            Some((_, text)) => text.to_string(),
-            None => std::fs::read_to_string(name_or_path)
-                .map_err(|source| ScenarioError::Io { path: name_or_path.to_string(), source })?,
-        };
-        Self::from_toml(&text)
+        Self::from_toml(&load_text(name_or_path)?)
     }
 
     /// Parses and validates TOML text.

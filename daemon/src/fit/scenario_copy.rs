@@ -173,3 +173,45 @@ pub fn write_learning_fit(text: &str, fits: &[ModelFit]) -> Result<String, CopyE
     Scenario::from_toml(&out)?;
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fit::learning::fit_learning;
+    use crate::fit::samples::LearningResult;
+
+    const FACTORY: &str = include_str!("../../scenarios/factory.toml");
+
+    fn curve(model: &str, a: f64, b: f64) -> Vec<LearningResult> {
+        (0..10)
+            .map(|i| {
+                let n = 100.0 * 2f64.powi(i);
+                LearningResult { line: i as usize + 2, model: model.into(), samples: n, error: a * n.powf(-b) }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn learning_fit_edits_only_a_and_b_and_keeps_comments() {
+        let text = FACTORY.replace("a = 4.55\n", "a = 4.55          # measured in March\n");
+        let out = write_learning_fit(&text, &fit_learning(&curve("svm", 3.0, 0.5))).unwrap();
+        assert!(out.contains("a = 3.0          # measured in March\n"), "{out}");
+        assert!(out.contains("b = 0.5\n"));
+        let changed: Vec<(&str, &str)> = text.lines().zip(out.lines()).filter(|(x, y)| x != y).collect();
+        assert_eq!(changed.len(), 2, "{changed:?}");
+        let sc = Scenario::from_toml(&out).unwrap();
+        assert_eq!((sc.mission.models[1].a, sc.mission.models[1].b), (3.0, 0.5));
+        assert_eq!((sc.mission.models[0].a, sc.mission.models[0].b), (1.718, 0.3781), "cnn untouched");
+        assert!(matches!(
+            write_learning_fit(&text, &fit_learning(&curve("rnn", 1.0, 0.3))),
+            Err(CopyError::UnknownModel(m)) if m == "rnn"
+        ));
+    }
+
+    #[test]
+    fn significant_digits_round_through_decimals() {
+        assert_eq!(significant(1.7180000000000002, 6), 1.718);
+        assert_eq!(significant(0.37812345678, 4), 0.3781);
+        assert_eq!(significant(4.549996, 4), 4.55);
+    }
+}

@@ -240,8 +240,9 @@ mod tests {
         assert!(!point_in_simple_polygon(&sh, Vec2::new(9.99, 2.6)));
     }
 
-    /// Derived regions agree with direct ray casts at random probe points on the factory floor,
-    /// for both sensors, except within a few millimetres of a shadow's boundary rays.
+    /// Derived regions agree with direct ray casts at every one of 20 000 random probe points per
+    /// sensor on the factory floor. (A probe exactly on a silhouette ray, where the ray grazes a
+    /// vertex, may disagree; random probes land there with probability zero.)
     #[test]
     fn derived_regions_agree_with_ray_casts_at_random_probes() {
         let sc = factory();
@@ -265,6 +266,8 @@ mod tests {
         }
     }
 
+    /// On a grid, s2's derived shadows agree everywhere; the scenario's hand-drawn region, which
+    /// covers only the machine's shadow up to y = 8, does not.
     #[test]
     fn grid_agreement_is_complete_for_derived_and_not_for_a_partial_map() {
         let sc = factory();
@@ -274,7 +277,6 @@ mod tests {
         let a = agreement(s2.position, &derived, &sc.obstacles, &floor, 120, 60);
         assert_eq!(a.disagreements, 0, "{a:?}");
         assert!(a.nlos > 0);
-        // The scenario's hand-drawn region covers only the machine's shadow up to y = 8.
         let b = agreement(s2.position, &s2.regions, &sc.obstacles, &floor, 120, 60);
         assert!(b.disagreements > 0, "{b:?}");
     }

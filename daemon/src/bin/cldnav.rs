@@ -121,15 +121,15 @@ fn write(path: &str, text: &str) -> Result<()> {
     std::fs::write(path, text).with_context(|| format!("writing {path}"))
 }
 
-fn layouts(sc: &Scenario, floor: &Floor) -> Vec<SensorLayout> {
-    sc.mission.sensors.iter().map(|s| SensorLayout::of(s, sc, floor)).collect()
+fn layouts(sc: &Scenario, floor: &Floor) -> Result<Vec<SensorLayout>> {
+    sc.mission.sensors.iter().map(|s| Ok(SensorLayout::of(s, sc, floor)?)).collect()
 }
 
 fn fit_channel_command(scenario: &str, samples: &str, out: Option<&str>) -> Result<bool> {
     let sc = load(scenario)?;
     let data = parse_channel_samples(&read(samples)?, &sc.mission.sensors).with_context(|| format!("in {samples}"))?;
     let floor = Floor::of_scenario(&sc);
-    let layouts = layouts(&sc, &floor);
+    let layouts = layouts(&sc, &floor)?;
     let fits = fit_channel(&data, &sc.mission.sensors, &layouts, &sc.mission.link);
     print!("{}", cldnav::fit::channel::format_report(&fits, &sc.mission.sensors));
     if let Some(out) = out {
@@ -155,7 +155,7 @@ fn fit_learning_command(results: &str, scenario: Option<&str>, out: Option<&str>
 fn regions_command(scenario: &str, out: &str) -> Result<bool> {
     let sc = load(scenario)?;
     let floor = Floor::of_scenario(&sc);
-    let layouts = layouts(&sc, &floor);
+    let layouts = layouts(&sc, &floor)?;
     let (nx, ny) = probe_grid(&floor);
     let agreements: Vec<_> = sc
         .mission

@@ -22,7 +22,7 @@
 
 use std::fmt;
 
-use super::regions::{derive_regions, Floor};
+use super::regions::{derive_regions, Floor, ShadowError};
 use super::samples::ChannelSample;
 use crate::model::channel::{db_to_linear, LinkBudget, PathLoss, Region, Sensor};
 use crate::model::geometry::point_in_simple_polygon;
@@ -60,13 +60,13 @@ pub struct SensorLayout {
 impl SensorLayout {
     /// The scenario's regions of `sensor`, or, when it has none, the shadows of the obstacles
     /// on `floor` (carrying the sensor's default loss until fitted).
-    pub fn of(sensor: &Sensor, sc: &Scenario, floor: &Floor) -> Self {
+    pub fn of(sensor: &Sensor, sc: &Scenario, floor: &Floor) -> Result<Self, ShadowError> {
         if sensor.regions.is_empty() {
             let regions =
-                derive_regions(sensor.position, &sc.obstacles, &sc.obstacle_names, floor, sensor.default_loss);
-            Self { regions, derived: true }
+                derive_regions(sensor.position, &sc.obstacles, &sc.obstacle_names, floor, sensor.default_loss)?;
+            Ok(Self { regions, derived: true })
         } else {
-            Self { regions: sensor.regions.clone(), derived: false }
+            Ok(Self { regions: sensor.regions.clone(), derived: false })
         }
     }
 
@@ -314,8 +314,9 @@ mod tests {
             &plain.obstacle_names,
             &floor,
             PathLoss { beta: db_to_linear(-41.0), alpha: 3.4 },
-        );
-        let layouts = plain.mission.sensors.iter().map(|s| SensorLayout::of(s, &plain, &floor)).collect();
+        )
+        .unwrap();
+        let layouts = plain.mission.sensors.iter().map(|s| SensorLayout::of(s, &plain, &floor).unwrap()).collect();
         (plain, truth, layouts)
     }
 
@@ -329,8 +330,8 @@ mod tests {
         let (plain, truth, layouts) = truth_and_layouts();
         let link = plain.mission.link;
         let floor = Floor::of_scenario(&plain);
-        let mut last_r2 = vec![f64::INFINITY; 4];
-        let mut last_se = vec![0.0; 4];
+        let mut last_r2 = [f64::INFINITY; 4];
+        let mut last_se = [0.0; 4];
         for noise_db in [0.0, 2.0, 4.0, 8.0] {
             let opts = GenerateOptions { n: 4000, noise_db, seed: 11, floor };
             let samples = generate_samples(&truth, &opts).unwrap();

@@ -21,7 +21,7 @@ use parry2d_f64::math::{Pose, Vector};
 use parry2d_f64::query::{Ray, RayCast};
 
 use crate::model::channel::{PathLoss, Region};
-use crate::model::geometry::{point_in_simple_polygon, ConvexPolygon2, Vec2};
+use crate::model::geometry::{point_in_simple_polygon, ConvexPolygon2, PolygonError, Vec2};
 use crate::scenario::Scenario;
 
 /// Margin added on every side of the scenario's bounding box to make the floor, metres.
@@ -139,8 +139,38 @@ pub fn shadow(sensor: Vec2, obstacle: &ConvexPolygon2, floor: &Floor) -> Option<
         }
     }
     let scale = floor.size().norm();
-    let poly = dedup(poly, 1e-9 * scale);
+    let poly = drop_straight_vertices(dedup(poly, 1e-9 * scale));
     (poly.len() >= 3 && area2(&poly).abs() > 1e-9 * scale * scale).then_some(poly)
+}
+
+/// Removes vertices where the boundary (almost) does not turn, by the criterion
+/// [`ConvexPolygon2::new`] refuses (`|turn| <= 1e-9 s^2`, `s` the largest vertex norm, at least 1):
+/// clipping can leave a vertex a hair away from a corner or on an edge.
+fn drop_straight_vertices(mut poly: Vec<Vec2>) -> Vec<Vec2> {
+    let s = poly.iter().map(|v| v.norm()).fold(1.0_f64, f64::max);
+    let mut i = 0;
+    while poly.len() > 3 && i < poly.len() {
+        let n = poly.len();
+        let (a, b, c) = (poly[(i + n - 1) % n], poly[i], poly[(i + 1) % n]);
+        if (b - a).perp(&(c - b)).abs() <= 1e-9 * s * s {
+            poly.remove(i);
+            i = 0;
+        } else {
+            i += 1;
+        }
+    }
+    poly
+}
+
+/// A shadow polygon that is not a valid region (a defect of the construction, reported rather
+/// than dropped).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("the shadow of obstacle \"{obstacle}\" is not a valid region: {source}")]
+pub struct ShadowError {
+    /// The obstacle's name.
+    pub obstacle: String,
+    /// Why the polygon was refused.
+    pub source: PolygonError,
 }
 
 /// One NLoS region per obstacle whose shadow from `sensor` reaches the floor, named
@@ -151,15 +181,16 @@ pub fn derive_regions(
     names: &[String],
     floor: &Floor,
     loss: PathLoss,
-) -> Vec<Region> {
-    obstacles
-        .iter()
-        .zip(names)
-        .filter_map(|(o, name)| {
-            let poly = shadow(sensor, o, floor)?;
-            Region::new(format!("shadow-{name}"), poly, loss, false).ok()
-        })
-        .collect()
+) -> Result<Vec<Region>, ShadowError> {
+    let mut regions = Vec::new();
+    for (o, name) in obstacles.iter().zip(names) {
+        if let Some(poly) = shadow(sensor, o, floor) {
+            let region = Region::new(format!("shadow-{name}"), poly, loss, false)
+                .map_err(|source| ShadowError { obstacle: name.clone(), source })?;
+            regions.push(region);
+        }
+    }
+    Ok(regions)
 }
 
 /// Side of the grid cells [`probe_grid`] lays over a floor, metres.
@@ -240,6 +271,36 @@ mod tests {
         assert!(!point_in_simple_polygon(&sh, Vec2::new(9.99, 2.6)));
     }
 
+    /// A sensor on the line of an obstacle's edge, and a floor corner on a silhouette ray: the
+    /// shadows are still valid regions and agree with the ray casts.
+    #[test]
+    fn grazing_geometry_gives_valid_regions() {
+        let o = [ConvexPolygon2::rectangle(Vec2::new(3.0, 0.5), Vec2::new(2.0, 1.0), 0.0).unwrap()];
+        let floor = Floor { min: Vec2::new(-1.0, -1.0), max: Vec2::new(10.0, 5.0) };
+        let loss = PathLoss { beta: 1e-4, alpha: 3.0 };
+        // (0, 0) is on the line of the bottom edge; seen from (-1, -1) the ray through (2, 1)
+        // reaches the corner (10, 5) exactly.
+        for s in [Vec2::new(0.0, 0.0), Vec2::new(-1.0, -1.0) + Vec2::new(1e-12, 0.0), Vec2::new(-0.5, 2.0)] {
+            let regions = derive_regions(s, &o, &["box".to_string()], &floor, loss).unwrap();
+            assert_eq!(regions.len(), 1);
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+            for _ in 0..5000 {
+                let z = floor.min + Vec2::new(rng.random::<f64>() * 11.0, rng.random::<f64>() * 6.0);
+                assert_eq!(!line_of_sight(s, z, &o), point_in_simple_polygon(&regions[0].vertices, z), "{s:?} {z:?}");
+            }
+        }
+        assert_eq!(
+            drop_straight_vertices(vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(1.0, 0.0),
+                Vec2::new(2.0, 0.0),
+                Vec2::new(2.0, 1.0)
+            ])
+            .len(),
+            3
+        );
+    }
+
     /// Derived regions agree with direct ray casts at every one of 20 000 random probe points per
     /// sensor on the factory floor. (A probe exactly on a silhouette ray, where the ray grazes a
     /// vertex, may disagree; random probes land there with probability zero.)
@@ -250,7 +311,7 @@ mod tests {
         let loss = PathLoss { beta: 1e-4, alpha: 3.0 };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
         for sensor in &sc.mission.sensors {
-            let regions = derive_regions(sensor.position, &sc.obstacles, &sc.obstacle_names, &floor, loss);
+            let regions = derive_regions(sensor.position, &sc.obstacles, &sc.obstacle_names, &floor, loss).unwrap();
             assert_eq!(regions.len(), sc.obstacles.len(), "every obstacle casts a shadow on the floor");
             let (mut nlos, mut checked) = (0, 0);
             for _ in 0..20_000 {
@@ -273,7 +334,7 @@ mod tests {
         let sc = factory();
         let floor = Floor::of_scenario(&sc);
         let s2 = &sc.mission.sensors[1];
-        let derived = derive_regions(s2.position, &sc.obstacles, &sc.obstacle_names, &floor, s2.default_loss);
+        let derived = derive_regions(s2.position, &sc.obstacles, &sc.obstacle_names, &floor, s2.default_loss).unwrap();
         let a = agreement(s2.position, &derived, &sc.obstacles, &floor, 120, 60);
         assert_eq!(a.disagreements, 0, "{a:?}");
         assert!(a.nlos > 0);

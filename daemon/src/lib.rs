@@ -10,6 +10,7 @@
 pub mod bench;
 pub mod bench_ipc;
 pub mod demo;
+pub mod fit;
 pub mod model;
 pub mod planner;
 pub mod problem;

@@ -1,5 +1,6 @@
 //! The `cldnav` command-line tool: each subcommand is a few lines calling the library.
 
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{anyhow, Context, Result};
@@ -8,6 +9,11 @@ use cldnav::model::learning::DataLedger;
 use cldnav::planner::scheme::Scheme;
 use cldnav::planner::{PlanOutcome, Planner, RobotState, Snapshot, WarmStart};
 use cldnav::scenario::Scenario;
+use cldnav::sim::closed_loop::{self, RunLimits};
+use cldnav::sim::report::{self, SchemeRun, SweepRun};
+use cldnav::sim::summary::{trajectory, RunSummary};
+use cldnav::sim::sweep::SweepSpec;
+use indicatif::{ProgressBar, ProgressStyle};
 
 #[derive(Parser)]
 #[command(name = "cldnav", version, about = "Communication-and-learning dual-driven navigation planner")]
@@ -29,6 +35,25 @@ enum Command {
         /// Print one JSON object instead of the human summary.
         #[arg(long)]
         json: bool,
+    },
+    /// Closed-loop runs of the schemes on a scenario: tables, figures and the paper's
+    /// statements checked (DIR/summary.json, summary.md, trajectories.svg/.png, data.png,
+    /// errors.png); with --sweep, one scheme's run repeated per value of a weight (DIR/sweep.*).
+    Sim {
+        /// A scenario file, or the name of a built-in scenario (factory, warehouse).
+        #[arg(long, default_value = "factory")]
+        scenario: String,
+        /// Scheme: cld, rda-commu, rda, obca, pmm-commu, or all. With --sweep, the scheme swept
+        /// (all means cld).
+        #[arg(long, default_value = "all")]
+        scheme: String,
+        /// Directory to write into (created if needed).
+        #[arg(long)]
+        out: PathBuf,
+        /// Sweep one weight: NAME=V1,V2,... with NAME alpha0..alpha3 (tracking, rate, learning,
+        /// safety) or a weight's field name, e.g. alpha2=0,1,5,20.
+        #[arg(long)]
+        sweep: Option<String>,
     },
     /// Replan timing on the built-in factory scene, printed as JSON (percentiles, MM iterations,
     /// program sizes, growth with the horizon and with the obstacles). Build with --release.
@@ -62,6 +87,82 @@ fn solve(scenario: &str, scheme: Option<&str>, json: bool) -> Result<bool> {
         print_human(&sc, &outcome);
     }
     Ok(matches!(outcome.status, cldnav::planner::PlanStatus::Ok | cldnav::planner::PlanStatus::Degraded))
+}
+
+/// One closed-loop run of the scenario's scheme with a progress bar on stderr (hidden when
+/// stderr is not a terminal) and a line when it ends.
+fn run_with_progress(sc: &Scenario, label: &str) -> Result<SchemeRun> {
+    let m = &sc.mission;
+    let start = cldnav::model::kinematics::position(&sc.start);
+    let total = (start - m.goal()).norm().max(1e-9);
+    let bar = ProgressBar::new(100).with_prefix(label.to_string()).with_style(
+        ProgressStyle::with_template("{prefix:>16} [{bar:40}] {pos:>3}% {msg}")
+            .map_err(|e| anyhow!("progress bar template: {e}"))?
+            .progress_chars("=> "),
+    );
+    let mut step = 0usize;
+    let run = closed_loop::run(sc, &RunLimits::default(), |rec, _, to_goal| {
+        step += 1;
+        bar.set_position(((1.0 - to_goal / total).clamp(0.0, 1.0) * 100.0) as u64);
+        bar.set_message(format!(
+            "step {step}, {:.1} s, {} ({:.0} ms)",
+            step as f64 * m.settings.step_s,
+            rec.status,
+            rec.solve_ms
+        ));
+    });
+    bar.finish_and_clear();
+    let summary = RunSummary::of(sc, m.scheme, &run);
+    eprintln!(
+        "{label}: {:?} after {} steps ({:.1} s), {:.2} Mbit, min clearance {:.3} m",
+        summary.end_reason,
+        summary.steps,
+        summary.time_s,
+        summary.total_bits / 1e6,
+        summary.min_clearance_m
+    );
+    Ok(SchemeRun { summary, trajectory: trajectory(&run) })
+}
+
+fn print_written(files: &[PathBuf]) {
+    for f in files {
+        eprintln!("wrote {}", f.display());
+    }
+}
+
+fn sim(scenario: &str, scheme: &str, out: &Path, sweep: Option<&str>) -> Result<bool> {
+    let base = Scenario::load(scenario).with_context(|| format!("loading scenario \"{scenario}\""))?;
+    let single = if scheme == "all" { None } else { Some(parse_scheme(scheme)?) };
+    match sweep {
+        None => {
+            let schemes = single.map_or(Scheme::ALL.to_vec(), |s| vec![s]);
+            let mut runs = Vec::with_capacity(schemes.len());
+            for s in schemes {
+                let mut sc = base.clone();
+                sc.mission.scheme = s;
+                runs.push(run_with_progress(&sc, s.name())?);
+            }
+            let files = report::write_comparison(out, &base, &runs)?;
+            print_written(&files);
+            print!("{}", report::comparison_markdown(&base, &runs));
+        }
+        Some(text) => {
+            let spec = SweepSpec::parse(text)?;
+            let scheme = single.unwrap_or(Scheme::Cld);
+            let mut runs = Vec::with_capacity(spec.values.len());
+            for &value in &spec.values {
+                let mut sc = base.clone();
+                sc.mission.scheme = scheme;
+                sc.mission.weights = spec.apply(&base.mission.weights, value)?;
+                let run = run_with_progress(&sc, &format!("{}={value}", spec.name))?;
+                runs.push(SweepRun { value, run });
+            }
+            let files = report::write_sweep(out, &base, &spec, scheme, &runs)?;
+            print_written(&files);
+            print!("{}", report::sweep_markdown(&base, &spec, scheme, &runs));
+        }
+    }
+    Ok(true)
 }
 
 fn solve_json(sc: &Scenario, o: &PlanOutcome) -> serde_json::Value {
@@ -154,6 +255,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Solve { scenario, scheme, json } => solve(&scenario, scheme.as_deref(), json),
+        Command::Sim { scenario, scheme, out, sweep } => sim(&scenario, &scheme, &out, sweep.as_deref()),
         Command::Bench { repeats } => {
             eprintln!("benchmarking (cold replans x{repeats}, one closed-loop run, scaling) ...");
             println!("{}", serde_json::to_string_pretty(&cldnav::bench::report(repeats.max(1))).expect("serializable"));

@@ -35,6 +35,21 @@ impl Polyline {
         &self.points
     }
 
+    /// Distance from `p` to the nearest point of the polyline, metres.
+    pub fn distance(&self, p: Vec2) -> f64 {
+        if self.points.len() == 1 {
+            return (p - self.points[0]).norm();
+        }
+        self.points
+            .windows(2)
+            .map(|w| {
+                let d = w[1] - w[0];
+                let t = ((p - w[0]).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+                (p - (w[0] + d * t)).norm()
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// The point at arc length `s` (clamped to the ends) and the heading of its segment.
     pub fn at(&self, s: f64) -> (Vec2, f64) {
         if self.points.len() == 1 {
@@ -127,6 +142,9 @@ mod tests {
         assert!((p.project(Vec2::new(2., 1.), 0.0) - 2.0).abs() < 1e-12);
         assert!((p.project(Vec2::new(2., 1.), 4.5) - 5.0).abs() < 1e-12);
         assert!((p.project(Vec2::new(2., -1.), 4.5) - 4.5).abs() < 1e-12, "never behind s_min");
+        assert!((p.distance(Vec2::new(2., 1.)) - 1.0).abs() < 1e-12);
+        assert!((p.distance(Vec2::new(5., 2.)) - 1.0).abs() < 1e-12, "nearest on the second segment");
+        assert!((p.distance(Vec2::new(4., 5.)) - 2.0).abs() < 1e-12, "beyond the end: the end point");
         let w = ReferenceWindow::sample(&p, Vec2::new(0., 0.5), 0.0, 50, 0.2, 1.0, 0.5);
         assert_eq!(w.poses.len(), 50);
         assert_eq!(w.poses[49][..2], [4.0, 3.0]);

@@ -29,6 +29,71 @@ impl Default for Weights {
     }
 }
 
+/// Why a weight cannot be set by name.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum WeightError {
+    /// The name is neither a field of [`Weights`] nor one of `alpha0..alpha3`.
+    #[error("unknown weight \"{0}\" (expected alpha0..alpha3 or one of {names})", names = Weights::NAMES.join(", "))]
+    Unknown(String),
+    /// Weights are finite and non-negative.
+    #[error("weight {name} must be finite and >= 0, got {value}")]
+    OutOfRange {
+        /// The weight's field name.
+        name: &'static str,
+        /// The value refused.
+        value: f64,
+    },
+}
+
+impl Weights {
+    /// The field names, in declaration order.
+    pub const NAMES: [&'static str; 7] = ["tracking", "heading", "speed", "smoothness", "rate", "learning", "safety"];
+
+    /// The field name a weight is known by: `alpha0..alpha3` are the paper's names of
+    /// `tracking`, `rate`, `learning` and `safety`; a field name maps to itself.
+    pub fn canonical_name(name: &str) -> Result<&'static str, WeightError> {
+        let field = match name {
+            "alpha0" => "tracking",
+            "alpha1" => "rate",
+            "alpha2" => "learning",
+            "alpha3" => "safety",
+            other => other,
+        };
+        Self::NAMES.into_iter().find(|n| *n == field).ok_or_else(|| WeightError::Unknown(name.to_string()))
+    }
+
+    /// The field called `name` (a field name or `alpha0..alpha3`).
+    fn field_mut(&mut self, name: &str) -> Result<(&'static str, &mut f64), WeightError> {
+        let field = Self::canonical_name(name)?;
+        let slot = match field {
+            "tracking" => &mut self.tracking,
+            "heading" => &mut self.heading,
+            "speed" => &mut self.speed,
+            "smoothness" => &mut self.smoothness,
+            "rate" => &mut self.rate,
+            "learning" => &mut self.learning,
+            _ => &mut self.safety,
+        };
+        Ok((field, slot))
+    }
+
+    /// Sets the weight called `name` to `value` (finite, `>= 0`).
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), WeightError> {
+        let (field, slot) = self.field_mut(name)?;
+        if !value.is_finite() || value < 0.0 {
+            return Err(WeightError::OutOfRange { name: field, value });
+        }
+        *slot = value;
+        Ok(())
+    }
+
+    /// The weight called `name`.
+    pub fn get(&self, name: &str) -> Result<f64, WeightError> {
+        let mut copy = *self;
+        copy.field_mut(name).map(|(_, v)| *v)
+    }
+}
+
 /// How the planner solves one replan. Defaults follow the paper's parameters where it has them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -98,5 +163,24 @@ impl PlannerSettings {
     pub fn with_max_mm_iterations(mut self, n: usize) -> Self {
         self.max_mm_iterations = n;
         self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weights_by_name() {
+        let mut w = Weights::default();
+        w.set("alpha2", 5.0).unwrap();
+        assert_eq!(w.learning, 5.0);
+        w.set("smoothness", 0.5).unwrap();
+        assert_eq!(w.get("smoothness").unwrap(), 0.5);
+        assert_eq!(w.get("alpha0").unwrap(), w.tracking);
+        assert_eq!(Weights::canonical_name("alpha3").unwrap(), "safety");
+        assert!(matches!(w.set("alpha4", 1.0), Err(WeightError::Unknown(_))));
+        assert!(matches!(w.set("rate", -1.0), Err(WeightError::OutOfRange { name: "rate", .. })));
+        assert!(matches!(w.set("rate", f64::NAN), Err(WeightError::OutOfRange { .. })));
     }
 }

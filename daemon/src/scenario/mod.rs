@@ -17,7 +17,10 @@ use crate::planner::scheme::Scheme;
 use crate::planner::settings::{PlannerSettings, Weights};
 
 /// The built-in scenarios: name and TOML text.
-pub const BUILT_IN: &[(&str, &str)] = &[("factory", include_str!("../../scenarios/factory.toml"))];
+pub const BUILT_IN: &[(&str, &str)] = &[
+    ("factory", include_str!("../../scenarios/factory.toml")),
+    ("warehouse", include_str!("../../scenarios/warehouse.toml")),
+];
 
 /// Why a scenario cannot be used.
 #[derive(Debug, Error)]
@@ -76,6 +79,34 @@ pub struct ScenarioFile {
     /// Edge models.
     #[serde(default)]
     pub models: Vec<ModelSpec>,
+    /// The channel of the simulated world where it differs from the planner's model (default:
+    /// the same).
+    #[serde(default)]
+    pub truth: TruthSpec,
+}
+
+/// The simulated world's channel as written: overrides of the sensors' path loss that only the
+/// closed-loop simulator sees (the planner keeps planning with `[[sensors]]`).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TruthSpec {
+    /// Per-sensor overrides; a sensor not listed has the planner's model as its truth.
+    #[serde(default)]
+    pub sensors: Vec<TruthSensorSpec>,
+}
+
+/// One sensor's true path loss as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TruthSensorSpec {
+    /// Name of the sensor in `[[sensors]]` this overrides.
+    pub name: String,
+    /// True path loss outside every region (default: the planner's).
+    #[serde(default)]
+    pub loss: Option<PathLossSpec>,
+    /// True regions, replacing the planner's when given (an empty list means none).
+    #[serde(default)]
+    pub regions: Option<Vec<RegionSpec>>,
 }
 
 /// The robot as written.
@@ -239,6 +270,9 @@ pub struct Scenario {
     pub obstacles: Vec<ConvexPolygon2>,
     /// Obstacle names, same order.
     pub obstacle_names: Vec<String>,
+    /// The sensors as the simulated world has them (same order as `mission.sensors`): the
+    /// planner's sensors with the `[truth]` overrides applied.
+    pub truth_sensors: Vec<Sensor>,
 }
 
 fn check_finite(field: &str, values: &[f64]) -> Result<(), ScenarioError> {
@@ -481,22 +515,11 @@ impl ScenarioFile {
                 invalid(format!("{f}.model"), format!("no model named \"{}\" in [[models]]", s.model))
             })?;
             let default_loss = path_loss(&format!("{f}.loss"), &s.loss)?;
-            let mut regions = Vec::with_capacity(s.regions.len());
-            for (j, r) in s.regions.iter().enumerate() {
-                let rf = format!("{f}.regions[{j}]");
-                let vertices = vec2s(&format!("{rf}.vertices"), &r.vertices)?;
-                if vertices.len() < 3 {
-                    return Err(invalid(format!("{rf}.vertices"), "a region needs at least 3 vertices"));
-                }
-                let name = if r.name.is_empty() { format!("region{j}") } else { r.name.clone() };
-                let loss = path_loss(&format!("{rf}.loss"), &r.loss)?;
-                regions.push(
-                    Region::new(name, vertices, loss, r.los)
-                        .map_err(|e| invalid(format!("{rf}.vertices"), e.to_string()))?,
-                );
-            }
+            let regions = regions(&format!("{f}.regions"), &s.regions)?;
             sensors.push(Sensor { name: s.name.clone(), position, power_w: s.power_w, model, default_loss, regions });
         }
+
+        let truth_sensors = self.truth_sensors(&sensors)?;
 
         let mission = Mission {
             name: self.name.clone(),
@@ -510,8 +533,50 @@ impl ScenarioFile {
             sensors,
             models,
         };
-        Ok(Scenario { mission, start: mi.start, obstacles, obstacle_names })
+        Ok(Scenario { mission, start: mi.start, obstacles, obstacle_names, truth_sensors })
     }
+
+    /// The planner's sensors with the `[truth]` overrides applied.
+    fn truth_sensors(&self, sensors: &[Sensor]) -> Result<Vec<Sensor>, ScenarioError> {
+        let mut truth = sensors.to_vec();
+        for (i, t) in self.truth.sensors.iter().enumerate() {
+            let f = format!("truth.sensors[{i}]");
+            let k = sensors.iter().position(|s| s.name == t.name).ok_or_else(|| {
+                invalid(format!("{f}.name"), format!("no sensor named \"{}\" in [[sensors]]", t.name))
+            })?;
+            if self.truth.sensors[..i].iter().any(|p| p.name == t.name) {
+                return Err(invalid(format!("{f}.name"), format!("sensor \"{}\" overridden twice", t.name)));
+            }
+            if t.loss.is_none() && t.regions.is_none() {
+                return Err(invalid(f, "gives neither loss nor regions: nothing to override"));
+            }
+            if let Some(loss) = &t.loss {
+                truth[k].default_loss = path_loss(&format!("{f}.loss"), loss)?;
+            }
+            if let Some(specs) = &t.regions {
+                truth[k].regions = regions(&format!("{f}.regions"), specs)?;
+            }
+        }
+        Ok(truth)
+    }
+}
+
+/// Validates a sensor's regions; `field` is the dotted path of the list.
+fn regions(field: &str, specs: &[RegionSpec]) -> Result<Vec<Region>, ScenarioError> {
+    let mut regions = Vec::with_capacity(specs.len());
+    for (j, r) in specs.iter().enumerate() {
+        let rf = format!("{field}[{j}]");
+        let vertices = vec2s(&format!("{rf}.vertices"), &r.vertices)?;
+        if vertices.len() < 3 {
+            return Err(invalid(format!("{rf}.vertices"), "a region needs at least 3 vertices"));
+        }
+        let name = if r.name.is_empty() { format!("region{j}") } else { r.name.clone() };
+        let loss = path_loss(&format!("{rf}.loss"), &r.loss)?;
+        regions.push(
+            Region::new(name, vertices, loss, r.los).map_err(|e| invalid(format!("{rf}.vertices"), e.to_string()))?,
+        );
+    }
+    Ok(regions)
 }
 
 impl Scenario {

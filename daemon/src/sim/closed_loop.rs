@@ -1,10 +1,11 @@
 //! One mission in closed loop: at each step the planner solves from the current state, the
-//! first control is applied to the exact robot model for T0, the true channel is integrated into
-//! the data ledger, and collisions are checked exactly with parry.
+//! first control is applied to the exact robot model for T0, the true channel (the scenario's
+//! `truth_sensors`: the planner's model unless the scenario's `[truth]` overrides it) is
+//! integrated into the data ledger, and collisions are checked exactly with parry.
 //!
 //! The run ends at the goal (within the scenario's tolerance), at a collision (exact clearance
 //! <= 0), at a deadlock (less than `deadlock_progress_m` of progress along the reference in
-//! `deadlock_window_s`), or at the step cap.
+//! `deadlock_window_s`), at the step cap, or when the planner refuses its input.
 
 use serde::Serialize;
 
@@ -45,6 +46,8 @@ pub enum EndReason {
     Deadlock,
     /// The step cap was reached.
     StepCap,
+    /// The planner refused the input (`PlanStatus::BadInput`).
+    BadInput,
 }
 
 /// One simulated step.
@@ -105,12 +108,12 @@ pub fn run(scenario: &Scenario, limits: &RunLimits, mut observe: impl FnMut(&Ste
         };
         let outcome = planner.plan(&snapshot, &mut warm);
         if let PlanStatus::BadInput(_) = outcome.status {
-            end = EndReason::Collision;
+            end = EndReason::BadInput;
             break;
         }
         control = outcome.plan.controls[0];
         let next = m.robot.kinematics.step(state, control, dt);
-        credit_step(&mut ledger, &m.sensors, &m.models, &m.link, position(&state), position(&next), dt);
+        credit_step(&mut ledger, &scenario.truth_sensors, &m.models, &m.link, position(&state), position(&next), dt);
         let pose = Pose2::new(next[0], next[1], next[2]);
         let clearance = scenario
             .obstacles

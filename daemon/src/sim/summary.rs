@@ -1,0 +1,145 @@
+//! What one closed-loop run amounts to: the numbers of the paper's comparison, computed from the
+//! run's log.
+//!
+//! - path length `L = sum_i ||p_{i+1} - p_i||` over the driven positions (start, after every
+//!   step);
+//! - tracking RMSE `sqrt((1/n) sum_i dist(p_i, reference)^2)` over the positions after every
+//!   step, `dist` the distance to the reference polyline (not to a time-indexed point: a scheme
+//!   that drives slowly on the line is not charged for it);
+//! - classification error of model e: `Psi_e(A_e + collected_e) = a_e (A_e + collected_e)^(-b_e)`;
+//! - solve time percentiles by nearest rank over the run's replans.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+use super::closed_loop::{EndReason, Run};
+use crate::model::kinematics::{position, State};
+use crate::planner::reference::Polyline;
+use crate::planner::scheme::Scheme;
+use crate::scenario::Scenario;
+
+/// Percentiles of the replan wall time, milliseconds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SolvePercentiles {
+    /// Median.
+    pub p50: f64,
+    /// 90th percentile.
+    pub p90: f64,
+    /// 99th percentile.
+    pub p99: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+impl SolvePercentiles {
+    /// Nearest-rank percentiles of `ms` (NaN for an empty run).
+    pub fn of(ms: &[f64]) -> Self {
+        let mut v = ms.to_vec();
+        v.sort_by(f64::total_cmp);
+        let at = |p: f64| if v.is_empty() { f64::NAN } else { v[((v.len() - 1) as f64 * p).round() as usize] };
+        Self { p50: at(0.5), p90: at(0.9), p99: at(0.99), max: at(1.0) }
+    }
+}
+
+/// The numbers of one closed-loop run of one scheme.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunSummary {
+    /// The scheme's command-line name.
+    pub scheme: String,
+    /// Whether the run ended at the goal.
+    pub reached_goal: bool,
+    /// Why the run ended.
+    pub end_reason: EndReason,
+    /// Steps driven.
+    pub steps: usize,
+    /// Mission time, seconds (`steps T0`).
+    pub time_s: f64,
+    /// Steps whose exact clearance was `<= 0` (the run stops at the first).
+    pub collisions: usize,
+    /// Smallest exact clearance over the run, metres.
+    pub min_clearance_m: f64,
+    /// Length of the driven path, metres.
+    pub path_length_m: f64,
+    /// Root-mean-square distance of the driven positions to the reference path, metres.
+    pub tracking_rmse_m: f64,
+    /// Bits received per sensor (by sensor name).
+    pub data_bits: BTreeMap<String, f64>,
+    /// Bits received from all sensors.
+    pub total_bits: f64,
+    /// Samples collected per model (by model name).
+    pub samples: BTreeMap<String, f64>,
+    /// Classification error per model after the mission, `Psi_e(A_e + collected_e)`.
+    pub classification_error: BTreeMap<String, f64>,
+    /// Replan wall time, milliseconds.
+    pub solve_ms: SolvePercentiles,
+    /// How many replans ended with each plan status.
+    pub statuses: BTreeMap<String, usize>,
+}
+
+/// The driven positions' states: the start, then the state after every step.
+pub fn trajectory(run: &Run) -> Vec<State> {
+    let mut states: Vec<State> = run.steps.iter().map(|s| s.state).collect();
+    states.push(run.final_state);
+    states
+}
+
+impl RunSummary {
+    /// Summarises `run`, a run of `scheme` on `scenario`.
+    pub fn of(scenario: &Scenario, scheme: Scheme, run: &Run) -> Self {
+        let m = &scenario.mission;
+        let states = trajectory(run);
+        let path_length_m = states.windows(2).map(|w| (position(&w[1]) - position(&w[0])).norm()).sum();
+        let reference = Polyline::new(&m.reference);
+        let driven = &states[1..];
+        let tracking_rmse_m = if driven.is_empty() {
+            0.0
+        } else {
+            (driven.iter().map(|s| reference.distance(position(s)).powi(2)).sum::<f64>() / driven.len() as f64).sqrt()
+        };
+        let data_bits: BTreeMap<String, f64> =
+            m.sensors.iter().zip(&run.ledger.bits_per_sensor).map(|(s, b)| (s.name.clone(), *b)).collect();
+        let samples = m.models.iter().zip(&run.ledger.samples_per_model).map(|(e, n)| (e.name.clone(), *n)).collect();
+        let classification_error = m
+            .models
+            .iter()
+            .zip(&run.ledger.samples_per_model)
+            .map(|(e, n)| (e.name.clone(), e.error(e.historical_samples + n)))
+            .collect();
+        let solve: Vec<f64> = run.steps.iter().map(|s| s.solve_ms).collect();
+        let statuses = run.steps.iter().fold(BTreeMap::new(), |mut acc, s| {
+            *acc.entry(s.status.clone()).or_insert(0) += 1;
+            acc
+        });
+        Self {
+            scheme: scheme.name().to_string(),
+            reached_goal: run.end == EndReason::Goal,
+            end_reason: run.end,
+            steps: run.steps.len(),
+            time_s: run.steps.len() as f64 * m.settings.step_s,
+            collisions: run.steps.iter().filter(|s| s.clearance <= 0.0).count(),
+            min_clearance_m: run.steps.iter().map(|s| s.clearance).fold(f64::INFINITY, f64::min),
+            path_length_m,
+            tracking_rmse_m,
+            total_bits: data_bits.values().sum(),
+            data_bits,
+            samples,
+            classification_error,
+            solve_ms: SolvePercentiles::of(&solve),
+            statuses,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_rank_percentiles() {
+        let ms: Vec<f64> = (1..=101).rev().map(f64::from).collect();
+        let p = SolvePercentiles::of(&ms);
+        assert_eq!((p.p50, p.p90, p.p99, p.max), (51.0, 91.0, 100.0, 101.0));
+        assert!(SolvePercentiles::of(&[]).p50.is_nan());
+    }
+}

@@ -67,9 +67,9 @@ fn percent(a: f64, b: f64) -> f64 {
 
 /// The paper's statements that the schemes present in `runs` allow to check: shape-accurate
 /// schemes never collide, CLD reaches the goal, PMM+Commu gets stuck or detours (path at least
-/// 10 % longer than RDA's), CLD collects more data than RDA and OBCA and lowers every model's
-/// classification error below RDA's, and the communication terms bend the path away from the
-/// reference (tracking RMSE RDA < RDA+Commu < CLD).
+/// 10 % longer than RDA's), CLD collects more data than RDA and OBCA and lowers the models' mean
+/// and each model's classification error below RDA's, and the communication terms bend the path
+/// away from the reference (tracking RMSE RDA < RDA+Commu < CLD).
 pub fn findings(runs: &[RunSummary]) -> Vec<Finding> {
     let get = |s: Scheme| runs.iter().find(|r| r.scheme == s.name());
     let mut out = Vec::new();
@@ -123,6 +123,21 @@ pub fn findings(runs: &[RunSummary]) -> Vec<Finding> {
             });
         }
         if let Some(rda) = get(Scheme::Rda) {
+            let mean = |r: &RunSummary| {
+                r.classification_error.values().sum::<f64>() / r.classification_error.len().max(1) as f64
+            };
+            out.push(Finding {
+                claim: "CLD's mean classification error over the models (what its C2 term minimises) is \
+                        lower than RDA's"
+                    .into(),
+                holds: mean(cld) < mean(rda),
+                measured: format!(
+                    "CLD {:.5}, RDA {:.5}; difference {:+.2} %",
+                    mean(cld),
+                    mean(rda),
+                    percent(mean(cld), mean(rda))
+                ),
+            });
             for (model, e_cld) in &cld.classification_error {
                 let e_rda = rda.classification_error.get(model).copied().unwrap_or(f64::NAN);
                 out.push(Finding {
@@ -440,4 +455,53 @@ pub fn write_sweep(
         .collect();
     figures::trajectories(&paths[3], &paths[4], &Scene::of(scenario), &panels)?;
     Ok(paths)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::closed_loop::EndReason;
+    use crate::sim::summary::SolvePercentiles;
+
+    fn summary(scheme: Scheme, goal: bool, bits: f64, cnn_error: f64, rmse: f64) -> RunSummary {
+        RunSummary {
+            scheme: scheme.name().into(),
+            reached_goal: goal,
+            end_reason: if goal { EndReason::Goal } else { EndReason::Deadlock },
+            steps: 100,
+            time_s: 20.0,
+            collisions: 0,
+            min_clearance_m: 0.2,
+            path_length_m: 18.0,
+            tracking_rmse_m: rmse,
+            data_bits: [("s1".to_string(), bits)].into(),
+            total_bits: bits,
+            samples: [("cnn".to_string(), bits / 2e4)].into(),
+            classification_error: [("cnn".to_string(), cnn_error)].into(),
+            solve_ms: SolvePercentiles::of(&[1.0]),
+            statuses: BTreeMap::new(),
+        }
+    }
+
+    #[test]
+    fn findings_follow_the_numbers() {
+        let runs = vec![
+            summary(Scheme::PmmCommu, false, 5e7, 0.2, 0.9),
+            summary(Scheme::Obca, true, 8e7, 0.1, 0.5),
+            summary(Scheme::Rda, true, 7e7, 0.12, 0.5),
+            summary(Scheme::RdaCommu, true, 7e7, 0.11, 0.6),
+            summary(Scheme::Cld, true, 7.5e7, 0.1, 0.7),
+        ];
+        let f = findings(&runs);
+        let holds = |needle: &str| f.iter().find(|x| x.claim.contains(needle)).map(|x| x.holds);
+        assert_eq!(holds("never collide"), Some(true));
+        assert_eq!(holds("CLD reaches"), Some(true));
+        assert_eq!(holds("PMM+Commu"), Some(true));
+        assert_eq!(holds("than rda"), Some(true));
+        assert_eq!(holds("than obca"), Some(false));
+        assert_eq!(holds("cnn classification"), Some(true));
+        assert_eq!(holds("mean classification"), Some(true));
+        assert_eq!(holds("bends"), Some(true));
+        assert!(findings(&runs[..1]).is_empty(), "PMM+Commu alone allows no comparison");
+    }
 }

@@ -4,7 +4,8 @@
 //!
 //! Layers, bottom up: [`model`] (pure math), [`problem`] (the conic program and its terms),
 //! [`planner`] (MM loop, guide, verification, schemes), [`scenario`] (the TOML format and the
-//! built-in scenes). Nothing below imports upward.
+//! built-in scenes), [`sim`] (the closed-loop simulator and the comparison's reports). Nothing
+//! below imports upward.
 #![deny(missing_docs)]
 
 pub mod bench;

@@ -228,6 +228,7 @@ fn table(scenario: &Scenario, first: (&str, Vec<String>), runs: &[&RunSummary]) 
     ];
     head.extend(m.sensors.iter().map(|s| format!("{} (Mbit)", s.name)));
     head.push("total (Mbit)".into());
+    head.extend(m.sensors.iter().map(|s| format!("{} NLoS (s)", s.name)));
     head.extend(m.models.iter().map(|e| format!("{} samples", e.name)));
     head.extend(m.models.iter().map(|e| format!("{} error", e.name)));
     head.push("solve p50/p90/p99/max (ms)".into());
@@ -244,6 +245,7 @@ fn table(scenario: &Scenario, first: (&str, Vec<String>), runs: &[&RunSummary]) 
         ];
         row.extend(m.sensors.iter().map(|k| format!("{:.2}", mbit(r.data_bits.get(&k.name).copied().unwrap_or(0.0)))));
         row.push(format!("{:.2}", mbit(r.total_bits)));
+        row.extend(m.sensors.iter().map(|k| format!("{:.1}", r.nlos_time_s.get(&k.name).copied().unwrap_or(0.0))));
         row.extend(m.models.iter().map(|e| format!("{:.0}", r.samples.get(&e.name).copied().unwrap_or(0.0))));
         row.extend(
             m.models.iter().map(|e| format!("{:.5}", r.classification_error.get(&e.name).copied().unwrap_or(f64::NAN))),
@@ -292,7 +294,35 @@ pub fn comparison_markdown(scenario: &Scenario, runs: &[SchemeRun]) -> String {
             f.measured
         );
     }
+    md += &time_note(&owned);
     md
+}
+
+/// Data is rate integrated over time: how much of the spread in data the spread in mission
+/// time explains, at the mean data rate of the runs that reached the goal.
+fn time_note(runs: &[RunSummary]) -> String {
+    let timed: Vec<&RunSummary> = runs.iter().filter(|r| r.reached_goal && r.time_s > 0.0).collect();
+    let (Some(short), Some(long)) = (
+        timed.iter().min_by(|a, b| a.time_s.total_cmp(&b.time_s)),
+        timed.iter().max_by(|a, b| a.time_s.total_cmp(&b.time_s)),
+    ) else {
+        return String::new();
+    };
+    if timed.len() < 2 {
+        return String::new();
+    }
+    let rate = timed.iter().map(|r| mbit(r.total_bits) / r.time_s).sum::<f64>() / timed.len() as f64;
+    format!(
+        "\nData is rate integrated over time: among the runs that reached the goal, mission times \
+         range from {:.1} s ({}) to {:.1} s ({}); at their mean data rate of {:.3} Mbit/s that \
+         difference alone is worth {:.2} Mbit.\n",
+        short.time_s,
+        short.scheme,
+        long.time_s,
+        long.scheme,
+        rate,
+        rate * (long.time_s - short.time_s)
+    )
 }
 
 #[derive(Serialize)]
@@ -476,6 +506,7 @@ mod tests {
             tracking_rmse_m: rmse,
             data_bits: [("s1".to_string(), bits)].into(),
             total_bits: bits,
+            nlos_time_s: BTreeMap::new(),
             samples: [("cnn".to_string(), bits / 2e4)].into(),
             classification_error: [("cnn".to_string(), cnn_error)].into(),
             solve_ms: SolvePercentiles::of(&[1.0]),

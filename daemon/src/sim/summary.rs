@@ -67,6 +67,9 @@ pub struct RunSummary {
     pub data_bits: BTreeMap<String, f64>,
     /// Bits received from all sensors.
     pub total_bits: f64,
+    /// Time spent out of each sensor's line of sight (in a non-LoS region of the simulated
+    /// world), seconds: steps whose end pose is in such a region, times T0.
+    pub nlos_time_s: BTreeMap<String, f64>,
     /// Samples collected per model (by model name).
     pub samples: BTreeMap<String, f64>,
     /// Classification error per model after the mission, `Psi_e(A_e + collected_e)`.
@@ -106,6 +109,14 @@ impl RunSummary {
             .zip(&run.ledger.samples_per_model)
             .map(|(e, n)| (e.name.clone(), e.error(e.historical_samples + n)))
             .collect();
+        let nlos_time_s = scenario
+            .truth_sensors
+            .iter()
+            .map(|k| {
+                let steps = driven.iter().filter(|s| !k.los_at(position(s))).count();
+                (k.name.clone(), steps as f64 * m.settings.step_s)
+            })
+            .collect();
         let solve: Vec<f64> = run.steps.iter().map(|s| s.solve_ms).collect();
         let statuses = run.steps.iter().fold(BTreeMap::new(), |mut acc, s| {
             *acc.entry(s.status.clone()).or_insert(0) += 1;
@@ -123,6 +134,7 @@ impl RunSummary {
             tracking_rmse_m,
             total_bits: data_bits.values().sum(),
             data_bits,
+            nlos_time_s,
             samples,
             classification_error,
             solve_ms: SolvePercentiles::of(&solve),

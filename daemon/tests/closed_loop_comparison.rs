@@ -198,4 +198,11 @@ fn warehouse_comparison() {
     for f in findings(&summaries) {
         println!("warehouse: [{}] {}: {}", if f.holds { "holds" } else { "does not hold" }, f.claim, f.measured);
     }
+    // PMM+Commu's discs close the lane north of the forklift, the side every other scheme takes:
+    // bay_3's and the forklift's circumradii (1.08 m, 0.70 m) plus the robot's (0.36 m) and the
+    // 0.5 m margin, twice, need 3.49 m between centres 2.49 m apart. It deadlocks there.
+    let pmm = get(&runs, Scheme::PmmCommu);
+    assert!(!pmm.reached_goal, "PMM+Commu reached the goal: {:?}", pmm.end_reason);
+    // The data and learning statements hold here, by 0.5-1.5 % (printed above): margins of the
+    // size of 0.2 s of mission time, so they are reported, not asserted.
 }

@@ -398,7 +398,7 @@ pub(crate) fn plan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &mut
             (name, c, merit)
         })
         .collect();
-    let seed_merits: Vec<(&'static str, f64)> = scored.iter().map(|(n, _, m)| (*n, *m)).collect();
+    let seed_merits: Vec<(String, f64)> = scored.iter().map(|(n, _, m)| (n.to_string(), *m)).collect();
     let (seed_name, seed_controls, _) =
         scored.into_iter().min_by(|a, b| a.2.total_cmp(&b.2)).expect("at least the guide seed");
 
@@ -410,7 +410,7 @@ pub(crate) fn plan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &mut
     let mut stage = ctx.stage(&iterate, trust);
     let (mut eval, mut objective, mut merit) = ctx.evaluate(&stage, &iterate_controls);
     let mut diag = Diagnostics {
-        seed: seed_name,
+        seed: seed_name.to_string(),
         seeds: seed_merits,
         obstacles_in_reach: ctx.obstacles.len(),
         ..Default::default()

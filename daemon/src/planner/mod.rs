@@ -20,7 +20,7 @@ use mission::Mission;
 use serde::Serialize;
 
 /// The robot's measured state at a replan.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct RobotState {
     /// Pose `(x, y, theta)`, world frame.
     pub pose: State,
@@ -44,7 +44,7 @@ pub struct Snapshot<'a> {
 }
 
 /// How a replan ended (mirrors the wire statuses; the service adds `StaleInput`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 #[serde(tag = "status", content = "reason")]
 pub enum PlanStatus {
     /// Converged within the iteration cap and verified.
@@ -73,7 +73,7 @@ impl PlanStatus {
 }
 
 /// A plan: states, controls and what is predicted along them.
-#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, serde::Deserialize)]
 pub struct Plan {
     /// `s_0 .. s_H`, exact rollout of the controls, world frame.
     pub states: Vec<State>,
@@ -87,7 +87,7 @@ pub struct Plan {
 
 /// The objective's terms at the returned plan (true values, normalised, unweighted) and the
 /// weighted total.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, serde::Deserialize)]
 pub struct ObjectiveBreakdown {
     /// C0, tracking.
     pub c0: f64,
@@ -106,7 +106,7 @@ pub struct ObjectiveBreakdown {
 }
 
 /// One MM iteration's record.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct MmIteration {
     /// Clarabel's status.
     pub solver_status: String,
@@ -133,12 +133,12 @@ pub struct MmIteration {
 }
 
 /// Why and how the plan came out as it did.
-#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, serde::Deserialize)]
 pub struct Diagnostics {
-    /// Which seed started MM: `"warm"` or `"guide"`.
-    pub seed: &'static str,
+    /// Which seed started MM: `"warm"`, `"warm-brake"` or `"guide"`.
+    pub seed: String,
     /// Every seed considered, with its true merit.
-    pub seeds: Vec<(&'static str, f64)>,
+    pub seeds: Vec<(String, f64)>,
     /// Every MM iteration.
     pub iterations: Vec<MmIteration>,
     /// Whether MM met its stopping rule.
@@ -152,7 +152,7 @@ pub struct Diagnostics {
 }
 
 /// The result of one replan.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct PlanOutcome {
     /// How it ended.
     pub status: PlanStatus,

@@ -82,7 +82,7 @@ pub enum ConeKind {
 }
 
 /// Counts of each cone kind, for reports and benchmarks.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct ProgramSize {
     /// Columns.
     pub variables: usize,

@@ -18,3 +18,4 @@ pub mod problem;
 pub mod scenario;
 pub mod service;
 pub mod sim;
+pub mod trace;

@@ -56,8 +56,14 @@ pub fn unique_prefix(test: &str) -> String {
 impl Daemon {
     /// Starts `cldnav daemon --scenario factory --prefix <prefix>` (logs to stderr at warn).
     pub fn start(prefix: &str) -> Self {
+        Self::start_with(prefix, &[])
+    }
+
+    /// Starts the daemon with extra arguments.
+    pub fn start_with(prefix: &str, extra: &[&str]) -> Self {
         let child = Command::new(cldnav_bin())
             .args(["daemon", "--scenario", "factory", "--prefix", prefix, "--log-level", "warn"])
+            .args(extra)
             .spawn()
             .expect("cldnav daemon starts");
         Self { child, prefix: prefix.to_string() }

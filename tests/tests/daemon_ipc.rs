@@ -183,3 +183,40 @@ fn daemons_on_different_prefixes_do_not_see_each_other() {
     }
     assert!(cb.next_plan(Duration::from_millis(300)).unwrap().is_none(), "B saw A's traffic");
 }
+
+#[test]
+fn the_daemons_trace_holds_one_record_per_published_plan() {
+    let prefix = unique_prefix("trace");
+    let path = std::env::temp_dir().join(format!("{prefix}.mcap"));
+    let mut daemon = Daemon::start_with(&prefix, &["--trace", path.to_str().unwrap()]);
+    let mut client = Client::connect(&prefix).unwrap();
+    let mut pose = START;
+    let mut last_plan_sequence = 0;
+    for _ in 0..6 {
+        let (_, plan) = plan_for(&mut client, pose, Duration::from_secs(20));
+        last_plan_sequence = plan.sequence;
+        pose = plan.states()[1];
+    }
+    client.publish_state([f64::NAN, 0.0, 0.0], [0.0, 0.0]).unwrap();
+    let bad = client.next_plan(Duration::from_secs(5)).unwrap().expect("a BadInput answer");
+    assert_eq!(bad.status_code(), Some(PlanStatusCode::BadInput));
+    last_plan_sequence = last_plan_sequence.max(bad.sequence);
+    drop(bad);
+    assert!(daemon.stop(), "clean shutdown writes the trace's summary");
+    let out = std::process::Command::new(cldnav_tests::cldnav_bin())
+        .args(["trace", "summary", "--json", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["solves"].as_u64().unwrap(), last_plan_sequence, "one record per published plan");
+    assert_eq!(v["statuses"]["bad_input"].as_u64(), Some(1));
+    assert_eq!(v["dropped"].as_u64(), Some(0));
+    assert_eq!(v["cut_short"].as_bool(), Some(false));
+    let replay = std::process::Command::new(cldnav_tests::cldnav_bin())
+        .args(["trace", "replay", "--json", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let r: serde_json::Value = serde_json::from_slice(&replay.stdout).unwrap();
+    assert!(r["max_abs_diff"].as_f64().unwrap() <= 1e-9, "the daemon's solves replay exactly: {}", r["max_abs_diff"]);
+}

@@ -30,6 +30,41 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
+enum TraceCommand {
+    /// Counts, time span, statuses, solve-time percentiles, clearance, data, drops.
+    Summary {
+        /// The trace.
+        file: PathBuf,
+        /// One JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Re-solve every record with the recorded configuration (or a changed one) and report how
+    /// far the new plans are from the recorded ones.
+    Replay {
+        /// The trace.
+        file: PathBuf,
+        /// Plan with this scheme instead.
+        #[arg(long)]
+        scheme: Option<String>,
+        /// Change a weight, e.g. --set alpha1=0.5 (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        /// One JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write DIR/solves.csv and DIR/plan_steps.csv.
+    Export {
+        /// The trace.
+        file: PathBuf,
+        /// Directory to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
 enum Command {
     /// One replan from the scenario's start state.
     Solve {
@@ -57,6 +92,9 @@ enum Command {
         /// Log level (error, warn, info, debug, trace); RUST_LOG overrides it.
         #[arg(long, default_value = "info")]
         log_level: String,
+        /// Record every solve into this MCAP file (flushed and indexed at shutdown).
+        #[arg(long)]
+        trace: Option<PathBuf>,
     },
     /// Start the daemon on a scenario and a simulated robot as a separate process that drives
     /// with its plans through shared memory; prints progress and a summary.
@@ -112,6 +150,11 @@ enum Command {
         /// Repetitions of each cold replan.
         #[arg(long, default_value_t = 30)]
         repeats: usize,
+    },
+    /// Read an MCAP trace back: summary, replay, CSV export.
+    Trace {
+        #[command(subcommand)]
+        what: TraceCommand,
     },
     /// Fit channel or learning models from data (docs/fitting.md).
     Fit {
@@ -454,7 +497,13 @@ fn print_human(sc: &Scenario, o: &PlanOutcome) {
     }
 }
 
-fn daemon(scenario: &str, prefix: &str, scheme: Option<&str>, log_level: &str) -> Result<bool> {
+fn daemon(
+    scenario: &str,
+    prefix: &str,
+    scheme: Option<&str>,
+    log_level: &str,
+    trace: Option<&std::path::Path>,
+) -> Result<bool> {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .or_else(|_| tracing_subscriber::EnvFilter::try_new(log_level))
         .with_context(|| format!("bad log level \"{log_level}\""))?;
@@ -464,7 +513,28 @@ fn daemon(scenario: &str, prefix: &str, scheme: Option<&str>, log_level: &str) -
         sc.mission.scheme = parse_scheme(s)?;
     }
     let settings = cldnav::service::DaemonSettings { prefix: prefix.to_string(), ..Default::default() };
-    cldnav::service::run(sc.mission, sc.obstacles, &settings, |_| {})?;
+    let mut tracer = match trace {
+        Some(path) => Some(cldnav::trace::DaemonTracer::new(cldnav::trace::TraceWriter::create(
+            path,
+            cldnav::trace::writer::QUEUE,
+        )?)),
+        None => None,
+    };
+    let served = cldnav::service::run(sc.mission, sc.obstacles, &settings, |e| {
+        if let Some(t) = tracer.as_mut() {
+            t.observe(e);
+        }
+    });
+    if let Some(t) = tracer {
+        let stats = t.finish()?;
+        tracing::info!(
+            written = stats.solves_written,
+            dropped = stats.solves_dropped,
+            bytes = stats.bytes,
+            "trace finished"
+        );
+    }
+    served?;
     Ok(true)
 }
 
@@ -482,7 +552,8 @@ fn demo(scenario: &str, rate_hz: Option<f64>, fast: bool, out: &std::path::Path)
     let exe = std::env::current_exe().context("locating the cldnav binary")?;
     eprintln!("starting the daemon (prefix {prefix}, log {})", log_path.display());
     let mut child = std::process::Command::new(exe)
-        .args(["daemon", "--scenario", scenario, "--prefix", &prefix])
+        .args(["daemon", "--scenario", scenario, "--prefix", &prefix, "--trace"])
+        .arg(out.join("trace.mcap"))
         .stdout(log.try_clone()?)
         .stderr(log)
         .spawn()
@@ -537,7 +608,12 @@ fn demo(scenario: &str, rate_hz: Option<f64>, fast: bool, out: &std::path::Path)
         summary.statuses
     );
     println!("  min clearance {:.3} m; daemon exited with {status}", summary.min_clearance_m);
-    println!("  wrote {} and {}", summary_path.display(), out.join("daemon.log").display());
+    println!(
+        "  wrote {}, {} and {}",
+        summary_path.display(),
+        out.join("trace.mcap").display(),
+        out.join("daemon.log").display()
+    );
     Ok(summary.end == cldnav::demo::DemoEnd::Goal)
 }
 
@@ -553,16 +629,103 @@ fn bench_ipc(rounds: usize, echo: Option<&str>, busy: bool) -> Result<bool> {
     Ok(true)
 }
 
+fn trace_command(what: TraceCommand) -> Result<bool> {
+    match what {
+        TraceCommand::Summary { file, json } => {
+            let t = cldnav::trace::read(&file)?;
+            let s = cldnav::trace::summary::summarize(&t);
+            if json {
+                println!("{}", serde_json::to_string_pretty(&s)?);
+            } else {
+                println!(
+                    "{}: {} solves, {} configurations over {:.1} s{}",
+                    file.display(),
+                    s.solves,
+                    s.configs,
+                    s.span_s,
+                    if s.cut_short {
+                        format!(" (cut short: {})", s.cut_reason.as_deref().unwrap_or("?"))
+                    } else {
+                        String::new()
+                    }
+                );
+                println!("  statuses {:?}", s.statuses);
+                println!(
+                    "  solve ms p50 {:.2} p90 {:.2} p99 {:.2} max {:.2}",
+                    s.solve_ms[0], s.solve_ms[1], s.solve_ms[2], s.solve_ms[3]
+                );
+                println!("  min clearance {:.3} m", s.min_clearance_m);
+                for (n, b) in &s.data_bits {
+                    println!("  data from {n}: {:.3} Mbit", b / 1e6);
+                }
+                match s.dropped {
+                    Some(d) => println!("  dropped records: {d}"),
+                    None => println!("  dropped records: unknown (no statistics record)"),
+                }
+            }
+            Ok(true)
+        }
+        TraceCommand::Replay { file, scheme, set, json } => {
+            let t = cldnav::trace::read(&file)?;
+            let scheme = scheme.as_deref().map(parse_scheme).transpose()?;
+            let mut changes = Vec::new();
+            for kv in &set {
+                let (k, v) = kv.split_once('=').ok_or_else(|| anyhow!("--set takes NAME=VALUE, got \"{kv}\""))?;
+                let v: f64 = v.trim().parse().with_context(|| format!("--set {kv}: not a number"))?;
+                let mut probe = cldnav::planner::settings::Weights::default();
+                probe.set(k.trim(), v).map_err(|e| anyhow!("--set {kv}: {e}"))?;
+                changes.push((k.trim().to_string(), v));
+            }
+            let report = cldnav::trace::replay::replay(&t, |m| {
+                if let Some(s) = scheme {
+                    m.scheme = s;
+                }
+                for (k, v) in &changes {
+                    m.weights.set(k, *v).expect("checked above");
+                }
+            });
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                println!(
+                    "replayed {} records ({} skipped): largest difference {:.3e}, {} status changes",
+                    report.replayed, report.skipped, report.max_abs_diff, report.status_changes
+                );
+                for r in report.records.iter().filter(|r| r.max_abs_diff > 1e-9).take(20) {
+                    println!(
+                        "  plan {}: max |diff| {:.3e} ({} -> {})",
+                        r.plan_sequence, r.max_abs_diff, r.status.0, r.status.1
+                    );
+                }
+            }
+            Ok(true)
+        }
+        TraceCommand::Export { file, out } => {
+            let t = cldnav::trace::read(&file)?;
+            let (a, b) =
+                cldnav::trace::summary::export(&t, &out).with_context(|| format!("writing into {}", out.display()))?;
+            println!(
+                "wrote {} and {}{}",
+                a.display(),
+                b.display(),
+                if t.cut_short { " (the trace was cut short)" } else { "" }
+            );
+            Ok(true)
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Solve { scenario, scheme, json } => solve(&scenario, scheme.as_deref(), json),
-        Command::Daemon { scenario, prefix, scheme, log_level } => {
-            daemon(&scenario, &prefix, scheme.as_deref(), &log_level)
+        Command::Daemon { scenario, prefix, scheme, log_level, trace } => {
+            daemon(&scenario, &prefix, scheme.as_deref(), &log_level, trace.as_deref())
         }
         Command::Demo { scenario, rate_hz, fast, out } => demo(&scenario, rate_hz, fast, &out),
         Command::BenchIpc { rounds, echo, busy } => bench_ipc(rounds, echo.as_deref(), busy),
         Command::Sim { scenario, scheme, out, sweep } => sim(&scenario, &scheme, &out, sweep.as_deref()),
+        Command::Trace { what } => trace_command(what),
         Command::Bench { repeats } => {
             eprintln!("benchmarking (cold replans x{repeats}, one closed-loop run, scaling) ...");
             println!("{}", serde_json::to_string_pretty(&cldnav::bench::report(repeats.max(1))).expect("serializable"));

@@ -79,6 +79,8 @@ pub struct SolveEvent<'a> {
     pub config_version: u64,
     /// The ledger the planner saw.
     pub ledger: &'a DataLedger,
+    /// The warm start the planner saw (before the replan).
+    pub warm: crate::planner::WarmState,
     /// The outcome (for refused input: a `BadInput`/`StaleInput` outcome with an empty plan).
     pub outcome: &'a PlanOutcome,
     /// The published plan's sequence number.
@@ -321,6 +323,7 @@ pub fn run(
                         mission: &mission,
                         config_version,
                         ledger: &ledger,
+                        warm: warm.state(),
                         outcome: &outcome,
                         plan_sequence: seq,
                         state_sequence: answered.sequence,
@@ -346,6 +349,7 @@ pub fn run(
                 mission: &mission,
                 config_version,
                 ledger: &ledger,
+                warm: warm.state(),
                 outcome: &outcome,
                 plan_sequence: seq,
                 state_sequence: state.sequence,
@@ -376,6 +380,7 @@ pub fn run(
         );
         let _entered = span.enter();
         let snapshot = Snapshot { state: robot, obstacles: &obstacles, mission: &mission, ledger: &ledger };
+        let warm_before = warm.state();
         let outcome = planner.plan(&snapshot, &mut warm);
         let min_clearance = outcome.plan.clearance.iter().copied().fold(f64::INFINITY, f64::min);
         span.record("status", outcome.status.name());
@@ -396,6 +401,7 @@ pub fn run(
             mission: &mission,
             config_version,
             ledger: &ledger,
+            warm: warm_before,
             outcome: &outcome,
             plan_sequence: seq,
             state_sequence: state.sequence,

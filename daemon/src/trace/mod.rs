@@ -1,0 +1,74 @@
+//! The MCAP trace of every solve, and the offline tools that read it.
+//!
+//! Topics (all JSON-encoded, each with a JSON schema, so Foxglove opens the file without
+//! plug-ins):
+//! - `/cldnav/config` (`cldnav.Config`): the mission in force, written once per change, with its
+//!   version;
+//! - `/cldnav/solve` (`cldnav.Solve`): one record per published plan: inputs (state, obstacles,
+//!   config version, ledger, warm start), outputs (plan, status) and numbers (solve time, every
+//!   MM iteration's merit and surrogate gap, each cost term, exact clearance, predicted rates);
+//!   its numeric fields are plottable (e.g. `/cldnav/solve.diagnostics.solve_ms`);
+//! - `/cldnav/scene` (`foxglove.SceneUpdate`): obstacles, the robot footprint, the planned path
+//!   and the sensors, for the 3D panel;
+//! - `/cldnav/trace_stats` (`cldnav.TraceStats`): records written and dropped, at shutdown.
+
+pub mod foxglove;
+pub mod reader;
+pub mod record;
+pub mod replay;
+pub mod summary;
+pub mod writer;
+
+pub use reader::{read, Trace, TraceReadError};
+pub use record::{ConfigRecord, SolveRecord, TraceStats};
+pub use writer::{TraceError, TraceWriter};
+
+/// Topic of the configuration records.
+pub const TOPIC_CONFIG: &str = "/cldnav/config";
+/// Topic of the solve records.
+pub const TOPIC_SOLVE: &str = "/cldnav/solve";
+/// Topic of the Foxglove scene.
+pub const TOPIC_SCENE: &str = "/cldnav/scene";
+/// Topic of the writer's statistics.
+pub const TOPIC_STATS: &str = "/cldnav/trace_stats";
+
+/// Feeds a [`TraceWriter`] from the daemon's solve events: a configuration record whenever the
+/// version changes, a solve record per published plan.
+pub struct DaemonTracer {
+    writer: TraceWriter,
+    last_config: Option<u64>,
+}
+
+impl DaemonTracer {
+    /// Wraps a writer.
+    pub fn new(writer: TraceWriter) -> Self {
+        Self { writer, last_config: None }
+    }
+
+    /// Records one event.
+    pub fn observe(&mut self, e: &crate::service::SolveEvent<'_>) {
+        if self.last_config != Some(e.config_version) {
+            self.writer.config(ConfigRecord { version: e.config_version, mission: e.mission.clone() });
+            self.last_config = Some(e.config_version);
+        }
+        let queued = self.writer.solve(SolveRecord {
+            plan_sequence: e.plan_sequence,
+            state_sequence: e.state_sequence,
+            stamp_ns: cldnav_schema::now_ns(),
+            config_version: e.config_version,
+            state: e.state,
+            obstacles: e.obstacles.to_vec(),
+            ledger: e.ledger.clone(),
+            warm: e.warm.clone(),
+            outcome: e.outcome.clone(),
+        });
+        if !queued {
+            tracing::warn!(dropped = self.writer.dropped(), "trace queue full: solve record dropped");
+        }
+    }
+
+    /// Finishes the file.
+    pub fn finish(self) -> Result<TraceStats, TraceError> {
+        self.writer.finish()
+    }
+}

@@ -1,0 +1,224 @@
+//! The trace writer: its own thread, behind a bounded queue. The solve thread never waits on
+//! disk: a solve record that finds the queue full is dropped and counted. Configuration records
+//! go through a separate unbounded queue, because replay needs every one (they are rare).
+//!
+//! The file is chunked and LZ4-compressed; the writer closes a chunk at least every
+//! `FLUSH_EVERY` so that a process killed with SIGKILL loses at most that much, and writes the
+//! index and summary at clean shutdown ([`TraceWriter::finish`]).
+
+use std::collections::BTreeMap;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender, SyncSender, TrySendError};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use super::foxglove::{scene_update, SCENE_UPDATE_SCHEMA};
+use super::record::{ConfigRecord, SolveRecord, TraceStats};
+use super::{TOPIC_CONFIG, TOPIC_SCENE, TOPIC_SOLVE, TOPIC_STATS};
+use crate::planner::mission::Mission;
+
+/// Longest time between two chunk flushes.
+pub const FLUSH_EVERY: Duration = Duration::from_secs(1);
+/// Default capacity of the solve queue.
+pub const QUEUE: usize = 256;
+
+/// Why the trace could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum TraceError {
+    /// The file could not be created.
+    #[error("cannot create trace {path}: {source}")]
+    Create {
+        /// The path.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The MCAP writer failed (disk full, ...).
+    #[error("writing the trace failed: {0}")]
+    Mcap(String),
+    /// The writer thread panicked.
+    #[error("the trace writer thread stopped unexpectedly")]
+    Thread,
+}
+
+/// A handle to the writer thread.
+pub struct TraceWriter {
+    solves: Option<SyncSender<Box<SolveRecord>>>,
+    configs: Option<Sender<Box<ConfigRecord>>>,
+    dropped: Arc<AtomicU64>,
+    handle: Option<JoinHandle<Result<TraceStats, TraceError>>>,
+}
+
+fn mcap_err(e: impl std::fmt::Display) -> TraceError {
+    TraceError::Mcap(e.to_string())
+}
+
+const OBJECT_SCHEMA: &[u8] = br#"{"type":"object"}"#;
+
+struct Channels {
+    config: u16,
+    solve: u16,
+    scene: u16,
+    stats: u16,
+}
+
+fn open(path: &Path) -> Result<(mcap::Writer<BufWriter<std::fs::File>>, Channels), TraceError> {
+    let file = std::fs::File::create(path).map_err(|source| TraceError::Create { path: path.to_path_buf(), source })?;
+    let mut w = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Lz4))
+        .chunk_size(Some(256 * 1024))
+        .profile("")
+        .library(concat!("cldnav ", env!("CARGO_PKG_VERSION")))
+        .create(BufWriter::new(file))
+        .map_err(mcap_err)?;
+    let none = BTreeMap::new();
+    let channel = |w: &mut mcap::Writer<_>, schema: &str, data: &[u8], topic: &str| -> Result<u16, TraceError> {
+        let id = w.add_schema(schema, "jsonschema", data).map_err(mcap_err)?;
+        w.add_channel(id, topic, "json", &none).map_err(mcap_err)
+    };
+    let channels = Channels {
+        config: channel(&mut w, "cldnav.Config", OBJECT_SCHEMA, TOPIC_CONFIG)?,
+        solve: channel(&mut w, "cldnav.Solve", OBJECT_SCHEMA, TOPIC_SOLVE)?,
+        scene: channel(&mut w, "foxglove.SceneUpdate", SCENE_UPDATE_SCHEMA.as_bytes(), TOPIC_SCENE)?,
+        stats: channel(&mut w, "cldnav.TraceStats", OBJECT_SCHEMA, TOPIC_STATS)?,
+    };
+    Ok((w, channels))
+}
+
+fn write_json<W: std::io::Write + std::io::Seek>(
+    w: &mut mcap::Writer<W>,
+    channel: u16,
+    sequence: u32,
+    time_ns: u64,
+    value: &impl serde::Serialize,
+) -> Result<u64, TraceError> {
+    let data = serde_json::to_vec(value).map_err(mcap_err)?;
+    let header =
+        mcap::records::MessageHeader { channel_id: channel, sequence, log_time: time_ns, publish_time: time_ns };
+    w.write_to_known_channel(&header, &data).map_err(mcap_err)?;
+    Ok(data.len() as u64)
+}
+
+fn run_thread(
+    path: PathBuf,
+    solves: Receiver<Box<SolveRecord>>,
+    configs: Receiver<Box<ConfigRecord>>,
+    dropped: Arc<AtomicU64>,
+) -> Result<TraceStats, TraceError> {
+    let (mut w, ch) = open(&path)?;
+    let mut stats = TraceStats::default();
+    let mut missions: BTreeMap<u64, Mission> = BTreeMap::new();
+    let mut last_flush = Instant::now();
+    let mut last_time = 0u64;
+    let drain_configs = |w: &mut mcap::Writer<_>,
+                         stats: &mut TraceStats,
+                         missions: &mut BTreeMap<u64, Mission>,
+                         t: u64|
+     -> Result<(), TraceError> {
+        while let Ok(rec) = configs.try_recv() {
+            write_json(w, ch.config, stats.configs_written as u32, t, &rec)?;
+            stats.configs_written += 1;
+            missions.insert(rec.version, rec.mission);
+        }
+        Ok(())
+    };
+    loop {
+        match solves.recv_timeout(Duration::from_millis(100)) {
+            Ok(rec) => {
+                last_time = rec.stamp_ns;
+                drain_configs(&mut w, &mut stats, &mut missions, last_time)?;
+                write_json(&mut w, ch.solve, stats.solves_written as u32, rec.stamp_ns, &rec)?;
+                if let Some(mission) = missions.get(&rec.config_version).or_else(|| missions.values().next_back()) {
+                    write_json(
+                        &mut w,
+                        ch.scene,
+                        stats.solves_written as u32,
+                        rec.stamp_ns,
+                        &scene_update(&rec, mission),
+                    )?;
+                }
+                stats.solves_written += 1;
+            }
+            Err(RecvTimeoutError::Timeout) => drain_configs(&mut w, &mut stats, &mut missions, last_time)?,
+            Err(RecvTimeoutError::Disconnected) => break,
+        }
+        if last_flush.elapsed() >= FLUSH_EVERY {
+            w.flush().map_err(mcap_err)?;
+            last_flush = Instant::now();
+        }
+    }
+    drain_configs(&mut w, &mut stats, &mut missions, last_time)?;
+    stats.solves_dropped = dropped.load(Ordering::Relaxed);
+    write_json(&mut w, ch.stats, 0, last_time, &stats)?;
+    w.finish().map_err(mcap_err)?;
+    drop(w);
+    stats.bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
+    Ok(stats)
+}
+
+impl TraceWriter {
+    /// Creates the file and starts the writer thread, with a solve queue of `capacity`.
+    pub fn create(path: &Path, capacity: usize) -> Result<Self, TraceError> {
+        // Fail here, not in the thread, when the file cannot be created.
+        std::fs::File::create(path).map_err(|source| TraceError::Create { path: path.to_path_buf(), source })?;
+        let (solve_tx, solve_rx) = mpsc::sync_channel(capacity.max(1));
+        let (config_tx, config_rx) = mpsc::channel();
+        let dropped = Arc::new(AtomicU64::new(0));
+        let d = dropped.clone();
+        let p = path.to_path_buf();
+        let handle = std::thread::Builder::new()
+            .name("cldnav-trace".into())
+            .spawn(move || run_thread(p, solve_rx, config_rx, d))
+            .map_err(|e| TraceError::Mcap(format!("cannot start the writer thread: {e}")))?;
+        Ok(Self { solves: Some(solve_tx), configs: Some(config_tx), dropped, handle: Some(handle) })
+    }
+
+    /// Queues a configuration record (never dropped).
+    pub fn config(&self, rec: ConfigRecord) {
+        if let Some(tx) = &self.configs {
+            let _ = tx.send(Box::new(rec));
+        }
+    }
+
+    /// Queues a solve record without waiting; returns false (and counts it) if the queue was full
+    /// or the writer has stopped.
+    pub fn solve(&self, rec: SolveRecord) -> bool {
+        let Some(tx) = &self.solves else { return false };
+        match tx.try_send(Box::new(rec)) {
+            Ok(()) => true,
+            Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) => {
+                self.dropped.fetch_add(1, Ordering::Relaxed);
+                false
+            }
+        }
+    }
+
+    /// Solve records dropped so far.
+    pub fn dropped(&self) -> u64 {
+        self.dropped.load(Ordering::Relaxed)
+    }
+
+    /// Stops the thread after it has written everything queued, writes the summary and index,
+    /// and returns the counts.
+    pub fn finish(mut self) -> Result<TraceStats, TraceError> {
+        self.solves.take();
+        self.configs.take();
+        match self.handle.take().map(|h| h.join()) {
+            Some(Ok(r)) => r,
+            _ => Err(TraceError::Thread),
+        }
+    }
+}
+
+impl Drop for TraceWriter {
+    fn drop(&mut self) {
+        self.solves.take();
+        self.configs.take();
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}

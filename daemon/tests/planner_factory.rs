@@ -103,3 +103,15 @@ fn a_nan_state_is_bad_input() {
     let out = plan_from(&sc, state, &sc.obstacles);
     assert!(matches!(out.status, PlanStatus::BadInput(ref r) if r.contains("NaN")), "{:?}", out.status);
 }
+
+/// A measured control outside the box (odometry noise) is planned from the nearest control in
+/// the box instead of making the rate limit on the first step unsatisfiable.
+#[test]
+fn a_measured_control_outside_the_box_still_plans() {
+    let sc = factory();
+    for control in [[-0.25, 0.0], [1.25, 0.0], [0.0, 2.2]] {
+        let state = RobotState { pose: sc.start, control, time_s: 0.0 };
+        let out = plan_from(&sc, state, &sc.obstacles);
+        assert!(matches!(out.status, PlanStatus::Ok | PlanStatus::Degraded), "{control:?}: {:?}", out.status);
+    }
+}

@@ -13,3 +13,5 @@ pub const MAX_SENSORS: usize = 8;
 pub const MAX_WAYPOINTS: usize = 64;
 /// Bytes of a reason or message string.
 pub const TEXT_LEN: usize = 192;
+/// Largest coordinate magnitude accepted, metres (beyond it geometry loses its precision).
+pub const MAX_COORDINATE: f64 = 1e6;

@@ -1,7 +1,7 @@
 //! Validation of every incoming sample: finite numbers, counts within capacity, convex
 //! non-degenerate polygons. Each failure is a typed error that says what and where.
 
-use crate::capacity::{MAX_OBSTACLES, MAX_VERTICES};
+use crate::capacity::{MAX_COORDINATE, MAX_OBSTACLES, MAX_VERTICES};
 use crate::{ObstacleSample, StateSample};
 
 /// Why an incoming sample was refused.
@@ -10,6 +10,12 @@ pub enum InputError {
     /// A number is NaN or infinite.
     #[error("{field} is not a finite number")]
     NotFinite {
+        /// Which field.
+        field: String,
+    },
+    /// A coordinate beyond [`MAX_COORDINATE`].
+    #[error("{field} is beyond {MAX_COORDINATE} m")]
+    OutOfRange {
         /// Which field.
         field: String,
     },
@@ -101,10 +107,20 @@ fn finite(field: &str, values: &[f64]) -> Result<(), InputError> {
     }
 }
 
-/// Validates a state sample: every number finite.
+/// Finite and within [`MAX_COORDINATE`] in magnitude.
+pub fn coordinates(field: &str, values: &[f64]) -> Result<(), InputError> {
+    finite(field, values)?;
+    if values.iter().all(|v| v.abs() <= MAX_COORDINATE) {
+        Ok(())
+    } else {
+        Err(InputError::OutOfRange { field: field.to_string() })
+    }
+}
+
+/// Validates a state sample: every number finite, the pose within [`MAX_COORDINATE`].
 pub fn state(s: &StateSample) -> Result<(), InputError> {
-    finite("state.pose", &s.pose)?;
-    finite("state.control", &s.control)
+    coordinates("state.pose", &s.pose)?;
+    coordinates("state.control", &s.control)
 }
 
 /// Validates an obstacle sample: count within capacity, every polygon 3 to [`MAX_VERTICES`]
@@ -122,7 +138,7 @@ pub fn obstacles(o: &ObstacleSample) -> Result<(), InputError> {
             return Err(InputError::TooFewVertices { obstacle: i, count });
         }
         for (j, v) in p.used().iter().enumerate() {
-            finite(&format!("obstacles[{i}].vertices[{j}]"), v)?;
+            coordinates(&format!("obstacles[{i}].vertices[{j}]"), v)?;
         }
         check_convex(p.used()).map_err(|issue| InputError::BadPolygon { obstacle: i, issue })?;
     }
@@ -167,6 +183,8 @@ mod tests {
         assert_eq!(state(&s), Ok(()));
         s.pose[2] = f64::NAN;
         assert!(matches!(state(&s), Err(InputError::NotFinite { .. })));
+        s.pose = [1e300, 0.0, 0.0];
+        assert!(matches!(state(&s), Err(InputError::OutOfRange { .. })));
 
         let mut o = empty_obstacles();
         assert_eq!(obstacles(&o), Ok(()));

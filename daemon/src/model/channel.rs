@@ -224,41 +224,53 @@ impl Sensor {
         let here = self.loss_at(z_star);
         let r_star = (z_star - self.position).norm();
         let (r_lo, r_hi) = ((r_star - reach).max(TRUE_MIN_RANGE), r_star + reach);
-        let mut loss = here;
-        let mut cuts = Vec::new();
-        for region in &self.regions {
-            if point_in_simple_polygon(&region.vertices, z_star) {
-                continue;
-            }
-            let drops: Vec<f64> = (0..=8)
+        // Rate drop from `from` into each region over the range in reach, and the region's
+        // separating hull edge (normal, offset, separation of z*).
+        let drops = |from: PathLoss, region: &Region| -> Vec<f64> {
+            (0..=8)
                 .map(|i| {
                     let r = r_lo + (r_hi - r_lo) * i as f64 / 8.0;
-                    self.rate_with(here, r, link) - self.rate_with(region.loss, r, link)
+                    self.rate_with(from, r, link) - self.rate_with(region.loss, r, link)
                 })
-                .collect();
-            let jump = drops.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            if jump <= 0.0 {
-                continue;
-            }
+                .collect()
+        };
+        let separating = |region: &Region| {
             let hull = region.hull();
-            let (normal, c, delta) = hull
-                .normals()
+            hull.normals()
                 .iter()
                 .zip(hull.offsets())
                 .map(|(n, c)| (*n, *c, n.dot(&z_star) - c))
                 .max_by(|a, b| a.2.total_cmp(&b.2))
-                .expect("a hull has edges");
-            if delta > reach {
-                continue;
-            }
-            if delta > CUT_MIN_SEPARATION {
-                let eps = delta / 2.0;
-                cuts.push(RegionCut { normal, offset: c + eps, slope: (jump + 0.05) / eps });
-            } else if drops.iter().all(|d| *d > 0.0) && cuts.is_empty() {
+                .expect("a hull has edges")
+        };
+        let outside: Vec<&Region> =
+            self.regions.iter().filter(|r| !point_in_simple_polygon(&r.vertices, z_star)).collect();
+        // First pass: the path loss the surrogate is built with (the iterate's, or that of a
+        // lower region whose edge the iterate sits on).
+        let mut loss = here;
+        for region in &outside {
+            let d = drops(here, region);
+            let delta = separating(region).2;
+            if delta <= CUT_MIN_SEPARATION
+                && d.iter().all(|x| *x > 0.0)
+                && self.rate_with(region.loss, r_star.max(TRUE_MIN_RANGE), link)
+                    < self.rate_with(loss, r_star.max(TRUE_MIN_RANGE), link)
+            {
                 loss = region.loss;
             }
         }
-        (self.surrogate_with_loss(z_star, loss, link), if loss == here { cuts } else { Vec::new() })
+        // Second pass: cuts against that loss in front of every other region of lower rate.
+        let mut cuts = Vec::new();
+        for region in &outside {
+            let jump = drops(loss, region).into_iter().fold(f64::NEG_INFINITY, f64::max);
+            let (normal, c, delta) = separating(region);
+            if jump <= 0.0 || delta > reach || delta <= CUT_MIN_SEPARATION {
+                continue;
+            }
+            let eps = delta / 2.0;
+            cuts.push(RegionCut { normal, offset: c + eps, slope: (jump + 0.05) / eps });
+        }
+        (self.surrogate_with_loss(z_star, loss, link), cuts)
     }
 }
 

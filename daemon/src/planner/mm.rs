@@ -273,6 +273,18 @@ impl Context<'_> {
 /// One replan (see the module documentation).
 pub(crate) fn plan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &mut WarmStart) -> PlanOutcome {
     let started = Instant::now();
+    if !finite_state(&snap.state) {
+        return bad_input("state has a NaN or infinite number");
+    }
+    // A measured control outside the box (odometry noise, a robot pushed) would make the rate
+    // limit on u_0 - u_prev unsatisfiable: plan from the nearest control inside the box.
+    let lim = &snap.mission.robot.limits;
+    let mut state = snap.state;
+    for i in 0..2 {
+        state.control[i] = state.control[i].clamp(lim.min[i], lim.max[i]);
+    }
+    let clamped = Snapshot { state, ..*snap };
+    let snap = &clamped;
     let m = snap.mission;
     let st = &m.settings;
     let robot = &m.robot;
@@ -342,8 +354,8 @@ pub(crate) fn plan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &mut
         _ => robot.footprint.offsets().iter().copied().fold(f64::INFINITY, f64::min) + st.d_min,
     } + st.guide_margin;
     let guide_obstacles: Vec<ConvexPolygon2> = match collision {
-        CollisionModel::PointMass => snap.obstacles.iter().map(disc_polygon).collect(),
-        _ => snap.obstacles.to_vec(),
+        CollisionModel::PointMass => ctx.obstacles.iter().map(disc_polygon).collect(),
+        _ => ctx.obstacles.clone(),
     };
     let fp = super::guide::fingerprint(&guide_obstacles, inflation);
     if warm.guide.as_ref().is_none_or(|g| g.fingerprint() != fp) {
@@ -361,9 +373,16 @@ pub(crate) fn plan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &mut
     if waypoints.len() == 1 {
         waypoints.push(m.goal());
     }
+    // The guide only seeds the horizon: it is built from the obstacles within reach, and legs
+    // that start beyond reach are drawn straight (this bounds the work per replan whatever the
+    // map or the reference holds).
     let mut guide_points = vec![position(&s0)];
     for leg in waypoints.windows(2) {
-        guide_points.extend(guide.path(leg[0], leg[1]).into_iter().skip(1));
+        if (leg[0] - position(&s0)).norm() <= reach {
+            guide_points.extend(guide.path(leg[0], leg[1]).into_iter().skip(1));
+        } else {
+            guide_points.push(leg[1]);
+        }
     }
     let follower =
         Follower { kinematics: robot.kinematics, limits: robot.limits, nominal_speed: robot.nominal_speed, dt };

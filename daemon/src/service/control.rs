@@ -1,5 +1,6 @@
 //! Control requests: validated, applied to the mission between solves, answered with what was
-//! applied or why it was refused.
+//! applied or why it was refused. (`SetSensor` moves a sensor but keeps its regions: a moved
+//! sensor's shadows must be re-derived by the operator, e.g. with `cldnav regions`.)
 
 use cldnav_schema::{ControlKind, ControlRequest, MAX_WAYPOINTS};
 
@@ -7,6 +8,9 @@ use crate::model::geometry::{ConvexPolygon2, Vec2};
 use crate::planner::mission::Mission;
 use crate::planner::scheme::Scheme;
 use crate::planner::settings::Weights;
+
+/// Largest weight accepted.
+pub const MAX_WEIGHT: f64 = 1e6;
 
 /// Why a control request was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -17,8 +21,8 @@ pub enum ControlRefusal {
     /// Unknown scheme byte.
     #[error("unknown scheme {0} (0 pmm-commu, 1 obca, 2 rda, 3 rda-commu, 4 cld)")]
     UnknownScheme(u8),
-    /// A weight is negative, NaN or infinite.
-    #[error("weight {0} must be a finite number >= 0")]
+    /// A weight is negative, NaN, infinite or above [`MAX_WEIGHT`].
+    #[error("weight {0} must be a finite number in [0, 1e6]")]
     BadWeight(&'static str),
     /// Too few or too many waypoints.
     #[error("a reference needs 1 to {MAX_WAYPOINTS} waypoints, got {0}")]
@@ -54,7 +58,7 @@ pub fn apply(
                 ("learning", w.learning),
                 ("safety", w.safety),
             ];
-            if let Some((name, _)) = named.iter().find(|(_, v)| !v.is_finite() || *v < 0.0) {
+            if let Some((name, _)) = named.iter().find(|(_, v)| !v.is_finite() || *v < 0.0 || *v > MAX_WEIGHT) {
                 return Err(ControlRefusal::BadWeight(name));
             }
             mission.weights = Weights {
@@ -80,8 +84,8 @@ pub fn apply(
             }
             let mut reference = vec![robot_position];
             for (i, w) in r.waypoints[..n].iter().enumerate() {
-                if !w[0].is_finite() || !w[1].is_finite() {
-                    return Err(ControlRefusal::BadWaypoint(i, "not a finite number"));
+                if cldnav_schema::validate::coordinates("waypoint", w).is_err() {
+                    return Err(ControlRefusal::BadWaypoint(i, "not a finite number within 1e6 m"));
                 }
                 reference.push(Vec2::new(w[0], w[1]));
             }
@@ -97,8 +101,8 @@ pub fn apply(
             let count = mission.sensors.len();
             let sensor = mission.sensors.get_mut(i).ok_or(ControlRefusal::NoSensor(r.sensor_index, count))?;
             let p = r.sensor_position;
-            if !p[0].is_finite() || !p[1].is_finite() {
-                return Err(ControlRefusal::BadSensor(r.sensor_index, "position is not a finite number"));
+            if cldnav_schema::validate::coordinates("sensor", &p).is_err() {
+                return Err(ControlRefusal::BadSensor(r.sensor_index, "position is not a finite number within 1e6 m"));
             }
             if !r.sensor_power_w.is_finite() || r.sensor_power_w <= 0.0 {
                 return Err(ControlRefusal::BadSensor(r.sensor_index, "power must be a positive finite number"));

@@ -29,6 +29,10 @@ use crate::sim::ledger::credit_step;
 /// How long the daemon polls for a new sample before it blocks on the wake event.
 pub const SPIN_BEFORE_BLOCKING: Duration = Duration::from_micros(200);
 
+/// How far ahead of the daemon's clock a state's stamp may be: a simulated robot (the demo's
+/// `--fast` mode) runs ahead of the wall clock; a stamp further ahead is refused as bad input.
+pub const FUTURE_TOLERANCE: Duration = Duration::from_secs(3600);
+
 /// The default service prefix.
 pub const DEFAULT_PREFIX: &str = cldnav_schema::DEFAULT_PREFIX;
 
@@ -356,11 +360,40 @@ pub fn run(
             });
             continue;
         }
-        let age_ns = now_ns().saturating_sub(state.stamp_ns);
-        if age_ns > settings.stale_after.as_nanos() as u64 {
-            let reason = format!("state sample {} is {:.3} s old", state.sequence, age_ns as f64 * 1e-9);
+        let now = now_ns();
+        let limit = settings.stale_after.as_nanos() as u64;
+        let refusal = if now.saturating_sub(state.stamp_ns) > limit {
+            Some((
+                PlanStatusCode::StaleInput,
+                format!("state sample {} is {:.3} s old", state.sequence, (now - state.stamp_ns) as f64 * 1e-9),
+            ))
+        } else if state.stamp_ns.saturating_sub(now) > FUTURE_TOLERANCE.as_nanos() as u64 {
+            Some((
+                PlanStatusCode::BadInput,
+                format!(
+                    "state sample {} is stamped {:.3} s in the future",
+                    state.sequence,
+                    (state.stamp_ns - now) as f64 * 1e-9
+                ),
+            ))
+        } else {
+            None
+        };
+        if let Some((code, reason)) = refusal {
+            warn!(%reason, "refused state");
             let outcome = refused(reason.clone());
-            publish(&outcome, PlanStatusCode::StaleInput, &reason, &state, config_version, received_ns)?;
+            let seq = publish(&outcome, code, &reason, &state, config_version, received_ns)?;
+            observe(&SolveEvent {
+                state: None,
+                obstacles: &obstacles,
+                mission: &mission,
+                config_version,
+                ledger: &ledger,
+                warm: warm.state(),
+                outcome: &outcome,
+                plan_sequence: seq,
+                state_sequence: state.sequence,
+            });
             continue;
         }
         if let Some(prev) = last_state.filter(|p| p.epoch == state.epoch) {

@@ -108,9 +108,12 @@ enum Command {
         /// Do not pace the robot in real time (lockstep mode only).
         #[arg(long)]
         fast: bool,
-        /// Directory for the daemon's log and the summary.
+        /// Directory for the daemon's log, the trace and the summary.
         #[arg(long, default_value = "out/demo")]
         out: std::path::PathBuf,
+        /// Do not record the MCAP trace (it is on by default: DIR/trace.mcap).
+        #[arg(long)]
+        no_trace: bool,
     },
     /// Round trip of the plan type between two processes over iceoryx2 (event-woken and
     /// busy-polling), printed as JSON.
@@ -143,6 +146,10 @@ enum Command {
         /// safety) or a weight's field name, e.g. alpha2=0,1,5,20.
         #[arg(long)]
         sweep: Option<String>,
+        /// Record every replan into an MCAP trace; with several runs, one file each, named
+        /// FILE-<scheme>.mcap (or FILE-<weight>=<value>.mcap for a sweep).
+        #[arg(long)]
+        trace: Option<PathBuf>,
     },
     /// Replan timing on the built-in factory scene, printed as JSON (percentiles, MM iterations,
     /// program sizes, growth with the horizon and with the obstacles). Build with --release.
@@ -337,7 +344,7 @@ fn solve(scenario: &str, scheme: Option<&str>, json: bool) -> Result<bool> {
 
 /// One closed-loop run of the scenario's scheme with a progress bar on stderr (hidden when
 /// stderr is not a terminal) and a line when it ends.
-fn run_with_progress(sc: &Scenario, label: &str) -> Result<SchemeRun> {
+fn run_with_progress(sc: &Scenario, label: &str, trace: Option<&Path>) -> Result<SchemeRun> {
     let m = &sc.mission;
     let start = cldnav::model::kinematics::position(&sc.start);
     let total = (start - m.goal()).norm().max(1e-9);
@@ -347,7 +354,8 @@ fn run_with_progress(sc: &Scenario, label: &str) -> Result<SchemeRun> {
             .progress_chars("=> "),
     );
     let mut step = 0usize;
-    let run = closed_loop::run(sc, &RunLimits::default(), |rec, _, to_goal| {
+    let writer = trace.map(|p| cldnav::trace::TraceWriter::create(p, 1 << 16)).transpose()?;
+    let run = closed_loop::run_traced(sc, &RunLimits::default(), writer.as_ref(), |rec, _, to_goal| {
         step += 1;
         bar.set_position(((1.0 - to_goal / total).clamp(0.0, 1.0) * 100.0) as u64);
         bar.set_message(format!(
@@ -358,6 +366,16 @@ fn run_with_progress(sc: &Scenario, label: &str) -> Result<SchemeRun> {
         ));
     });
     bar.finish_and_clear();
+    if let (Some(w), Some(p)) = (writer, trace) {
+        let stats = w.finish()?;
+        eprintln!(
+            "{label}: trace {} ({} records, {} dropped, {} bytes)",
+            p.display(),
+            stats.solves_written,
+            stats.solves_dropped,
+            stats.bytes
+        );
+    }
     let summary = RunSummary::of(sc, m.scheme, &run);
     eprintln!(
         "{label}: {:?} after {} steps ({:.1} s), {:.2} Mbit, min clearance {:.3} m",
@@ -376,17 +394,28 @@ fn print_written(files: &[PathBuf]) {
     }
 }
 
-fn sim(scenario: &str, scheme: &str, out: &Path, sweep: Option<&str>) -> Result<bool> {
+/// The trace file of one run: FILE itself for a single run, FILE-<label>.mcap otherwise.
+fn trace_path(trace: Option<&Path>, label: &str, several: bool) -> Option<PathBuf> {
+    let t = trace?;
+    if !several {
+        return Some(t.to_path_buf());
+    }
+    let stem = t.file_stem().map_or("trace".into(), |s| s.to_string_lossy().into_owned());
+    Some(t.with_file_name(format!("{stem}-{label}.mcap")))
+}
+
+fn sim(scenario: &str, scheme: &str, out: &Path, sweep: Option<&str>, trace: Option<&Path>) -> Result<bool> {
     let base = Scenario::load(scenario).with_context(|| format!("loading scenario \"{scenario}\""))?;
     let single = if scheme == "all" { None } else { Some(parse_scheme(scheme)?) };
     match sweep {
         None => {
             let schemes = single.map_or(Scheme::ALL.to_vec(), |s| vec![s]);
             let mut runs = Vec::with_capacity(schemes.len());
+            let several = schemes.len() > 1;
             for s in schemes {
                 let mut sc = base.clone();
                 sc.mission.scheme = s;
-                runs.push(run_with_progress(&sc, s.name())?);
+                runs.push(run_with_progress(&sc, s.name(), trace_path(trace, s.name(), several).as_deref())?);
             }
             let files = report::write_comparison(out, &base, &runs)?;
             print_written(&files);
@@ -400,7 +429,8 @@ fn sim(scenario: &str, scheme: &str, out: &Path, sweep: Option<&str>) -> Result<
                 let mut sc = base.clone();
                 sc.mission.scheme = scheme;
                 sc.mission.weights = spec.apply(&base.mission.weights, value)?;
-                let run = run_with_progress(&sc, &format!("{}={value}", spec.name))?;
+                let label = format!("{}={value}", spec.name);
+                let run = run_with_progress(&sc, &label, trace_path(trace, &label, true).as_deref())?;
                 runs.push(SweepRun { value, run });
             }
             let files = report::write_sweep(out, &base, &spec, scheme, &runs)?;
@@ -538,7 +568,7 @@ fn daemon(
     Ok(true)
 }
 
-fn demo(scenario: &str, rate_hz: Option<f64>, fast: bool, out: &std::path::Path) -> Result<bool> {
+fn demo(scenario: &str, rate_hz: Option<f64>, fast: bool, out: &std::path::Path, trace: bool) -> Result<bool> {
     let sc = Scenario::load(scenario).with_context(|| format!("loading scenario \"{scenario}\""))?;
     let t0 = sc.mission.settings.step_s;
     let rate_hz = rate_hz.unwrap_or(1.0 / t0);
@@ -551,9 +581,15 @@ fn demo(scenario: &str, rate_hz: Option<f64>, fast: bool, out: &std::path::Path)
     let log = std::fs::File::create(&log_path).with_context(|| format!("creating {}", log_path.display()))?;
     let exe = std::env::current_exe().context("locating the cldnav binary")?;
     eprintln!("starting the daemon (prefix {prefix}, log {})", log_path.display());
+    let trace_path = out.join("trace.mcap");
+    let mut args: Vec<std::ffi::OsString> =
+        ["daemon", "--scenario", scenario, "--prefix", &prefix].iter().map(Into::into).collect();
+    if trace {
+        args.push("--trace".into());
+        args.push(trace_path.clone().into());
+    }
     let mut child = std::process::Command::new(exe)
-        .args(["daemon", "--scenario", scenario, "--prefix", &prefix, "--trace"])
-        .arg(out.join("trace.mcap"))
+        .args(&args)
         .stdout(log.try_clone()?)
         .stderr(log)
         .spawn()
@@ -609,10 +645,10 @@ fn demo(scenario: &str, rate_hz: Option<f64>, fast: bool, out: &std::path::Path)
     );
     println!("  min clearance {:.3} m; daemon exited with {status}", summary.min_clearance_m);
     println!(
-        "  wrote {}, {} and {}",
+        "  wrote {}, {}{}",
         summary_path.display(),
-        out.join("trace.mcap").display(),
-        out.join("daemon.log").display()
+        out.join("daemon.log").display(),
+        if trace { format!(" and {} (cldnav trace summary {0})", trace_path.display()) } else { String::new() }
     );
     Ok(summary.end == cldnav::demo::DemoEnd::Goal)
 }
@@ -722,9 +758,11 @@ fn main() -> ExitCode {
         Command::Daemon { scenario, prefix, scheme, log_level, trace } => {
             daemon(&scenario, &prefix, scheme.as_deref(), &log_level, trace.as_deref())
         }
-        Command::Demo { scenario, rate_hz, fast, out } => demo(&scenario, rate_hz, fast, &out),
+        Command::Demo { scenario, rate_hz, fast, out, no_trace } => demo(&scenario, rate_hz, fast, &out, !no_trace),
         Command::BenchIpc { rounds, echo, busy } => bench_ipc(rounds, echo.as_deref(), busy),
-        Command::Sim { scenario, scheme, out, sweep } => sim(&scenario, &scheme, &out, sweep.as_deref()),
+        Command::Sim { scenario, scheme, out, sweep, trace } => {
+            sim(&scenario, &scheme, &out, sweep.as_deref(), trace.as_deref())
+        }
         Command::Trace { what } => trace_command(what),
         Command::Bench { repeats } => {
             eprintln!("benchmarking (cold replans x{repeats}, one closed-loop run, scaling) ...");

@@ -165,7 +165,7 @@ fn drop_straight_vertices(mut poly: Vec<Vec2>) -> Vec<Vec2> {
 /// A shadow polygon that is not a valid region (a defect of the construction, reported rather
 /// than dropped).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("the shadow of obstacle \"{obstacle}\" is not a valid region: {source}")]
+#[error("the shadow of obstacle \"{obstacle}\" is not a valid region")]
 pub struct ShadowError {
     /// The obstacle's name.
     pub obstacle: String,

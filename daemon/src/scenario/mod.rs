@@ -26,7 +26,7 @@ pub const BUILT_IN: &[(&str, &str)] = &[
 #[derive(Debug, Error)]
 pub enum ScenarioError {
     /// The file could not be read.
-    #[error("cannot read scenario {path}: {source}")]
+    #[error("cannot read scenario {path}")]
     Io {
         /// The path given.
         path: String,

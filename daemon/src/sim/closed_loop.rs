@@ -16,6 +16,7 @@ use crate::model::learning::DataLedger;
 use crate::planner::reference::Polyline;
 use crate::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart};
 use crate::scenario::Scenario;
+use crate::trace::{ConfigRecord, SolveRecord, TraceWriter};
 
 /// Limits of a closed-loop run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -82,7 +83,18 @@ pub struct Run {
 
 /// Runs the scenario's mission in closed loop; `observe` is called after every step with its
 /// record, the replan's outcome and the distance left to the goal.
-pub fn run(scenario: &Scenario, limits: &RunLimits, mut observe: impl FnMut(&StepRecord, &PlanOutcome, f64)) -> Run {
+pub fn run(scenario: &Scenario, limits: &RunLimits, observe: impl FnMut(&StepRecord, &PlanOutcome, f64)) -> Run {
+    run_traced(scenario, limits, None, observe)
+}
+
+/// [`run`], recording every replan into `trace` (one configuration record, then one solve
+/// record per step, stamped with the simulated time).
+pub fn run_traced(
+    scenario: &Scenario,
+    limits: &RunLimits,
+    trace: Option<&TraceWriter>,
+    mut observe: impl FnMut(&StepRecord, &PlanOutcome, f64),
+) -> Run {
     let m = &scenario.mission;
     let dt = m.settings.step_s;
     let mut planner = Planner::new();
@@ -106,7 +118,24 @@ pub fn run(scenario: &Scenario, limits: &RunLimits, mut observe: impl FnMut(&Ste
             mission: m,
             ledger: &ledger,
         };
+        let warm_before = trace.map(|_| warm.state());
         let outcome = planner.plan(&snapshot, &mut warm);
+        if let (Some(t), Some(warm)) = (trace, warm_before) {
+            if i == 0 {
+                t.config(ConfigRecord { version: 1, mission: m.clone() });
+            }
+            t.solve(SolveRecord {
+                plan_sequence: i as u64 + 1,
+                state_sequence: i as u64 + 1,
+                stamp_ns: (snapshot.state.time_s * 1e9) as u64,
+                config_version: 1,
+                state: Some(snapshot.state),
+                obstacles: scenario.obstacles.clone(),
+                ledger: ledger.clone(),
+                warm,
+                outcome: outcome.clone(),
+            });
+        }
         if let PlanStatus::BadInput(_) = outcome.status {
             end = EndReason::BadInput;
             break;

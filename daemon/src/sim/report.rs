@@ -24,7 +24,7 @@ use crate::scenario::Scenario;
 #[derive(Debug, Error)]
 pub enum ReportError {
     /// A file or the directory could not be written.
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}")]
     Io {
         /// The path.
         path: String,

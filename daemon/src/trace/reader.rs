@@ -27,7 +27,7 @@ pub struct Trace {
 #[derive(Debug, thiserror::Error)]
 pub enum TraceReadError {
     /// The file could not be read.
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}")]
     Io {
         /// The path.
         path: String,

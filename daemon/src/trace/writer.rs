@@ -29,7 +29,7 @@ pub const QUEUE: usize = 256;
 #[derive(Debug, thiserror::Error)]
 pub enum TraceError {
     /// The file could not be created.
-    #[error("cannot create trace {path}: {source}")]
+    #[error("cannot create trace {path}")]
     Create {
         /// The path.
         path: PathBuf,
@@ -163,6 +163,9 @@ impl TraceWriter {
     /// Creates the file and starts the writer thread, with a solve queue of `capacity`.
     pub fn create(path: &Path, capacity: usize) -> Result<Self, TraceError> {
         // Fail here, not in the thread, when the file cannot be created.
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|source| TraceError::Create { path: path.to_path_buf(), source })?;
+        }
         std::fs::File::create(path).map_err(|source| TraceError::Create { path: path.to_path_buf(), source })?;
         let (solve_tx, solve_rx) = mpsc::sync_channel(capacity.max(1));
         let (config_tx, config_rx) = mpsc::channel();

@@ -18,7 +18,7 @@ use cldnav_schema::{
 };
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
-use tracing::{info, info_span, warn};
+use tracing::{debug_span, info, warn};
 
 use crate::model::geometry::{ConvexPolygon2, Vec2};
 use crate::model::learning::DataLedger;
@@ -27,7 +27,7 @@ use crate::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, War
 use crate::sim::ledger::credit_step;
 
 /// How long the daemon polls for a new sample before it blocks on the wake event.
-pub const SPIN_BEFORE_BLOCKING: Duration = Duration::from_micros(200);
+pub const SPIN_BEFORE_BLOCKING: Duration = Duration::from_millis(1);
 
 /// How far ahead of the daemon's clock a state's stamp may be: a simulated robot (the demo's
 /// `--fast` mode) runs ahead of the wall clock; a stamp further ahead is refused as bad input.
@@ -252,8 +252,19 @@ pub fn run(
     };
 
     loop {
-        match waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, Duration::from_millis(500))
-        {
+        // A short spin before blocking: a robot in lockstep publishes its next state a few
+        // hundred microseconds after its plan, and waking a blocked process costs ~100 us on
+        // these machines (measured with `cldnav demo --fast`). At 5 Hz the spin costs 0.5 % of
+        // a core.
+        let spin_until = std::time::Instant::now() + SPIN_BEFORE_BLOCKING;
+        let mut ready = false;
+        while !ready && std::time::Instant::now() < spin_until {
+            ready = states.has_samples().unwrap_or(false) || obstacle_sub.has_samples().unwrap_or(false);
+            std::hint::spin_loop();
+        }
+        // With a sample already waiting, a zero timeout only checks for termination requests.
+        let timeout = if ready { Duration::ZERO } else { Duration::from_millis(500) };
+        match waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout) {
             Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => break,
             Ok(_) => {}
             Err(e) => return Err(transport("waitset", e)),
@@ -403,7 +414,7 @@ pub fn run(
         }
         last_state = Some(state);
         let robot = RobotState { pose: state.pose, control: state.control, time_s: state.stamp_ns as f64 * 1e-9 };
-        let span = info_span!(
+        let span = debug_span!(
             "solve",
             seq = state.sequence,
             status = tracing::field::Empty,

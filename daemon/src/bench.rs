@@ -179,3 +179,58 @@ pub fn report(repeats: usize) -> serde_json::Value {
         "obstacle_scaling": obstacles,
     })
 }
+
+/// The solve loop with and without the trace writer, side by side: every closed-loop replan of
+/// `factory` re-solved `rounds` times in alternation, once with its solve record built and
+/// handed to a [`crate::trace::TraceWriter`] (writing to `path`), once without. Returns the median
+/// loop times (ms) untraced and traced, the records dropped and the bytes per solve.
+pub fn trace_overhead(path: &std::path::Path, rounds: usize) -> serde_json::Value {
+    let sc = Scenario::load("factory").expect("built-in scenario");
+    let cases = closed_loop_cases(&sc, 600);
+    let writer = crate::trace::TraceWriter::create(path, crate::trace::writer::QUEUE).expect("trace file");
+    writer.config(crate::trace::ConfigRecord { version: 1, mission: sc.mission.clone() });
+    let mut planner = Planner::new();
+    let (mut off, mut on) = (Vec::new(), Vec::new());
+    for round in 0..rounds.max(1) {
+        for (i, c) in cases.iter().enumerate() {
+            for traced in [round % 2 == 0, round % 2 == 1] {
+                let mut warm = c.warm.clone();
+                let started = std::time::Instant::now();
+                let snap =
+                    Snapshot { state: c.state, obstacles: &sc.obstacles, mission: &sc.mission, ledger: &c.ledger };
+                let before = warm.state();
+                let outcome = planner.plan(&snap, &mut warm);
+                if traced {
+                    writer.solve(crate::trace::SolveRecord {
+                        plan_sequence: (round * cases.len() + i) as u64 + 1,
+                        state_sequence: i as u64 + 1,
+                        stamp_ns: (c.state.time_s * 1e9) as u64,
+                        config_version: 1,
+                        state: Some(c.state),
+                        obstacles: sc.obstacles.clone(),
+                        ledger: c.ledger.clone(),
+                        warm: before,
+                        outcome,
+                    });
+                }
+                let ms = started.elapsed().as_secs_f64() * 1e3;
+                if traced {
+                    on.push(ms)
+                } else {
+                    off.push(ms)
+                }
+            }
+        }
+    }
+    let dropped = writer.dropped();
+    let stats = writer.finish().expect("trace finished");
+    let (p_off, p_on) = (quantile(&mut off, 0.5), quantile(&mut on, 0.5));
+    serde_json::json!({
+        "replans_each": off.len(),
+        "untraced_p50_ms": p_off,
+        "traced_p50_ms": p_on,
+        "slowdown_percent": (p_on / p_off - 1.0) * 100.0,
+        "dropped": dropped,
+        "bytes_per_solve": stats.bytes as f64 / stats.solves_written.max(1) as f64,
+    })
+}

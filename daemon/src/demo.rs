@@ -10,7 +10,7 @@
 
 use std::time::{Duration, Instant};
 
-use cldnav_client::{Client, PlanView};
+use cldnav_client::Client;
 use serde::Serialize;
 
 use crate::bench::quantile;
@@ -153,7 +153,10 @@ pub fn drive(
     let (mut wake, mut daemon, mut delivery) = (Vec::new(), Vec::new(), Vec::new());
     // States before the first one driven here (the readiness probe) are not "skipped".
     let mut last_answered: Option<u64> = None;
-    let mut current: Option<(PlanView, f64)> = None;
+    let mut first_sequence: Option<u64> = None;
+    // The controls of the newest plan and the time of the state it answers (copied out, so that
+    // no shared-memory sample stays borrowed across ticks).
+    let mut current: Option<(Vec<[f64; 2]>, f64, &'static str)> = None;
     let mut consecutive_misses = 0;
     for step in 0..settings.max_steps {
         if (position(&state) - m.goal()).norm() <= m.goal_tolerance {
@@ -166,13 +169,14 @@ pub fn drive(
         let sent_ns = cldnav_schema::now_ns();
         let seq = client.publish_state_at(state, control, stamp).map_err(|e| e.to_string())?;
         s.states_published += 1;
+        first_sequence.get_or_insert(seq);
         let mut got_new = false;
         let wait = if lockstep { settings.plan_timeout } else { Duration::ZERO };
         let deadline = Instant::now() + wait;
         loop {
             let remaining = deadline.saturating_duration_since(Instant::now());
             let Some(plan) = client.next_plan(remaining).map_err(|e| e.to_string())? else { break };
-            let floor = last_answered.unwrap_or(seq - 1);
+            let floor = last_answered.unwrap_or(first_sequence.unwrap_or(seq) - 1);
             if plan.state_epoch != client.epoch() || plan.state_sequence <= floor {
                 continue;
             }
@@ -192,8 +196,9 @@ pub fn drive(
                 daemon.push((plan.stamp_ns.saturating_sub(plan.received_ns) as f64 * 1e-3) - plan.solve_us as f64);
                 delivery.push(got_ns.saturating_sub(plan.stamp_ns) as f64 * 1e-3);
             }
-            let answered_time = (plan.state_sequence - 1) as f64 * dt;
-            current = Some((plan, answered_time));
+            let answered_time = (plan.state_sequence - first_sequence.unwrap_or(1)) as f64 * dt;
+            let status = plan.status_code().map_or("unknown", |c| c.name());
+            current = Some((plan.controls().to_vec(), answered_time, status));
             got_new = true;
             if !lockstep || last_answered == Some(seq) {
                 break;
@@ -211,9 +216,9 @@ pub fn drive(
         }
         // The control the newest plan prescribes now.
         control = match &current {
-            Some((plan, answered_time)) if plan.horizon > 0 => {
-                let k = (((sim_time - answered_time) / t0).floor().max(0.0) as usize).min(plan.horizon as usize - 1);
-                plan.controls()[k]
+            Some((controls, answered_time, _)) if !controls.is_empty() => {
+                let k = (((sim_time - answered_time) / t0).floor().max(0.0) as usize).min(controls.len() - 1);
+                controls[k]
             }
             _ => [0.0, 0.0],
         };
@@ -228,7 +233,7 @@ pub fn drive(
             .map(|o| separation(&m.robot.footprint, pose, o).distance)
             .fold(f64::INFINITY, f64::min);
         s.min_clearance_m = s.min_clearance_m.min(clearance);
-        let last_status = current.as_ref().and_then(|(p, _)| p.status_code()).map_or("none", |c| c.name());
+        let last_status = current.as_ref().map_or("none", |c| c.2);
         progress(step, (position(&state) - m.goal()).norm(), last_status);
         if clearance <= 0.0 {
             s.end = DemoEnd::Collision;

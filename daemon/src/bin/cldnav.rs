@@ -157,6 +157,10 @@ enum Command {
         /// Repetitions of each cold replan.
         #[arg(long, default_value_t = 30)]
         repeats: usize,
+        /// Instead: the solve loop with and without the trace writer, side by side, writing the
+        /// trace to this file.
+        #[arg(long)]
+        trace_overhead: Option<PathBuf>,
     },
     /// Read an MCAP trace back: summary, replay, CSV export.
     Trace {
@@ -537,7 +541,8 @@ fn daemon(
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .or_else(|_| tracing_subscriber::EnvFilter::try_new(log_level))
         .with_context(|| format!("bad log level \"{log_level}\""))?;
-    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).init();
+    let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_ansi(ansi).init();
     let mut sc = Scenario::load(scenario).with_context(|| format!("loading scenario \"{scenario}\""))?;
     if let Some(s) = scheme {
         sc.mission.scheme = parse_scheme(s)?;
@@ -764,7 +769,15 @@ fn main() -> ExitCode {
             sim(&scenario, &scheme, &out, sweep.as_deref(), trace.as_deref())
         }
         Command::Trace { what } => trace_command(what),
-        Command::Bench { repeats } => {
+        Command::Bench { trace_overhead: Some(path), repeats } => {
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&cldnav::bench::trace_overhead(&path, repeats.clamp(2, 10)))
+                    .expect("serializable")
+            );
+            Ok(true)
+        }
+        Command::Bench { repeats, .. } => {
             eprintln!("benchmarking (cold replans x{repeats}, one closed-loop run, scaling) ...");
             println!("{}", serde_json::to_string_pretty(&cldnav::bench::report(repeats.max(1))).expect("serializable"));
             Ok(true)

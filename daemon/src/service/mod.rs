@@ -251,6 +251,30 @@ pub fn run(
         Ok(plan_sequence)
     };
 
+    // Answers refused input: a plan carrying `code` and the reason (no states), published and
+    // handed to the observer like any other. A macro rather than a closure: it borrows the
+    // mission and the ledger only while it runs, and the loop mutates them between uses.
+    macro_rules! refuse {
+        ($code:expr, $reason:expr, $answered:expr, $received_ns:expr) => {{
+            let reason: String = $reason;
+            warn!(%reason, "refused input");
+            let answered: StateSample = $answered;
+            let outcome = refused(reason.clone());
+            let seq = publish(&outcome, $code, &reason, &answered, config_version, $received_ns)?;
+            observe(&SolveEvent {
+                state: None,
+                obstacles: &obstacles,
+                mission: &mission,
+                config_version,
+                ledger: &ledger,
+                warm: warm.state(),
+                outcome: &outcome,
+                plan_sequence: seq,
+                state_sequence: answered.sequence,
+            });
+        }};
+    }
+
     loop {
         // A short spin before blocking: a robot in lockstep publishes its next state a few
         // hundred microseconds after its plan, and waking a blocked process costs ~100 us on
@@ -327,22 +351,7 @@ pub fn run(
                 Ok(polys) => obstacles = polys,
                 Err(e) => {
                     let reason = format!("obstacle sample {} refused: {e}", sample.sequence);
-                    warn!(%reason, "bad input");
-                    let answered = last_state.unwrap_or_default();
-                    let outcome = refused(reason.clone());
-                    let seq =
-                        publish(&outcome, PlanStatusCode::BadInput, &reason, &answered, config_version, now_ns())?;
-                    observe(&SolveEvent {
-                        state: None,
-                        obstacles: &obstacles,
-                        mission: &mission,
-                        config_version,
-                        ledger: &ledger,
-                        warm: warm.state(),
-                        outcome: &outcome,
-                        plan_sequence: seq,
-                        state_sequence: answered.sequence,
-                    });
+                    refuse!(PlanStatusCode::BadInput, reason, last_state.unwrap_or_default(), now_ns());
                 }
             }
         }
@@ -354,21 +363,12 @@ pub fn run(
         let Some(state) = newest_state else { continue };
         let received_ns = now_ns();
         if let Err(e) = validate::state(&state) {
-            let reason = format!("state sample {} refused: {e}", state.sequence);
-            warn!(%reason, "bad input");
-            let outcome = refused(reason.clone());
-            let seq = publish(&outcome, PlanStatusCode::BadInput, &reason, &state, config_version, received_ns)?;
-            observe(&SolveEvent {
-                state: None,
-                obstacles: &obstacles,
-                mission: &mission,
-                config_version,
-                ledger: &ledger,
-                warm: warm.state(),
-                outcome: &outcome,
-                plan_sequence: seq,
-                state_sequence: state.sequence,
-            });
+            refuse!(
+                PlanStatusCode::BadInput,
+                format!("state sample {} refused: {e}", state.sequence),
+                state,
+                received_ns
+            );
             continue;
         }
         let now = now_ns();
@@ -391,20 +391,7 @@ pub fn run(
             None
         };
         if let Some((code, reason)) = refusal {
-            warn!(%reason, "refused state");
-            let outcome = refused(reason.clone());
-            let seq = publish(&outcome, code, &reason, &state, config_version, received_ns)?;
-            observe(&SolveEvent {
-                state: None,
-                obstacles: &obstacles,
-                mission: &mission,
-                config_version,
-                ledger: &ledger,
-                warm: warm.state(),
-                outcome: &outcome,
-                plan_sequence: seq,
-                state_sequence: state.sequence,
-            });
+            refuse!(code, reason, state, received_ns);
             continue;
         }
         if let Some(prev) = last_state.filter(|p| p.epoch == state.epoch) {

@@ -180,6 +180,24 @@ impl Client {
     /// Publishes the current obstacles (convex polygons as vertex lists), written in place in
     /// shared memory; refuses, without sending, more than the capacities.
     pub fn publish_obstacles(&mut self, polygons: &[Vec<[f64; 2]>]) -> Result<u64, PublishError> {
+        self.publish_obstacles_with(|o| o.fill(polygons))
+    }
+
+    /// Publishes an obstacle sample written by the caller into a loaned sample (for tests and for
+    /// stacks that fill the wire type directly). No validation: the daemon validates.
+    pub fn publish_obstacles_raw(&mut self, write: impl FnOnce(&mut ObstacleSample)) -> Result<u64, PublishError> {
+        self.publish_obstacles_with(|o| {
+            write(o);
+            Ok(())
+        })
+    }
+
+    /// Loans a sample, initialises it in place, lets `write` fill it (a refusal drops the loan
+    /// unsent), stamps and sends it, and wakes the daemon.
+    fn publish_obstacles_with(
+        &mut self,
+        write: impl FnOnce(&mut ObstacleSample) -> Result<(), InputError>,
+    ) -> Result<u64, PublishError> {
         let mut loan = self.obstacles.loan_uninit().map_err(|e| transport("obstacles", e))?;
         // SAFETY: placement_default initialises every field of the loaned, uninitialised sample
         // in place; only then is it assumed initialised.
@@ -187,32 +205,12 @@ impl Client {
             ObstacleSample::placement_default(loan.payload_mut().as_mut_ptr());
             loan.assume_init()
         };
-        sample.payload_mut().fill(polygons)?;
+        write(sample.payload_mut())?;
         self.obstacle_sequence += 1;
         let p = sample.payload_mut();
         p.epoch = self.epoch;
         p.sequence = self.obstacle_sequence;
         p.stamp_ns = now_ns();
-        sample.send().map_err(|e| transport("obstacles", e))?;
-        self.wake.notify_with_custom_event_id(EventId::new(WAKE_OBSTACLES)).map_err(|e| transport("wake", e))?;
-        Ok(self.obstacle_sequence)
-    }
-
-    /// Publishes an obstacle sample written by the caller into a loaned sample (for tests and for
-    /// stacks that fill the wire type directly). No validation: the daemon validates.
-    pub fn publish_obstacles_raw(&mut self, write: impl FnOnce(&mut ObstacleSample)) -> Result<u64, PublishError> {
-        let mut loan = self.obstacles.loan_uninit().map_err(|e| transport("obstacles", e))?;
-        // SAFETY: as in `publish_obstacles`.
-        let mut sample = unsafe {
-            ObstacleSample::placement_default(loan.payload_mut().as_mut_ptr());
-            loan.assume_init()
-        };
-        self.obstacle_sequence += 1;
-        let p = sample.payload_mut();
-        p.epoch = self.epoch;
-        p.sequence = self.obstacle_sequence;
-        p.stamp_ns = now_ns();
-        write(p);
         sample.send().map_err(|e| transport("obstacles", e))?;
         self.wake.notify_with_custom_event_id(EventId::new(WAKE_OBSTACLES)).map_err(|e| transport("wake", e))?;
         Ok(self.obstacle_sequence)

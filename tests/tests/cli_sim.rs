@@ -80,3 +80,39 @@ fn bad_arguments_are_refused_clearly() {
         assert!(err.contains(needle), "{args:?}: {err}");
     }
 }
+
+/// `sim --trace` records one solve per step of the run, and the trace replays exactly.
+#[test]
+fn a_simulated_run_is_traced_and_replays_exactly() {
+    let dir = temp_dir("trace");
+    let scenario = short_factory(&dir);
+    let out = dir.join("out");
+    let trace = dir.join("run.mcap");
+    let o = run(&[
+        "sim",
+        "--scenario",
+        &scenario,
+        "--scheme",
+        "rda",
+        "--out",
+        out.to_str().unwrap(),
+        "--trace",
+        trace.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let steps = v["schemes"]["rda"]["steps"].as_u64().unwrap();
+    let s = run(&["trace", "summary", "--json", trace.to_str().unwrap()]);
+    assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
+    let summary: serde_json::Value = serde_json::from_slice(&s.stdout).unwrap();
+    assert_eq!(summary["solves"].as_u64().unwrap(), steps, "one record per simulated step");
+    assert_eq!(summary["dropped"].as_u64(), Some(0));
+    let r = run(&["trace", "replay", "--json", trace.to_str().unwrap()]);
+    let replay: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(replay["replayed"].as_u64().unwrap(), steps);
+    assert!(replay["max_abs_diff"].as_f64().unwrap() <= 1e-9, "{}", replay["max_abs_diff"]);
+    let e = run(&["trace", "export", trace.to_str().unwrap(), "--out", dir.join("csv").to_str().unwrap()]);
+    assert!(e.status.success());
+    let solves = std::fs::read_to_string(dir.join("csv").join("solves.csv")).unwrap();
+    assert_eq!(solves.lines().count() as u64, steps + 1, "a header and one row per record");
+}

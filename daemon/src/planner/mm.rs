@@ -252,7 +252,8 @@ impl Context<'_> {
     /// iterate, with `Gamma~` the region-fixed surrogate without its cuts. A step that crossed a
     /// region boundary is left out (the rate jumps there, no smooth surrogate can match it, and
     /// the acceptance test already judged the jump), and so are the cuts, which by design
-    /// under-rate the band in front of a region so that MM approaches its edge without crossing.
+    /// under-rate the band in front of a region so that MM approaches its edge without crossing,
+    /// and the steps on a region's edge whose surrogate takes the lower region's path loss.
     fn gap(&self, stage: &Stage, eval: &Evaluation) -> f64 {
         let m = self.snap.mission;
         let mut worst: f64 = 0.0;
@@ -260,6 +261,11 @@ impl Context<'_> {
             for h in 1..=stage.horizon {
                 let (z, z_star) = (position(&eval.states[h]), position(&stage.iterate.states[h]));
                 if m.sensors[k].loss_at(z) != m.sensors[k].loss_at(z_star) {
+                    continue;
+                }
+                // On a region's edge the surrogate deliberately takes the lower region's path loss
+                // (`Sensor::surrogate_with_cuts`): a valid bound, not meant to be tight there.
+                if sensor.surrogates[h - 1] != m.sensors[k].surrogate_at(z_star, &m.link) {
                     continue;
                 }
                 let g = sensor.surrogates[h - 1].value((z - sensor.position).norm());

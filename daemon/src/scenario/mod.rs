@@ -362,16 +362,10 @@ fn validate_settings(p: &PlannerSettings) -> Result<(), ScenarioError> {
 }
 
 fn validate_weights(w: &Weights) -> Result<(), ScenarioError> {
-    for (f, v) in [
-        ("weights.tracking", w.tracking),
-        ("weights.heading", w.heading),
-        ("weights.speed", w.speed),
-        ("weights.smoothness", w.smoothness),
-        ("weights.rate", w.rate),
-        ("weights.learning", w.learning),
-        ("weights.safety", w.safety),
-    ] {
-        check_finite(f, &[v])?;
+    for name in Weights::NAMES {
+        let f = format!("weights.{name}");
+        let v = w.get(name).map_err(|e| invalid(&f, e.to_string()))?;
+        check_finite(&f, &[v])?;
         if v < 0.0 {
             return Err(invalid(f, format!("weights must be >= 0, got {v}")));
         }

@@ -49,19 +49,7 @@ pub fn apply(
     match ControlKind::from_u8(r.kind).ok_or(ControlRefusal::UnknownKind(r.kind))? {
         ControlKind::SetWeights => {
             let w = &r.weights;
-            let named = [
-                ("tracking", w.tracking),
-                ("heading", w.heading),
-                ("speed", w.speed),
-                ("smoothness", w.smoothness),
-                ("rate", w.rate),
-                ("learning", w.learning),
-                ("safety", w.safety),
-            ];
-            if let Some((name, _)) = named.iter().find(|(_, v)| !v.is_finite() || *v < 0.0 || *v > MAX_WEIGHT) {
-                return Err(ControlRefusal::BadWeight(name));
-            }
-            mission.weights = Weights {
+            let candidate = Weights {
                 tracking: w.tracking,
                 heading: w.heading,
                 speed: w.speed,
@@ -70,6 +58,11 @@ pub fn apply(
                 learning: w.learning,
                 safety: w.safety,
             };
+            let bad = |v: f64| !v.is_finite() || v < 0.0 || v > MAX_WEIGHT;
+            if let Some(name) = Weights::NAMES.into_iter().find(|n| candidate.get(n).map_or(true, bad)) {
+                return Err(ControlRefusal::BadWeight(name));
+            }
+            mission.weights = candidate;
             Ok(format!("weights set to {:?}", mission.weights))
         }
         ControlKind::SetScheme => {

@@ -57,6 +57,15 @@ struct Context<'a> {
     collision: CollisionModel,
 }
 
+/// Clarabel's settings for the MM subproblems.
+///
+/// Ruiz equilibration and iterative refinement are off. Measured on the 364 programs of a
+/// factory closed-loop run (`examples/clarabel_settings_probe.rs`): with equilibration 20 of them
+/// did not end `Solved` (each then cost a retry), none without it, and it cost 18 % more
+/// interior-point iterations; refinement took 30 % of the time without changing a status.
+/// Together off: 41 % less solver time, optimal values within 1.4e-5 relative. Without
+/// equilibration the tolerances apply to the program as stamped, which the terms keep in
+/// metres, radians and normalised costs of order one.
 fn clarabel_settings(max_step_fraction: f64) -> DefaultSettings<f64> {
     DefaultSettings {
         verbose: false,
@@ -65,9 +74,8 @@ fn clarabel_settings(max_step_fraction: f64) -> DefaultSettings<f64> {
         tol_gap_abs: 1e-6,
         tol_gap_rel: 1e-6,
         tol_feas: 1e-6,
-        iterative_refinement_reltol: 1e-10,
-        iterative_refinement_abstol: 1e-10,
-        iterative_refinement_max_iter: 1,
+        equilibrate_enable: false,
+        iterative_refinement_enable: false,
         ..DefaultSettings::default()
     }
 }

@@ -299,6 +299,9 @@ impl ProgramBuilder {
         let mut solver =
             DefaultSolver::new(&p, &self.q, &a, &self.b, &cones, settings.clone()).map_err(|e| e.to_string())?;
         solver.solve();
+        if let Some(dir) = dump_directory() {
+            dump_program(&solver, dir);
+        }
         let solver_ms = started.elapsed().as_secs_f64() * 1e3;
         let sol = &solver.solution;
         Ok(ConicSolution {
@@ -308,6 +311,25 @@ impl ProgramBuilder {
             objective: sol.obj_val + self.objective_constant,
             solver_ms,
         })
+    }
+}
+
+/// The directory named by `CLDNAV_DUMP_PROGRAMS`, read once: when set, every program solved is
+/// written there in Clarabel's own JSON format (`DefaultSolver::load_from_file` reads it back),
+/// to study solver settings offline (`examples/clarabel_settings_probe.rs`) or report a solver bug.
+fn dump_directory() -> Option<&'static std::path::Path> {
+    static DIR: std::sync::OnceLock<Option<std::path::PathBuf>> = std::sync::OnceLock::new();
+    DIR.get_or_init(|| std::env::var_os("CLDNAV_DUMP_PROGRAMS").map(Into::into)).as_deref()
+}
+
+fn dump_program(solver: &DefaultSolver<f64>, dir: &std::path::Path) {
+    use clarabel::solver::SolverJSONReadWrite;
+    static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let path = dir.join(format!("program-{}-{k:05}.json", std::process::id()));
+    let written = std::fs::File::create(&path).and_then(|mut f| solver.save_to_file(&mut f));
+    if let Err(e) = written {
+        tracing::warn!(path = %path.display(), error = %e, "could not dump the conic program");
     }
 }
 

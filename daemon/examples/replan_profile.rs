@@ -15,6 +15,9 @@ fn main() {
         let mut warm = c.warm.clone();
         let out = planner.plan(&snap, &mut warm);
         let d = &out.diagnostics;
+        if std::env::var("PROFILE_CASE").is_ok_and(|v| v == i.to_string()) {
+            eprintln!("{}", serde_json::to_string_pretty(&out).unwrap_or_default());
+        }
         let its: Vec<String> = d
             .iterations
             .iter()
@@ -31,7 +34,14 @@ fn main() {
             .collect();
         rows.push((
             d.solve_ms,
-            format!("{i:3} {:6.1}ms seed={} conv={} {}", d.solve_ms, d.seed, d.converged, its.join(" ")),
+            format!(
+                "{i:3} {:6.1}ms {} seed={} conv={} {}",
+                d.solve_ms,
+                out.status.name(),
+                d.seed,
+                d.converged,
+                its.join(" ")
+            ),
         ));
     }
     rows.sort_by(|a, b| b.0.total_cmp(&a.0));

@@ -243,6 +243,28 @@ impl Client {
         }
     }
 
+    /// Like [`Client::next_plan`], but polls shared memory for the first `spin` of `timeout`
+    /// (no system call while it waits; the core is yielded to any other runnable thread
+    /// between polls), then blocks on the daemon's plan-ready event for the rest.
+    ///
+    /// Blocking costs a wake-up once the plan is sent: a few microseconds when this process
+    /// slept only briefly, but 100-150 us after sleeping through a solve on the 2-core virtual
+    /// machines we measure on (an idle virtual CPU is halted at once and woken by an
+    /// inter-processor interrupt through the host). Spinning removes that wake-up at the price
+    /// of a busy core while the plan is computed: use it when the robot has a core to spare and
+    /// waits for its plan anyway (`cldnav demo --fast --spin` measures both).
+    pub fn next_plan_spin(&mut self, timeout: Duration, spin: Duration) -> Result<Option<PlanView>, ReceiveError> {
+        let started = Instant::now();
+        let spin_until = started + spin.min(timeout);
+        while Instant::now() < spin_until {
+            if let Some(plan) = self.latest_plan()? {
+                return Ok(Some(plan));
+            }
+            std::thread::yield_now();
+        }
+        self.next_plan(timeout.saturating_sub(started.elapsed()))
+    }
+
     /// Sends a control request and waits up to `timeout` for the daemon's answer.
     pub fn control(&mut self, request: &ControlRequest, timeout: Duration) -> Result<ControlResponse, ControlError> {
         let deadline = Instant::now() + timeout;

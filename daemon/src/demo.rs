@@ -31,6 +31,9 @@ pub struct RobotSettings {
     pub max_steps: usize,
     /// How long to wait for a plan before counting it missed.
     pub plan_timeout: Duration,
+    /// Poll shared memory for the plan instead of blocking on the plan-ready event (lockstep
+    /// mode): no wake-up latency, one core busy while the daemon solves.
+    pub spin: bool,
 }
 
 /// Why the demo robot stopped.
@@ -175,7 +178,8 @@ pub fn drive(
         let deadline = Instant::now() + wait;
         loop {
             let remaining = deadline.saturating_duration_since(Instant::now());
-            let Some(plan) = client.next_plan(remaining).map_err(|e| e.to_string())? else { break };
+            let spin = if settings.spin { remaining } else { Duration::ZERO };
+            let Some(plan) = client.next_plan_spin(remaining, spin).map_err(|e| e.to_string())? else { break };
             let floor = last_answered.unwrap_or(first_sequence.unwrap_or(seq) - 1);
             if plan.state_epoch != client.epoch() || plan.state_sequence <= floor {
                 continue;

@@ -108,6 +108,10 @@ enum Command {
         /// Do not pace the robot in real time (lockstep mode only).
         #[arg(long)]
         fast: bool,
+        /// The robot polls shared memory for its plan instead of blocking on the plan-ready
+        /// event: no wake-up latency, one core busy while the daemon solves (lockstep mode only).
+        #[arg(long)]
+        spin: bool,
         /// Directory for the daemon's log, the trace and the summary.
         #[arg(long, default_value = "out/demo")]
         out: std::path::PathBuf,
@@ -573,7 +577,14 @@ fn daemon(
     Ok(true)
 }
 
-fn demo(scenario: &str, rate_hz: Option<f64>, fast: bool, out: &std::path::Path, trace: bool) -> Result<bool> {
+fn demo(
+    scenario: &str,
+    rate_hz: Option<f64>,
+    fast: bool,
+    spin: bool,
+    out: &std::path::Path,
+    trace: bool,
+) -> Result<bool> {
     let sc = Scenario::load(scenario).with_context(|| format!("loading scenario \"{scenario}\""))?;
     let t0 = sc.mission.settings.step_s;
     let rate_hz = rate_hz.unwrap_or(1.0 / t0);
@@ -607,8 +618,14 @@ fn demo(scenario: &str, rate_hz: Option<f64>, fast: bool, out: &std::path::Path,
             fast,
             max_steps: (120.0 / (1.0 / rate_hz)) as usize,
             plan_timeout: std::time::Duration::from_secs(2),
+            spin,
         };
-        eprintln!("driving {} at {rate_hz} Hz{} ...", sc.mission.name, if fast { " (unpaced)" } else { "" });
+        eprintln!(
+            "driving {} at {rate_hz} Hz{}{} ...",
+            sc.mission.name,
+            if fast { " (unpaced)" } else { "" },
+            if spin { ", polling for plans" } else { "" }
+        );
         let every = (rate_hz as usize).max(1);
         cldnav::demo::drive(&mut client, &sc, &settings, |step, left, status| {
             if step % every == 0 {
@@ -763,7 +780,9 @@ fn main() -> ExitCode {
         Command::Daemon { scenario, prefix, scheme, log_level, trace } => {
             daemon(&scenario, &prefix, scheme.as_deref(), &log_level, trace.as_deref())
         }
-        Command::Demo { scenario, rate_hz, fast, out, no_trace } => demo(&scenario, rate_hz, fast, &out, !no_trace),
+        Command::Demo { scenario, rate_hz, fast, spin, out, no_trace } => {
+            demo(&scenario, rate_hz, fast, spin, &out, !no_trace)
+        }
         Command::BenchIpc { rounds, echo, busy } => bench_ipc(rounds, echo.as_deref(), busy),
         Command::Sim { scenario, scheme, out, sweep, trace } => {
             sim(&scenario, &scheme, &out, sweep.as_deref(), trace.as_deref())

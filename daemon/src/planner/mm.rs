@@ -286,7 +286,6 @@ impl Context<'_> {
 
 /// One replan (see the module documentation).
 pub(crate) fn plan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &mut WarmStart) -> PlanOutcome {
-    let started = Instant::now();
     if !finite_state(&snap.state) {
         return bad_input("state has a NaN or infinite number");
     }
@@ -561,7 +560,6 @@ pub(crate) fn plan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &mut
     };
     warm.previous = Some((snap.state.time_s, plan.controls.clone()));
     warm.progress = ctx.window.progress;
-    diag.solve_ms = started.elapsed().as_secs_f64() * 1e3;
     PlanOutcome { status, plan, diagnostics: diag }
 }
 

@@ -220,8 +220,13 @@ impl Planner {
         Self::default()
     }
 
-    /// One replan from `snapshot`, warm-started from (and updating) `warm`.
+    /// One replan from `snapshot`, warm-started from (and updating) `warm`. Its
+    /// `diagnostics.solve_ms` is the wall time of the whole call, releasing the replan's
+    /// working memory included.
     pub fn plan(&mut self, snapshot: &Snapshot<'_>, warm: &mut WarmStart) -> PlanOutcome {
-        mm::plan(&mut self.program, snapshot, warm)
+        let started = std::time::Instant::now();
+        let mut outcome = mm::plan(&mut self.program, snapshot, warm);
+        outcome.diagnostics.solve_ms = started.elapsed().as_secs_f64() * 1e3;
+        outcome
     }
 }

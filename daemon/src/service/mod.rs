@@ -108,6 +108,15 @@ pub fn clean_dead_nodes() -> usize {
     cleaned
 }
 
+/// Waits on the wake event up to `timeout` (zero: only looks); true on SIGINT or SIGTERM.
+fn stop_requested(waitset: &WaitSet<ipc::Service>, timeout: Duration) -> Result<bool, DaemonError> {
+    match waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout) {
+        Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => Ok(true),
+        Ok(_) => Ok(false),
+        Err(e) => Err(transport("waitset", e)),
+    }
+}
+
 fn status_code(s: &PlanStatus) -> PlanStatusCode {
     match s {
         PlanStatus::Ok => PlanStatusCode::Ok,
@@ -276,26 +285,28 @@ pub fn run(
     }
 
     loop {
+        // Both system calls here (the termination check and clearing the listener) run after the
+        // previous plan went out, before the next state is looked for: they cost it nothing.
+        if stop_requested(&waitset, Duration::ZERO)? {
+            break;
+        }
+        // Clear the listener before looking for samples, so that a notification for a sample
+        // that arrives after this point wakes the wait below (samples that arrived before it
+        // are seen by the spin).
+        wake.try_wait(|_| {}).map_err(|e| transport("wake", e))?;
         // A short spin before blocking: a robot in lockstep publishes its next state a few
         // hundred microseconds after its plan, and waking a blocked process costs ~100 us on
         // these machines (measured with `cldnav demo --fast`). At 5 Hz the spin costs 0.5 % of
-        // a core.
+        // a core. A sample found here is served at once, with no system call on its way.
         let spin_until = std::time::Instant::now() + SPIN_BEFORE_BLOCKING;
         let mut ready = false;
         while !ready && std::time::Instant::now() < spin_until {
             ready = states.has_samples().unwrap_or(false) || obstacle_sub.has_samples().unwrap_or(false);
             std::hint::spin_loop();
         }
-        // With a sample already waiting, a zero timeout only checks for termination requests.
-        let timeout = if ready { Duration::ZERO } else { Duration::from_millis(500) };
-        match waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout) {
-            Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => break,
-            Ok(_) => {}
-            Err(e) => return Err(transport("waitset", e)),
+        if !ready && stop_requested(&waitset, Duration::from_millis(500))? {
+            break;
         }
-        // Clear the listener before receiving, so that a notification for a sample that
-        // arrives meanwhile wakes the next round.
-        wake.try_wait(|_| {}).map_err(|e| transport("wake", e))?;
 
         while let Some(request) = server.receive().map_err(|e| transport("control receive", e))? {
             let position = last_state.map_or(Vec2::new(0.0, 0.0), |s| Vec2::new(s.pose[0], s.pose[1]));

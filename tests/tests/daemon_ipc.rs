@@ -220,3 +220,49 @@ fn the_daemons_trace_holds_one_record_per_published_plan() {
     let r: serde_json::Value = serde_json::from_slice(&replay.stdout).unwrap();
     assert!(r["max_abs_diff"].as_f64().unwrap() <= 1e-9, "the daemon's solves replay exactly: {}", r["max_abs_diff"]);
 }
+
+#[test]
+fn a_polling_client_gets_its_plan_whether_the_spin_covers_the_solve_or_not() {
+    let prefix = unique_prefix("spin");
+    let mut daemon = Daemon::start(&prefix);
+    let mut client = Client::connect(&prefix).unwrap();
+    plan_for(&mut client, START, Duration::from_secs(20));
+    // Spin for the whole wait (no system call), then spin for 1 us and block for the rest.
+    for spin in [Duration::from_secs(2), Duration::from_micros(1)] {
+        let seq = client.publish_state(START, [0.0, 0.0]).unwrap();
+        let plan = client.next_plan_spin(Duration::from_secs(2), spin).unwrap().expect("a plan within 2 s");
+        assert_eq!((plan.state_epoch, plan.state_sequence), (client.epoch(), seq), "spin {spin:?}");
+    }
+    // Nothing published: the wait ends empty at its timeout.
+    let started = Instant::now();
+    assert!(client.next_plan_spin(Duration::from_millis(100), Duration::from_millis(50)).unwrap().is_none());
+    assert!(started.elapsed() >= Duration::from_millis(100));
+    assert!(daemon.stop(), "the daemon shuts down cleanly on SIGINT");
+}
+
+#[test]
+fn the_daemon_shuts_down_on_sigint_while_a_client_floods_it() {
+    let prefix = unique_prefix("flood");
+    let mut daemon = Daemon::start(&prefix);
+    let mut client = Client::connect(&prefix).unwrap();
+    plan_for(&mut client, START, Duration::from_secs(20));
+    // States faster than the daemon can plan: it is served from its spin every round and never
+    // blocks, so only its in-loop termination check can stop it.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flooding = {
+        let stop = stop.clone();
+        let prefix = prefix.clone();
+        std::thread::spawn(move || {
+            let mut c = Client::connect(&prefix).unwrap();
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                c.publish_state(START, [0.0, 0.0]).unwrap();
+                std::thread::sleep(Duration::from_micros(200));
+            }
+        })
+    };
+    std::thread::sleep(Duration::from_millis(300));
+    let stopped = daemon.stop();
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    flooding.join().unwrap();
+    assert!(stopped, "the daemon exits cleanly within 5 s of SIGINT under a flood of states");
+}

@@ -18,6 +18,7 @@ use cldnav_schema::{
 };
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
+use iceoryx2_bb_posix::signal::SignalHandler;
 use tracing::{debug_span, info, warn};
 
 use crate::model::geometry::{ConvexPolygon2, Vec2};
@@ -108,7 +109,7 @@ pub fn clean_dead_nodes() -> usize {
     cleaned
 }
 
-/// Waits on the wake event up to `timeout` (zero: only looks); true on SIGINT or SIGTERM.
+/// Waits on the wake event up to `timeout`; true on SIGINT or SIGTERM.
 fn stop_requested(waitset: &WaitSet<ipc::Service>, timeout: Duration) -> Result<bool, DaemonError> {
     match waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout) {
         Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => Ok(true),
@@ -285,15 +286,16 @@ pub fn run(
     }
 
     loop {
-        // Both system calls here (the termination check and clearing the listener) run after the
-        // previous plan went out, before the next state is looked for: they cost it nothing.
-        if stop_requested(&waitset, Duration::ZERO)? {
+        // A termination request (SIGINT or SIGTERM) that arrived while the daemon spun or
+        // solved: an atomic read, no system call.
+        if SignalHandler::termination_requested() {
             break;
         }
-        // Clear the listener before looking for samples, so that a notification for a sample
-        // that arrives after this point wakes the wait below (samples that arrived before it
-        // are seen by the spin).
-        wake.try_wait(|_| {}).map_err(|e| transport("wake", e))?;
+        let pending = || {
+            states.has_samples().unwrap_or(false)
+                || obstacle_sub.has_samples().unwrap_or(false)
+                || server.has_requests().unwrap_or(false)
+        };
         // A short spin before blocking: a robot in lockstep publishes its next state a few
         // hundred microseconds after its plan, and waking a blocked process costs ~100 us on
         // these machines (measured with `cldnav demo --fast`). At 5 Hz the spin costs 0.5 % of
@@ -301,11 +303,18 @@ pub fn run(
         let spin_until = std::time::Instant::now() + SPIN_BEFORE_BLOCKING;
         let mut ready = false;
         while !ready && std::time::Instant::now() < spin_until {
-            ready = states.has_samples().unwrap_or(false) || obstacle_sub.has_samples().unwrap_or(false);
+            ready = pending();
             std::hint::spin_loop();
         }
-        if !ready && stop_requested(&waitset, Duration::from_millis(500))? {
-            break;
+        if !ready {
+            // Clear the listener only now, then look once more: a sample sent before the
+            // clearing is seen here, one sent after it leaves a notification that ends the wait
+            // at once. (While the daemon is served from the spin, the listener stays notified
+            // and the clients' notifications cost them an atomic operation, no system call.)
+            wake.try_wait(|_| {}).map_err(|e| transport("wake", e))?;
+            if !pending() && stop_requested(&waitset, Duration::from_millis(500))? {
+                break;
+            }
         }
 
         while let Some(request) = server.receive().map_err(|e| transport("control receive", e))? {

@@ -1,4 +1,5 @@
-//! The trace writer: its own thread, behind a bounded queue. The solve thread never waits on
+//! The trace writer: its own thread, behind a bounded queue that it polls every `POLL_EVERY`
+//! (the solve thread never wakes it). The solve thread never waits on
 //! disk: a solve record that finds the queue full is dropped and counted. Configuration records
 //! go through a separate unbounded queue, because replay needs every one (they are rare).
 //!
@@ -10,7 +11,7 @@ use std::collections::BTreeMap;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender, SyncSender, TrySendError};
+use std::sync::mpsc::{self, Receiver, Sender, SyncSender, TryRecvError, TrySendError};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -24,6 +25,11 @@ use crate::planner::mission::Mission;
 pub const FLUSH_EVERY: Duration = Duration::from_secs(1);
 /// Default capacity of the solve queue.
 pub const QUEUE: usize = 256;
+/// How often the writer thread looks at its queues. It polls rather than blocks: a blocked
+/// thread has to be woken by the solve thread, which cost the daemon ~20 us per record on these
+/// machines (an inter-processor interrupt), right when the robot's next state may be arriving.
+/// At 20 ms the queue holds 256 records of slack for up to 12 800 solves per second.
+pub const POLL_EVERY: Duration = Duration::from_millis(20);
 
 /// Why the trace could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -126,29 +132,40 @@ fn run_thread(
         Ok(())
     };
     loop {
-        match solves.recv_timeout(Duration::from_millis(100)) {
-            Ok(rec) => {
-                last_time = rec.stamp_ns;
-                drain_configs(&mut w, &mut stats, &mut missions, last_time)?;
-                write_json(&mut w, ch.solve, stats.solves_written as u32, rec.stamp_ns, &rec)?;
-                if let Some(mission) = missions.get(&rec.config_version).or_else(|| missions.values().next_back()) {
-                    write_json(
-                        &mut w,
-                        ch.scene,
-                        stats.solves_written as u32,
-                        rec.stamp_ns,
-                        &scene_update(&rec, mission),
-                    )?;
+        let mut disconnected = false;
+        loop {
+            match solves.try_recv() {
+                Ok(rec) => {
+                    last_time = rec.stamp_ns;
+                    drain_configs(&mut w, &mut stats, &mut missions, last_time)?;
+                    write_json(&mut w, ch.solve, stats.solves_written as u32, rec.stamp_ns, &rec)?;
+                    if let Some(mission) = missions.get(&rec.config_version).or_else(|| missions.values().next_back()) {
+                        write_json(
+                            &mut w,
+                            ch.scene,
+                            stats.solves_written as u32,
+                            rec.stamp_ns,
+                            &scene_update(&rec, mission),
+                        )?;
+                    }
+                    stats.solves_written += 1;
                 }
-                stats.solves_written += 1;
+                Err(TryRecvError::Empty) => break,
+                Err(TryRecvError::Disconnected) => {
+                    disconnected = true;
+                    break;
+                }
             }
-            Err(RecvTimeoutError::Timeout) => drain_configs(&mut w, &mut stats, &mut missions, last_time)?,
-            Err(RecvTimeoutError::Disconnected) => break,
         }
+        drain_configs(&mut w, &mut stats, &mut missions, last_time)?;
         if last_flush.elapsed() >= FLUSH_EVERY {
             w.flush().map_err(mcap_err)?;
             last_flush = Instant::now();
         }
+        if disconnected {
+            break;
+        }
+        std::thread::sleep(POLL_EVERY);
     }
     drain_configs(&mut w, &mut stats, &mut missions, last_time)?;
     stats.solves_dropped = dropped.load(Ordering::Relaxed);

@@ -1,5 +1,6 @@
 //! Every closed-loop replan on factory, re-solved from its recorded warm start, with its MM
-//! iterations (debug aid). Usage: cargo run --release --example replan_profile
+//! iterations, slowest first (debug aid). Usage: cargo run --release --example replan_profile [N]
+//! (N rows, default 25; PROFILE_CASE=i prints case i's whole outcome as JSON on stderr)
 use cldnav::bench::closed_loop_cases;
 use cldnav::planner::{Planner, Snapshot};
 use cldnav::scenario::Scenario;
@@ -45,7 +46,8 @@ fn main() {
         ));
     }
     rows.sort_by(|a, b| b.0.total_cmp(&a.0));
-    for (_, r) in rows.iter().take(25) {
+    let show = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(25);
+    for (_, r) in rows.iter().take(show) {
         println!("{r}");
     }
 }

@@ -222,17 +222,17 @@ impl Layout {
         sigma
     }
 
-    /// `e_h >= |theta_h - theta*_h|`, created on first use and shared by all pairs of step h.
+    /// `eps_h >= (theta_h - theta*_h)^2 / 2`, created on first use and shared by all pairs of
+    /// step h.
     pub fn heading_error(&mut self, stage: &Stage, h: usize, program: &mut ProgramBuilder) -> Var {
         if let Some(v) = self.heading_error[h - 1] {
             return v;
         }
-        let e = program.var();
+        let eps = program.var();
         let th = stage.iterate.states[h][2];
-        program.nonneg(&Affine::var(e, 1.0).add_scaled(&self.state(h, 2), -1.0).plus(th));
-        program.nonneg(&Affine::var(e, 1.0).add_scaled(&self.state(h, 2), 1.0).plus(-th));
-        self.heading_error[h - 1] = Some(e);
-        e
+        program.square_bound(&Affine::var(eps, 2.0), &[self.state(h, 2).plus(-th)]);
+        self.heading_error[h - 1] = Some(eps);
+        eps
     }
 
     /// `-(d_h + margin) + zeta_h + xi_h`: what every collision row of step h subtracts from its

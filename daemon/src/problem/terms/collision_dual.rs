@@ -2,24 +2,34 @@
 //! as an inner approximation that is tight at the iterate.
 //!
 //! For footprint `Z = {z : G z <= g}` at pose `(p, theta)` and obstacle `O = {z : H z <= h}`,
-//! any `lambda, mu >= 0` with `G^T mu + R(theta)^T H^T lambda = 0` and `||H^T lambda|| <= 1`
-//! certify `dist >= lambda^T (H p - h) - g^T mu` (weak duality). Two parts are bilinear:
+//! any `lambda >= 0` with `||w|| <= 1`, `w = H^T lambda`, certify
+//! `dist >= w^T p - lambda^T h + min_{y in Z} w^T R(theta) y` (a separating direction). Two parts
+//! are not jointly convex:
 //!
-//! - `w^T p` with `w = H^T lambda`: for any iterate `(w*, p*)`,
+//! - `w^T p`: for any iterate `(w*, p*)`,
 //!   `w^T p = w^T p* + w*^T (p - p*) + (w - w*)^T (p - p*)
-//!          >= w^T p* + w*^T (p - p*) - ||w - w*||^2 / 2 - ||p - p*||^2 / 2`,
-//!   a concave lower bound, so the row below is convex (two second-order cones);
-//! - the rotation: the equality is written at `theta*`, which certifies the distance of the
-//!   footprint turned to `theta*`; turning to `theta` moves a body point by at most
-//!   `r_max |theta - theta*|` (`r_max` the footprint's largest vertex norm), charged to the row.
+//!          >= w^T p* + w*^T (p - p*) - ||w - w*||^2 / 2 - ||p - p*||^2 / 2`;
+//! - the rotation, with `delta = theta - theta*`, `R* = R(theta*)` and `R*' = R'(theta*)`:
+//!   `w^T R(theta) y = (R*^T w + delta R*'^T w*)^T y
+//!                   + w*^T R* ((cos delta - 1) + i (sin delta - delta)) y
+//!                   + (w - w*)^T (R(theta) - R*) y`
+//!   (2-D rotations as complex numbers). The first part is at least `-g^T mu` whenever
+//!   `G^T mu + R*^T w + delta R*'^T w* = 0` (weak duality; linear in lambda, mu, theta). With
+//!   `|y| <= r_max` on the footprint, `|e^(i delta) - 1 - i delta| <= delta^2 / 2` bounds the
+//!   second by `r_max delta^2 / 2`, and `|e^(i delta) - 1| <= |delta|` with
+//!   `ab <= (a^2 + b^2) / 2` bounds the third by `r_max (||w - w*||^2 + delta^2) / 2`.
 //!
-//! The row per kept (obstacle m, step h):
-//! `lambda^T (H p* - h) + w*^T (p - p*) - tau - sigma_h - g^T mu - r_max e_h >= d_h + margin - zeta_h - xi_h`,
-//! `2 tau >= ||H^T lambda - w*||^2`, `2 sigma_h >= ||p_h - p*_h||^2`, `e_h >= |theta_h - theta*_h|`.
+//! The certificate turns with the robot to first order (a Lipschitz charge `r_max |delta|`
+//! would make every turn look like lost clearance and freeze the heading near obstacles); only
+//! second-order terms are charged. The row per kept (obstacle m, step h), with
+//! `tau >= ||w - w*||^2 / 2`, `sigma_h >= ||p_h - p*_h||^2 / 2`, `eps_h >= delta_h^2 / 2`:
+//! `lambda^T (H p* - h) + w*^T (p - p*) - (1 + r_max) tau - sigma_h - g^T mu - 2 r_max eps_h
+//!   >= d_h + margin - zeta_h - xi_h`.
 //!
 //! Each row therefore implies `dist(true footprint at (p_h, theta_h), O_m) >= d_h + margin - zeta_h - xi_h`
 //! for the program's states; with `w*` the exact separating normal at the iterate (from parry)
-//! the iterate itself satisfies the row with `tau = sigma = e = 0`, so MM never loses feasibility.
+//! the iterate itself satisfies the row with `tau = sigma = eps = 0`, so MM never loses
+//! feasibility.
 
 use crate::problem::builder::{Affine, ProgramBuilder};
 use crate::problem::{Layout, Stage, Term};
@@ -46,7 +56,11 @@ impl Term for CollisionDual {
             let mus: Vec<_> = fp.normals().iter().map(|_| program.var()).collect();
             let tau = program.var();
             let sigma = layout.position_error(stage, h, program);
-            let e = layout.heading_error(stage, h, program);
+            let eps = layout.heading_error(stage, h, program);
+            // R'(theta*)^T w*, the first-order turn of the certificate.
+            let n = pair.normal;
+            let turned = [-sin * n.x + cos * n.y, -cos * n.x - sin * n.y];
+            let delta = layout.state(h, 2).plus(-s_star[2]);
 
             let mut w = [Affine::default(), Affine::default()];
             let mut rotated = [Affine::default(), Affine::default()];
@@ -66,8 +80,8 @@ impl Term for CollisionDual {
                 rotated[1].push(*m, gn.y);
                 main.push(*m, -goff);
             }
-            program.zero(&rotated[0]);
-            program.zero(&rotated[1]);
+            program.zero(&rotated[0].clone().add_scaled(&delta, turned[0]));
+            program.zero(&rotated[1].clone().add_scaled(&delta, turned[1]));
             program.second_order(&[Affine::constant(1.0), w[0].clone(), w[1].clone()]);
             program.square_bound(
                 &Affine::var(tau, 2.0),
@@ -76,11 +90,122 @@ impl Term for CollisionDual {
             let main = main
                 .add_scaled(&layout.state(h, 0).plus(-p_star.x), pair.normal.x)
                 .add_scaled(&layout.state(h, 1).plus(-p_star.y), pair.normal.y)
-                .add(tau, -1.0)
+                .add(tau, -(1.0 + r_max))
                 .add(sigma, -1.0)
-                .add(e, -r_max)
+                .add(eps, -2.0 * r_max)
                 .add_scaled(&layout.safety_terms(stage, h), 1.0);
             program.nonneg(&main);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::geometry::{separation, ConvexPolygon2, Pose2, Vec2};
+    use crate::model::kinematics::{ControlLimits, Kinematics};
+    use crate::problem::{CollisionPair, Iterate, SafetySpec, TrustRegion};
+    use clarabel::solver::{DefaultSettings, SolverStatus};
+
+    fn footprint() -> ConvexPolygon2 {
+        // The body origin off the footprint's centre, as on a robot with its rear axle as origin.
+        ConvexPolygon2::rectangle(Vec2::new(0.1, 0.0), Vec2::new(0.6, 0.4), 0.0).unwrap()
+    }
+
+    fn stage(iterate_pose: [f64; 3], obstacle: &ConvexPolygon2) -> Stage {
+        let fp = footprint();
+        let sep = separation(&fp, Pose2::new(iterate_pose[0], iterate_pose[1], iterate_pose[2]), obstacle);
+        Stage {
+            horizon: 1,
+            dt: 0.2,
+            origin: Vec2::zeros(),
+            kinematics: Kinematics::Unicycle,
+            limits: ControlLimits { min: [-1.0, -1.0], max: [1.0, 1.0], rate: [1.0, 1.0] },
+            u_prev: [0.0, 0.0],
+            iterate: Iterate { states: vec![iterate_pose, iterate_pose], controls: vec![[0.0, 0.0]] },
+            reference: vec![iterate_pose],
+            speeds: vec![0.0],
+            trust: TrustRegion { position: 1.0, heading: 1.0 },
+            footprint: fp,
+            obstacles: vec![obstacle.clone()],
+            pairs: vec![CollisionPair { step: 1, obstacle: 0, normal: sep.normal }],
+            sensors: vec![],
+            models: vec![],
+            learning_scale: 1.0,
+            safety: SafetySpec { required: 0.0, d_max: 10.0, margin: 0.0, band_penalty: 0.0, slack_penalty: 0.0 },
+        }
+    }
+
+    /// The largest clearance the row certifies for the robot at `pose`, linearized at the stage's
+    /// iterate: maximise `d_1` with the state fixed at `pose` and no slack.
+    fn certified(stage: &Stage, pose: [f64; 3]) -> f64 {
+        let mut program = ProgramBuilder::new();
+        let mut layout = Layout::new(stage, &mut program);
+        CollisionDual.stamp(stage, &mut layout, &mut program);
+        for (i, v) in pose.iter().enumerate() {
+            program.zero(&Affine::var(layout.states[0][i], 1.0).plus(-v));
+        }
+        for v in layout.controls[0] {
+            program.zero(&Affine::var(v, 1.0));
+        }
+        program.zero(&Affine::var(layout.slack[0], 1.0));
+        program.zero(&Affine::var(layout.band[0], 1.0));
+        program.linear_cost(layout.safety[0], -1.0);
+        let sol = program.solve(&DefaultSettings { verbose: false, ..DefaultSettings::default() }).unwrap();
+        assert_eq!(sol.status, SolverStatus::Solved, "pose {pose:?}");
+        sol.x[layout.safety[0].0]
+    }
+
+    fn truth(pose: [f64; 3], obstacle: &ConvexPolygon2) -> f64 {
+        separation(&footprint(), Pose2::new(pose[0], pose[1], pose[2]), obstacle).distance
+    }
+
+    fn obstacles() -> Vec<ConvexPolygon2> {
+        vec![
+            ConvexPolygon2::rectangle(Vec2::new(1.5, 0.2), Vec2::new(0.8, 0.5), 0.5).unwrap(),
+            ConvexPolygon2::new(&[Vec2::new(1.2, -0.9), Vec2::new(2.0, -0.6), Vec2::new(1.4, 0.1)]).unwrap(),
+        ]
+    }
+
+    const ITERATES: [[f64; 3]; 3] = [[0.2, 0.0, 0.0], [0.5, -0.2, 0.4], [0.3, 0.3, -0.6]];
+
+    #[test]
+    fn the_row_never_certifies_more_clearance_than_the_true_shapes_have() {
+        let mut seed: u64 = 7;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for obstacle in &obstacles() {
+            for star in ITERATES {
+                let stage = stage(star, obstacle);
+                for _ in 0..25 {
+                    let pose = [star[0] + 0.3 * next(), star[1] + 0.3 * next(), star[2] + 0.5 * next()];
+                    let (c, t) = (certified(&stage, pose), truth(pose, obstacle));
+                    assert!(c <= t + 1e-6, "certified {c} > true {t} at {pose:?} (iterate {star:?})");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_row_is_tight_at_the_iterate_and_sees_a_turn_that_gains_clearance() {
+        for obstacle in &obstacles() {
+            for star in ITERATES {
+                let stage = stage(star, obstacle);
+                let at = certified(&stage, star);
+                assert!((at - truth(star, obstacle)).abs() < 1e-5, "not tight at {star:?}: {at}");
+                // A small turn that gains true clearance gains certified clearance too (first
+                // order kept: a Lipschitz charge on the turn would make it lose).
+                for turn in [-0.05, 0.05] {
+                    let pose = [star[0], star[1], star[2] + turn];
+                    let gain = truth(pose, obstacle) - truth(star, obstacle);
+                    if gain > 0.005 {
+                        let c = certified(&stage, pose);
+                        assert!(c > at, "turn {turn} at {star:?} gains {gain} truly, certified {c} <= {at}");
+                    }
+                }
+            }
         }
     }
 }

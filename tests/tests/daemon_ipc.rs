@@ -266,3 +266,25 @@ fn the_daemon_shuts_down_on_sigint_while_a_client_floods_it() {
     flooding.join().unwrap();
     assert!(stopped, "the daemon exits cleanly within 5 s of SIGINT under a flood of states");
 }
+
+#[test]
+fn a_periodic_client_gets_a_plan_for_every_state() {
+    // After two equal gaps the daemon sleeps until just before the next state is due and polls
+    // through it (service/arrival.rs); states on time, late or early must all be answered.
+    let prefix = unique_prefix("periodic");
+    let mut daemon = Daemon::start(&prefix);
+    let mut client = Client::connect(&prefix).unwrap();
+    plan_for(&mut client, START, Duration::from_secs(20));
+    let started = Instant::now();
+    // 100 ms apart, then one 30 ms early and one 30 ms late (outside the polling window).
+    let offsets_ms = [100, 200, 300, 400, 470, 600, 730, 830, 930];
+    for at in offsets_ms {
+        if let Some(rest) = Duration::from_millis(at).checked_sub(started.elapsed()) {
+            std::thread::sleep(rest);
+        }
+        let seq = client.publish_state(START, [0.0, 0.0]).unwrap();
+        let plan = client.next_plan(Duration::from_secs(2)).unwrap().expect("a plan within 2 s");
+        assert_eq!((plan.state_epoch, plan.state_sequence), (client.epoch(), seq), "state at {at} ms");
+    }
+    assert!(daemon.stop(), "the daemon shuts down cleanly on SIGINT");
+}

@@ -7,9 +7,12 @@
 //! observer (the trace writer). Bad input never crashes it: it answers with a `BadInput` plan
 //! and serves the next sample.
 
+pub mod arrival;
 pub mod control;
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
+
+use arrival::ArrivalForecast;
 
 use cldnav_schema::services::{self, Service};
 use cldnav_schema::validate::{self, InputError};
@@ -285,6 +288,7 @@ pub fn run(
         }};
     }
 
+    let mut forecast = ArrivalForecast::default();
     loop {
         // A termination request (SIGINT or SIGTERM) that arrived while the daemon spun or
         // solved: an atomic read, no system call.
@@ -296,25 +300,49 @@ pub fn run(
                 || obstacle_sub.has_samples().unwrap_or(false)
                 || server.has_requests().unwrap_or(false)
         };
+        // Polls until a sample is pending or `deadline`, giving the core to a runnable thread
+        // between polls: a robot process woken by the plan just sent may have been placed on
+        // this core, and would otherwise wait for the poll to end (measured: ~1 ms deliveries in
+        // 40 % of paced demo steps before the yield).
+        let poll_until = |deadline: Instant| loop {
+            if pending() {
+                return true;
+            }
+            if Instant::now() >= deadline {
+                return false;
+            }
+            std::thread::yield_now();
+        };
         // A short spin before blocking: a robot in lockstep publishes its next state a few
         // hundred microseconds after its plan, and waking a blocked process costs ~100 us on
         // these machines (measured with `cldnav demo --fast`). At 5 Hz the spin costs 0.5 % of
         // a core. A sample found here is served at once, with no system call on its way.
-        let spin_until = std::time::Instant::now() + SPIN_BEFORE_BLOCKING;
-        let mut ready = false;
-        while !ready && std::time::Instant::now() < spin_until {
-            ready = pending();
-            std::hint::spin_loop();
-        }
+        let mut ready = poll_until(Instant::now() + SPIN_BEFORE_BLOCKING);
         if !ready {
             // Clear the listener only now, then look once more: a sample sent before the
-            // clearing is seen here, one sent after it leaves a notification that ends the wait
+            // clearing is seen here, one sent after it leaves a notification that ends a wait
             // at once. (While the daemon is served from the spin, the listener stays notified
             // and the clients' notifications cost them an atomic operation, no system call.)
             wake.try_wait(|_| {}).map_err(|e| transport("wake", e))?;
-            if !pending() && stop_requested(&waitset, Duration::from_millis(500))? {
-                break;
+            ready = pending();
+        }
+        if !ready {
+            // A periodic robot: sleep until shortly before its next state is due, then poll
+            // through the due time (`arrival.rs`; about 2 ms of polling per period).
+            if let Some((from, until)) = forecast.window(Instant::now()) {
+                let now = Instant::now();
+                if from > now && stop_requested(&waitset, from - now)? {
+                    break;
+                }
+                ready = poll_until(until);
+                if !ready {
+                    wake.try_wait(|_| {}).map_err(|e| transport("wake", e))?;
+                    ready = pending();
+                }
             }
+        }
+        if !ready && stop_requested(&waitset, Duration::from_millis(500))? {
+            break;
         }
 
         while let Some(request) = server.receive().map_err(|e| transport("control receive", e))? {
@@ -381,6 +409,7 @@ pub fn run(
             newest_state = Some(*sample);
         }
         let Some(state) = newest_state else { continue };
+        forecast.observe(Instant::now());
         let received_ns = now_ns();
         if let Err(e) = validate::state(&state) {
             refuse!(

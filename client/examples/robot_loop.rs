@@ -33,6 +33,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             break; // SIGINT or SIGTERM
         }
         let sequence = client.publish_state(pose, control)?;
+        // Blocks on the plan-ready event. With a core to spare, `next_plan_spin(timeout, timeout)`
+        // polls instead and saves the process's wake-up (~100 us on a virtual machine).
         match client.next_plan(Duration::from_secs(1))? {
             Some(plan) if plan.state_sequence == sequence => {
                 match plan.status_code() {

@@ -244,8 +244,9 @@ impl Client {
     }
 
     /// Like [`Client::next_plan`], but polls shared memory for the first `spin` of `timeout`
-    /// (no system call while it waits; the core is yielded to any other runnable thread
-    /// between polls), then blocks on the daemon's plan-ready event for the rest.
+    /// (no event system call while it waits; the core is yielded to any other runnable thread
+    /// between polls with `sched_yield`), then blocks on the daemon's plan-ready event for the
+    /// rest.
     ///
     /// Blocking costs a wake-up once the plan is sent: a few microseconds when this process
     /// slept only briefly, but 100-150 us after sleeping through a solve on the 2-core virtual

@@ -268,23 +268,30 @@ fn the_daemon_shuts_down_on_sigint_while_a_client_floods_it() {
 }
 
 #[test]
-fn a_periodic_client_gets_a_plan_for_every_state() {
+fn a_periodic_client_gets_a_plan_for_every_state_promptly() {
     // After two equal gaps the daemon sleeps until just before the next state is due and polls
-    // through it (service/arrival.rs); states on time, late or early must all be answered.
+    // through it (service/arrival.rs). States on time, late (after the polling window), early
+    // (during the sleep) and with no forecast must all be taken at once, not at the 500 ms
+    // fallback timeout.
     let prefix = unique_prefix("periodic");
     let mut daemon = Daemon::start(&prefix);
     let mut client = Client::connect(&prefix).unwrap();
     plan_for(&mut client, START, Duration::from_secs(20));
     let started = Instant::now();
-    // 100 ms apart, then one 30 ms early and one 30 ms late (outside the polling window).
-    let offsets_ms = [100, 200, 300, 400, 470, 600, 730, 830, 930];
+    // Due 500 +- 1 ms after 100..400; 503 is late; due 606 after it, 550 is early (a sleep that
+    // ignored it would take it after 50 ms); then no forecast (gaps 103, 47) until 850, and 950
+    // is on time again.
+    let offsets_ms = [100, 200, 300, 400, 503, 550, 650, 750, 850, 950];
     for at in offsets_ms {
         if let Some(rest) = Duration::from_millis(at).checked_sub(started.elapsed()) {
             std::thread::sleep(rest);
         }
-        let seq = client.publish_state(START, [0.0, 0.0]).unwrap();
+        let stamp = cldnav_client::schema::now_ns();
+        let seq = client.publish_state_at(START, [0.0, 0.0], stamp).unwrap();
         let plan = client.next_plan(Duration::from_secs(2)).unwrap().expect("a plan within 2 s");
         assert_eq!((plan.state_epoch, plan.state_sequence), (client.epoch(), seq), "state at {at} ms");
+        let taken_ms = plan.received_ns.saturating_sub(stamp) as f64 * 1e-6;
+        assert!(taken_ms < 25.0, "state at {at} ms taken by the daemon after {taken_ms:.1} ms");
     }
     assert!(daemon.stop(), "the daemon shuts down cleanly on SIGINT");
 }

@@ -299,10 +299,10 @@ impl ProgramBuilder {
         let mut solver =
             DefaultSolver::new(&p, &self.q, &a, &self.b, &cones, settings.clone()).map_err(|e| e.to_string())?;
         solver.solve();
+        let solver_ms = started.elapsed().as_secs_f64() * 1e3;
         if let Some(dir) = dump_directory() {
             dump_program(&solver, dir);
         }
-        let solver_ms = started.elapsed().as_secs_f64() * 1e3;
         let sol = &solver.solution;
         Ok(ConicSolution {
             x: sol.x.clone(),

@@ -291,7 +291,9 @@ pub fn run(
     let mut forecast = ArrivalForecast::default();
     loop {
         // A termination request (SIGINT or SIGTERM) that arrived while the daemon spun or
-        // solved: an atomic read, no system call.
+        // solved: iceoryx2's signal flag, read (and consumed) under an uncontended lock, no
+        // system call. Nothing else in this process reads it but the WaitSet, which returns
+        // the request itself.
         if SignalHandler::termination_requested() {
             break;
         }
@@ -330,11 +332,24 @@ pub fn run(
             // A periodic robot: sleep until shortly before its next state is due, then poll
             // through the due time (`arrival.rs`; about 2 ms of polling per period).
             if let Some((from, until)) = forecast.window(Instant::now()) {
-                let now = Instant::now();
-                if from > now && stop_requested(&waitset, from - now)? {
+                // Sleep until `from`. A wake-up before it is a sample (served at once) or a
+                // notification whose sample was already served: then clear and sleep again,
+                // so that polling starts only at `from`.
+                let mut stop = false;
+                while !ready && Instant::now() < from {
+                    stop = stop_requested(&waitset, from.saturating_duration_since(Instant::now()))?;
+                    if stop {
+                        break;
+                    }
+                    wake.try_wait(|_| {}).map_err(|e| transport("wake", e))?;
+                    ready = pending();
+                }
+                if stop {
                     break;
                 }
-                ready = poll_until(until);
+                if !ready {
+                    ready = poll_until(until);
+                }
                 if !ready {
                     wake.try_wait(|_| {}).map_err(|e| transport("wake", e))?;
                     ready = pending();

@@ -4,7 +4,7 @@
 //! go through a separate unbounded queue, because replay needs every one (they are rare).
 //!
 //! The file is chunked and LZ4-compressed; the writer closes a chunk at least every
-//! `FLUSH_EVERY` so that a process killed with SIGKILL loses at most that much, and writes the
+//! `FLUSH_EVERY + POLL_EVERY` so that a process killed with SIGKILL loses at most that much, and writes the
 //! index and summary at clean shutdown ([`TraceWriter::finish`]).
 
 use std::collections::BTreeMap;

@@ -27,9 +27,11 @@
 //!   >= d_h + margin - zeta_h - xi_h`.
 //!
 //! Each row therefore implies `dist(true footprint at (p_h, theta_h), O_m) >= d_h + margin - zeta_h - xi_h`
-//! for the program's states; with `w*` the exact separating normal at the iterate (from parry)
-//! the iterate itself satisfies the row with `tau = sigma = eps = 0`, so MM never loses
-//! feasibility.
+//! for the program's states (`dist` unsigned: zero when the shapes overlap). With `w*` the exact
+//! separating normal at the iterate (from parry) the row at the iterate, with
+//! `tau = sigma = eps = 0`, certifies exactly the iterate's signed distance, so MM never loses
+//! feasibility; where the shapes overlap, a shorter `w` may certify slightly more than the
+//! (negative) signed distance, never more than zero.
 
 use crate::problem::builder::{Affine, ProgramBuilder};
 use crate::problem::{Layout, Stage, Term};
@@ -102,7 +104,7 @@ impl Term for CollisionDual {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::geometry::{separation, ConvexPolygon2, Pose2, Vec2};
+    use crate::model::geometry::{distance, separation, ConvexPolygon2, Pose2, Vec2};
     use crate::model::kinematics::{ControlLimits, Kinematics};
     use crate::problem::{CollisionPair, Iterate, SafetySpec, TrustRegion};
     use clarabel::solver::{DefaultSettings, SolverStatus};
@@ -112,18 +114,20 @@ mod tests {
         ConvexPolygon2::rectangle(Vec2::new(0.1, 0.0), Vec2::new(0.6, 0.4), 0.0).unwrap()
     }
 
-    fn stage(iterate_pose: [f64; 3], obstacle: &ConvexPolygon2) -> Stage {
+    /// One pair at step 1, linearized at `iterate` (world frame), program coordinates relative to
+    /// `origin`.
+    fn stage(iterate: [f64; 3], obstacle: &ConvexPolygon2, origin: Vec2) -> Stage {
         let fp = footprint();
-        let sep = separation(&fp, Pose2::new(iterate_pose[0], iterate_pose[1], iterate_pose[2]), obstacle);
+        let sep = separation(&fp, Pose2::new(iterate[0], iterate[1], iterate[2]), obstacle);
         Stage {
             horizon: 1,
             dt: 0.2,
-            origin: Vec2::zeros(),
+            origin,
             kinematics: Kinematics::Unicycle,
             limits: ControlLimits { min: [-1.0, -1.0], max: [1.0, 1.0], rate: [1.0, 1.0] },
             u_prev: [0.0, 0.0],
-            iterate: Iterate { states: vec![iterate_pose, iterate_pose], controls: vec![[0.0, 0.0]] },
-            reference: vec![iterate_pose],
+            iterate: Iterate { states: vec![iterate, iterate], controls: vec![[0.0, 0.0]] },
+            reference: vec![iterate],
             speeds: vec![0.0],
             trust: TrustRegion { position: 1.0, heading: 1.0 },
             footprint: fp,
@@ -136,13 +140,14 @@ mod tests {
         }
     }
 
-    /// The largest clearance the row certifies for the robot at `pose`, linearized at the stage's
-    /// iterate: maximise `d_1` with the state fixed at `pose` and no slack.
+    /// The largest clearance the row certifies for the robot at `pose` (world frame),
+    /// linearized at the stage's iterate: maximise `d_1` with the state fixed at `pose`, no slack.
     fn certified(stage: &Stage, pose: [f64; 3]) -> f64 {
         let mut program = ProgramBuilder::new();
         let mut layout = Layout::new(stage, &mut program);
         CollisionDual.stamp(stage, &mut layout, &mut program);
-        for (i, v) in pose.iter().enumerate() {
+        let local = [pose[0] - stage.origin.x, pose[1] - stage.origin.y, pose[2]];
+        for (i, v) in local.iter().enumerate() {
             program.zero(&Affine::var(layout.states[0][i], 1.0).plus(-v));
         }
         for v in layout.controls[0] {
@@ -156,55 +161,98 @@ mod tests {
         sol.x[layout.safety[0].0]
     }
 
+    /// The exact distance (0 when the shapes overlap: the certificate bounds the unsigned
+    /// distance, which is what the safety rows need).
     fn truth(pose: [f64; 3], obstacle: &ConvexPolygon2) -> f64 {
-        separation(&footprint(), Pose2::new(pose[0], pose[1], pose[2]), obstacle).distance
+        distance(&footprint(), Pose2::new(pose[0], pose[1], pose[2]), obstacle)
     }
 
-    fn obstacles() -> Vec<ConvexPolygon2> {
-        vec![
-            ConvexPolygon2::rectangle(Vec2::new(1.5, 0.2), Vec2::new(0.8, 0.5), 0.5).unwrap(),
-            ConvexPolygon2::new(&[Vec2::new(1.2, -0.9), Vec2::new(2.0, -0.6), Vec2::new(1.4, 0.1)]).unwrap(),
-        ]
-    }
-
-    const ITERATES: [[f64; 3]; 3] = [[0.2, 0.0, 0.0], [0.5, -0.2, 0.4], [0.3, 0.3, -0.6]];
-
-    #[test]
-    fn the_row_never_certifies_more_clearance_than_the_true_shapes_have() {
-        let mut seed: u64 = 7;
-        let mut next = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
-        for obstacle in &obstacles() {
-            for star in ITERATES {
-                let stage = stage(star, obstacle);
-                for _ in 0..25 {
-                    let pose = [star[0] + 0.3 * next(), star[1] + 0.3 * next(), star[2] + 0.5 * next()];
-                    let (c, t) = (certified(&stage, pose), truth(pose, obstacle));
-                    assert!(c <= t + 1e-6, "certified {c} > true {t} at {pose:?} (iterate {star:?})");
-                }
-            }
+    struct Lcg(u64);
+    impl Lcg {
+        /// Uniform in [-1, 1).
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
         }
     }
 
+    /// Random scenes: an iterate at a random heading away from the program origin, a box or a
+    /// triangle at 0.9-1.6 m in a random direction, apart by more than 5 cm.
+    fn scenes(count: usize) -> Vec<([f64; 3], ConvexPolygon2, Vec2)> {
+        let mut rng = Lcg(7);
+        let mut out = Vec::new();
+        while out.len() < count {
+            let origin = Vec2::new(3.0 * rng.next(), 3.0 * rng.next());
+            let star = [origin.x + 0.5 * rng.next(), origin.y + 0.5 * rng.next(), std::f64::consts::PI * rng.next()];
+            let dir = std::f64::consts::PI * rng.next();
+            let c = Vec2::new(star[0], star[1]) + (1.25 + 0.35 * rng.next()) * Vec2::new(dir.cos(), dir.sin());
+            let obstacle = if rng.next() < 0.0 {
+                let size = Vec2::new(0.5 + 0.3 * rng.next(), 0.5 + 0.3 * rng.next());
+                ConvexPolygon2::rectangle(c, size, std::f64::consts::PI * rng.next()).unwrap()
+            } else {
+                let corner = |a: f64| c + 0.4 * Vec2::new(a.cos(), a.sin());
+                let a = std::f64::consts::PI * rng.next();
+                ConvexPolygon2::new(&[
+                    corner(a),
+                    corner(a + 2.0 + 0.3 * rng.next()),
+                    corner(a + 4.2 + 0.3 * rng.next()),
+                ])
+                .unwrap()
+            };
+            if truth(star, &obstacle) > 0.05 {
+                out.push((star, obstacle, origin));
+            }
+        }
+        out
+    }
+
     #[test]
-    fn the_row_is_tight_at_the_iterate_and_sees_a_turn_that_gains_clearance() {
-        for obstacle in &obstacles() {
-            for star in ITERATES {
-                let stage = stage(star, obstacle);
-                let at = certified(&stage, star);
-                assert!((at - truth(star, obstacle)).abs() < 1e-5, "not tight at {star:?}: {at}");
-                // A small turn that gains true clearance gains certified clearance too (first
-                // order kept: a Lipschitz charge on the turn would make it lose).
-                for turn in [-0.05, 0.05] {
-                    let pose = [star[0], star[1], star[2] + turn];
-                    let gain = truth(pose, obstacle) - truth(star, obstacle);
-                    if gain > 0.005 {
-                        let c = certified(&stage, pose);
-                        assert!(c > at, "turn {turn} at {star:?} gains {gain} truly, certified {c} <= {at}");
-                    }
-                }
+    fn the_row_never_certifies_more_clearance_than_the_true_shapes_have() {
+        let mut rng = Lcg(11);
+        let mut checked = 0;
+        for (star, obstacle, origin) in scenes(40) {
+            let stage = stage(star, &obstacle, origin);
+            let mut poses: Vec<[f64; 3]> = (0..8)
+                .map(|_| [star[0] + 0.3 * rng.next(), star[1] + 0.3 * rng.next(), star[2] + 0.5 * rng.next()])
+                .collect();
+            // Pure turns, where only the rotation terms act.
+            poses.extend([-0.5, -0.2, 0.2, 0.5].map(|d| [star[0], star[1], star[2] + d]));
+            for pose in poses {
+                let (c, t) = (certified(&stage, pose), truth(pose, &obstacle));
+                assert!(c <= t + 1e-6, "certified {c} > true {t} at {pose:?} (iterate {star:?}, {obstacle:?})");
+                checked += 1;
+            }
+        }
+        // A configuration (found in review) where the first-order turn alone, without the
+        // second-order charges, certifies 1.19983 m against a true 1.19957 m.
+        let obstacle = ConvexPolygon2::new(&[
+            Vec2::new(0.943, 1.038),
+            Vec2::new(1.434, 1.719),
+            Vec2::new(1.298, 1.817),
+            Vec2::new(0.807, 1.136),
+        ])
+        .unwrap();
+        let pose = [0.0359, -0.0367, 2.4854];
+        let (c, t) = (certified(&stage([0.0, 0.0, 2.5547], &obstacle, Vec2::zeros()), pose), truth(pose, &obstacle));
+        assert!(c <= t + 1e-6, "certified {c} > true {t}");
+        assert_eq!(checked, 40 * 12);
+    }
+
+    #[test]
+    fn the_row_is_tight_at_the_iterate_and_first_order_accurate_in_the_heading() {
+        let r_max = footprint().radius_about(Vec2::zeros());
+        for (star, obstacle, origin) in scenes(40) {
+            let stage = stage(star, &obstacle, origin);
+            let at = certified(&stage, star);
+            assert!((at - truth(star, &obstacle)).abs() < 1e-5, "not tight at {star:?}: {at}");
+            // The certificate turns with the robot: what it loses against the truth on a pure
+            // turn is second order (measured: at most 2.4 r_max delta^2 over these scenes, the
+            // same at 0.02 and 0.05 rad); a first-order term of the wrong size, or a Lipschitz
+            // charge r_max |delta|, loses in proportion to delta.
+            for d in [-0.05, -0.02, 0.02, 0.05] {
+                let pose = [star[0], star[1], star[2] + d];
+                let loss = truth(pose, &obstacle) - certified(&stage, pose);
+                assert!(loss <= 3.0 * r_max * d * d + 1e-6, "turn {d} at {star:?}: loses {loss}");
             }
         }
     }

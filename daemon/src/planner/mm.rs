@@ -63,7 +63,9 @@ struct Context<'a> {
 /// factory closed-loop run (`examples/clarabel_settings_probe.rs`): with equilibration 20 of them
 /// did not end `Solved` (each then cost a retry), none without it, and it cost 18 % more
 /// interior-point iterations; refinement took 30 % of the time without changing a status.
-/// Together off: 41 % less solver time, optimal values within 1.4e-5 relative. Without
+/// Together off: 41 % less solver time, optimal values within 1.4e-5 relative. On 624 programs
+/// of all five schemes on both built-in scenes: 35 % less time, 1 not `Solved` against 10,
+/// optimal values within 7.6e-5 relative. Without
 /// equilibration the tolerances apply to the program as stamped, which the terms keep in
 /// metres, radians and normalised costs of order one.
 fn clarabel_settings(max_step_fraction: f64) -> DefaultSettings<f64> {

@@ -319,14 +319,17 @@ pub fn run(
         // hundred microseconds after its plan, and waking a blocked process costs ~100 us on
         // these machines (measured with `cldnav demo --fast`). At 5 Hz the spin costs 0.5 % of
         // a core. A sample found here is served at once, with no system call on its way.
+        // Clears the listener, then looks once more: a sample sent before the clearing is seen
+        // here, one sent after it leaves a notification that ends the next wait at once. Done
+        // only before a wait: while the daemon is served from polling, the listener stays
+        // notified and the clients' notifications cost them an atomic operation, no system call.
+        let clear_and_look = || -> Result<bool, DaemonError> {
+            wake.try_wait(|_| {}).map_err(|e| transport("wake", e))?;
+            Ok(pending())
+        };
         let mut ready = poll_until(Instant::now() + SPIN_BEFORE_BLOCKING);
         if !ready {
-            // Clear the listener only now, then look once more: a sample sent before the
-            // clearing is seen here, one sent after it leaves a notification that ends a wait
-            // at once. (While the daemon is served from the spin, the listener stays notified
-            // and the clients' notifications cost them an atomic operation, no system call.)
-            wake.try_wait(|_| {}).map_err(|e| transport("wake", e))?;
-            ready = pending();
+            ready = clear_and_look()?;
         }
         if !ready {
             // A periodic robot: sleep until shortly before its next state is due, then poll
@@ -341,8 +344,7 @@ pub fn run(
                     if stop {
                         break;
                     }
-                    wake.try_wait(|_| {}).map_err(|e| transport("wake", e))?;
-                    ready = pending();
+                    ready = clear_and_look()?;
                 }
                 if stop {
                     break;
@@ -351,8 +353,7 @@ pub fn run(
                     ready = poll_until(until);
                 }
                 if !ready {
-                    wake.try_wait(|_| {}).map_err(|e| transport("wake", e))?;
-                    ready = pending();
+                    ready = clear_and_look()?;
                 }
             }
         }

@@ -10,6 +10,7 @@ fn main() {
     let m = &sc.mission;
     let cases = closed_loop_cases(&sc, 400);
     let mut planner = Planner::new();
+    planner.set_program_dump(std::env::var_os("CLDNAV_DUMP_PROGRAMS").map(Into::into));
     let mut rows = Vec::new();
     for (i, c) in cases.iter().enumerate() {
         let snap = Snapshot { state: c.state, obstacles: &sc.obstacles, mission: m, ledger: &c.ledger };

@@ -2,11 +2,11 @@
 //! prints percentiles as JSON.
 
 use crate::model::geometry::{ConvexPolygon2, Vec2};
-use crate::model::learning::DataLedger;
+use crate::model::learning::{credit_step, DataLedger};
 use crate::planner::{Planner, RobotState, Snapshot, WarmStart};
 use crate::scenario::Scenario;
 use crate::sim::closed_loop::{run, RunLimits};
-use crate::sim::ledger::credit_step;
+use crate::stats::quantile;
 
 /// One replan as it happened in a closed-loop run: the state, the warm start and the ledger the
 /// planner saw.
@@ -70,15 +70,6 @@ pub fn obstacle_field(count: usize) -> Scenario {
     sc.obstacles = obstacles;
     sc.obstacle_names = (0..count).map(|i| format!("box{i}")).collect();
     sc
-}
-
-/// `p`-quantile (0..=1) of `values` (sorted in place), nearest rank.
-pub fn quantile(values: &mut [f64], p: f64) -> f64 {
-    values.sort_by(f64::total_cmp);
-    if values.is_empty() {
-        return f64::NAN;
-    }
-    values[((values.len() - 1) as f64 * p).round() as usize]
 }
 
 /// Runs the mission in closed loop with default limits and returns the replan times, ms.

@@ -13,7 +13,7 @@ use cldnav_schema::PlanSample;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 
-use crate::bench::quantile;
+use crate::stats::quantile;
 
 fn echo_service(node: &Node<ipc::Service>, prefix: &str) -> Result<PortFactory<ipc::Service, PlanSample, ()>, String> {
     let name: ServiceName = format!("{prefix}/echo").as_str().try_into().map_err(|e| format!("{e:?}"))?;

@@ -13,12 +13,11 @@ use std::time::{Duration, Instant};
 use cldnav_client::Client;
 use serde::Serialize;
 
-use crate::bench::quantile;
 use crate::model::geometry::{separation, Pose2};
 use crate::model::kinematics::position;
-use crate::model::learning::DataLedger;
+use crate::model::learning::{credit_step, DataLedger};
 use crate::scenario::Scenario;
-use crate::sim::ledger::credit_step;
+use crate::stats::Percentiles;
 
 /// How the demo robot runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -91,10 +90,6 @@ pub struct DemoSummary {
     pub delivery_us: [f64; 4],
     /// Smallest exact clearance along the driven path, metres.
     pub min_clearance_m: f64,
-}
-
-fn percentiles(v: &mut [f64]) -> [f64; 4] {
-    [quantile(v, 0.5), quantile(v, 0.9), quantile(v, 0.99), quantile(v, 1.0)]
 }
 
 /// Connects to the daemon under `prefix` and waits until it answers a state (up to `timeout`).
@@ -262,11 +257,11 @@ pub fn drive(
         .zip(&ledger.samples_per_model)
         .map(|(md, n)| (md.name.clone(), md.error(md.historical_samples + n)))
         .collect();
-    s.solve_ms = percentiles(&mut solve);
-    s.round_trip_ms = percentiles(&mut round_trip);
-    s.overhead_us = percentiles(&mut overhead);
-    s.wake_us = percentiles(&mut wake);
-    s.daemon_us = percentiles(&mut daemon);
-    s.delivery_us = percentiles(&mut delivery);
+    s.solve_ms = Percentiles::of(&solve).to_array();
+    s.round_trip_ms = Percentiles::of(&round_trip).to_array();
+    s.overhead_us = Percentiles::of(&overhead).to_array();
+    s.wake_us = Percentiles::of(&wake).to_array();
+    s.daemon_us = Percentiles::of(&daemon).to_array();
+    s.delivery_us = Percentiles::of(&delivery).to_array();
     Ok(s)
 }

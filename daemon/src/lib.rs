@@ -18,4 +18,5 @@ pub mod problem;
 pub mod scenario;
 pub mod service;
 pub mod sim;
+pub mod stats;
 pub mod trace;

@@ -535,6 +535,12 @@ fn print_human(sc: &Scenario, o: &PlanOutcome) {
     }
 }
 
+/// `CLDNAV_DUMP_PROGRAMS`: a directory that receives every conic program solved, in Clarabel's
+/// JSON format (read here, at the binary's edge; the planner reads no environment).
+fn program_dump_dir() -> Option<PathBuf> {
+    std::env::var_os("CLDNAV_DUMP_PROGRAMS").map(PathBuf::from)
+}
+
 fn daemon(
     scenario: &str,
     prefix: &str,
@@ -551,7 +557,11 @@ fn daemon(
     if let Some(s) = scheme {
         sc.mission.scheme = parse_scheme(s)?;
     }
-    let settings = cldnav::service::DaemonSettings { prefix: prefix.to_string(), ..Default::default() };
+    let settings = cldnav::service::DaemonSettings {
+        prefix: prefix.to_string(),
+        program_dump: program_dump_dir(),
+        ..Default::default()
+    };
     let mut tracer = match trace {
         Some(path) => Some(cldnav::trace::DaemonTracer::new(cldnav::trace::TraceWriter::create(
             path,

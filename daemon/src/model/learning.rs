@@ -4,6 +4,9 @@
 //! Samples available to model e: `n_e = A_e + (collected so far) + (collected in the horizon)`,
 //! where a sensor of model e sending at `Gamma` bit/s/Hz for one step adds `B T0 Gamma / D_e`.
 
+use super::channel::{LinkBudget, Sensor};
+use super::geometry::Vec2;
+
 /// One edge model's empirical learning curve and data format.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LearningModel {
@@ -50,6 +53,24 @@ impl DataLedger {
     pub fn credit(&mut self, sensor: usize, model: &LearningModel, model_index: usize, bits: f64) {
         self.bits_per_sensor[sensor] += bits;
         self.samples_per_model[model_index] += bits / model.bits_per_sample;
+    }
+}
+
+/// Credits one step of driving from `from` to `to` (positions) lasting `dt` seconds: sensor k
+/// delivers `B dt (Gamma_k(from) + Gamma_k(to)) / 2` bits (trapezoid rule on the channel it is
+/// given; the planner's own model uses the end-of-step rate).
+pub fn credit_step(
+    ledger: &mut DataLedger,
+    sensors: &[Sensor],
+    models: &[LearningModel],
+    link: &LinkBudget,
+    from: Vec2,
+    to: Vec2,
+    dt: f64,
+) {
+    for (k, s) in sensors.iter().enumerate() {
+        let gamma = 0.5 * (s.rate(from, link) + s.rate(to, link));
+        ledger.credit(k, &models[s.model], s.model, link.bandwidth_hz * dt * gamma);
     }
 }
 

@@ -220,6 +220,12 @@ impl Planner {
         Self::default()
     }
 
+    /// Writes every conic program solved from now on into `dir` (`None`: stop) in Clarabel's
+    /// JSON format; the binary sets it from `CLDNAV_DUMP_PROGRAMS`.
+    pub fn set_program_dump(&mut self, dir: Option<std::path::PathBuf>) {
+        self.program.set_dump_dir(dir);
+    }
+
     /// One replan from `snapshot`, warm-started from (and updating) `warm`. Its
     /// `diagnostics.solve_ms` is the wall time of the whole call, releasing the replan's
     /// working memory included.

@@ -29,14 +29,18 @@ impl Default for Weights {
     }
 }
 
+/// The largest weight accepted anywhere (scenario files, control requests, `--set`): the terms
+/// are normalised to order one, so a weight of 1e6 already drowns every other term.
+pub const MAX_WEIGHT: f64 = 1e6;
+
 /// Why a weight cannot be set by name.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum WeightError {
     /// The name is neither a field of [`Weights`] nor one of `alpha0..alpha3`.
     #[error("unknown weight \"{0}\" (expected alpha0..alpha3 or one of {names})", names = Weights::NAMES.join(", "))]
     Unknown(String),
-    /// Weights are finite and non-negative.
-    #[error("weight {name} must be finite and >= 0, got {value}")]
+    /// Weights are finite and in `[0, MAX_WEIGHT]`.
+    #[error("weight {name} must be a finite number in [0, {MAX_WEIGHT:e}], got {value}")]
     OutOfRange {
         /// The weight's field name.
         name: &'static str,
@@ -77,20 +81,33 @@ impl Weights {
         Ok((field, slot))
     }
 
-    /// Sets the weight called `name` to `value` (finite, `>= 0`).
+    /// Sets the weight called `name` to `value` (finite, in `[0, MAX_WEIGHT]`).
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), WeightError> {
         let (field, slot) = self.field_mut(name)?;
-        if !value.is_finite() || value < 0.0 {
-            return Err(WeightError::OutOfRange { name: field, value });
-        }
+        check_weight(field, value)?;
         *slot = value;
         Ok(())
+    }
+
+    /// Checks every weight against the one bound, `[0, MAX_WEIGHT]` and finite; the error names
+    /// the first weight outside it.
+    pub fn validate(&self) -> Result<(), WeightError> {
+        let values = [self.tracking, self.heading, self.speed, self.smoothness, self.rate, self.learning, self.safety];
+        Self::NAMES.into_iter().zip(values).try_for_each(|(name, value)| check_weight(name, value))
     }
 
     /// The weight called `name`.
     pub fn get(&self, name: &str) -> Result<f64, WeightError> {
         let mut copy = *self;
         copy.field_mut(name).map(|(_, v)| *v)
+    }
+}
+
+fn check_weight(name: &'static str, value: f64) -> Result<(), WeightError> {
+    if value.is_finite() && (0.0..=MAX_WEIGHT).contains(&value) {
+        Ok(())
+    } else {
+        Err(WeightError::OutOfRange { name, value })
     }
 }
 

@@ -112,6 +112,8 @@ pub struct ProgramBuilder {
     a: Vec<(usize, usize, f64)>,
     b: Vec<f64>,
     blocks: Vec<(ConeKind, usize)>,
+    /// Where every solved program is written in Clarabel's JSON format, if anywhere.
+    dump_dir: Option<std::path::PathBuf>,
 }
 
 /// How a solve ended, with the primal solution.
@@ -277,6 +279,14 @@ impl ProgramBuilder {
         s
     }
 
+    /// Writes every program this builder solves from now on into `dir` (`None`: stop), in
+    /// Clarabel's own JSON format (`DefaultSolver::load_from_file` reads it back): to study
+    /// solver settings offline or to report a solver bug. The caller chooses; the planner reads
+    /// no environment.
+    pub fn set_dump_dir(&mut self, dir: Option<std::path::PathBuf>) {
+        self.dump_dir = dir;
+    }
+
     /// Solves the program with Clarabel.
     pub fn solve(&self, settings: &DefaultSettings<f64>) -> Result<ConicSolution, String> {
         let (m, n) = (self.b.len(), self.n);
@@ -300,7 +310,7 @@ impl ProgramBuilder {
             DefaultSolver::new(&p, &self.q, &a, &self.b, &cones, settings.clone()).map_err(|e| e.to_string())?;
         solver.solve();
         let solver_ms = started.elapsed().as_secs_f64() * 1e3;
-        if let Some(dir) = dump_directory() {
+        if let Some(dir) = &self.dump_dir {
             dump_program(&solver, dir);
         }
         let sol = &solver.solution;
@@ -312,14 +322,6 @@ impl ProgramBuilder {
             solver_ms,
         })
     }
-}
-
-/// The directory named by `CLDNAV_DUMP_PROGRAMS`, read once: when set, every program solved is
-/// written there in Clarabel's own JSON format (`DefaultSolver::load_from_file` reads it back),
-/// to study solver settings offline (`examples/clarabel_settings_probe.rs`) or report a solver bug.
-fn dump_directory() -> Option<&'static std::path::Path> {
-    static DIR: std::sync::OnceLock<Option<std::path::PathBuf>> = std::sync::OnceLock::new();
-    DIR.get_or_init(|| std::env::var_os("CLDNAV_DUMP_PROGRAMS").map(Into::into)).as_deref()
 }
 
 fn dump_program(solver: &DefaultSolver<f64>, dir: &std::path::Path) {

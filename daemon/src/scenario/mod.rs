@@ -14,7 +14,7 @@ use crate::model::kinematics::{ControlLimits, Kinematics, State};
 use crate::model::learning::LearningModel;
 use crate::planner::mission::{Mission, Robot};
 use crate::planner::scheme::Scheme;
-use crate::planner::settings::{PlannerSettings, Weights};
+use crate::planner::settings::{PlannerSettings, WeightError, Weights};
 
 /// The built-in scenarios: name and TOML text.
 pub const BUILT_IN: &[(&str, &str)] = &[
@@ -362,15 +362,10 @@ fn validate_settings(p: &PlannerSettings) -> Result<(), ScenarioError> {
 }
 
 fn validate_weights(w: &Weights) -> Result<(), ScenarioError> {
-    for name in Weights::NAMES {
-        let f = format!("weights.{name}");
-        let v = w.get(name).map_err(|e| invalid(&f, e.to_string()))?;
-        check_finite(&f, &[v])?;
-        if v < 0.0 {
-            return Err(invalid(f, format!("weights must be >= 0, got {v}")));
-        }
-    }
-    Ok(())
+    w.validate().map_err(|e| match e {
+        WeightError::OutOfRange { name, .. } => invalid(format!("weights.{name}"), e.to_string()),
+        WeightError::Unknown(name) => invalid(format!("weights.{name}"), "unknown weight"),
+    })
 }
 
 impl ScenarioFile {

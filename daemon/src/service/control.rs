@@ -7,10 +7,7 @@ use cldnav_schema::{ControlKind, ControlRequest, MAX_WAYPOINTS};
 use crate::model::geometry::{ConvexPolygon2, Vec2};
 use crate::planner::mission::Mission;
 use crate::planner::scheme::Scheme;
-use crate::planner::settings::Weights;
-
-/// Largest weight accepted.
-pub const MAX_WEIGHT: f64 = 1e6;
+use crate::planner::settings::{WeightError, Weights};
 
 /// Why a control request was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -21,9 +18,9 @@ pub enum ControlRefusal {
     /// Unknown scheme byte.
     #[error("unknown scheme {0} (0 pmm-commu, 1 obca, 2 rda, 3 rda-commu, 4 cld)")]
     UnknownScheme(u8),
-    /// A weight is negative, NaN, infinite or above [`MAX_WEIGHT`].
-    #[error("weight {0} must be a finite number in [0, 1e6]")]
-    BadWeight(&'static str),
+    /// A weight is negative, NaN, infinite or above `settings::MAX_WEIGHT`.
+    #[error(transparent)]
+    BadWeight(WeightError),
     /// Too few or too many waypoints.
     #[error("a reference needs 1 to {MAX_WAYPOINTS} waypoints, got {0}")]
     WaypointCount(u32),
@@ -58,10 +55,7 @@ pub fn apply(
                 learning: w.learning,
                 safety: w.safety,
             };
-            let bad = |v: f64| !v.is_finite() || v < 0.0 || v > MAX_WEIGHT;
-            if let Some(name) = Weights::NAMES.into_iter().find(|n| candidate.get(n).map_or(true, bad)) {
-                return Err(ControlRefusal::BadWeight(name));
-            }
+            candidate.validate().map_err(ControlRefusal::BadWeight)?;
             mission.weights = candidate;
             Ok(format!("weights set to {:?}", mission.weights))
         }

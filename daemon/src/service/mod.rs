@@ -25,10 +25,9 @@ use iceoryx2_bb_posix::signal::SignalHandler;
 use tracing::{debug_span, info, warn};
 
 use crate::model::geometry::{ConvexPolygon2, Vec2};
-use crate::model::learning::DataLedger;
+use crate::model::learning::{credit_step, DataLedger};
 use crate::planner::mission::Mission;
 use crate::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart};
-use crate::sim::ledger::credit_step;
 
 /// How long the daemon polls for a new sample before it blocks on the wake event.
 pub const SPIN_BEFORE_BLOCKING: Duration = Duration::from_millis(1);
@@ -48,11 +47,18 @@ pub struct DaemonSettings {
     /// A state older than this when the daemon takes it is answered with `StaleInput`
     /// (default 1 s).
     pub stale_after: Duration,
+    /// Where every conic program the planner solves is written (Clarabel's JSON), if anywhere
+    /// (default none; the binary sets it from `CLDNAV_DUMP_PROGRAMS`).
+    pub program_dump: Option<std::path::PathBuf>,
 }
 
 impl Default for DaemonSettings {
     fn default() -> Self {
-        Self { prefix: cldnav_schema::DEFAULT_PREFIX.to_string(), stale_after: Duration::from_secs(1) }
+        Self {
+            prefix: cldnav_schema::DEFAULT_PREFIX.to_string(),
+            stale_after: Duration::from_secs(1),
+            program_dump: None,
+        }
     }
 }
 
@@ -231,6 +237,7 @@ pub fn run(
     let mut config_version = 1u64;
     let mut obstacles = initial_obstacles;
     let mut planner = Planner::new();
+    planner.set_program_dump(settings.program_dump.clone());
     let mut warm = WarmStart::default();
     let mut ledger = DataLedger::new(mission.sensors.len(), mission.models.len());
     let mut last_state: Option<StateSample> = None;

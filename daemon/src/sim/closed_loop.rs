@@ -9,10 +9,9 @@
 
 use serde::Serialize;
 
-use super::ledger::credit_step;
 use crate::model::geometry::{separation, Pose2};
 use crate::model::kinematics::{position, Control, State};
-use crate::model::learning::DataLedger;
+use crate::model::learning::{credit_step, DataLedger};
 use crate::planner::reference::Polyline;
 use crate::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart};
 use crate::scenario::Scenario;

@@ -4,7 +4,6 @@
 
 pub mod closed_loop;
 pub mod figures;
-pub mod ledger;
 pub mod report;
 pub mod summary;
 pub mod sweep;

@@ -491,7 +491,7 @@ pub fn write_sweep(
 mod tests {
     use super::*;
     use crate::sim::closed_loop::EndReason;
-    use crate::sim::summary::SolvePercentiles;
+    use crate::stats::Percentiles;
 
     fn summary(scheme: Scheme, goal: bool, bits: f64, cnn_error: f64, rmse: f64) -> RunSummary {
         RunSummary {
@@ -509,7 +509,7 @@ mod tests {
             nlos_time_s: BTreeMap::new(),
             samples: [("cnn".to_string(), bits / 2e4)].into(),
             classification_error: [("cnn".to_string(), cnn_error)].into(),
-            solve_ms: SolvePercentiles::of(&[1.0]),
+            solve_ms: Percentiles::of(&[1.0]),
             statuses: BTreeMap::new(),
         }
     }

@@ -18,29 +18,7 @@ use crate::model::kinematics::{position, State};
 use crate::planner::reference::Polyline;
 use crate::planner::scheme::Scheme;
 use crate::scenario::Scenario;
-
-/// Percentiles of the replan wall time, milliseconds.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct SolvePercentiles {
-    /// Median.
-    pub p50: f64,
-    /// 90th percentile.
-    pub p90: f64,
-    /// 99th percentile.
-    pub p99: f64,
-    /// Largest.
-    pub max: f64,
-}
-
-impl SolvePercentiles {
-    /// Nearest-rank percentiles of `ms` (NaN for an empty run).
-    pub fn of(ms: &[f64]) -> Self {
-        let mut v = ms.to_vec();
-        v.sort_by(f64::total_cmp);
-        let at = |p: f64| if v.is_empty() { f64::NAN } else { v[((v.len() - 1) as f64 * p).round() as usize] };
-        Self { p50: at(0.5), p90: at(0.9), p99: at(0.99), max: at(1.0) }
-    }
-}
+use crate::stats::Percentiles;
 
 /// The numbers of one closed-loop run of one scheme.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -75,7 +53,7 @@ pub struct RunSummary {
     /// Classification error per model after the mission, `Psi_e(A_e + collected_e)`.
     pub classification_error: BTreeMap<String, f64>,
     /// Replan wall time, milliseconds.
-    pub solve_ms: SolvePercentiles,
+    pub solve_ms: Percentiles,
     /// How many replans ended with each plan status.
     pub statuses: BTreeMap<String, usize>,
 }
@@ -137,21 +115,8 @@ impl RunSummary {
             nlos_time_s,
             samples,
             classification_error,
-            solve_ms: SolvePercentiles::of(&solve),
+            solve_ms: Percentiles::of(&solve),
             statuses,
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn nearest_rank_percentiles() {
-        let ms: Vec<f64> = (1..=101).rev().map(f64::from).collect();
-        let p = SolvePercentiles::of(&ms);
-        assert_eq!((p.p50, p.p90, p.p99, p.max), (51.0, 91.0, 100.0, 101.0));
-        assert!(SolvePercentiles::of(&[]).p50.is_nan());
     }
 }

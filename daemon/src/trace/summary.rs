@@ -6,7 +6,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::reader::Trace;
-use crate::bench::quantile;
+use crate::stats::quantile;
 
 /// The summary of a trace.
 #[derive(Debug, Clone, Serialize)]

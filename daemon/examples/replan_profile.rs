@@ -27,7 +27,7 @@ fn main() {
                 format!(
                     "{}{}:{:.1}/{:.1}ms{}",
                     it.solver_iterations,
-                    if it.solver_status == "Solved" { "" } else { "!" },
+                    if it.solver_status.is_solved() { "" } else { "!" },
                     it.solver_ms,
                     it.solve_ms,
                     if it.accepted { "" } else { "x" }

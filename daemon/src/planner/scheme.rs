@@ -1,6 +1,15 @@
-//! The five navigation schemes of the paper's comparison, as configurations of one machinery.
+//! The five navigation schemes of the paper's comparison, as configurations of one machinery,
+//! and the term table that turns a mission's scheme into the terms of its programs.
 
 use serde::{Deserialize, Serialize};
+
+use super::mission::Mission;
+use crate::problem::terms::{
+    dynamics::Dynamics, input_bounds::InputBounds, learning::Learning, link_rate::LinkRate, rate::Rate,
+    safety_distance::SafetyDistance, smoothness::Smoothness, speed::Speed, tracking::Tracking,
+    trust_region::TrustRegionBox,
+};
+use crate::problem::Term;
 
 /// A navigation scheme: which collision model and which cost terms are active.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -72,6 +81,38 @@ impl Scheme {
     pub fn uses_safety_reward(self) -> bool {
         self.collision() == CollisionModel::DualTimeVarying
     }
+}
+
+/// The terms of the mission's programs, in stamping order (the order fixes the program's
+/// variable order, and with it the solver's path): dynamics, input bounds, trust region, safety
+/// distance, the collision model's rows, tracking, speed, smoothness, and, when the scheme uses
+/// them and the mission has sensors (and models), the rate link, C1 and C2. The link comes
+/// before the terms that read it.
+pub(crate) fn term_table(m: &Mission) -> Vec<Box<dyn Term>> {
+    let w = &m.weights;
+    let scheme = m.scheme;
+    let mut terms: Vec<Box<dyn Term>> = vec![
+        Box::new(Dynamics),
+        Box::new(InputBounds),
+        Box::new(TrustRegionBox),
+        Box::new(SafetyDistance { reward: scheme.uses_safety_reward(), weight: w.safety }),
+        scheme.collision().term(),
+        Box::new(Tracking { weight: w.tracking, heading: w.heading }),
+        Box::new(Speed { weight: w.speed }),
+        Box::new(Smoothness { weight: w.smoothness }),
+    ];
+    let rate = scheme.uses_rate() && !m.sensors.is_empty();
+    let learning = scheme.uses_learning() && !m.sensors.is_empty() && !m.models.is_empty();
+    if rate || learning {
+        terms.push(Box::new(LinkRate));
+    }
+    if rate {
+        terms.push(Box::new(Rate { weight: w.rate }));
+    }
+    if learning {
+        terms.push(Box::new(Learning { weight: w.learning }));
+    }
+    terms
 }
 
 impl std::fmt::Display for Scheme {

@@ -1,6 +1,10 @@
-//! Planner settings with documented defaults, and the run-time weights of the cost terms.
+//! Planner settings with documented defaults, the run-time weights of the cost terms, and
+//! Clarabel's settings for the MM subproblems.
 
+use clarabel::solver::DefaultSettings;
 use serde::{Deserialize, Serialize};
+
+use crate::problem::TrustRegion;
 
 /// Weights of the objective's terms. Each term is normalised (see `problem::terms`) so that a
 /// weight of 1 is a comparable pull for each.
@@ -180,6 +184,35 @@ impl PlannerSettings {
     pub fn with_max_mm_iterations(mut self, n: usize) -> Self {
         self.max_mm_iterations = n;
         self
+    }
+}
+
+impl PlannerSettings {
+    /// The trust region every replan starts MM with.
+    pub(crate) fn initial_trust(&self) -> TrustRegion {
+        TrustRegion { position: self.trust_position_m, heading: self.trust_heading_rad }
+    }
+}
+
+/// Clarabel's settings for the MM subproblems, at the given step fraction (0.99 first, 0.9 for
+/// the retry of a stalled solve).
+///
+/// Ruiz equilibration and iterative refinement are off: on the programs of this family they
+/// cost solver time and retries without changing a status (`examples/clarabel_settings_probe.rs`
+/// re-solves dumped programs under both variants). Without equilibration the tolerances apply to
+/// the program as stamped, which the terms keep in metres, radians and normalised costs of order
+/// one.
+pub(crate) fn clarabel_settings(max_step_fraction: f64) -> DefaultSettings<f64> {
+    DefaultSettings {
+        verbose: false,
+        max_step_fraction,
+        max_iter: 100,
+        tol_gap_abs: 1e-6,
+        tol_gap_rel: 1e-6,
+        tol_feas: 1e-6,
+        equilibrate_enable: false,
+        iterative_refinement_enable: false,
+        ..DefaultSettings::default()
     }
 }
 

@@ -1,8 +1,9 @@
 //! Verification against the true shapes, and the braking plan published when a plan fails it.
 
 use super::mission::Robot;
+use super::{Plan, Snapshot};
 use crate::model::geometry::{separation, ConvexPolygon2, Pose2};
-use crate::model::kinematics::{Control, State};
+use crate::model::kinematics::{position, Control, State};
 
 /// Exact signed clearance of every state `s_1..s_H` to the nearest of `obstacles` (parry, true
 /// footprint, true polygons), metres; `f64::INFINITY` with no obstacles.
@@ -61,4 +62,16 @@ pub fn braking_controls(robot: &Robot, u_prev: Control, horizon: usize, dt: f64)
             u
         })
         .collect()
+}
+
+/// The plan published when no verified plan exists: [`braking_controls`] from the applied
+/// control over the horizon, its exact rollout, clearance to the snapshot's obstacles and rates.
+pub(crate) fn braking_plan(snap: &Snapshot<'_>) -> Plan {
+    let m = snap.mission;
+    let (horizon, dt) = (m.settings.horizon, m.settings.step_s);
+    let controls = braking_controls(&m.robot, snap.state.control, horizon, dt);
+    let states: Vec<State> = m.robot.kinematics.rollout(snap.state.pose, &controls, dt);
+    let clearance = clearances(&m.robot, &states, snap.obstacles);
+    let rates = m.sensors.iter().map(|s| states[1..].iter().map(|x| s.rate(position(x), &m.link)).collect()).collect();
+    Plan { states, controls, clearance, rates }
 }

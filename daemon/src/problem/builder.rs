@@ -116,6 +116,15 @@ pub struct ProgramBuilder {
     dump_dir: Option<std::path::PathBuf>,
 }
 
+/// Why a program could not be solved at all (a solve that runs and ends in any status is not an
+/// error: its status is in [`ConicSolution::status`]).
+#[derive(Debug, thiserror::Error)]
+pub enum SolveError {
+    /// Clarabel refused to set the program up (bad data or settings).
+    #[error("Clarabel could not set up the program")]
+    Setup(#[source] clarabel::solver::SolverError),
+}
+
 /// How a solve ended, with the primal solution.
 #[derive(Debug, Clone)]
 pub struct ConicSolution {
@@ -288,7 +297,7 @@ impl ProgramBuilder {
     }
 
     /// Solves the program with Clarabel.
-    pub fn solve(&self, settings: &DefaultSettings<f64>) -> Result<ConicSolution, String> {
+    pub fn solve(&self, settings: &DefaultSettings<f64>) -> Result<ConicSolution, SolveError> {
         let (m, n) = (self.b.len(), self.n);
         let (pi, pj, pv) = split(&self.p);
         let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
@@ -307,7 +316,7 @@ impl ProgramBuilder {
             .collect();
         let started = std::time::Instant::now();
         let mut solver =
-            DefaultSolver::new(&p, &self.q, &a, &self.b, &cones, settings.clone()).map_err(|e| e.to_string())?;
+            DefaultSolver::new(&p, &self.q, &a, &self.b, &cones, settings.clone()).map_err(SolveError::Setup)?;
         solver.solve();
         let solver_ms = started.elapsed().as_secs_f64() * 1e3;
         if let Some(dir) = &self.dump_dir {

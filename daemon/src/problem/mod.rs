@@ -266,9 +266,32 @@ pub struct Evaluation {
     pub guarded: Vec<f64>,
 }
 
+/// Where a cost term's true value is reported in the planner's objective breakdown.
+///
+/// The six named slots are the objective's terms of the paper and the two regularisers; a new
+/// cost term needs no slot of its own: [`CostSlot::Other`] counts it in the breakdown's total
+/// and in its bucket of unnamed terms.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum CostSlot {
+    /// C0, path tracking.
+    Tracking,
+    /// C1, communication.
+    Rate,
+    /// C2, learning.
+    Learning,
+    /// C3, safety distance.
+    Safety,
+    /// Speed tracking.
+    Speed,
+    /// Control smoothness.
+    Smoothness,
+    /// A term without a named slot.
+    Other,
+}
+
 /// One piece of the objective or one family of constraints, at one linearization.
 pub trait Term {
-    /// Name in reports (`tracking`, `rate`, `collision_dual`, ...).
+    /// Name in reports and messages (`tracking`, `rate`, `collision_dual`, ...).
     fn name(&self) -> &'static str;
     /// Adds this term's variables, rows, cones and costs to the program.
     fn stamp(&self, stage: &Stage, layout: &mut Layout, program: &mut ProgramBuilder);
@@ -280,5 +303,15 @@ pub trait Term {
     /// The weight its value carries in the objective.
     fn weight(&self) -> f64 {
         1.0
+    }
+    /// Where its value is reported in the objective breakdown ([`CostSlot::Other`] unless the
+    /// term is one of the named ones).
+    fn slot(&self) -> CostSlot {
+        CostSlot::Other
+    }
+    /// Whether the stage must carry the sensors' rate surrogates (`Stage::sensors`) for this
+    /// term: true for the rate link, which the rate and learning terms read.
+    fn needs_surrogates(&self) -> bool {
+        false
     }
 }

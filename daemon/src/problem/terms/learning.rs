@@ -14,7 +14,7 @@
 //! is collected.
 
 use crate::problem::builder::{Affine, ProgramBuilder};
-use crate::problem::{Evaluation, Layout, LearningStage, Stage, Term};
+use crate::problem::{CostSlot, Evaluation, Layout, LearningStage, Stage, Term};
 
 /// The learning term.
 #[derive(Debug, Clone, Copy)]
@@ -82,5 +82,8 @@ impl Term for Learning {
 
     fn weight(&self) -> f64 {
         self.weight
+    }
+    fn slot(&self) -> CostSlot {
+        CostSlot::Learning
     }
 }

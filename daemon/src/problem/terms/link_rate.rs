@@ -23,6 +23,10 @@ impl Term for LinkRate {
         "link_rate"
     }
 
+    fn needs_surrogates(&self) -> bool {
+        true
+    }
+
     fn stamp(&self, stage: &Stage, layout: &mut Layout, program: &mut ProgramBuilder) {
         layout.rate = Vec::with_capacity(stage.sensors.len());
         for sensor in &stage.sensors {

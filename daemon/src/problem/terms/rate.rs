@@ -2,7 +2,7 @@
 //! surrogate `Gamma~` of [`super::link_rate`]. Requires the link to be stamped first.
 
 use crate::problem::builder::ProgramBuilder;
-use crate::problem::{Evaluation, Layout, Stage, Term};
+use crate::problem::{CostSlot, Evaluation, Layout, Stage, Term};
 
 /// The communication term.
 #[derive(Debug, Clone, Copy)]
@@ -32,5 +32,8 @@ impl Term for Rate {
 
     fn weight(&self) -> f64 {
         self.weight
+    }
+    fn slot(&self) -> CostSlot {
+        CostSlot::Rate
     }
 }

@@ -8,7 +8,7 @@
 //! `d_h` equals at its iterate.
 
 use crate::problem::builder::{Affine, ProgramBuilder};
-use crate::problem::{Evaluation, Layout, Stage, Term};
+use crate::problem::{CostSlot, Evaluation, Layout, Stage, Term};
 
 /// Bounds and penalties of the safety variables, and (when `reward` is set) the C3 cost.
 #[derive(Debug, Clone, Copy)]
@@ -53,5 +53,8 @@ impl Term for SafetyDistance {
 
     fn weight(&self) -> f64 {
         self.weight
+    }
+    fn slot(&self) -> CostSlot {
+        CostSlot::Safety
     }
 }

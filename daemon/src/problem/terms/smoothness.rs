@@ -2,7 +2,7 @@
 //! applied now. Keeps the program strictly convex in the controls.
 
 use crate::problem::builder::{Affine, ProgramBuilder};
-use crate::problem::{Evaluation, Layout, Stage, Term};
+use crate::problem::{CostSlot, Evaluation, Layout, Stage, Term};
 
 /// The smoothness cost.
 #[derive(Debug, Clone, Copy)]
@@ -42,5 +42,8 @@ impl Term for Smoothness {
 
     fn weight(&self) -> f64 {
         self.weight
+    }
+    fn slot(&self) -> CostSlot {
+        CostSlot::Smoothness
     }
 }

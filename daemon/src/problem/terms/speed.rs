@@ -2,7 +2,7 @@
 //! Without it a re-projected reference makes slow driving cheap and the robot lingers.
 
 use crate::problem::builder::{Affine, ProgramBuilder};
-use crate::problem::{Evaluation, Layout, Stage, Term};
+use crate::problem::{CostSlot, Evaluation, Layout, Stage, Term};
 
 /// The speed-tracking cost.
 #[derive(Debug, Clone, Copy)]
@@ -30,5 +30,8 @@ impl Term for Speed {
 
     fn weight(&self) -> f64 {
         self.weight
+    }
+    fn slot(&self) -> CostSlot {
+        CostSlot::Speed
     }
 }

@@ -2,7 +2,7 @@
 
 use crate::model::kinematics::angle_diff;
 use crate::problem::builder::ProgramBuilder;
-use crate::problem::{Evaluation, Layout, Stage, Term};
+use crate::problem::{CostSlot, Evaluation, Layout, Stage, Term};
 
 /// The tracking cost.
 #[derive(Debug, Clone, Copy)]
@@ -41,5 +41,8 @@ impl Term for Tracking {
 
     fn weight(&self) -> f64 {
         self.weight
+    }
+    fn slot(&self) -> CostSlot {
+        CostSlot::Tracking
     }
 }

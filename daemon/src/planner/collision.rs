@@ -1,0 +1,155 @@
+//! The collision model's decisions, in one place: the safety distances it requires, the guide's
+//! inflation and obstacles, which (obstacle, step) pairs the program keeps at an iterate and
+//! their normals, the clearance it guards, and the collision term the scheme stamps.
+
+use super::mission::Robot;
+use super::scheme::CollisionModel;
+use super::settings::PlannerSettings;
+use crate::model::geometry::{separation, ConvexPolygon2, Pose2, Vec2};
+use crate::model::kinematics::{position, State};
+use crate::problem::terms::{collision_dual::CollisionDual, point_mass::PointMass};
+use crate::problem::{CollisionPair, SafetySpec, Term};
+
+/// Clearance added to the required distance inside the program, so that the exact rollout of a
+/// plan whose rows are active still verifies (the rollout differs from the linearized model to
+/// second order: about 1 cm at a 0.3 m trust region, see `kinematics` tests).
+const VERIFY_MARGIN: f64 = 0.01;
+/// Penalty per metre per step inside the margin band (`SafetySpec::band_penalty`): enough to keep
+/// plans out of the band when the gain is small, far below the slack penalty below `required`.
+const BAND_PENALTY: f64 = 10.0;
+
+impl CollisionModel {
+    /// The clearance required and the largest safety distance: PMM's disc margin (both),
+    /// OBCA's fixed distance (both, at least `d_min`), or `[d_min, max(d_max, d_min)]`.
+    fn safety_distances(self, st: &PlannerSettings) -> (f64, f64) {
+        match self {
+            CollisionModel::PointMass => (st.pmm_margin, st.pmm_margin),
+            CollisionModel::DualFixed => (st.fixed_distance.max(st.d_min), st.fixed_distance.max(st.d_min)),
+            CollisionModel::DualTimeVarying => (st.d_min, st.d_max.max(st.d_min)),
+        }
+    }
+
+    /// The safety spec of the program and the merit.
+    pub(crate) fn safety_spec(self, st: &PlannerSettings) -> SafetySpec {
+        let (required, d_max) = self.safety_distances(st);
+        SafetySpec {
+            required,
+            d_max,
+            margin: VERIFY_MARGIN,
+            band_penalty: BAND_PENALTY,
+            slack_penalty: st.slack_penalty,
+        }
+    }
+
+    /// How far the guide keeps from the obstacles: the robot's radius plus PMM's margin for the
+    /// disc model, the footprint's smallest offset plus `d_min` for the exact shapes; plus the
+    /// guide margin.
+    pub(crate) fn guide_inflation(self, robot: &Robot, st: &PlannerSettings) -> f64 {
+        let clearance = match self {
+            CollisionModel::PointMass => robot.radius() + st.pmm_margin,
+            CollisionModel::DualFixed | CollisionModel::DualTimeVarying => {
+                robot.footprint.offsets().iter().copied().fold(f64::INFINITY, f64::min) + st.d_min
+            }
+        };
+        clearance + st.guide_margin
+    }
+
+    /// The obstacles the guide goes around: each obstacle's disc (as a circumscribing 16-gon)
+    /// for the disc model, the obstacles themselves for the exact shapes.
+    pub(crate) fn guide_obstacles(self, obstacles: &[ConvexPolygon2]) -> Vec<ConvexPolygon2> {
+        match self {
+            CollisionModel::PointMass => obstacles.iter().map(disc_polygon).collect(),
+            CollisionModel::DualFixed | CollisionModel::DualTimeVarying => obstacles.to_vec(),
+        }
+    }
+
+    /// The (obstacle, step) pairs kept at the iterate `states` (`s_0..s_H`), obstacle by obstacle
+    /// and step by step: those whose guarded clearance is within `safety.d_max + margin + reach`
+    /// (the disc model: within `required + margin + reach`), with the normal from the obstacle
+    /// towards the robot (the disc model: from the centroid; exact shapes: parry's).
+    pub(crate) fn pairs(
+        self,
+        robot: &Robot,
+        obstacles: &[ConvexPolygon2],
+        states: &[State],
+        safety: &SafetySpec,
+        reach: f64,
+    ) -> Vec<CollisionPair> {
+        let r_max = robot.radius();
+        let mut pairs = Vec::new();
+        for (i, o) in obstacles.iter().enumerate() {
+            let c = o.centroid();
+            let r_o = o.radius_about(c);
+            for (h, s) in states.iter().enumerate().skip(1) {
+                match self {
+                    CollisionModel::PointMass => {
+                        let d = position(s) - c;
+                        let gap = d.norm() - r_max - r_o;
+                        if gap <= safety.required + safety.margin + reach {
+                            let normal = if d.norm() > 1e-9 { d / d.norm() } else { Vec2::new(1.0, 0.0) };
+                            pairs.push(CollisionPair { step: h, obstacle: i, normal });
+                        }
+                    }
+                    CollisionModel::DualFixed | CollisionModel::DualTimeVarying => {
+                        let sep = separation(&robot.footprint, Pose2::new(s[0], s[1], s[2]), o);
+                        if sep.distance <= safety.d_max + safety.margin + reach {
+                            pairs.push(CollisionPair { step: h, obstacle: i, normal: sep.normal });
+                        }
+                    }
+                }
+            }
+        }
+        pairs
+    }
+
+    /// The clearance the model guards at steps `1..=H` of `states`: the exact `clearance` for the
+    /// exact shapes, the smallest gap between the robot's disc and the obstacles' discs for the
+    /// disc model.
+    pub(crate) fn guarded(
+        self,
+        robot: &Robot,
+        states: &[State],
+        obstacles: &[ConvexPolygon2],
+        clearance: &[f64],
+    ) -> Vec<f64> {
+        match self {
+            CollisionModel::PointMass => {
+                let r_max = robot.radius();
+                states[1..]
+                    .iter()
+                    .map(|s| {
+                        obstacles
+                            .iter()
+                            .map(|o| {
+                                let c = o.centroid();
+                                (position(s) - c).norm() - r_max - o.radius_about(c)
+                            })
+                            .fold(f64::INFINITY, f64::min)
+                    })
+                    .collect()
+            }
+            CollisionModel::DualFixed | CollisionModel::DualTimeVarying => clearance.to_vec(),
+        }
+    }
+
+    /// The collision term the scheme stamps: disc rows or dual rows.
+    pub(crate) fn term(self) -> Box<dyn Term> {
+        match self {
+            CollisionModel::PointMass => Box::new(PointMass),
+            CollisionModel::DualFixed | CollisionModel::DualTimeVarying => Box::new(CollisionDual),
+        }
+    }
+}
+
+/// A 16-gon circumscribing the obstacle's disc about its centroid (the PMM guide's obstacle).
+fn disc_polygon(o: &ConvexPolygon2) -> ConvexPolygon2 {
+    let c = o.centroid();
+    let r = o.radius_about(c) / (std::f64::consts::PI / 16.0).cos();
+    let pts: Vec<Vec2> = (0..16)
+        .map(|i| {
+            let a = i as f64 * std::f64::consts::TAU / 16.0;
+            c + Vec2::new(a.cos(), a.sin()) * r
+        })
+        .collect();
+    ConvexPolygon2::new(&pts).expect("a regular polygon is convex")
+}

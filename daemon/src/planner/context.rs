@@ -1,0 +1,231 @@
+//! The per-replan context: what stays fixed while MM iterates (the obstacles within reach, the
+//! reference window, the scheme's terms, the learning stages and scale, the safety spec), and
+//! what is computed from it at an iterate: the stage a program is stamped from, the true values
+//! of a trajectory, and the surrogate gap.
+
+use super::reference::{Polyline, ReferenceWindow};
+use super::scheme::CollisionModel;
+use super::settings::PlannerSettings;
+use super::verify;
+use super::{ObjectiveBreakdown, Snapshot};
+use crate::model::geometry::{distance, ConvexPolygon2, Pose2};
+use crate::model::kinematics::{angle_diff, position, Control};
+use crate::problem::terms::learning::learning_scale;
+use crate::problem::{Evaluation, Iterate, LearningStage, SafetySpec, SensorStage, Stage, Term, TrustRegion};
+
+/// Per-replan constants.
+pub(crate) struct Context<'a> {
+    /// The snapshot planned from (its control already inside the box).
+    pub(crate) snap: &'a Snapshot<'a>,
+    /// The obstacles that can matter within the horizon.
+    pub(crate) obstacles: Vec<ConvexPolygon2>,
+    /// Distance from the robot within which obstacles are kept, metres.
+    pub(crate) reach: f64,
+    /// The part of the reference tracked in this replan.
+    pub(crate) window: ReferenceWindow,
+    /// The scheme's terms, in stamping order.
+    pub(crate) terms: Vec<Box<dyn Term>>,
+    models: Vec<LearningStage>,
+    learning_scale: f64,
+    /// The clearance required and how shortfalls are charged.
+    pub(crate) safety: SafetySpec,
+    /// The scheme's collision model.
+    pub(crate) collision: CollisionModel,
+}
+
+impl<'a> Context<'a> {
+    /// The context of a replan from `snap` with the given terms, the reference window starting
+    /// half a metre behind the previous `progress`. Obstacles farther from the footprint than
+    /// the horizon can drive (plus the largest safety distance, the robot's radius and the
+    /// pruning margin) are dropped.
+    pub(crate) fn new(snap: &'a Snapshot<'a>, progress: f64, terms: Vec<Box<dyn Term>>) -> Self {
+        let m = snap.mission;
+        let st = &m.settings;
+        let robot = &m.robot;
+        let (horizon, dt) = (st.horizon, st.step_s);
+        let s0 = snap.state.pose;
+        let pose0 = Pose2::new(s0[0], s0[1], s0[2]);
+        let collision = m.scheme.collision();
+
+        let v_reach = robot.limits.max[0].abs().max(robot.limits.min[0].abs()) * horizon as f64 * dt;
+        let reach = v_reach + st.d_max.max(st.pmm_margin) + robot.radius() + st.prune_margin;
+        let obstacles: Vec<ConvexPolygon2> =
+            snap.obstacles.iter().filter(|o| distance(&robot.footprint, pose0, o) <= reach).cloned().collect();
+
+        let path = Polyline::new(&m.reference);
+        let decel = 0.5 * robot.limits.rate[0];
+        let window =
+            ReferenceWindow::sample(&path, position(&s0), progress - 0.5, horizon, dt, robot.nominal_speed, decel);
+        Context {
+            snap,
+            obstacles,
+            reach,
+            window,
+            terms,
+            models: learning_stages(snap),
+            learning_scale: mission_learning_scale(snap),
+            safety: collision.safety_spec(st),
+            collision,
+        }
+    }
+
+    /// The planner's settings.
+    pub(crate) fn settings(&self) -> &PlannerSettings {
+        &self.snap.mission.settings
+    }
+
+    /// Horizon H.
+    pub(crate) fn horizon(&self) -> usize {
+        self.snap.mission.settings.horizon
+    }
+
+    /// Step T0, seconds.
+    pub(crate) fn dt(&self) -> f64 {
+        self.snap.mission.settings.step_s
+    }
+
+    /// Clamps controls into the box and rate limits, sequentially from the control applied now
+    /// (removes the solver's last-digit violations; a no-op on feasible input).
+    pub(crate) fn project(&self, controls: &mut [Control]) {
+        let lim = &self.snap.mission.robot.limits;
+        let dt = self.dt();
+        let mut prev = self.snap.state.control;
+        for u in controls.iter_mut() {
+            for i in 0..2 {
+                let step = lim.rate[i] * dt;
+                u[i] = u[i].clamp(prev[i] - step, prev[i] + step).clamp(lim.min[i], lim.max[i]);
+            }
+            prev = *u;
+        }
+    }
+
+    /// The stage at `iterate`: pairs kept where the constraint can bind within the trust region
+    /// (the distance is 1-Lipschitz in position and `r_max`-Lipschitz in heading).
+    pub(crate) fn stage(&self, iterate: &Iterate, trust: TrustRegion) -> Stage {
+        let m = self.snap.mission;
+        let st = &m.settings;
+        let robot = &m.robot;
+        let r_max = robot.radius();
+        let reach = std::f64::consts::SQRT_2 * trust.position + r_max * trust.heading + st.prune_margin;
+        let pairs = self.collision.pairs(robot, &self.obstacles, &iterate.states, &self.safety, reach);
+        let reference = self
+            .window
+            .poses
+            .iter()
+            .zip(&iterate.states[1..])
+            .map(|(r, s)| [r[0], r[1], s[2] + angle_diff(r[2], s[2])])
+            .collect();
+        Stage {
+            horizon: self.horizon(),
+            dt: self.dt(),
+            origin: position(&iterate.states[0]),
+            kinematics: robot.kinematics,
+            limits: robot.limits,
+            u_prev: self.snap.state.control,
+            iterate: iterate.clone(),
+            reference,
+            speeds: self.window.speeds.clone(),
+            trust,
+            footprint: robot.footprint.clone(),
+            obstacles: self.obstacles.clone(),
+            pairs,
+            sensors: self.sensor_stages(iterate, trust),
+            models: self.models.clone(),
+            learning_scale: self.learning_scale,
+            safety: self.safety,
+        }
+    }
+
+    /// The sensors' rate surrogates and region cuts at `iterate`, when a term reads them (none
+    /// otherwise).
+    fn sensor_stages(&self, iterate: &Iterate, trust: TrustRegion) -> Vec<SensorStage> {
+        let m = self.snap.mission;
+        let linked = if self.terms.iter().any(|t| t.needs_surrogates()) { m.sensors.len() } else { 0 };
+        m.sensors[..linked]
+            .iter()
+            .map(|sensor| {
+                let reach = std::f64::consts::SQRT_2 * trust.position;
+                let (surrogates, cuts) = (1..=self.horizon())
+                    .map(|h| sensor.surrogate_with_cuts(position(&iterate.states[h]), reach, &m.link))
+                    .unzip();
+                SensorStage { position: sensor.position, model: sensor.model, surrogates, cuts }
+            })
+            .collect()
+    }
+
+    /// True values, objective and merit of the exact rollout of `controls`.
+    pub(crate) fn evaluate(&self, stage: &Stage, controls: &[Control]) -> (Evaluation, ObjectiveBreakdown, f64) {
+        let m = self.snap.mission;
+        let robot = &m.robot;
+        let states = robot.kinematics.rollout(self.snap.state.pose, controls, self.dt());
+        let rates =
+            m.sensors.iter().map(|s| states[1..].iter().map(|x| s.rate(position(x), &m.link)).collect()).collect();
+        let clearance = verify::clearances(robot, &states, &self.obstacles);
+        let guarded = self.collision.guarded(robot, &states, &self.obstacles, &clearance);
+        let eval = Evaluation { states, controls: controls.to_vec(), rates, clearance, guarded };
+        let mut obj = ObjectiveBreakdown::default();
+        for t in &self.terms {
+            if let Some(v) = t.value(stage, &eval) {
+                obj.add(t.slot(), v, t.weight());
+            }
+        }
+        let merit = obj.total + eval.guarded.iter().map(|c| self.safety.penalty(*c)).sum::<f64>();
+        (eval, obj, merit)
+    }
+
+    /// Largest `|Gamma - Gamma~|` over the steps of `eval` that lie in the same region as their
+    /// iterate, with `Gamma~` the region-fixed surrogate without its cuts. A step that crossed a
+    /// region boundary is left out (the rate jumps there, no smooth surrogate can match it, and
+    /// the acceptance test already judged the jump), and so are the cuts, which by design
+    /// under-rate the band in front of a region so that MM approaches its edge without crossing,
+    /// and the steps on a region's edge whose surrogate takes the lower region's path loss.
+    pub(crate) fn gap(&self, stage: &Stage, eval: &Evaluation) -> f64 {
+        let m = self.snap.mission;
+        let mut worst: f64 = 0.0;
+        for (k, sensor) in stage.sensors.iter().enumerate() {
+            for h in 1..=stage.horizon {
+                let (z, z_star) = (position(&eval.states[h]), position(&stage.iterate.states[h]));
+                if m.sensors[k].loss_at(z) != m.sensors[k].loss_at(z_star) {
+                    continue;
+                }
+                // On a region's edge the surrogate deliberately takes the lower region's path loss
+                // (`Sensor::surrogate_with_cuts`): a valid bound, not meant to be tight there.
+                if sensor.surrogates[h - 1] != m.sensors[k].surrogate_at(z_star, &m.link) {
+                    continue;
+                }
+                let g = sensor.surrogates[h - 1].value((z - sensor.position).norm());
+                worst = worst.max((eval.rates[k][h - 1] - g).abs());
+            }
+        }
+        worst
+    }
+}
+
+/// What the learning term needs of each model: its curve, the samples so far (historical plus
+/// collected on this mission) and the samples one unit of spectral efficiency brings per step.
+fn learning_stages(snap: &Snapshot<'_>) -> Vec<LearningStage> {
+    let m = snap.mission;
+    let dt = m.settings.step_s;
+    m.models
+        .iter()
+        .enumerate()
+        .map(|(i, md)| LearningStage {
+            a: md.a,
+            b: md.b,
+            samples_before: md.historical_samples + snap.ledger.samples_per_model.get(i).copied().unwrap_or(0.0),
+            samples_per_rate_step: m.link.bandwidth_hz * dt / md.bits_per_sample,
+        })
+        .collect()
+}
+
+/// The learning term's scale `S2`, fixed for the mission (it reads the historical samples only).
+fn mission_learning_scale(snap: &Snapshot<'_>) -> f64 {
+    let m = snap.mission;
+    let dt = m.settings.step_s;
+    let scale_inputs: Vec<(f64, f64, f64, f64)> = m
+        .models
+        .iter()
+        .map(|md| (md.a, md.b, md.historical_samples, m.link.bandwidth_hz * dt / md.bits_per_sample))
+        .collect();
+    learning_scale(&scale_inputs, m.settings.horizon)
+}

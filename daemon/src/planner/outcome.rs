@@ -1,0 +1,273 @@
+//! What a replan returns: its status, the plan, and the diagnostics of its seeds and MM
+//! iterations. Everything here is serialized into traces; field names and forms are kept so that
+//! old traces still read.
+
+use clarabel::solver::SolverStatus;
+use serde::Serialize;
+
+use crate::model::kinematics::{Control, State};
+use crate::problem::builder::ProgramSize;
+use crate::problem::CostSlot;
+
+/// How a replan ended (mirrors the wire statuses; the service adds `StaleInput`).
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+#[serde(tag = "status", content = "reason")]
+pub enum PlanStatus {
+    /// Converged within the iteration cap and verified.
+    Ok,
+    /// Verified, but MM stopped before converging (iteration cap or solver trouble).
+    Degraded,
+    /// No convex program could be solved from this state; a braking plan is attached.
+    Infeasible,
+    /// The plan failed verification against the true shapes; a braking plan is attached.
+    Unsafe,
+    /// The input cannot be planned from.
+    BadInput(String),
+}
+
+impl PlanStatus {
+    /// Short lowercase name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            PlanStatus::Ok => "ok",
+            PlanStatus::Degraded => "degraded",
+            PlanStatus::Infeasible => "infeasible",
+            PlanStatus::Unsafe => "unsafe",
+            PlanStatus::BadInput(_) => "bad_input",
+        }
+    }
+}
+
+/// A plan: states, controls and what is predicted along them.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, serde::Deserialize)]
+pub struct Plan {
+    /// `s_0 .. s_H`, exact rollout of the controls, world frame.
+    pub states: Vec<State>,
+    /// `u_0 .. u_{H-1}`.
+    pub controls: Vec<Control>,
+    /// Exact clearance of steps `1..=H` to the nearest obstacle (parry), metres.
+    pub clearance: Vec<f64>,
+    /// True spectral efficiency per sensor and step `1..=H`, bit/s/Hz.
+    pub rates: Vec<Vec<f64>>,
+}
+
+/// The objective's terms at the returned plan (true values, normalised, unweighted) and the
+/// weighted total.
+///
+/// Each cost term reports into the slot its [`Term::slot`](crate::problem::Term::slot) names;
+/// a term without a named slot ([`CostSlot::Other`]) adds its weighted value to `other` and to
+/// `total`. `other` is left out of the serialized form while it is zero, so the breakdown of the
+/// built-in schemes reads as before.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, serde::Deserialize)]
+pub struct ObjectiveBreakdown {
+    /// C0, tracking.
+    pub c0: f64,
+    /// C1, communication.
+    pub c1: f64,
+    /// C2, learning.
+    pub c2: f64,
+    /// C3, safety.
+    pub c3: f64,
+    /// Speed tracking.
+    pub speed: f64,
+    /// Control smoothness.
+    pub smoothness: f64,
+    /// Weighted sum of the active terms.
+    pub total: f64,
+    /// Weighted sum of the terms without a named slot (zero for the built-in schemes).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub other: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+impl ObjectiveBreakdown {
+    /// Reports a term's true, unweighted `value`: into its named slot, or (weighted) into
+    /// `other`; `weight * value` is added to `total` either way.
+    pub(crate) fn add(&mut self, slot: CostSlot, value: f64, weight: f64) {
+        match slot {
+            CostSlot::Tracking => self.c0 = value,
+            CostSlot::Rate => self.c1 = value,
+            CostSlot::Learning => self.c2 = value,
+            CostSlot::Safety => self.c3 = value,
+            CostSlot::Speed => self.speed = value,
+            CostSlot::Smoothness => self.smoothness = value,
+            CostSlot::Other => self.other += weight * value,
+        }
+        self.total += weight * value;
+    }
+}
+
+/// One MM iteration's record.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct MmIteration {
+    /// How the iteration's (last) solve ended.
+    pub solver_status: SolverOutcome,
+    /// Interior-point iterations.
+    pub solver_iterations: u32,
+    /// Whether the step was accepted.
+    pub accepted: bool,
+    /// True merit (objective plus safety-violation penalty) of the iterate after this iteration.
+    pub merit: f64,
+    /// True objective of the iterate after this iteration.
+    pub objective: f64,
+    /// The convex program's optimal value: the surrogate merit it predicts for its solution.
+    pub predicted_merit: f64,
+    /// Largest `|Gamma - Gamma~|` at the candidate, bit/s/Hz.
+    pub surrogate_gap: f64,
+    /// Trust-region half-width on positions used, metres.
+    pub trust_position: f64,
+    /// Wall time of the whole iteration (build, solve, roll out, evaluate), milliseconds.
+    pub solve_ms: f64,
+    /// Of which Clarabel (setup and solve), milliseconds.
+    pub solver_ms: f64,
+    /// Program size.
+    pub size: ProgramSize,
+}
+
+/// Why and how the plan came out as it did.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, serde::Deserialize)]
+pub struct Diagnostics {
+    /// Which seed started MM: `"warm"`, `"warm-brake"` or `"guide"`.
+    pub seed: String,
+    /// Every seed considered, with its true merit.
+    pub seeds: Vec<(String, f64)>,
+    /// Every MM iteration.
+    pub iterations: Vec<MmIteration>,
+    /// Whether MM met its stopping rule.
+    pub converged: bool,
+    /// The objective at the returned plan.
+    pub objective: ObjectiveBreakdown,
+    /// Obstacles within reach of the horizon / in the snapshot.
+    pub obstacles_in_reach: usize,
+    /// Total wall time of the replan, milliseconds.
+    pub solve_ms: f64,
+}
+
+/// The result of one replan.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct PlanOutcome {
+    /// How it ended.
+    pub status: PlanStatus,
+    /// The plan to follow (a braking plan when the status is `Unsafe` or `Infeasible`).
+    pub plan: Plan,
+    /// Numbers for logs, traces and benchmarks.
+    pub diagnostics: Diagnostics,
+}
+
+/// How the conic program of one MM iteration ended: Clarabel's status, or the message of
+/// Clarabel's refusal to set the program up.
+///
+/// Printed and serialized as one string: the status's name (`"Solved"`, `"MaxIterations"`, ...)
+/// or `"error: "` followed by the message.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SolverOutcome {
+    /// Clarabel ran and ended with this status.
+    Status(SolverStatus),
+    /// Clarabel could not set the program up; its message.
+    Error(String),
+}
+
+/// Every status Clarabel reports, to read a status back from its name.
+const STATUSES: [SolverStatus; 12] = [
+    SolverStatus::Unsolved,
+    SolverStatus::Solved,
+    SolverStatus::PrimalInfeasible,
+    SolverStatus::DualInfeasible,
+    SolverStatus::AlmostSolved,
+    SolverStatus::AlmostPrimalInfeasible,
+    SolverStatus::AlmostDualInfeasible,
+    SolverStatus::MaxIterations,
+    SolverStatus::MaxTime,
+    SolverStatus::NumericalError,
+    SolverStatus::InsufficientProgress,
+    SolverStatus::CallbackTerminated,
+];
+
+const ERROR_PREFIX: &str = "error: ";
+
+impl SolverOutcome {
+    /// Whether Clarabel ended `Solved` (not `AlmostSolved`).
+    pub fn is_solved(&self) -> bool {
+        matches!(self, SolverOutcome::Status(SolverStatus::Solved))
+    }
+}
+
+impl std::fmt::Display for SolverOutcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SolverOutcome::Status(s) => write!(f, "{s:?}"),
+            SolverOutcome::Error(message) => write!(f, "{ERROR_PREFIX}{message}"),
+        }
+    }
+}
+
+/// A string that names no solver outcome.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("unknown solver status \"{0}\"")]
+pub struct UnknownSolverOutcome(pub String);
+
+impl std::str::FromStr for SolverOutcome {
+    type Err = UnknownSolverOutcome;
+
+    /// Reads the string that `Display` prints.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if let Some(message) = s.strip_prefix(ERROR_PREFIX) {
+            return Ok(SolverOutcome::Error(message.to_string()));
+        }
+        STATUSES
+            .into_iter()
+            .find(|status| format!("{status:?}") == s)
+            .map(SolverOutcome::Status)
+            .ok_or_else(|| UnknownSolverOutcome(s.to_string()))
+    }
+}
+
+impl Serialize for SolverOutcome {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_str(self)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for SolverOutcome {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(deserializer)?;
+        s.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solver_outcome_reads_back_what_it_prints() {
+        for status in STATUSES {
+            let outcome = SolverOutcome::Status(status);
+            assert_eq!(outcome.to_string(), format!("{status:?}"));
+            let json = serde_json::to_string(&outcome).unwrap();
+            assert_eq!(json, format!("\"{status:?}\""));
+            assert_eq!(serde_json::from_str::<SolverOutcome>(&json).unwrap(), outcome);
+        }
+        let error = SolverOutcome::Error("Bad input data: P is not upper triangular".into());
+        assert_eq!(error.to_string(), "error: Bad input data: P is not upper triangular");
+        assert_eq!(error.to_string().parse::<SolverOutcome>().unwrap(), error);
+        assert!(SolverOutcome::Status(SolverStatus::Solved).is_solved());
+        assert!(!SolverOutcome::Status(SolverStatus::AlmostSolved).is_solved());
+        assert!(!error.is_solved());
+        assert!("Sloved".parse::<SolverOutcome>().is_err());
+    }
+
+    #[test]
+    fn breakdown_without_other_terms_serializes_as_before() {
+        let old = r#"{"c0":1.0,"c1":-2.0,"c2":0.5,"c3":-0.25,"speed":0.125,"smoothness":0.0,"total":3.0}"#;
+        let b: ObjectiveBreakdown = serde_json::from_str(old).unwrap();
+        assert_eq!(b.other, 0.0);
+        assert_eq!(serde_json::to_string(&b).unwrap(), old);
+        let with_other = ObjectiveBreakdown { other: 0.5, ..b };
+        let json = serde_json::to_string(&with_other).unwrap();
+        assert_eq!(serde_json::from_str::<ObjectiveBreakdown>(&json).unwrap(), with_other);
+    }
+}

@@ -229,3 +229,72 @@ fn mission_learning_scale(snap: &Snapshot<'_>) -> f64 {
         .collect();
     learning_scale(&scale_inputs, m.settings.horizon)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::learning::DataLedger;
+    use crate::planner::scheme::term_table;
+    use crate::planner::RobotState;
+    use crate::problem::builder::{Affine, ProgramBuilder};
+    use crate::problem::{CostSlot, Layout};
+    use crate::scenario::Scenario;
+
+    /// A cost term that exists only here: the mean speed over the horizon, weighted.
+    struct MeanSpeed {
+        weight: f64,
+    }
+
+    impl Term for MeanSpeed {
+        fn name(&self) -> &'static str {
+            "mean_speed"
+        }
+
+        fn stamp(&self, stage: &Stage, layout: &mut Layout, program: &mut ProgramBuilder) {
+            for u in &layout.controls {
+                program.affine_cost(&Affine::var(u[0], 1.0), self.weight / stage.horizon as f64);
+            }
+        }
+
+        fn value(&self, stage: &Stage, eval: &Evaluation) -> Option<f64> {
+            Some(eval.controls.iter().map(|u| u[0]).sum::<f64>() / stage.horizon as f64)
+        }
+
+        fn weight(&self) -> f64 {
+            self.weight
+        }
+    }
+
+    #[test]
+    fn a_new_cost_term_adds_its_weighted_value_and_nothing_else() {
+        let sc = Scenario::load("factory").expect("the built-in scenario is valid");
+        let m = &sc.mission;
+        let ledger = DataLedger::new(m.sensors.len(), m.models.len());
+        let state = RobotState { pose: sc.start, control: [0.0, 0.0], time_s: 0.0 };
+        let snap = Snapshot { state, obstacles: &sc.obstacles, mission: m, ledger: &ledger };
+
+        let base = Context::new(&snap, 0.0, term_table(m));
+        let mut terms = term_table(m);
+        terms.push(Box::new(MeanSpeed { weight: 0.3 }));
+        let extended = Context::new(&snap, 0.0, terms);
+
+        let h = m.settings.horizon;
+        let controls: Vec<Control> = (0..h).map(|k| [0.05 * k as f64, 0.1]).collect();
+        let iterate = Iterate { states: m.robot.kinematics.rollout(sc.start, &controls, m.settings.step_s), controls };
+        let stage = base.stage(&iterate, m.settings.initial_trust());
+        let (eval, objective, merit) = base.evaluate(&stage, &iterate.controls);
+        let (eval_ext, objective_ext, merit_ext) = extended.evaluate(&stage, &iterate.controls);
+
+        let added = 0.3 * (iterate.controls.iter().map(|u| u[0]).sum::<f64>() / h as f64);
+        assert!(added > 0.0);
+        assert_eq!(MeanSpeed { weight: 0.3 }.slot(), CostSlot::Other);
+        assert_eq!(eval_ext, eval);
+        assert_eq!(objective.other, 0.0);
+        assert_eq!(objective_ext.other, added);
+        assert!((objective_ext.total - objective.total - added).abs() < 1e-12);
+        assert!((merit_ext - merit - added).abs() < 1e-12);
+        let named_slots = ObjectiveBreakdown { total: objective.total, other: 0.0, ..objective_ext };
+        assert_eq!(named_slots, objective, "the named slots do not change");
+        assert!(objective.c1 != 0.0 && objective.c2 != 0.0 && objective.c3 != 0.0, "{objective:?}");
+    }
+}

@@ -58,6 +58,3 @@ impl Mission {
         *self.reference.last().expect("a validated mission has a reference")
     }
 }
-
-/// The obstacles known at one replan, world frame.
-pub type Obstacles = Vec<ConvexPolygon2>;

@@ -30,11 +30,6 @@ impl Polyline {
         *self.arc.last().expect("non-empty")
     }
 
-    /// The points.
-    pub fn points(&self) -> &[Vec2] {
-        &self.points
-    }
-
     /// Distance from `p` to the nearest point of the polyline, metres.
     pub fn distance(&self, p: Vec2) -> f64 {
         if self.points.len() == 1 {
@@ -97,14 +92,14 @@ impl Polyline {
 
 /// Speed allowed `remaining` metres before the end of a path when braking at `decel`:
 /// `min(v_nom, sqrt(2 decel remaining))`.
-pub fn approach_speed(v_nom: f64, decel: f64, remaining: f64) -> f64 {
+pub(crate) fn approach_speed(v_nom: f64, decel: f64, remaining: f64) -> f64 {
     v_nom.min((2.0 * decel * remaining.max(0.0)).sqrt())
 }
 
 /// The reference one replan tracks: H poses sampled at the nominal speed ahead of the robot's
 /// projection, and H reference speeds that taper to zero at the goal.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ReferenceWindow {
+pub(crate) struct ReferenceWindow {
     /// `(x, y, theta)` for steps 1..=H (world frame).
     pub poses: Vec<[f64; 3]>,
     /// Reference speed for controls 0..H.

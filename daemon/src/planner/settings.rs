@@ -174,20 +174,6 @@ impl Default for PlannerSettings {
 }
 
 impl PlannerSettings {
-    /// Sets the horizon.
-    pub fn with_horizon(mut self, h: usize) -> Self {
-        self.horizon = h;
-        self
-    }
-
-    /// Sets the cap on MM iterations.
-    pub fn with_max_mm_iterations(mut self, n: usize) -> Self {
-        self.max_mm_iterations = n;
-        self
-    }
-}
-
-impl PlannerSettings {
     /// The trust region every replan starts MM with.
     pub(crate) fn initial_trust(&self) -> TrustRegion {
         TrustRegion { position: self.trust_position_m, heading: self.trust_heading_rad }

@@ -47,7 +47,7 @@ pub fn verify(robot: &Robot, states: &[State], obstacles: &[ConvexPolygon2], d_m
 
 /// Controls that brake as hard as the rate limits allow, from the applied control to a stop
 /// (speed to `max(v_min, 0)`, turn to 0 where the box allows).
-pub fn braking_controls(robot: &Robot, u_prev: Control, horizon: usize, dt: f64) -> Vec<Control> {
+pub(crate) fn braking_controls(robot: &Robot, u_prev: Control, horizon: usize, dt: f64) -> Vec<Control> {
     let lim = &robot.limits;
     let target = [lim.min[0].max(0.0), 0.0f64.clamp(lim.min[1], lim.max[1])];
     let mut u = u_prev;

@@ -59,16 +59,11 @@ impl Affine {
         self.constant += e.constant * k;
         self
     }
-
-    /// The value at `x`.
-    pub fn eval(&self, x: &[f64]) -> f64 {
-        self.constant + self.terms.iter().map(|&(v, a)| a * x[v.0]).sum::<f64>()
-    }
 }
 
 /// The kind of a block of rows.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ConeKind {
+pub(crate) enum ConeKind {
     /// Equalities.
     Zero,
     /// Inequalities `>= 0`.
@@ -169,11 +164,6 @@ impl ProgramBuilder {
         self.n += 1;
         self.q.push(0.0);
         Var(self.n - 1)
-    }
-
-    /// Number of variables so far.
-    pub fn num_vars(&self) -> usize {
-        self.n
     }
 
     /// Adds `k x` to the objective.

@@ -5,7 +5,7 @@
 //! that the solver sees numbers of the size of the horizon, whatever the map's extent.
 
 pub mod builder;
-pub mod terms;
+pub(crate) mod terms;
 
 use crate::model::channel::{RateSurrogate, RegionCut};
 use crate::model::geometry::{ConvexPolygon2, Vec2};
@@ -44,14 +44,6 @@ pub struct SensorStage {
     pub surrogates: Vec<RateSurrogate>,
     /// Region cuts of each step's surrogate (index `h - 1`).
     pub cuts: Vec<Vec<RegionCut>>,
-}
-
-impl SensorStage {
-    /// The cut surrogate `Gamma~` of step `h` at world position `z`.
-    pub fn surrogate_value(&self, h: usize, z: Vec2) -> f64 {
-        self.surrogates[h - 1].value((z - self.position).norm())
-            - self.cuts[h - 1].iter().map(|c| c.loss(z)).sum::<f64>()
-    }
 }
 
 /// What the learning term needs of one model.

@@ -3,6 +3,12 @@
 //!
 //! [`Planner::plan`] is pure (no I/O, no clock reads except for timing, no globals): the
 //! daemon, the simulator, `cldnav solve` and trace replay all call it the same way.
+//!
+//! One replan, top-down: `mm` (the loop) builds a `context` (what stays fixed during the
+//! replan), asks `seeds` for its starting point (guide path in `guide`, reference in
+//! [`reference`](mod@reference)), stamps the [`scheme`]'s terms at each iterate, with
+//! `collision` deciding what the collision model keeps, and checks the result with [`verify`].
+//! `outcome` holds what it returns, [`settings`] the knobs.
 
 mod collision;
 mod context;

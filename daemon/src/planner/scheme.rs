@@ -27,7 +27,9 @@ pub enum Scheme {
     Cld,
 }
 
-/// How a scheme keeps the robot off the obstacles.
+/// How a scheme keeps the robot off the obstacles. Every decision that depends on it (safety
+/// distances, the guide's obstacles, pairs, guarded clearance, its term) is a method of this type
+/// in the planner's `collision` module.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CollisionModel {
     /// Discs around robot and obstacles; clearance between discs at least the PMM margin.

@@ -122,3 +122,32 @@ impl std::fmt::Display for Scheme {
         f.write_str(self.name())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    #[test]
+    fn term_tables_keep_their_stamping_order() {
+        let mut m = Scenario::load("factory").expect("the built-in scenario is valid").mission;
+        let base = ["dynamics", "input_bounds", "trust_region", "safety"];
+        let tail = ["tracking", "speed", "smoothness"];
+        for (scheme, collision, extra) in [
+            (Scheme::PmmCommu, "point_mass", &["link_rate", "rate"][..]),
+            (Scheme::Obca, "collision_dual", &[][..]),
+            (Scheme::Rda, "collision_dual", &[][..]),
+            (Scheme::RdaCommu, "collision_dual", &["link_rate", "rate"][..]),
+            (Scheme::Cld, "collision_dual", &["link_rate", "rate", "learning"][..]),
+        ] {
+            m.scheme = scheme;
+            let names: Vec<&str> = term_table(&m).iter().map(|t| t.name()).collect();
+            let expected: Vec<&str> = base.iter().chain([&collision]).chain(&tail).chain(extra).copied().collect();
+            assert_eq!(names, expected, "{scheme}");
+        }
+        m.scheme = Scheme::Cld;
+        m.sensors.clear();
+        let names: Vec<&str> = term_table(&m).iter().map(|t| t.name()).collect();
+        assert!(!names.contains(&"link_rate"), "no link without sensors: {names:?}");
+    }
+}

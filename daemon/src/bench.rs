@@ -192,17 +192,18 @@ pub fn trace_overhead(path: &std::path::Path, rounds: usize) -> serde_json::Valu
                 let before = warm.state();
                 let outcome = planner.plan(&snap, &mut warm);
                 if traced {
-                    writer.solve(crate::trace::SolveRecord {
+                    let solve = crate::trace::SolveEvent {
+                        state: Some(c.state),
+                        obstacles: &sc.obstacles,
+                        mission: &sc.mission,
+                        config_version: 1,
+                        ledger: &c.ledger,
+                        warm: before,
+                        outcome: &outcome,
                         plan_sequence: (round * cases.len() + i) as u64 + 1,
                         state_sequence: i as u64 + 1,
-                        stamp_ns: (c.state.time_s * 1e9) as u64,
-                        config_version: 1,
-                        state: Some(c.state),
-                        obstacles: sc.obstacles.clone(),
-                        ledger: c.ledger.clone(),
-                        warm: before,
-                        outcome,
-                    });
+                    };
+                    writer.solve(crate::trace::SolveRecord::new(&solve, (c.state.time_s * 1e9) as u64));
                 }
                 let ms = started.elapsed().as_secs_f64() * 1e3;
                 if traced {

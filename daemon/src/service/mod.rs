@@ -28,6 +28,7 @@ use crate::model::geometry::{ConvexPolygon2, Vec2};
 use crate::model::learning::{credit_step, DataLedger};
 use crate::planner::mission::Mission;
 use crate::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart};
+pub use crate::trace::SolveEvent;
 
 /// How long the daemon polls for a new sample before it blocks on the wake event.
 pub const SPIN_BEFORE_BLOCKING: Duration = Duration::from_millis(1);
@@ -78,29 +79,6 @@ pub enum DaemonError {
 
 fn transport(what: &str, e: impl std::fmt::Debug) -> DaemonError {
     DaemonError::Transport(format!("{what}: {e:?}"))
-}
-
-/// What the daemon hands to its observer after every published plan.
-#[derive(Debug)]
-pub struct SolveEvent<'a> {
-    /// The state planned from (`None` when the input was refused before planning).
-    pub state: Option<RobotState>,
-    /// The obstacles in force.
-    pub obstacles: &'a [ConvexPolygon2],
-    /// The mission in force.
-    pub mission: &'a Mission,
-    /// Its version.
-    pub config_version: u64,
-    /// The ledger the planner saw.
-    pub ledger: &'a DataLedger,
-    /// The warm start the planner saw (before the replan).
-    pub warm: crate::planner::WarmState,
-    /// The outcome (for refused input: a `BadInput`/`StaleInput` outcome with an empty plan).
-    pub outcome: &'a PlanOutcome,
-    /// The published plan's sequence number.
-    pub plan_sequence: u64,
-    /// The answered state's sequence number.
-    pub state_sequence: u64,
 }
 
 /// Removes the shared-memory resources of dead iceoryx2 nodes (for example a daemon killed with

@@ -15,7 +15,7 @@ use crate::model::learning::{credit_step, DataLedger};
 use crate::planner::reference::Polyline;
 use crate::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart};
 use crate::scenario::Scenario;
-use crate::trace::{ConfigRecord, SolveRecord, TraceWriter};
+use crate::trace::{ConfigRecord, SolveEvent, SolveRecord, TraceWriter};
 
 /// Limits of a closed-loop run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -123,17 +123,18 @@ pub fn run_traced(
             if i == 0 {
                 t.config(ConfigRecord { version: 1, mission: m.clone() });
             }
-            t.solve(SolveRecord {
+            let solve = SolveEvent {
+                state: Some(snapshot.state),
+                obstacles: &scenario.obstacles,
+                mission: m,
+                config_version: 1,
+                ledger: &ledger,
+                warm,
+                outcome: &outcome,
                 plan_sequence: i as u64 + 1,
                 state_sequence: i as u64 + 1,
-                stamp_ns: (snapshot.state.time_s * 1e9) as u64,
-                config_version: 1,
-                state: Some(snapshot.state),
-                obstacles: scenario.obstacles.clone(),
-                ledger: ledger.clone(),
-                warm,
-                outcome: outcome.clone(),
-            });
+            };
+            t.solve(SolveRecord::new(&solve, (snapshot.state.time_s * 1e9) as u64));
         }
         if let PlanStatus::BadInput(_) = outcome.status {
             end = EndReason::BadInput;

@@ -20,17 +20,10 @@ pub mod summary;
 pub mod writer;
 
 pub use reader::{read, Trace, TraceReadError};
-pub use record::{ConfigRecord, SolveRecord, TraceStats};
+pub use record::{
+    ConfigRecord, SolveEvent, SolveRecord, TraceStats, TOPIC_CONFIG, TOPIC_SCENE, TOPIC_SOLVE, TOPIC_STATS,
+};
 pub use writer::{TraceError, TraceWriter};
-
-/// Topic of the configuration records.
-pub const TOPIC_CONFIG: &str = "/cldnav/config";
-/// Topic of the solve records.
-pub const TOPIC_SOLVE: &str = "/cldnav/solve";
-/// Topic of the Foxglove scene.
-pub const TOPIC_SCENE: &str = "/cldnav/scene";
-/// Topic of the writer's statistics.
-pub const TOPIC_STATS: &str = "/cldnav/trace_stats";
 
 /// Feeds a [`TraceWriter`] from the daemon's solve events: a configuration record whenever the
 /// version changes, a solve record per published plan.
@@ -46,22 +39,12 @@ impl DaemonTracer {
     }
 
     /// Records one event.
-    pub fn observe(&mut self, e: &crate::service::SolveEvent<'_>) {
+    pub fn observe(&mut self, e: &SolveEvent<'_>) {
         if self.last_config != Some(e.config_version) {
             self.writer.config(ConfigRecord { version: e.config_version, mission: e.mission.clone() });
             self.last_config = Some(e.config_version);
         }
-        let queued = self.writer.solve(SolveRecord {
-            plan_sequence: e.plan_sequence,
-            state_sequence: e.state_sequence,
-            stamp_ns: cldnav_schema::now_ns(),
-            config_version: e.config_version,
-            state: e.state,
-            obstacles: e.obstacles.to_vec(),
-            ledger: e.ledger.clone(),
-            warm: e.warm.clone(),
-            outcome: e.outcome.clone(),
-        });
+        let queued = self.writer.solve(SolveRecord::new(e, cldnav_schema::now_ns()));
         if !queued {
             tracing::warn!(dropped = self.writer.dropped(), "trace queue full: solve record dropped");
         }

@@ -4,8 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use super::record::{ConfigRecord, SolveRecord, TraceStats};
-use super::{TOPIC_CONFIG, TOPIC_SOLVE, TOPIC_STATS};
+use super::record::{ConfigRecord, SolveRecord, TraceStats, TOPIC_CONFIG, TOPIC_SOLVE, TOPIC_STATS};
 use crate::planner::mission::Mission;
 
 /// A trace read back.

@@ -1,4 +1,6 @@
-//! What one trace record holds.
+//! What one trace record holds, the topics it is written on, and the one place a solve record
+//! is made from a solve (the daemon's tracer, the simulator and the bench all go through
+//! [`SolveRecord::new`]).
 
 use serde::{Deserialize, Serialize};
 
@@ -6,6 +8,39 @@ use crate::model::geometry::ConvexPolygon2;
 use crate::model::learning::DataLedger;
 use crate::planner::mission::Mission;
 use crate::planner::{PlanOutcome, RobotState, WarmState};
+
+/// Topic of the configuration records.
+pub const TOPIC_CONFIG: &str = "/cldnav/config";
+/// Topic of the solve records.
+pub const TOPIC_SOLVE: &str = "/cldnav/solve";
+/// Topic of the Foxglove scene.
+pub const TOPIC_SCENE: &str = "/cldnav/scene";
+/// Topic of the writer's statistics.
+pub const TOPIC_STATS: &str = "/cldnav/trace_stats";
+
+/// One published solve as its producer saw it, borrowed: what the daemon hands its observer
+/// after every published plan, and what the simulator and the bench describe their solves with.
+#[derive(Debug)]
+pub struct SolveEvent<'a> {
+    /// The state planned from (`None` when the input was refused before planning).
+    pub state: Option<RobotState>,
+    /// The obstacles in force.
+    pub obstacles: &'a [ConvexPolygon2],
+    /// The mission in force.
+    pub mission: &'a Mission,
+    /// Its version.
+    pub config_version: u64,
+    /// The ledger the planner saw.
+    pub ledger: &'a DataLedger,
+    /// The warm start the planner saw (before the replan).
+    pub warm: WarmState,
+    /// The outcome (for refused input: a `BadInput`/`StaleInput` outcome with an empty plan).
+    pub outcome: &'a PlanOutcome,
+    /// The published plan's sequence number.
+    pub plan_sequence: u64,
+    /// The answered state's sequence number.
+    pub state_sequence: u64,
+}
 
 /// The mission in force from `version` on.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -37,6 +72,24 @@ pub struct SolveRecord {
     pub warm: WarmState,
     /// The outcome: status, plan and diagnostics.
     pub outcome: PlanOutcome,
+}
+
+impl SolveRecord {
+    /// The record of solve `e`, stamped `stamp_ns` (ns since the Unix epoch, or simulated time):
+    /// every input and the outcome copied out of the borrowed event.
+    pub fn new(e: &SolveEvent<'_>, stamp_ns: u64) -> Self {
+        Self {
+            plan_sequence: e.plan_sequence,
+            state_sequence: e.state_sequence,
+            stamp_ns,
+            config_version: e.config_version,
+            state: e.state,
+            obstacles: e.obstacles.to_vec(),
+            ledger: e.ledger.clone(),
+            warm: e.warm.clone(),
+            outcome: e.outcome.clone(),
+        }
+    }
 }
 
 /// The writer's counts, written at shutdown.

@@ -17,8 +17,7 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use super::foxglove::{scene_update, SCENE_UPDATE_SCHEMA};
-use super::record::{ConfigRecord, SolveRecord, TraceStats};
-use super::{TOPIC_CONFIG, TOPIC_SCENE, TOPIC_SOLVE, TOPIC_STATS};
+use super::record::{ConfigRecord, SolveRecord, TraceStats, TOPIC_CONFIG, TOPIC_SCENE, TOPIC_SOLVE, TOPIC_STATS};
 use crate::planner::mission::Mission;
 
 /// Longest time between two chunk flushes.

@@ -310,3 +310,10 @@ pub fn control_request(kind: schema::ControlKind) -> ControlRequest {
     r.kind = kind as u8;
     r
 }
+
+/// A request that switches the daemon to `scheme` (`SetScheme`, every other field zero).
+pub fn set_scheme_request(scheme: schema::SchemeCode) -> ControlRequest {
+    let mut r = control_request(schema::ControlKind::SetScheme);
+    r.scheme = scheme as u8;
+    r
+}

@@ -10,7 +10,8 @@ use iceoryx2::prelude::*;
 pub enum ControlKind {
     /// Replace all cost weights (`weights`).
     SetWeights = 1,
-    /// Switch the scheme (`scheme`: 0 pmm-commu, 1 obca, 2 rda, 3 rda-commu, 4 cld).
+    /// Switch the scheme (`scheme`: a [`SchemeCode`]: 0 pmm-commu, 1 obca, 2 rda, 3 rda-commu,
+    /// 4 cld).
     SetScheme = 2,
     /// Replace the reference path (`waypoints[..waypoint_count]`, the last one is the goal).
     SetReference = 3,
@@ -26,6 +27,36 @@ impl ControlKind {
             2 => Self::SetScheme,
             3 => Self::SetReference,
             4 => Self::SetSensor,
+            _ => return None,
+        })
+    }
+}
+
+/// A navigation scheme, as carried in [`ControlRequest::scheme`] (one byte).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum SchemeCode {
+    /// PMM+Commu: point-mass discs, tracking + communication.
+    PmmCommu = 0,
+    /// OBCA: shape-accurate dual constraints, fixed safety distance.
+    Obca = 1,
+    /// RDA: shape-accurate dual constraints, time-varying safety distance.
+    Rda = 2,
+    /// RDA+Commu: RDA plus communication.
+    RdaCommu = 3,
+    /// CLD: communication-and-learning dual-driven.
+    Cld = 4,
+}
+
+impl SchemeCode {
+    /// Decodes a byte, refusing unknown codes.
+    pub fn from_u8(v: u8) -> Option<Self> {
+        Some(match v {
+            0 => Self::PmmCommu,
+            1 => Self::Obca,
+            2 => Self::Rda,
+            3 => Self::RdaCommu,
+            4 => Self::Cld,
             _ => return None,
         })
     }
@@ -59,7 +90,7 @@ pub struct WeightsWire {
 pub struct ControlRequest {
     /// A [`ControlKind`].
     pub kind: u8,
-    /// The scheme for `SetScheme`.
+    /// The scheme for `SetScheme`, a [`SchemeCode`].
     pub scheme: u8,
     /// Zero.
     pub reserved: [u8; 2],
@@ -100,5 +131,20 @@ impl ControlResponse {
     /// The message text.
     pub fn message(&self) -> String {
         crate::read_text(&self.message, self.message_len)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scheme_codes_round_trip_through_their_byte() {
+        for v in 0..=4u8 {
+            let code = SchemeCode::from_u8(v).expect("a known code");
+            assert_eq!(code as u8, v);
+        }
+        assert_eq!(SchemeCode::from_u8(5), None);
+        assert_eq!(SchemeCode::Cld as u8, 4);
     }
 }

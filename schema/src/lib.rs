@@ -15,7 +15,7 @@ pub mod state;
 pub mod validate;
 
 pub use capacity::*;
-pub use control::{ControlKind, ControlRequest, ControlResponse, WeightsWire};
+pub use control::{ControlKind, ControlRequest, ControlResponse, SchemeCode, WeightsWire};
 pub use obstacles::{ObstacleSample, PolygonWire};
 pub use plan::{ObjectiveWire, PlanSample, PlanStatusCode};
 pub use services::{Service, DEFAULT_PREFIX};

@@ -2,12 +2,12 @@
 //! applied or why it was refused. (`SetSensor` moves a sensor but keeps its regions: a moved
 //! sensor's shadows must be re-derived by the operator, e.g. with `cldnav regions`.)
 
-use cldnav_schema::{ControlKind, ControlRequest, MAX_WAYPOINTS};
+use cldnav_schema::{ControlKind, ControlRequest, SchemeCode, MAX_WAYPOINTS};
 
+use super::wire;
 use crate::model::geometry::{ConvexPolygon2, Vec2};
 use crate::planner::mission::Mission;
-use crate::planner::scheme::Scheme;
-use crate::planner::settings::{WeightError, Weights};
+use crate::planner::settings::WeightError;
 
 /// Why a control request was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -37,7 +37,7 @@ pub enum ControlRefusal {
 
 /// Applies `r` to `mission` (the robot's current position starts a new reference); returns a
 /// description of what changed.
-pub fn apply(
+pub(crate) fn apply(
     r: &ControlRequest,
     mission: &mut Mission,
     robot_position: Vec2,
@@ -45,22 +45,13 @@ pub fn apply(
 ) -> Result<String, ControlRefusal> {
     match ControlKind::from_u8(r.kind).ok_or(ControlRefusal::UnknownKind(r.kind))? {
         ControlKind::SetWeights => {
-            let w = &r.weights;
-            let candidate = Weights {
-                tracking: w.tracking,
-                heading: w.heading,
-                speed: w.speed,
-                smoothness: w.smoothness,
-                rate: w.rate,
-                learning: w.learning,
-                safety: w.safety,
-            };
+            let candidate = wire::weights(&r.weights);
             candidate.validate().map_err(ControlRefusal::BadWeight)?;
             mission.weights = candidate;
             Ok(format!("weights set to {:?}", mission.weights))
         }
         ControlKind::SetScheme => {
-            let scheme = *Scheme::ALL.get(r.scheme as usize).ok_or(ControlRefusal::UnknownScheme(r.scheme))?;
+            let scheme = wire::scheme(SchemeCode::from_u8(r.scheme).ok_or(ControlRefusal::UnknownScheme(r.scheme))?);
             mission.scheme = scheme;
             Ok(format!("scheme set to {scheme}"))
         }

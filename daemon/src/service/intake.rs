@@ -1,0 +1,160 @@
+//! The daemon's input: the newest obstacle sample and the newest state from their buffers
+//! (older samples are dropped: the daemon never works through a backlog), validated and
+//! converted to domain types; a state stamped too long ago or too far ahead is refused. Every
+//! refusal carries the status code and the reason it is answered with.
+
+use std::time::{Duration, Instant};
+
+use cldnav_schema::validate;
+use cldnav_schema::{now_ns, ObstacleSample, PlanStatusCode, StateSample};
+
+use super::pacing::Pacer;
+use super::ports::{Ports, ReceiveError};
+use super::wire;
+use crate::model::geometry::ConvexPolygon2;
+use crate::planner::{Diagnostics, Plan, PlanOutcome, PlanStatus};
+
+/// How far ahead of the daemon's clock a state's stamp may be: a simulated robot (the demo's
+/// `--fast` mode) runs ahead of the wall clock; a stamp further ahead is refused as bad input.
+pub(crate) const FUTURE_TOLERANCE: Duration = Duration::from_secs(3600);
+
+/// Input refused before planning: the status it is answered with and why.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Refusal {
+    /// `BadInput` or `StaleInput`.
+    pub(crate) code: PlanStatusCode,
+    /// What was wrong, for the plan's reason and the log.
+    pub(crate) reason: String,
+}
+
+impl Refusal {
+    /// The outcome a refusal is answered and traced with: `BadInput` with the reason, an empty
+    /// plan, no diagnostics.
+    pub(crate) fn outcome(&self) -> PlanOutcome {
+        PlanOutcome {
+            status: PlanStatus::BadInput(self.reason.clone()),
+            plan: Plan::default(),
+            diagnostics: Diagnostics::default(),
+        }
+    }
+}
+
+/// A state taken from the buffer.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Taken {
+    /// The sample.
+    pub(crate) sample: StateSample,
+    /// When it was taken, ns since the Unix epoch.
+    pub(crate) received_ns: u64,
+}
+
+/// What the state buffer held.
+#[derive(Debug)]
+pub(crate) enum StateIntake {
+    /// No new state.
+    Nothing,
+    /// A state to plan from.
+    Accepted(Taken),
+    /// A state answered with a refusal.
+    Refused(Taken, Refusal),
+}
+
+/// What the obstacle buffer held.
+#[derive(Debug)]
+pub(crate) enum ObstacleIntake {
+    /// No new obstacle sample.
+    Nothing,
+    /// The obstacles now in force.
+    Accepted(Vec<ConvexPolygon2>),
+    /// An obstacle sample answered with a refusal (the obstacles in force stay).
+    Refused(Refusal),
+}
+
+/// Takes the newest obstacle sample, validated and converted to polygons.
+pub(crate) fn take_obstacles(ports: &Ports) -> Result<ObstacleIntake, ReceiveError> {
+    let Some(sample) = ports.newest_obstacles()? else { return Ok(ObstacleIntake::Nothing) };
+    Ok(match obstacles(&sample) {
+        Ok(polygons) => ObstacleIntake::Accepted(polygons),
+        Err(refusal) => ObstacleIntake::Refused(refusal),
+    })
+}
+
+/// Takes the newest state: its arrival goes to the pacer's forecast, its receipt is stamped,
+/// then it is validated and its stamp checked against `stale_after` and [`FUTURE_TOLERANCE`].
+pub(crate) fn take_state(ports: &Ports, pacer: &mut Pacer, stale_after: Duration) -> Result<StateIntake, ReceiveError> {
+    let Some(sample) = ports.newest_state()? else { return Ok(StateIntake::Nothing) };
+    pacer.state_arrived(Instant::now());
+    let taken = Taken { sample, received_ns: now_ns() };
+    Ok(match state(&sample, stale_after) {
+        Ok(()) => StateIntake::Accepted(taken),
+        Err(refusal) => StateIntake::Refused(taken, refusal),
+    })
+}
+
+/// An obstacle sample's polygons, or why the sample is refused.
+fn obstacles(sample: &ObstacleSample) -> Result<Vec<ConvexPolygon2>, Refusal> {
+    wire::polygons(sample).map_err(|e| Refusal {
+        code: PlanStatusCode::BadInput,
+        reason: format!("obstacle sample {} refused: {e}", sample.sequence),
+    })
+}
+
+/// Checks a state: finite numbers within range, not older than `stale_after` (`StaleInput`),
+/// not stamped more than [`FUTURE_TOLERANCE`] ahead (`BadInput`).
+fn state(state: &StateSample, stale_after: Duration) -> Result<(), Refusal> {
+    if let Err(e) = validate::state(state) {
+        return Err(Refusal {
+            code: PlanStatusCode::BadInput,
+            reason: format!("state sample {} refused: {e}", state.sequence),
+        });
+    }
+    let now = now_ns();
+    let limit = stale_after.as_nanos() as u64;
+    if now.saturating_sub(state.stamp_ns) > limit {
+        Err(Refusal {
+            code: PlanStatusCode::StaleInput,
+            reason: format!("state sample {} is {:.3} s old", state.sequence, (now - state.stamp_ns) as f64 * 1e-9),
+        })
+    } else if state.stamp_ns.saturating_sub(now) > FUTURE_TOLERANCE.as_nanos() as u64 {
+        Err(Refusal {
+            code: PlanStatusCode::BadInput,
+            reason: format!(
+                "state sample {} is stamped {:.3} s in the future",
+                state.sequence,
+                (state.stamp_ns - now) as f64 * 1e-9
+            ),
+        })
+    } else {
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(stamp_ns: u64) -> StateSample {
+        StateSample { sequence: 7, stamp_ns, ..StateSample::default() }
+    }
+
+    #[test]
+    fn states_are_refused_when_bad_stale_or_from_the_future() {
+        let second = Duration::from_secs(1);
+        assert_eq!(state(&at(now_ns()), second), Ok(()));
+
+        let mut bad = at(now_ns());
+        bad.pose[0] = f64::NAN;
+        let refusal = state(&bad, second).unwrap_err();
+        assert_eq!(refusal.code, PlanStatusCode::BadInput);
+        assert!(refusal.reason.starts_with("state sample 7 refused: "), "{}", refusal.reason);
+
+        let refusal = state(&at(now_ns() - 2_000_000_000), second).unwrap_err();
+        assert_eq!(refusal.code, PlanStatusCode::StaleInput);
+        assert!(refusal.reason.ends_with(" s old"), "{}", refusal.reason);
+
+        let ahead = FUTURE_TOLERANCE.as_nanos() as u64 + 60_000_000_000;
+        let refusal = state(&at(now_ns() + ahead), second).unwrap_err();
+        assert_eq!(refusal.code, PlanStatusCode::BadInput);
+        assert!(refusal.reason.ends_with(" s in the future"), "{}", refusal.reason);
+    }
+}

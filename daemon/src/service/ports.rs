@@ -1,0 +1,221 @@
+//! The daemon's iceoryx2 endpoints: the node, the state and obstacle subscribers, the plan
+//! publisher, the control server, the wake listener, the plan-ready notifier and the WaitSet,
+//! opened once through the schema's service functions; the removal of what dead nodes left
+//! behind; and one typed error per kind of operation, with iceoryx2's error as the source.
+
+use std::time::Duration;
+
+use cldnav_schema::services::{self, Service};
+use cldnav_schema::{now_ns, ControlRequest, ControlResponse, ObstacleSample, PlanSample, StateSample};
+use iceoryx2::active_request::ActiveRequest;
+use iceoryx2::node::NodeCreationFailure;
+use iceoryx2::port::listener::{Listener, ListenerCreateError, ListenerWaitError};
+use iceoryx2::port::notifier::{Notifier, NotifierCreateError, NotifierNotifyError};
+use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
+use iceoryx2::port::server::Server;
+use iceoryx2::port::subscriber::{Subscriber, SubscriberCreateError};
+use iceoryx2::port::{LoanError, SendError};
+use iceoryx2::prelude::*;
+use iceoryx2::sample::Sample;
+use iceoryx2::service::port_factory::server::ServerCreateError;
+use iceoryx2::waitset::{WaitSetAttachmentError, WaitSetCreateError, WaitSetGuard, WaitSetRunError, WaitSetRunResult};
+
+/// Why the daemon's endpoints could not be opened.
+#[derive(Debug, thiserror::Error)]
+pub enum OpenError {
+    /// The iceoryx2 node could not be created.
+    #[error("cannot create the iceoryx2 node")]
+    Node(#[source] NodeCreationFailure),
+    /// A service could not be opened.
+    #[error(transparent)]
+    Service(#[from] services::OpenServiceError),
+    /// The state or obstacle subscriber could not be created.
+    #[error("cannot create the {service:?} subscriber")]
+    Subscriber {
+        /// Which service.
+        service: Service,
+        /// iceoryx2's error.
+        #[source]
+        source: SubscriberCreateError,
+    },
+    /// The plan publisher could not be created.
+    #[error("cannot create the plan publisher")]
+    Publisher(#[source] PublisherCreateError),
+    /// The control server could not be created.
+    #[error("cannot create the control server")]
+    Server(#[source] ServerCreateError),
+    /// The wake listener could not be created.
+    #[error("cannot create the wake listener")]
+    Listener(#[source] ListenerCreateError),
+    /// The plan-ready notifier could not be created.
+    #[error("cannot create the plan-ready notifier")]
+    Notifier(#[source] NotifierCreateError),
+    /// The WaitSet could not be created.
+    #[error("cannot create the waitset")]
+    WaitSet(#[source] WaitSetCreateError),
+    /// The wake listener could not be attached to the WaitSet.
+    #[error("cannot attach the wake listener to the waitset")]
+    Attach(#[source] WaitSetAttachmentError),
+}
+
+/// Why waiting for input failed.
+#[derive(Debug, thiserror::Error)]
+pub enum WaitError {
+    /// The wake listener could not be cleared.
+    #[error("cannot clear the wake listener")]
+    Wake(#[source] ListenerWaitError),
+    /// The WaitSet failed while waiting.
+    #[error("the waitset failed")]
+    WaitSet(#[source] WaitSetRunError),
+}
+
+/// Why a sample or a request could not be taken from its buffer.
+#[derive(Debug, thiserror::Error)]
+pub enum ReceiveError {
+    /// From the state subscriber.
+    #[error("cannot receive a state sample")]
+    State(#[source] iceoryx2::port::ReceiveError),
+    /// From the obstacle subscriber.
+    #[error("cannot receive an obstacle sample")]
+    Obstacles(#[source] iceoryx2::port::ReceiveError),
+    /// From the control server.
+    #[error("cannot receive a control request")]
+    Control(#[source] iceoryx2::port::ReceiveError),
+}
+
+/// Why a plan could not be published.
+#[derive(Debug, thiserror::Error)]
+pub enum PublishError {
+    /// No plan sample could be loaned.
+    #[error("cannot loan a plan sample")]
+    Loan(#[source] LoanError),
+    /// The plan sample could not be sent.
+    #[error("cannot send the plan sample")]
+    Send(#[source] SendError),
+    /// The plan-ready event could not be notified.
+    #[error("cannot notify plan-ready")]
+    Notify(#[source] NotifierNotifyError),
+}
+
+/// A control request taken from the server, answered with [`ActiveRequest::send_copy`].
+pub(crate) type Request = ActiveRequest<ipc::Service, ControlRequest, (), ControlResponse, ()>;
+
+/// The daemon's endpoints. Fields are declared in the reverse order of their creation, so that
+/// they are dropped as locals created in that order would be.
+pub(crate) struct Ports {
+    waitset: WaitSet<ipc::Service>,
+    plan_ready: Notifier<ipc::Service>,
+    wake: Listener<ipc::Service>,
+    control: Server<ipc::Service, ControlRequest, (), ControlResponse, ()>,
+    plans: Publisher<ipc::Service, PlanSample, ()>,
+    obstacles: Subscriber<ipc::Service, ObstacleSample, ()>,
+    states: Subscriber<ipc::Service, StateSample, ()>,
+    _node: Node<ipc::Service>,
+}
+
+/// Removes the shared-memory resources of dead iceoryx2 nodes (for example a daemon killed with
+/// SIGKILL); returns how many nodes were cleaned.
+pub(crate) fn clean_dead_nodes() -> usize {
+    let mut cleaned = 0;
+    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::<ipc::Service>::Dead(view) = state {
+            if view.try_remove_stale_resources().is_ok() {
+                cleaned += 1;
+            }
+        }
+        CallbackProgression::Continue
+    });
+    cleaned
+}
+
+impl Ports {
+    /// Opens every endpoint of the daemon under `prefix`.
+    pub(crate) fn open(prefix: &str) -> Result<Self, OpenError> {
+        let node = NodeBuilder::new().create::<ipc::Service>().map_err(OpenError::Node)?;
+        let states = services::state(&node, prefix)?
+            .subscriber_builder()
+            .create()
+            .map_err(|source| OpenError::Subscriber { service: Service::State, source })?;
+        let obstacles = services::obstacles(&node, prefix)?
+            .subscriber_builder()
+            .create()
+            .map_err(|source| OpenError::Subscriber { service: Service::Obstacles, source })?;
+        let plans = services::plan(&node, prefix)?.publisher_builder().create().map_err(OpenError::Publisher)?;
+        let control = services::control(&node, prefix)?.server_builder().create().map_err(OpenError::Server)?;
+        let wake =
+            services::event(&node, prefix, Service::Wake)?.listener_builder().create().map_err(OpenError::Listener)?;
+        let plan_ready = services::event(&node, prefix, Service::PlanReady)?
+            .notifier_builder()
+            .create()
+            .map_err(OpenError::Notifier)?;
+        let waitset = WaitSetBuilder::new().create::<ipc::Service>().map_err(OpenError::WaitSet)?;
+        Ok(Self { waitset, plan_ready, wake, control, plans, obstacles, states, _node: node })
+    }
+
+    /// Attaches the wake listener to the WaitSet; the attachment lasts as long as the guard.
+    pub(crate) fn attach(&self) -> Result<WaitSetGuard<'_, '_, ipc::Service>, OpenError> {
+        self.waitset.attach_notification(&self.wake).map_err(OpenError::Attach)
+    }
+
+    /// Whether a state, an obstacle sample or a control request waits in its buffer (shared
+    /// memory reads only, no system call; a port error counts as nothing pending).
+    pub(crate) fn pending(&self) -> bool {
+        self.states.has_samples().unwrap_or(false)
+            || self.obstacles.has_samples().unwrap_or(false)
+            || self.control.has_requests().unwrap_or(false)
+    }
+
+    /// Consumes the wake listener's pending notifications without blocking.
+    pub(crate) fn clear_wake(&self) -> Result<(), WaitError> {
+        self.wake.try_wait(|_| {}).map_err(WaitError::Wake)?;
+        Ok(())
+    }
+
+    /// Waits on the wake event up to `timeout`; true on SIGINT or SIGTERM.
+    pub(crate) fn stop_requested(&self, timeout: Duration) -> Result<bool, WaitError> {
+        match self.waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout) {
+            Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => Ok(true),
+            Ok(_) => Ok(false),
+            Err(e) => Err(WaitError::WaitSet(e)),
+        }
+    }
+
+    /// The next pending control request, if any.
+    pub(crate) fn next_request(&self) -> Result<Option<Request>, ReceiveError> {
+        self.control.receive().map_err(ReceiveError::Control)
+    }
+
+    /// The newest obstacle sample, read in place; older ones in the buffer are dropped.
+    pub(crate) fn newest_obstacles(&self) -> Result<Option<Sample<ipc::Service, ObstacleSample, ()>>, ReceiveError> {
+        let mut newest = None;
+        while let Some(sample) = self.obstacles.receive().map_err(ReceiveError::Obstacles)? {
+            newest = Some(sample);
+        }
+        Ok(newest)
+    }
+
+    /// The newest state sample; older ones in the buffer are dropped.
+    pub(crate) fn newest_state(&self) -> Result<Option<StateSample>, ReceiveError> {
+        let mut newest = None;
+        while let Some(sample) = self.states.receive().map_err(ReceiveError::State)? {
+            newest = Some(*sample);
+        }
+        Ok(newest)
+    }
+
+    /// Loans a plan sample, initialises it in place, lets `fill` write it, stamps it with the
+    /// publication time, sends it and notifies plan-ready.
+    pub(crate) fn publish_plan(&self, fill: impl FnOnce(&mut PlanSample)) -> Result<(), PublishError> {
+        let mut loan = self.plans.loan_uninit().map_err(PublishError::Loan)?;
+        // SAFETY: placement_default initialises every field of the loaned sample in place.
+        let mut sample = unsafe {
+            PlanSample::placement_default(loan.payload_mut().as_mut_ptr());
+            loan.assume_init()
+        };
+        fill(sample.payload_mut());
+        sample.payload_mut().stamp_ns = now_ns();
+        sample.send().map_err(PublishError::Send)?;
+        self.plan_ready.notify().map_err(PublishError::Notify)?;
+        Ok(())
+    }
+}

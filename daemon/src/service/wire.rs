@@ -1,0 +1,194 @@
+//! Where domain types meet wire types, in one place: the mission's fit to the wire capacities,
+//! the plan sample filled in place from an outcome, plan statuses to status codes and reasons,
+//! wire weights to [`Weights`], scheme codes to [`Scheme`], wire obstacles to polygons, and the
+//! control response.
+
+use cldnav_schema::validate::{self, InputError, PolygonIssue};
+use cldnav_schema::{
+    write_text, ControlResponse, ObjectiveWire, ObstacleSample, PlanSample, PlanStatusCode, SchemeCode, WeightsWire,
+    MAX_HORIZON, MAX_SENSORS, TEXT_LEN,
+};
+
+use crate::model::geometry::{ConvexPolygon2, Vec2};
+use crate::planner::mission::Mission;
+use crate::planner::scheme::Scheme;
+use crate::planner::settings::Weights;
+use crate::planner::{PlanOutcome, PlanStatus};
+
+/// A mission the wire format cannot carry.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum CapacityError {
+    /// The horizon exceeds [`MAX_HORIZON`].
+    #[error("horizon {0} > {MAX_HORIZON}")]
+    Horizon(usize),
+    /// More sensors than [`MAX_SENSORS`].
+    #[error("{0} sensors > {MAX_SENSORS}")]
+    Sensors(usize),
+}
+
+/// Checks that every plan of `mission` fits a plan sample.
+pub(crate) fn check_capacity(mission: &Mission) -> Result<(), CapacityError> {
+    if mission.settings.horizon > MAX_HORIZON {
+        return Err(CapacityError::Horizon(mission.settings.horizon));
+    }
+    if mission.sensors.len() > MAX_SENSORS {
+        return Err(CapacityError::Sensors(mission.sensors.len()));
+    }
+    Ok(())
+}
+
+/// Everything written into a plan sample besides the outcome.
+pub(crate) struct PlanHeader {
+    /// When the answered state was taken from its buffer, ns since the Unix epoch.
+    pub(crate) received_ns: u64,
+    /// The daemon instance.
+    pub(crate) epoch: u64,
+    /// The plan's sequence number.
+    pub(crate) sequence: u64,
+    /// The answered state's epoch.
+    pub(crate) state_epoch: u64,
+    /// The answered state's sequence number.
+    pub(crate) state_sequence: u64,
+    /// The configuration version in force.
+    pub(crate) config_version: u64,
+}
+
+/// Writes `outcome` into a plan sample in place (no intermediate copy of the sample).
+pub(crate) fn fill_plan(p: &mut PlanSample, h: &PlanHeader, code: PlanStatusCode, reason: &str, outcome: &PlanOutcome) {
+    p.epoch = h.epoch;
+    p.sequence = h.sequence;
+    p.state_epoch = h.state_epoch;
+    p.state_sequence = h.state_sequence;
+    p.config_version = h.config_version;
+    p.received_ns = h.received_ns;
+    p.status = code as u8;
+    p.reason_len = write_text(&mut p.reason, reason);
+    let d = &outcome.diagnostics;
+    p.solve_us = (d.solve_ms * 1e3) as u64;
+    p.mm_iterations = d.iterations.len() as u32;
+    let o = &d.objective;
+    p.objective = ObjectiveWire {
+        c0: o.c0,
+        c1: o.c1,
+        c2: o.c2,
+        c3: o.c3,
+        speed: o.speed,
+        smoothness: o.smoothness,
+        total: o.total,
+    };
+    let plan = &outcome.plan;
+    p.horizon = plan.controls.len() as u32;
+    p.sensors = plan.rates.len() as u32;
+    for (dst, src) in p.states.iter_mut().zip(&plan.states) {
+        *dst = *src;
+    }
+    for (dst, src) in p.controls.iter_mut().zip(&plan.controls) {
+        *dst = *src;
+    }
+    for (dst, src) in p.clearance.iter_mut().zip(&plan.clearance) {
+        *dst = *src;
+    }
+    for (dst, src) in p.rates.iter_mut().zip(&plan.rates) {
+        for (d, s) in dst.iter_mut().zip(src) {
+            *d = *s;
+        }
+    }
+}
+
+/// The wire code of a planner status (`StaleInput` is the service's own and has no planner
+/// status).
+pub(crate) fn status_code(s: &PlanStatus) -> PlanStatusCode {
+    match s {
+        PlanStatus::Ok => PlanStatusCode::Ok,
+        PlanStatus::Degraded => PlanStatusCode::Degraded,
+        PlanStatus::Infeasible => PlanStatusCode::Infeasible,
+        PlanStatus::Unsafe => PlanStatusCode::Unsafe,
+        PlanStatus::BadInput(_) => PlanStatusCode::BadInput,
+    }
+}
+
+/// The reason text a plan with status `s` carries (empty for `Ok` and `Degraded`).
+pub(crate) fn status_reason(s: &PlanStatus) -> String {
+    match s {
+        PlanStatus::BadInput(r) => r.clone(),
+        PlanStatus::Unsafe => "plan failed verification; braking plan".to_string(),
+        PlanStatus::Infeasible => "no convex program could be solved; braking plan".to_string(),
+        _ => String::new(),
+    }
+}
+
+/// The planner's weights from their wire form (not yet validated).
+pub(crate) fn weights(w: &WeightsWire) -> Weights {
+    Weights {
+        tracking: w.tracking,
+        heading: w.heading,
+        speed: w.speed,
+        smoothness: w.smoothness,
+        rate: w.rate,
+        learning: w.learning,
+        safety: w.safety,
+    }
+}
+
+/// The planner's scheme of a wire scheme code.
+pub(crate) fn scheme(code: SchemeCode) -> Scheme {
+    match code {
+        SchemeCode::PmmCommu => Scheme::PmmCommu,
+        SchemeCode::Obca => Scheme::Obca,
+        SchemeCode::Rda => Scheme::Rda,
+        SchemeCode::RdaCommu => Scheme::RdaCommu,
+        SchemeCode::Cld => Scheme::Cld,
+    }
+}
+
+/// Validates an obstacle sample and converts its polygons; a polygon the geometry refuses
+/// after validation is reported as degenerate.
+pub(crate) fn polygons(sample: &ObstacleSample) -> Result<Vec<ConvexPolygon2>, InputError> {
+    validate::obstacles(sample)?;
+    sample
+        .used()
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let v: Vec<Vec2> = p.used().iter().map(|v| Vec2::new(v[0], v[1])).collect();
+            ConvexPolygon2::new(&v)
+                .map_err(|_| InputError::BadPolygon { obstacle: i, issue: PolygonIssue::Degenerate(0) })
+        })
+        .collect()
+}
+
+/// The answer to a control request: `accepted` or not, the configuration version now in force
+/// and what was applied or why it was refused.
+pub(crate) fn control_response(accepted: bool, config_version: u64, message: &str) -> ControlResponse {
+    let mut response = ControlResponse {
+        accepted: u8::from(accepted),
+        reserved: [0; 3],
+        message_len: 0,
+        config_version,
+        message: [0; TEXT_LEN],
+    };
+    response.message_len = write_text(&mut response.message, message);
+    response
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scheme_codes_keep_their_bytes() {
+        for (i, expected) in Scheme::ALL.into_iter().enumerate() {
+            let code = SchemeCode::from_u8(i as u8).expect("a known code");
+            assert_eq!(scheme(code), expected, "byte {i}");
+        }
+        assert_eq!(SchemeCode::from_u8(Scheme::ALL.len() as u8), None);
+    }
+
+    #[test]
+    fn statuses_map_to_their_codes_and_reasons() {
+        assert_eq!(status_code(&PlanStatus::Ok), PlanStatusCode::Ok);
+        assert_eq!(status_code(&PlanStatus::BadInput("x".into())), PlanStatusCode::BadInput);
+        assert_eq!(status_reason(&PlanStatus::BadInput("x".into())), "x");
+        assert_eq!(status_reason(&PlanStatus::Degraded), "");
+    }
+}

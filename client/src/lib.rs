@@ -24,13 +24,16 @@ use std::time::{Duration, Instant};
 use cldnav_schema::services::{self, Service, WAKE_CONTROL, WAKE_OBSTACLES, WAKE_STATE};
 use cldnav_schema::validate::InputError;
 use cldnav_schema::{now_ns, ControlRequest, ControlResponse, ObstacleSample, PlanSample, StateSample};
-use iceoryx2::port::client::Client as RequestClient;
-use iceoryx2::port::listener::Listener;
-use iceoryx2::port::notifier::Notifier;
-use iceoryx2::port::publisher::Publisher;
-use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::node::NodeCreationFailure;
+use iceoryx2::port::client::{Client as RequestClient, RequestSendError};
+use iceoryx2::port::listener::{Listener, ListenerCreateError, ListenerWaitError};
+use iceoryx2::port::notifier::{Notifier, NotifierCreateError, NotifierNotifyError};
+use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
+use iceoryx2::port::subscriber::{Subscriber, SubscriberCreateError};
+use iceoryx2::port::{LoanError, SendError};
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
+use iceoryx2::service::port_factory::client::ClientCreateError;
 
 pub use cldnav_schema as schema;
 
@@ -41,19 +44,40 @@ pub type PlanView = Sample<ipc::Service, PlanSample, ()>;
 #[derive(Debug, thiserror::Error)]
 pub enum ConnectError {
     /// The iceoryx2 node could not be created.
-    #[error("cannot create the iceoryx2 node: {0}")]
-    Node(String),
+    #[error("cannot create the iceoryx2 node")]
+    Node(#[source] NodeCreationFailure),
     /// A service could not be opened.
     #[error(transparent)]
     Service(#[from] services::OpenServiceError),
     /// A port could not be created (for example the service's client capacity is exhausted).
-    #[error("cannot create a port on {service}: {reason}")]
+    #[error("cannot create a port on {service}")]
     Port {
         /// The service.
         service: String,
         /// iceoryx2's error.
-        reason: String,
+        #[source]
+        source: PortError,
     },
+}
+
+/// iceoryx2's refusal to create a port.
+#[derive(Debug, thiserror::Error)]
+pub enum PortError {
+    /// A publisher.
+    #[error("publisher")]
+    Publisher(#[source] PublisherCreateError),
+    /// A subscriber.
+    #[error("subscriber")]
+    Subscriber(#[source] SubscriberCreateError),
+    /// A request-response client.
+    #[error("request-response client")]
+    Client(#[source] ClientCreateError),
+    /// An event notifier.
+    #[error("notifier")]
+    Notifier(#[source] NotifierCreateError),
+    /// An event listener.
+    #[error("listener")]
+    Listener(#[source] ListenerCreateError),
 }
 
 /// Why a publish failed.
@@ -62,20 +86,41 @@ pub enum PublishError {
     /// The sample exceeds a capacity; nothing was sent.
     #[error("refused before sending: {0}")]
     Refused(#[from] InputError),
-    /// iceoryx2 could not loan or send.
-    #[error("cannot send on {service}: {reason}")]
+    /// iceoryx2 could not loan, send or notify.
+    #[error("cannot send on {service}")]
     Transport {
         /// The service.
         service: &'static str,
         /// iceoryx2's error.
-        reason: String,
+        #[source]
+        source: SendFailure,
     },
+}
+
+/// What iceoryx2 refused while a sample was sent.
+#[derive(Debug, thiserror::Error)]
+pub enum SendFailure {
+    /// No sample could be loaned.
+    #[error("loan")]
+    Loan(#[source] LoanError),
+    /// The sample could not be sent.
+    #[error("send")]
+    Send(#[source] SendError),
+    /// The wake event could not be notified.
+    #[error("wake notification")]
+    Notify(#[source] NotifierNotifyError),
 }
 
 /// Why receiving a plan failed.
 #[derive(Debug, thiserror::Error)]
-#[error("cannot receive a plan: {0}")]
-pub struct ReceiveError(String);
+pub enum ReceiveError {
+    /// The plan subscriber failed.
+    #[error("cannot receive a plan")]
+    Receive(#[source] iceoryx2::port::ReceiveError),
+    /// Waiting on the plan-ready event failed.
+    #[error("cannot wait for a plan")]
+    Wait(#[source] ListenerWaitError),
+}
 
 /// Why a control request failed.
 #[derive(Debug, thiserror::Error)]
@@ -86,9 +131,15 @@ pub enum ControlError {
     /// No response within the timeout.
     #[error("no response within {0:?}")]
     Timeout(Duration),
-    /// iceoryx2 failed.
-    #[error("control transport failed: {0}")]
-    Transport(String),
+    /// The request could not be sent.
+    #[error("cannot send the control request")]
+    Send(#[source] RequestSendError),
+    /// The wake event could not be notified.
+    #[error("cannot wake the daemon")]
+    Notify(#[source] NotifierNotifyError),
+    /// The response could not be received.
+    #[error("cannot receive the control response")]
+    Receive(#[source] iceoryx2::port::ReceiveError),
 }
 
 /// A connection to one daemon, identified by its service prefix.
@@ -105,39 +156,39 @@ pub struct Client {
     obstacle_sequence: u64,
 }
 
-fn port_error(prefix: &str, s: Service, e: impl std::fmt::Debug) -> ConnectError {
-    ConnectError::Port { service: s.name(prefix), reason: format!("{e:?}") }
+fn port_error(prefix: &str, s: Service, source: PortError) -> ConnectError {
+    ConnectError::Port { service: s.name(prefix), source }
 }
 
 impl Client {
     /// Opens the daemon's services under `prefix` (default [`schema::DEFAULT_PREFIX`]). The
     /// daemon need not run yet: samples published before it starts reach it as history.
     pub fn connect(prefix: &str) -> Result<Self, ConnectError> {
-        let node = NodeBuilder::new().create::<ipc::Service>().map_err(|e| ConnectError::Node(format!("{e:?}")))?;
+        let node = NodeBuilder::new().create::<ipc::Service>().map_err(ConnectError::Node)?;
         let state = services::state(&node, prefix)?
             .publisher_builder()
             .create()
-            .map_err(|e| port_error(prefix, Service::State, e))?;
+            .map_err(|e| port_error(prefix, Service::State, PortError::Publisher(e)))?;
         let obstacles = services::obstacles(&node, prefix)?
             .publisher_builder()
             .create()
-            .map_err(|e| port_error(prefix, Service::Obstacles, e))?;
+            .map_err(|e| port_error(prefix, Service::Obstacles, PortError::Publisher(e)))?;
         let plans = services::plan(&node, prefix)?
             .subscriber_builder()
             .create()
-            .map_err(|e| port_error(prefix, Service::Plan, e))?;
+            .map_err(|e| port_error(prefix, Service::Plan, PortError::Subscriber(e)))?;
         let control = services::control(&node, prefix)?
             .client_builder()
             .create()
-            .map_err(|e| port_error(prefix, Service::Control, e))?;
+            .map_err(|e| port_error(prefix, Service::Control, PortError::Client(e)))?;
         let wake = services::event(&node, prefix, Service::Wake)?
             .notifier_builder()
             .create()
-            .map_err(|e| port_error(prefix, Service::Wake, e))?;
+            .map_err(|e| port_error(prefix, Service::Wake, PortError::Notifier(e)))?;
         let plan_ready = services::event(&node, prefix, Service::PlanReady)?
             .listener_builder()
             .create()
-            .map_err(|e| port_error(prefix, Service::PlanReady, e))?;
+            .map_err(|e| port_error(prefix, Service::PlanReady, PortError::Listener(e)))?;
         Ok(Self {
             node,
             state,
@@ -171,9 +222,11 @@ impl Client {
     pub fn publish_state_at(&mut self, pose: [f64; 3], control: [f64; 2], stamp_ns: u64) -> Result<u64, PublishError> {
         self.state_sequence += 1;
         let sample = StateSample { epoch: self.epoch, sequence: self.state_sequence, stamp_ns, pose, control };
-        let loan = self.state.loan_uninit().map_err(|e| transport("state", e))?;
-        loan.write_payload(sample).send().map_err(|e| transport("state", e))?;
-        self.wake.notify_with_custom_event_id(EventId::new(WAKE_STATE)).map_err(|e| transport("wake", e))?;
+        let loan = self.state.loan_uninit().map_err(|e| transport("state", SendFailure::Loan(e)))?;
+        loan.write_payload(sample).send().map_err(|e| transport("state", SendFailure::Send(e)))?;
+        self.wake
+            .notify_with_custom_event_id(EventId::new(WAKE_STATE))
+            .map_err(|e| transport("wake", SendFailure::Notify(e)))?;
         Ok(self.state_sequence)
     }
 
@@ -198,7 +251,7 @@ impl Client {
         &mut self,
         write: impl FnOnce(&mut ObstacleSample) -> Result<(), InputError>,
     ) -> Result<u64, PublishError> {
-        let mut loan = self.obstacles.loan_uninit().map_err(|e| transport("obstacles", e))?;
+        let mut loan = self.obstacles.loan_uninit().map_err(|e| transport("obstacles", SendFailure::Loan(e)))?;
         // SAFETY: placement_default initialises every field of the loaned, uninitialised sample
         // in place; only then is it assumed initialised.
         let mut sample = unsafe {
@@ -211,15 +264,17 @@ impl Client {
         p.epoch = self.epoch;
         p.sequence = self.obstacle_sequence;
         p.stamp_ns = now_ns();
-        sample.send().map_err(|e| transport("obstacles", e))?;
-        self.wake.notify_with_custom_event_id(EventId::new(WAKE_OBSTACLES)).map_err(|e| transport("wake", e))?;
+        sample.send().map_err(|e| transport("obstacles", SendFailure::Send(e)))?;
+        self.wake
+            .notify_with_custom_event_id(EventId::new(WAKE_OBSTACLES))
+            .map_err(|e| transport("wake", SendFailure::Notify(e)))?;
         Ok(self.obstacle_sequence)
     }
 
     /// The newest plan already received, if any (drains older ones).
     pub fn latest_plan(&mut self) -> Result<Option<PlanView>, ReceiveError> {
         let mut newest = None;
-        while let Some(s) = self.plans.receive().map_err(|e| ReceiveError(format!("{e:?}")))? {
+        while let Some(s) = self.plans.receive().map_err(ReceiveError::Receive)? {
             newest = Some(s);
         }
         Ok(newest)
@@ -231,7 +286,7 @@ impl Client {
         loop {
             // Clear the listener before receiving, so that a notification for a plan that
             // arrives meanwhile is not lost.
-            self.plan_ready.try_wait(|_| {}).map_err(|e| ReceiveError(format!("{e:?}")))?;
+            self.plan_ready.try_wait(|_| {}).map_err(ReceiveError::Wait)?;
             if let Some(plan) = self.latest_plan()? {
                 return Ok(Some(plan));
             }
@@ -239,7 +294,7 @@ impl Client {
             if now >= deadline {
                 return Ok(None);
             }
-            self.plan_ready.timed_wait(|_| {}, deadline - now).map_err(|e| ReceiveError(format!("{e:?}")))?;
+            self.plan_ready.timed_wait(|_| {}, deadline - now).map_err(ReceiveError::Wait)?;
         }
     }
 
@@ -270,7 +325,7 @@ impl Client {
     pub fn control(&mut self, request: &ControlRequest, timeout: Duration) -> Result<ControlResponse, ControlError> {
         let deadline = Instant::now() + timeout;
         loop {
-            let pending = self.control.send_copy(*request).map_err(|e| ControlError::Transport(format!("{e:?}")))?;
+            let pending = self.control.send_copy(*request).map_err(ControlError::Send)?;
             // A request sent while no server is connected is dropped silently: check, retry.
             if pending.number_of_server_connections() == 0 {
                 if Instant::now() >= deadline {
@@ -279,11 +334,9 @@ impl Client {
                 std::thread::sleep(Duration::from_millis(5));
                 continue;
             }
-            self.wake
-                .notify_with_custom_event_id(EventId::new(WAKE_CONTROL))
-                .map_err(|e| ControlError::Transport(format!("{e:?}")))?;
+            self.wake.notify_with_custom_event_id(EventId::new(WAKE_CONTROL)).map_err(ControlError::Notify)?;
             loop {
-                if let Some(r) = pending.receive().map_err(|e| ControlError::Transport(format!("{e:?}")))? {
+                if let Some(r) = pending.receive().map_err(ControlError::Receive)? {
                     return Ok(*r);
                 }
                 if Instant::now() >= deadline {
@@ -295,8 +348,8 @@ impl Client {
     }
 }
 
-fn transport(service: &'static str, e: impl std::fmt::Debug) -> PublishError {
-    PublishError::Transport { service, reason: format!("{e:?}") }
+fn transport(service: &'static str, source: SendFailure) -> PublishError {
+    PublishError::Transport { service, source }
 }
 
 /// A blank control request of `kind` (every other field zero); fill the fields it uses.

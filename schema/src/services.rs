@@ -2,7 +2,11 @@
 //! process opens the services through these functions, so their settings always agree.
 
 use iceoryx2::prelude::*;
+use iceoryx2::service::builder::event::EventOpenOrCreateError;
+use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
+use iceoryx2::service::builder::request_response::RequestResponseOpenOrCreateError;
 use iceoryx2::service::port_factory::{event, publish_subscribe, request_response};
+use iceoryx2::service::service_name::ServiceNameError;
 
 use crate::{ControlRequest, ControlResponse, ObstacleSample, PlanSample, StateSample};
 
@@ -53,21 +57,39 @@ pub const WAKE_CONTROL: usize = 3;
 
 /// Why a service could not be opened.
 #[derive(Debug, thiserror::Error)]
-#[error("cannot open service {service}: {reason}")]
+#[error("cannot open service {service}")]
 pub struct OpenServiceError {
     /// The service name.
     pub service: String,
-    /// iceoryx2's error.
-    pub reason: String,
+    /// What iceoryx2 refused.
+    #[source]
+    pub cause: OpenServiceCause,
+}
+
+/// What iceoryx2 refused when a service was opened.
+#[derive(Debug, thiserror::Error)]
+pub enum OpenServiceCause {
+    /// The name is not a valid service name.
+    #[error("invalid service name")]
+    Name(#[source] ServiceNameError),
+    /// The publish-subscribe service could not be opened or created.
+    #[error("publish-subscribe service")]
+    PublishSubscribe(#[source] PublishSubscribeOpenOrCreateError),
+    /// The request-response service could not be opened or created.
+    #[error("request-response service")]
+    RequestResponse(#[source] RequestResponseOpenOrCreateError),
+    /// The event service could not be opened or created.
+    #[error("event service")]
+    Event(#[source] EventOpenOrCreateError),
 }
 
 fn service_name(prefix: &str, s: Service) -> Result<ServiceName, OpenServiceError> {
     let name = s.name(prefix);
-    ServiceName::new(&name).map_err(|e| OpenServiceError { service: name.clone(), reason: format!("{e:?}") })
+    ServiceName::new(&name).map_err(|e| OpenServiceError { service: name.clone(), cause: OpenServiceCause::Name(e) })
 }
 
-fn open_error(prefix: &str, s: Service, e: impl core::fmt::Debug) -> OpenServiceError {
-    OpenServiceError { service: s.name(prefix), reason: format!("{e:?}") }
+fn open_error(prefix: &str, s: Service, cause: OpenServiceCause) -> OpenServiceError {
+    OpenServiceError { service: s.name(prefix), cause }
 }
 
 /// The state service: the newest samples win (safe overflow), a late subscriber gets the last one.
@@ -83,7 +105,7 @@ pub fn state<S: iceoryx2::service::Service>(
         .max_publishers(MAX_CLIENTS)
         .max_subscribers(MAX_CLIENTS)
         .open_or_create()
-        .map_err(|e| open_error(prefix, Service::State, e))
+        .map_err(|e| open_error(prefix, Service::State, OpenServiceCause::PublishSubscribe(e)))
 }
 
 /// The obstacle service: newest wins, a late subscriber gets the last set.
@@ -99,7 +121,7 @@ pub fn obstacles<S: iceoryx2::service::Service>(
         .max_publishers(MAX_CLIENTS)
         .max_subscribers(MAX_CLIENTS)
         .open_or_create()
-        .map_err(|e| open_error(prefix, Service::Obstacles, e))
+        .map_err(|e| open_error(prefix, Service::Obstacles, OpenServiceCause::PublishSubscribe(e)))
 }
 
 /// The plan service: newest wins, a late subscriber gets the last plan.
@@ -115,7 +137,7 @@ pub fn plan<S: iceoryx2::service::Service>(
         .max_publishers(2)
         .max_subscribers(MAX_CLIENTS)
         .open_or_create()
-        .map_err(|e| open_error(prefix, Service::Plan, e))
+        .map_err(|e| open_error(prefix, Service::Plan, OpenServiceCause::PublishSubscribe(e)))
 }
 
 /// The control service.
@@ -130,7 +152,7 @@ pub fn control<S: iceoryx2::service::Service>(
         .max_active_requests_per_client(4)
         .max_response_buffer_size(2)
         .open_or_create()
-        .map_err(|e| open_error(prefix, Service::Control, e))
+        .map_err(|e| open_error(prefix, Service::Control, OpenServiceCause::RequestResponse(e)))
 }
 
 /// An event service ([`Service::Wake`] or [`Service::PlanReady`]).
@@ -144,7 +166,7 @@ pub fn event<S: iceoryx2::service::Service>(
         .max_notifiers(MAX_CLIENTS + 2)
         .max_listeners(MAX_CLIENTS + 2)
         .open_or_create()
-        .map_err(|e| open_error(prefix, which, e))
+        .map_err(|e| open_error(prefix, which, OpenServiceCause::Event(e)))
 }
 
 #[cfg(test)]

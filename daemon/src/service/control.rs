@@ -11,7 +11,7 @@ use crate::planner::settings::WeightError;
 
 /// Why a control request was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ControlRefusal {
+pub(crate) enum ControlRefusal {
     /// Unknown request kind byte.
     #[error("unknown request kind {0}")]
     UnknownKind(u8),

@@ -29,7 +29,6 @@ use ports::Ports;
 use wire::PlanHeader;
 
 pub use crate::trace::SolveEvent;
-pub use control::ControlRefusal;
 pub use ports::{OpenError, PublishError, ReceiveError, WaitError};
 pub use wire::CapacityError;
 

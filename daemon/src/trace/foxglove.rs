@@ -8,7 +8,7 @@ use super::record::SolveRecord;
 use crate::planner::mission::Mission;
 
 /// The JSON schema of the subset of `foxglove.SceneUpdate` written here.
-pub const SCENE_UPDATE_SCHEMA: &str = r##"{
+pub(crate) const SCENE_UPDATE_SCHEMA: &str = r##"{
   "title": "foxglove.SceneUpdate",
   "type": "object",
   "properties": {
@@ -73,7 +73,7 @@ fn entity(id: &str, stamp_ns: u64, lines: Vec<Value>, spheres: Vec<Value>) -> Va
 }
 
 /// The scene of one solve record.
-pub fn scene_update(rec: &SolveRecord, mission: &Mission) -> Value {
+pub(crate) fn scene_update(rec: &SolveRecord, mission: &Mission) -> Value {
     let obstacles: Vec<Value> = rec
         .obstacles
         .iter()

@@ -12,7 +12,7 @@
 //!   and the sensors, for the 3D panel;
 //! - `/cldnav/trace_stats` (`cldnav.TraceStats`): records written and dropped, at shutdown.
 
-pub mod foxglove;
+pub(crate) mod foxglove;
 pub mod reader;
 pub mod record;
 pub mod replay;

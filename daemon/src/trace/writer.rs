@@ -21,14 +21,14 @@ use super::record::{ConfigRecord, SolveRecord, TraceStats, TOPIC_CONFIG, TOPIC_S
 use crate::planner::mission::Mission;
 
 /// Longest time between two chunk flushes.
-pub const FLUSH_EVERY: Duration = Duration::from_secs(1);
+pub(crate) const FLUSH_EVERY: Duration = Duration::from_secs(1);
 /// Default capacity of the solve queue.
 pub const QUEUE: usize = 256;
 /// How often the writer thread looks at its queues. It polls rather than blocks: a blocked
 /// thread has to be woken by the solve thread, which cost the daemon ~20 us per record on these
 /// machines (an inter-processor interrupt), right when the robot's next state may be arriving.
 /// At 20 ms the queue holds 256 records of slack for up to 12 800 solves per second.
-pub const POLL_EVERY: Duration = Duration::from_millis(20);
+pub(crate) const POLL_EVERY: Duration = Duration::from_millis(20);
 
 /// Why the trace could not be written.
 #[derive(Debug, thiserror::Error)]

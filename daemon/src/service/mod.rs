@@ -1,6 +1,6 @@
 //! The daemon: the planner served over iceoryx2 shared memory.
 //!
-//! Loop over a [`Daemon`]: wait for input (a short spin, then a WaitSet on the wake event that
+//! Loop over a `Daemon`: wait for input (a short spin, then a WaitSet on the wake event that
 //! clients notify after every send; no busy loop; `pacing.rs`), answer control requests
 //! (`control.rs`), take the newest obstacles and the newest state (older samples in the
 //! buffers are dropped: the daemon never works through a backlog), validate and convert them

@@ -10,7 +10,6 @@
 
 pub mod bench;
 pub mod bench_ipc;
-pub mod demo;
 pub mod fit;
 pub mod model;
 pub mod planner;

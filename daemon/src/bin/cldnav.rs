@@ -620,10 +620,10 @@ fn demo(
         .stderr(log)
         .spawn()
         .context("starting the daemon process")?;
-    let result = (|| -> Result<cldnav::demo::DemoSummary> {
-        let mut client = cldnav::demo::connect_when_ready(&prefix, sc.start, std::time::Duration::from_secs(20))
+    let result = (|| -> Result<cldnav::sim::demo::DemoSummary> {
+        let mut client = cldnav::sim::demo::connect_when_ready(&prefix, sc.start, std::time::Duration::from_secs(20))
             .map_err(|e| anyhow!(e))?;
-        let settings = cldnav::demo::RobotSettings {
+        let settings = cldnav::sim::demo::RobotSettings {
             rate_hz,
             fast,
             max_steps: (120.0 / (1.0 / rate_hz)) as usize,
@@ -637,7 +637,7 @@ fn demo(
             if spin { ", polling for plans" } else { "" }
         );
         let every = (rate_hz as usize).max(1);
-        cldnav::demo::drive(&mut client, &sc, &settings, |step, left, status| {
+        cldnav::sim::demo::drive(&mut client, &sc, &settings, |step, left, status| {
             if step % every == 0 {
                 eprintln!("  t = {:5.1} s  {:6.2} m to go  last plan {status}", step as f64 / rate_hz, left);
             }
@@ -682,7 +682,7 @@ fn demo(
         out.join("daemon.log").display(),
         if trace { format!(" and {} (cldnav trace summary {0})", trace_path.display()) } else { String::new() }
     );
-    Ok(summary.end == cldnav::demo::DemoEnd::Goal)
+    Ok(summary.end == cldnav::sim::demo::DemoEnd::Goal)
 }
 
 fn bench_ipc(rounds: usize, echo: Option<&str>, busy: bool) -> Result<bool> {

@@ -9,9 +9,9 @@
 
 use serde::Serialize;
 
-use crate::model::geometry::{separation, Pose2};
+use super::world::World;
 use crate::model::kinematics::{position, Control, State};
-use crate::model::learning::{credit_step, DataLedger};
+use crate::model::learning::DataLedger;
 use crate::planner::reference::Polyline;
 use crate::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart};
 use crate::scenario::Scenario;
@@ -98,16 +98,15 @@ pub fn run_traced(
     let dt = m.settings.step_s;
     let mut planner = Planner::new();
     let mut warm = WarmStart::default();
-    let mut ledger = DataLedger::new(m.sensors.len(), m.models.len());
+    let world = World::new(scenario);
+    let mut ledger = world.empty_ledger();
     let mut state = scenario.start;
     let mut control: Control = [0.0, 0.0];
-    let reference = Polyline::new(&m.reference);
-    let window = (limits.deadlock_window_s / dt).ceil() as usize;
-    let mut progress_log: Vec<f64> = Vec::new();
+    let mut deadlock = DeadlockMonitor::new(&m.reference, limits, dt);
     let mut steps = Vec::new();
     let mut end = EndReason::StepCap;
     for i in 0..limits.max_steps {
-        if (position(&state) - m.goal()).norm() <= m.goal_tolerance {
+        if world.at_goal(&state) {
             end = EndReason::Goal;
             break;
         }
@@ -140,41 +139,61 @@ pub fn run_traced(
             break;
         }
         control = outcome.plan.controls[0];
-        let next = m.robot.kinematics.step(state, control, dt);
-        credit_step(&mut ledger, &scenario.truth_sensors, &m.models, &m.link, position(&state), position(&next), dt);
-        let pose = Pose2::new(next[0], next[1], next[2]);
-        let clearance = scenario
-            .obstacles
-            .iter()
-            .map(|o| separation(&m.robot.footprint, pose, o).distance)
-            .fold(f64::INFINITY, f64::min);
+        let next = world.step(&mut ledger, &state, control, dt);
         let record = StepRecord {
             state,
             control,
             status: outcome.status.name().to_string(),
             solve_ms: outcome.diagnostics.solve_ms,
             mm_iterations: outcome.diagnostics.iterations.len(),
-            clearance,
+            clearance: next.clearance,
         };
-        observe(&record, &outcome, (position(&next) - m.goal()).norm());
+        observe(&record, &outcome, world.distance_to_goal(&next.state));
         steps.push(record);
-        state = next;
-        if clearance <= 0.0 {
+        state = next.state;
+        if next.collided() {
             end = EndReason::Collision;
             break;
         }
-        let s_min = progress_log.last().copied().unwrap_or(0.0) - 0.5;
-        progress_log.push(reference.project(position(&state), s_min));
-        if progress_log.len() > window {
-            let then = progress_log[progress_log.len() - 1 - window];
-            if progress_log.last().expect("non-empty") - then < limits.deadlock_progress_m {
-                end = EndReason::Deadlock;
-                break;
-            }
+        if deadlock.stalled(&state) {
+            end = EndReason::Deadlock;
+            break;
         }
     }
-    if end == EndReason::StepCap && (position(&state) - m.goal()).norm() <= m.goal_tolerance {
+    if end == EndReason::StepCap && world.at_goal(&state) {
         end = EndReason::Goal;
     }
     Run { steps, final_state: state, ledger, end }
+}
+
+/// Progress along the reference over the run, for the deadlock end: the robot's projection onto
+/// the reference after every step (searched from half a metre behind the previous one).
+struct DeadlockMonitor {
+    reference: Polyline,
+    window: usize,
+    min_progress_m: f64,
+    log: Vec<f64>,
+}
+
+impl DeadlockMonitor {
+    fn new(reference: &[crate::model::geometry::Vec2], limits: &RunLimits, dt: f64) -> Self {
+        Self {
+            reference: Polyline::new(reference),
+            window: (limits.deadlock_window_s / dt).ceil() as usize,
+            min_progress_m: limits.deadlock_progress_m,
+            log: Vec::new(),
+        }
+    }
+
+    /// Records the state's progress; true when the last `window` steps gained less than
+    /// `min_progress_m`.
+    fn stalled(&mut self, state: &State) -> bool {
+        let s_min = self.log.last().copied().unwrap_or(0.0) - 0.5;
+        let now = self.reference.project(position(state), s_min);
+        self.log.push(now);
+        match self.log.len().checked_sub(1 + self.window) {
+            Some(then) => now - self.log[then] < self.min_progress_m,
+            None => false,
+        }
+    }
 }

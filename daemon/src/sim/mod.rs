@@ -1,9 +1,11 @@
-//! The closed-loop simulator: the planner in the loop with the exact robot model and the true
-//! channel, the numbers of a run, and the reports (tables and figures) of a comparison or a
-//! weight sweep.
+//! The simulated world and what drives in it: the closed-loop simulator (the planner in the loop
+//! with the exact robot model and the true channel), the demo's robot (a client of the daemon),
+//! the numbers of a run, and the reports (tables and figures) of a comparison or a weight sweep.
 
 pub mod closed_loop;
+pub mod demo;
 pub mod figures;
 pub mod report;
 pub mod summary;
 pub mod sweep;
+pub mod world;

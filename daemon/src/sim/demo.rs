@@ -1,0 +1,393 @@
+//! The simulated robot of `cldnav demo`: a separate process from the daemon, talking to it only
+//! through the client crate (shared memory). It publishes the scene's obstacles and its state,
+//! drives with the plans it receives in the simulated [`World`] (exact robot model, data
+//! credited on the scenario's true channel, exact clearance), and reports latency percentiles.
+//!
+//! At `rate_hz = 1 / T0` (the paper's 5 Hz) it runs in lockstep: publish the state, wait for the
+//! plan that answers it, apply its first control for T0. At a higher rate it publishes a state
+//! every `1 / rate_hz` seconds and applies the newest plan's control for the elapsed time; the
+//! daemon always plans from the newest state, so states it skipped are counted, not queued.
+
+use std::time::{Duration, Instant};
+
+use cldnav_client::{Client, ConnectError, PublishError, ReceiveError};
+use cldnav_schema::PlanSample;
+use serde::Serialize;
+use thiserror::Error;
+
+use super::world::World;
+use crate::model::kinematics::{Control, State};
+use crate::model::learning::DataLedger;
+use crate::scenario::Scenario;
+use crate::stats::Percentiles;
+
+/// How the demo robot runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotSettings {
+    /// State publications per second (default 1 / T0).
+    pub rate_hz: f64,
+    /// Run as fast as plans arrive instead of in real time (lockstep mode only).
+    pub fast: bool,
+    /// Give up after this many robot steps.
+    pub max_steps: usize,
+    /// How long to wait for a plan before counting it missed.
+    pub plan_timeout: Duration,
+    /// Poll shared memory for the plan instead of blocking on the plan-ready event (lockstep
+    /// mode): no wake-up latency, one core busy while the daemon solves.
+    pub spin: bool,
+}
+
+/// Why the demo robot could not drive.
+#[derive(Debug, Error)]
+pub enum DemoError {
+    /// The client could not open the daemon's services.
+    #[error("cannot connect to the daemon's services on prefix {prefix}")]
+    Connect {
+        /// The service prefix.
+        prefix: String,
+        /// The client's error.
+        #[source]
+        source: ConnectError,
+    },
+    /// No plan answered a state within the readiness timeout.
+    #[error("no daemon answered on prefix {prefix} within {timeout:?}")]
+    NoDaemon {
+        /// The service prefix.
+        prefix: String,
+        /// How long the robot waited.
+        timeout: Duration,
+    },
+    /// A state or the obstacles could not be published.
+    #[error("cannot publish the {what}")]
+    Publish {
+        /// `state` or `obstacles`.
+        what: &'static str,
+        /// The client's error.
+        #[source]
+        source: PublishError,
+    },
+    /// Receiving a plan failed.
+    #[error("cannot receive a plan")]
+    Receive(#[source] ReceiveError),
+}
+
+fn publish_error(what: &'static str) -> impl FnOnce(PublishError) -> DemoError {
+    move |source| DemoError::Publish { what, source }
+}
+
+/// Why the demo robot stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DemoEnd {
+    /// Reached the goal.
+    Goal,
+    /// Touched an obstacle (exact check).
+    Collision,
+    /// Step cap.
+    StepCap,
+    /// The daemon stopped answering.
+    NoPlans,
+}
+
+/// The demo's summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct DemoSummary {
+    /// Why it ended.
+    pub end: DemoEnd,
+    /// Robot steps driven.
+    pub steps: usize,
+    /// Simulated time, seconds.
+    pub time_s: f64,
+    /// Wall time, seconds.
+    pub wall_s: f64,
+    /// States published.
+    pub states_published: u64,
+    /// Plans received.
+    pub plans_received: u64,
+    /// States the daemon skipped because a newer one was waiting (never a backlog).
+    pub states_skipped_by_daemon: u64,
+    /// Ticks on which no new plan had arrived (high-rate mode) or the wait timed out (lockstep).
+    pub ticks_without_new_plan: u64,
+    /// Plans by status name.
+    pub statuses: std::collections::BTreeMap<String, u64>,
+    /// Bits received per sensor (on the scenario's true channel).
+    pub data_bits: Vec<(String, f64)>,
+    /// Classification error per model after the mission, `a (A + collected)^-b`.
+    pub classification_error: Vec<(String, f64)>,
+    /// Solve time reported by the daemon, ms: p50, p90, p99, max.
+    pub solve_ms: [f64; 4],
+    /// State published to answering plan received, ms: p50, p90, p99, max (lockstep mode).
+    pub round_trip_ms: [f64; 4],
+    /// Round trip minus solve time: the daemon's and the transport's overhead, microseconds:
+    /// p50, p90, p99, max (lockstep mode).
+    pub overhead_us: [f64; 4],
+    /// Of the overhead: state published to taken by the daemon (wake-up), microseconds.
+    pub wake_us: [f64; 4],
+    /// Of the overhead: the daemon's own processing outside the solve (validation, ledger,
+    /// writing and sending the plan), microseconds.
+    pub daemon_us: [f64; 4],
+    /// Of the overhead: plan sent to received by the robot (its wake-up), microseconds.
+    pub delivery_us: [f64; 4],
+    /// Smallest exact clearance along the driven path, metres.
+    pub min_clearance_m: f64,
+}
+
+impl DemoSummary {
+    /// A summary before the first step: nothing counted, no percentiles.
+    fn empty() -> Self {
+        Self {
+            end: DemoEnd::StepCap,
+            steps: 0,
+            time_s: 0.0,
+            wall_s: 0.0,
+            states_published: 0,
+            plans_received: 0,
+            states_skipped_by_daemon: 0,
+            ticks_without_new_plan: 0,
+            statuses: Default::default(),
+            data_bits: Vec::new(),
+            classification_error: Vec::new(),
+            solve_ms: [f64::NAN; 4],
+            round_trip_ms: [f64::NAN; 4],
+            overhead_us: [f64::NAN; 4],
+            wake_us: [f64::NAN; 4],
+            daemon_us: [f64::NAN; 4],
+            delivery_us: [f64::NAN; 4],
+            min_clearance_m: f64::INFINITY,
+        }
+    }
+
+    /// Fills in the data figures from the ledger and the latency percentiles.
+    fn finish(&mut self, scenario: &Scenario, ledger: &DataLedger, latencies: &Latencies) {
+        let m = &scenario.mission;
+        self.data_bits = m.sensors.iter().zip(&ledger.bits_per_sensor).map(|(x, b)| (x.name.clone(), *b)).collect();
+        self.classification_error = m
+            .models
+            .iter()
+            .zip(&ledger.samples_per_model)
+            .map(|(md, n)| (md.name.clone(), md.error(md.historical_samples + n)))
+            .collect();
+        self.solve_ms = Percentiles::of(&latencies.solve).to_array();
+        self.round_trip_ms = Percentiles::of(&latencies.round_trip).to_array();
+        self.overhead_us = Percentiles::of(&latencies.overhead).to_array();
+        self.wake_us = Percentiles::of(&latencies.wake).to_array();
+        self.daemon_us = Percentiles::of(&latencies.daemon).to_array();
+        self.delivery_us = Percentiles::of(&latencies.delivery).to_array();
+    }
+}
+
+/// Connects to the daemon under `prefix` and waits until it answers a state (up to `timeout`).
+pub fn connect_when_ready(prefix: &str, start: [f64; 3], timeout: Duration) -> Result<Client, DemoError> {
+    let mut client =
+        Client::connect(prefix).map_err(|source| DemoError::Connect { prefix: prefix.to_string(), source })?;
+    let deadline = Instant::now() + timeout;
+    while Instant::now() < deadline {
+        let seq = client.publish_state(start, [0.0, 0.0]).map_err(publish_error("state"))?;
+        if let Some(plan) = client.next_plan(Duration::from_millis(200)).map_err(DemoError::Receive)? {
+            if plan.state_sequence == seq || plan.state_epoch == client.epoch() {
+                return Ok(client);
+            }
+        }
+    }
+    Err(DemoError::NoDaemon { prefix: prefix.to_string(), timeout })
+}
+
+/// Latency samples of the plans that answered their own state (solve time: every plan).
+#[derive(Debug, Default)]
+struct Latencies {
+    solve: Vec<f64>,
+    round_trip: Vec<f64>,
+    overhead: Vec<f64>,
+    wake: Vec<f64>,
+    daemon: Vec<f64>,
+    delivery: Vec<f64>,
+}
+
+/// A state as published: its sequence number and when it left.
+struct Sent {
+    seq: u64,
+    at: Instant,
+    at_ns: u64,
+}
+
+impl Sent {
+    fn publish(client: &mut Client, state: State, control: Control, stamp_ns: u64) -> Result<Self, DemoError> {
+        let at = Instant::now();
+        let at_ns = cldnav_schema::now_ns();
+        let seq = client.publish_state_at(state, control, stamp_ns).map_err(publish_error("state"))?;
+        Ok(Self { seq, at, at_ns })
+    }
+}
+
+/// The newest plan's controls and the time of the state it answers (copied out, so that no
+/// shared-memory sample stays borrowed across ticks).
+struct CurrentPlan {
+    controls: Vec<Control>,
+    answered_time: f64,
+    status: &'static str,
+}
+
+/// What the robot knows about the plans it received, and how it waits for them.
+struct PlanBook {
+    /// Robot step, seconds.
+    dt: f64,
+    /// Lockstep mode: wait for the plan answering each state.
+    lockstep: bool,
+    /// How long to wait for a plan each tick (zero off lockstep).
+    wait: Duration,
+    /// Poll instead of blocking while waiting.
+    spin: bool,
+    /// The newest state a plan answered (states before the first one driven here, the readiness
+    /// probe's, are not "skipped").
+    last_answered: Option<u64>,
+    /// The first state driven here.
+    first_sequence: Option<u64>,
+    current: Option<CurrentPlan>,
+    latencies: Latencies,
+}
+
+impl PlanBook {
+    fn new(dt: f64, lockstep: bool, settings: &RobotSettings) -> Self {
+        let wait = if lockstep { settings.plan_timeout } else { Duration::ZERO };
+        Self {
+            dt,
+            lockstep,
+            wait,
+            spin: settings.spin,
+            last_answered: None,
+            first_sequence: None,
+            current: None,
+            latencies: Latencies::default(),
+        }
+    }
+
+    /// Takes the plans waiting for the robot within the tick's wait (in lockstep until the one
+    /// answering `sent`); returns whether a new plan arrived.
+    fn receive(&mut self, client: &mut Client, sent: &Sent, s: &mut DemoSummary) -> Result<bool, DemoError> {
+        let mut got_new = false;
+        let deadline = Instant::now() + self.wait;
+        loop {
+            let remaining = deadline.saturating_duration_since(Instant::now());
+            let spin = if self.spin { remaining } else { Duration::ZERO };
+            let Some(plan) = client.next_plan_spin(remaining, spin).map_err(DemoError::Receive)? else { break };
+            let floor = self.last_answered.unwrap_or(self.first_sequence.unwrap_or(sent.seq) - 1);
+            if plan.state_epoch != client.epoch() || plan.state_sequence <= floor {
+                continue;
+            }
+            self.take(&plan, sent, floor, s);
+            got_new = true;
+            if !self.lockstep || self.last_answered == Some(sent.seq) {
+                break;
+            }
+        }
+        Ok(got_new)
+    }
+
+    /// Counts a new plan (answering a state after `floor`) and keeps its controls.
+    fn take(&mut self, plan: &PlanSample, sent: &Sent, floor: u64, s: &mut DemoSummary) {
+        s.plans_received += 1;
+        s.states_skipped_by_daemon += plan.state_sequence - floor - 1;
+        self.last_answered = Some(plan.state_sequence);
+        let name = plan.status_code().map_or("unknown", |c| c.name()).to_string();
+        *s.statuses.entry(name).or_default() += 1;
+        let solve_ms = plan.solve_us as f64 * 1e-3;
+        let l = &mut self.latencies;
+        l.solve.push(solve_ms);
+        if plan.state_sequence == sent.seq {
+            let rt = sent.at.elapsed().as_secs_f64() * 1e3;
+            l.round_trip.push(rt);
+            l.overhead.push((rt - solve_ms) * 1e3);
+            let got_ns = cldnav_schema::now_ns();
+            l.wake.push(plan.received_ns.saturating_sub(sent.at_ns) as f64 * 1e-3);
+            l.daemon.push((plan.stamp_ns.saturating_sub(plan.received_ns) as f64 * 1e-3) - plan.solve_us as f64);
+            l.delivery.push(got_ns.saturating_sub(plan.stamp_ns) as f64 * 1e-3);
+        }
+        let answered_time = (plan.state_sequence - self.first_sequence.unwrap_or(1)) as f64 * self.dt;
+        let status = plan.status_code().map_or("unknown", |c| c.name());
+        self.current = Some(CurrentPlan { controls: plan.controls().to_vec(), answered_time, status });
+    }
+
+    /// The control the newest plan prescribes at `sim_time` (zero without a plan).
+    fn control_at(&self, sim_time: f64, t0: f64) -> Control {
+        match &self.current {
+            Some(CurrentPlan { controls, answered_time, .. }) if !controls.is_empty() => {
+                let k = (((sim_time - answered_time) / t0).floor().max(0.0) as usize).min(controls.len() - 1);
+                controls[k]
+            }
+            _ => [0.0, 0.0],
+        }
+    }
+
+    /// The newest plan's status name (`none` before the first plan).
+    fn last_status(&self) -> &'static str {
+        self.current.as_ref().map_or("none", |c| c.status)
+    }
+}
+
+/// Drives the scenario's mission against a running daemon; `progress` gets (step, distance to
+/// goal, status of the last plan).
+pub fn drive(
+    client: &mut Client,
+    scenario: &Scenario,
+    settings: &RobotSettings,
+    mut progress: impl FnMut(usize, f64, &str),
+) -> Result<DemoSummary, DemoError> {
+    let world = World::new(scenario);
+    let t0 = scenario.mission.settings.step_s;
+    let polygons: Vec<Vec<[f64; 2]>> =
+        scenario.obstacles.iter().map(|o| o.vertices().iter().map(|v| [v.x, v.y]).collect()).collect();
+    client.publish_obstacles(&polygons).map_err(publish_error("obstacles"))?;
+    let lockstep = (settings.rate_hz * t0 - 1.0).abs() < 1e-9;
+    let dt = if lockstep { t0 } else { 1.0 / settings.rate_hz };
+    let mut ledger = world.empty_ledger();
+    let mut state = scenario.start;
+    let mut control = [0.0, 0.0];
+    let wall_start = Instant::now();
+    let sim_epoch = cldnav_schema::now_ns();
+    let mut s = DemoSummary::empty();
+    let mut book = PlanBook::new(dt, lockstep, settings);
+    let mut consecutive_misses = 0;
+    for step in 0..settings.max_steps {
+        if world.at_goal(&state) {
+            s.end = DemoEnd::Goal;
+            break;
+        }
+        let sim_time = step as f64 * dt;
+        let sent = Sent::publish(client, state, control, sim_epoch + (sim_time * 1e9) as u64)?;
+        s.states_published += 1;
+        book.first_sequence.get_or_insert(sent.seq);
+        if book.receive(client, &sent, &mut s)? {
+            consecutive_misses = 0;
+        } else {
+            s.ticks_without_new_plan += 1;
+            consecutive_misses += 1;
+            if consecutive_misses * (dt * 1e3) as u64 > 3000 || (lockstep && consecutive_misses > 3) {
+                s.end = DemoEnd::NoPlans;
+                break;
+            }
+        }
+        control = book.control_at(sim_time, t0);
+        let next = world.step(&mut ledger, &state, control, dt);
+        state = next.state;
+        s.steps = step + 1;
+        s.min_clearance_m = s.min_clearance_m.min(next.clearance);
+        progress(step, world.distance_to_goal(&state), book.last_status());
+        if next.collided() {
+            s.end = DemoEnd::Collision;
+            break;
+        }
+        if !settings.fast {
+            let due = Duration::from_secs_f64((step + 1) as f64 * dt);
+            if let Some(rest) = due.checked_sub(wall_start.elapsed()) {
+                std::thread::sleep(rest);
+            }
+        }
+    }
+    if s.end == DemoEnd::StepCap && world.at_goal(&state) {
+        s.end = DemoEnd::Goal;
+    }
+    s.time_s = s.steps as f64 * dt;
+    s.wall_s = wall_start.elapsed().as_secs_f64();
+    s.finish(scenario, &ledger, &book.latencies);
+    Ok(s)
+}

@@ -1,0 +1,491 @@
+//! Validation of a [`ScenarioFile`] into a [`Scenario`], one function per section of the file.
+//! Every error names the field it is about (`ScenarioError::Invalid`); the sections are checked
+//! in file order, so the first broken field of the file is the one reported.
+
+use super::file::{
+    ChannelSpec, MissionSpec, ModelSpec, ObstacleSpec, PathLossSpec, RegionSpec, RobotSpec, ScenarioFile, SensorSpec,
+    TruthSpec,
+};
+use super::{invalid, Scenario, ScenarioError};
+use crate::model::channel::{db_to_linear, dbm_to_watts, LinkBudget, PathLoss, Region, Sensor};
+use crate::model::geometry::{separation, ConvexPolygon2, Pose2, Vec2};
+use crate::model::kinematics::{ControlLimits, Kinematics};
+use crate::model::learning::LearningModel;
+use crate::planner::mission::{Mission, Robot};
+use crate::planner::scheme::Scheme;
+use crate::planner::settings::{PlannerSettings, WeightError, Weights};
+
+fn check_finite(field: &str, values: &[f64]) -> Result<(), ScenarioError> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(invalid(field, "must be a finite number (not NaN or infinite)"))
+    }
+}
+
+fn check_positive(field: &str, v: f64) -> Result<(), ScenarioError> {
+    check_finite(field, &[v])?;
+    if v > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, format!("must be positive, got {v}")))
+    }
+}
+
+fn vec2s(field: &str, pts: &[[f64; 2]]) -> Result<Vec<Vec2>, ScenarioError> {
+    for (i, p) in pts.iter().enumerate() {
+        check_finite(&format!("{field}[{i}]"), p)?;
+    }
+    Ok(pts.iter().map(|p| Vec2::new(p[0], p[1])).collect())
+}
+
+fn polygon(field: &str, pts: &[[f64; 2]]) -> Result<ConvexPolygon2, ScenarioError> {
+    let v = vec2s(field, pts)?;
+    ConvexPolygon2::new(&v).map_err(|e| invalid(field, e.to_string()))
+}
+
+fn path_loss(field: &str, spec: &PathLossSpec) -> Result<PathLoss, ScenarioError> {
+    check_finite(&format!("{field}.beta_db"), &[spec.beta_db])?;
+    check_finite(&format!("{field}.alpha"), &[spec.alpha])?;
+    if !(1.0..=10.0).contains(&spec.alpha) {
+        return Err(invalid(
+            format!("{field}.alpha"),
+            format!("path-loss exponent must be in [1, 10], got {}", spec.alpha),
+        ));
+    }
+    Ok(PathLoss { beta: db_to_linear(spec.beta_db), alpha: spec.alpha })
+}
+
+/// `[robot]`: kinematics, footprint (convex, around the body origin) and control limits.
+fn robot(r: &RobotSpec) -> Result<Robot, ScenarioError> {
+    let kinematics = match r.kinematics.as_str() {
+        "unicycle" => Kinematics::Unicycle,
+        "ackermann" => {
+            let l = r.wheelbase.ok_or_else(|| invalid("robot.wheelbase", "required for ackermann kinematics"))?;
+            check_positive("robot.wheelbase", l)?;
+            Kinematics::Ackermann { wheelbase: l }
+        }
+        other => {
+            return Err(invalid("robot.kinematics", format!("must be \"unicycle\" or \"ackermann\", got \"{other}\"")))
+        }
+    };
+    let footprint = polygon("robot.footprint", &r.footprint)?;
+    if !footprint.contains(Vec2::zeros()) {
+        return Err(invalid("robot.footprint", "must contain the body origin (0, 0)"));
+    }
+    check_finite("robot.speed", &r.speed)?;
+    check_finite("robot.turn", &r.turn)?;
+    if r.speed[0] > r.speed[1] {
+        return Err(invalid("robot.speed", "minimum above maximum"));
+    }
+    if r.speed[1] <= 0.0 {
+        return Err(invalid("robot.speed", "maximum speed must be positive"));
+    }
+    if r.turn[0] >= r.turn[1] {
+        return Err(invalid("robot.turn", "minimum must be below maximum"));
+    }
+    if matches!(kinematics, Kinematics::Ackermann { .. }) && r.turn.iter().any(|t| t.abs() >= 1.5) {
+        return Err(invalid("robot.turn", "steering angles must be within (-1.5, 1.5) rad"));
+    }
+    check_positive("robot.acceleration", r.acceleration)?;
+    check_positive("robot.turn_rate", r.turn_rate)?;
+    check_positive("robot.nominal_speed", r.nominal_speed)?;
+    if r.nominal_speed > r.speed[1] {
+        return Err(invalid("robot.nominal_speed", format!("above the maximum speed {}", r.speed[1])));
+    }
+    Ok(Robot {
+        kinematics,
+        footprint,
+        limits: ControlLimits {
+            min: [r.speed[0], r.turn[0]],
+            max: [r.speed[1], r.turn[1]],
+            rate: [r.acceleration, r.turn_rate],
+        },
+        nominal_speed: r.nominal_speed,
+    })
+}
+
+/// `[planner]`: horizon, step, distances, MM iteration cap, tolerances, margins.
+fn planner(p: &PlannerSettings) -> Result<(), ScenarioError> {
+    if p.horizon == 0 {
+        return Err(invalid("planner.horizon", "must be at least 1"));
+    }
+    if p.horizon > 200 {
+        return Err(invalid("planner.horizon", format!("must be at most 200, got {}", p.horizon)));
+    }
+    check_positive("planner.step_s", p.step_s)?;
+    check_finite("planner.d_min", &[p.d_min])?;
+    if p.d_min < 0.0 {
+        return Err(invalid("planner.d_min", "must be >= 0"));
+    }
+    check_finite("planner.d_max", &[p.d_max])?;
+    if p.d_max < p.d_min {
+        return Err(invalid("planner.d_max", format!("must be >= d_min ({})", p.d_min)));
+    }
+    check_finite("planner.fixed_distance", &[p.fixed_distance])?;
+    if p.fixed_distance < p.d_min {
+        return Err(invalid("planner.fixed_distance", format!("must be >= d_min ({})", p.d_min)));
+    }
+    check_finite("planner.pmm_margin", &[p.pmm_margin])?;
+    if p.pmm_margin < 0.0 {
+        return Err(invalid("planner.pmm_margin", "must be >= 0"));
+    }
+    if p.max_mm_iterations == 0 {
+        return Err(invalid("planner.max_mm_iterations", "must be at least 1"));
+    }
+    for (f, v) in [
+        ("planner.gap_tolerance", p.gap_tolerance),
+        ("planner.objective_tolerance", p.objective_tolerance),
+        ("planner.trust_position_m", p.trust_position_m),
+        ("planner.trust_heading_rad", p.trust_heading_rad),
+        ("planner.slack_penalty", p.slack_penalty),
+    ] {
+        check_positive(f, v)?;
+    }
+    for (f, v) in [("planner.guide_margin", p.guide_margin), ("planner.prune_margin", p.prune_margin)] {
+        check_finite(f, &[v])?;
+        if v < 0.0 {
+            return Err(invalid(f, "must be >= 0"));
+        }
+    }
+    Ok(())
+}
+
+/// `[weights]`: the one weight check, [`Weights::validate`], with the field named.
+fn weights(w: &Weights) -> Result<(), ScenarioError> {
+    w.validate().map_err(|e| match e {
+        WeightError::OutOfRange { name, .. } => invalid(format!("weights.{name}"), e.to_string()),
+        WeightError::Unknown(name) => invalid(format!("weights.{name}"), "unknown weight"),
+    })
+}
+
+/// `[mission]`: start, goal, tolerance and scheme; returns the scheme and the reference (start,
+/// waypoints, goal).
+fn mission(mi: &MissionSpec) -> Result<(Scheme, Vec<Vec2>), ScenarioError> {
+    check_finite("mission.start", &mi.start)?;
+    check_finite("mission.goal", &mi.goal)?;
+    check_positive("mission.goal_tolerance", mi.goal_tolerance)?;
+    let scheme = Scheme::parse(&mi.scheme).ok_or_else(|| {
+        invalid("mission.scheme", format!("unknown scheme \"{}\" (pmm-commu, obca, rda, rda-commu, cld)", mi.scheme))
+    })?;
+    let mut reference = vec![Vec2::new(mi.start[0], mi.start[1])];
+    reference.extend(vec2s("mission.waypoints", &mi.waypoints)?);
+    reference.push(Vec2::new(mi.goal[0], mi.goal[1]));
+    if (reference[0] - reference[reference.len() - 1]).norm() < 1e-9 && reference.len() == 2 {
+        return Err(invalid("mission.goal", "goal equals the start"));
+    }
+    Ok((scheme, reference))
+}
+
+/// `[channel]`: the link budget.
+fn channel(c: &ChannelSpec) -> Result<LinkBudget, ScenarioError> {
+    check_finite("channel.noise_dbm", &[c.noise_dbm])?;
+    check_positive("channel.bandwidth_hz", c.bandwidth_hz)?;
+    check_positive("channel.antennas", c.antennas)?;
+    Ok(LinkBudget { noise_w: dbm_to_watts(c.noise_dbm), bandwidth_hz: c.bandwidth_hz, array_gain: c.antennas })
+}
+
+/// `[[obstacles]]`: convex polygons and their names (default `obstacle<i>`).
+fn obstacles(specs: &[ObstacleSpec]) -> Result<(Vec<ConvexPolygon2>, Vec<String>), ScenarioError> {
+    let mut obstacles = Vec::with_capacity(specs.len());
+    let mut names = Vec::with_capacity(specs.len());
+    for (i, o) in specs.iter().enumerate() {
+        obstacles.push(polygon(&format!("obstacles[{i}].vertices"), &o.vertices)?);
+        names.push(if o.name.is_empty() { format!("obstacle{i}") } else { o.name.clone() });
+    }
+    Ok((obstacles, names))
+}
+
+/// The mission against the obstacles: the footprint at the start is clear of every obstacle and
+/// the goal is inside none.
+fn placement(
+    robot: &Robot,
+    mi: &MissionSpec,
+    obstacles: &[ConvexPolygon2],
+    names: &[String],
+) -> Result<(), ScenarioError> {
+    let start_pose = Pose2::new(mi.start[0], mi.start[1], mi.start[2]);
+    for (i, (o, name)) in obstacles.iter().zip(names).enumerate() {
+        let d = separation(&robot.footprint, start_pose, o).distance;
+        if d <= 0.0 {
+            return Err(invalid(
+                "mission.start",
+                format!("robot footprint at the start collides with obstacles[{i}] ({name})"),
+            ));
+        }
+    }
+    let goal = Vec2::new(mi.goal[0], mi.goal[1]);
+    if let Some((i, name)) =
+        obstacles.iter().zip(names).enumerate().find_map(|(i, (o, n))| o.contains(goal).then_some((i, n)))
+    {
+        return Err(invalid("mission.goal", format!("inside obstacles[{i}] ({name})")));
+    }
+    Ok(())
+}
+
+/// `[[models]]`: unique names, positive curve parameters and sample sizes.
+fn models(specs: &[ModelSpec]) -> Result<Vec<LearningModel>, ScenarioError> {
+    let mut models = Vec::with_capacity(specs.len());
+    for (i, m) in specs.iter().enumerate() {
+        let f = format!("models[{i}]");
+        if specs[..i].iter().any(|p| p.name == m.name) {
+            return Err(invalid(format!("{f}.name"), format!("duplicate model name \"{}\"", m.name)));
+        }
+        check_positive(&format!("{f}.a"), m.a)?;
+        check_positive(&format!("{f}.b"), m.b)?;
+        check_positive(&format!("{f}.historical_samples"), m.historical_samples)?;
+        check_positive(&format!("{f}.bits_per_sample"), m.bits_per_sample)?;
+        models.push(LearningModel {
+            name: m.name.clone(),
+            a: m.a,
+            b: m.b,
+            historical_samples: m.historical_samples,
+            bits_per_sample: m.bits_per_sample,
+        });
+    }
+    Ok(models)
+}
+
+/// `[[sensors]]`: position outside every obstacle, power, the model fed (by name in
+/// `[[models]]`), path loss and regions.
+fn sensors(
+    specs: &[SensorSpec],
+    models: &[ModelSpec],
+    obstacles: &[ConvexPolygon2],
+    names: &[String],
+) -> Result<Vec<Sensor>, ScenarioError> {
+    let mut sensors = Vec::with_capacity(specs.len());
+    for (i, s) in specs.iter().enumerate() {
+        let f = format!("sensors[{i}]");
+        check_finite(&format!("{f}.position"), &s.position)?;
+        let position = Vec2::new(s.position[0], s.position[1]);
+        if let Some((j, name)) =
+            obstacles.iter().zip(names).enumerate().find_map(|(j, (o, n))| o.contains(position).then_some((j, n)))
+        {
+            return Err(invalid(format!("{f}.position"), format!("inside obstacles[{j}] ({name})")));
+        }
+        check_positive(&format!("{f}.power_w"), s.power_w)?;
+        let model = models
+            .iter()
+            .position(|m| m.name == s.model)
+            .ok_or_else(|| invalid(format!("{f}.model"), format!("no model named \"{}\" in [[models]]", s.model)))?;
+        let default_loss = path_loss(&format!("{f}.loss"), &s.loss)?;
+        let regions = regions(&format!("{f}.regions"), &s.regions)?;
+        sensors.push(Sensor { name: s.name.clone(), position, power_w: s.power_w, model, default_loss, regions });
+    }
+    Ok(sensors)
+}
+
+/// `[truth]`: the planner's sensors with the overrides applied (each names a sensor once and
+/// overrides its loss, its regions or both).
+fn truth(spec: &TruthSpec, sensors: &[Sensor]) -> Result<Vec<Sensor>, ScenarioError> {
+    let mut truth = sensors.to_vec();
+    for (i, t) in spec.sensors.iter().enumerate() {
+        let f = format!("truth.sensors[{i}]");
+        let k = sensors
+            .iter()
+            .position(|s| s.name == t.name)
+            .ok_or_else(|| invalid(format!("{f}.name"), format!("no sensor named \"{}\" in [[sensors]]", t.name)))?;
+        if spec.sensors[..i].iter().any(|p| p.name == t.name) {
+            return Err(invalid(format!("{f}.name"), format!("sensor \"{}\" overridden twice", t.name)));
+        }
+        if t.loss.is_none() && t.regions.is_none() {
+            return Err(invalid(f, "gives neither loss nor regions: nothing to override"));
+        }
+        if let Some(loss) = &t.loss {
+            truth[k].default_loss = path_loss(&format!("{f}.loss"), loss)?;
+        }
+        if let Some(specs) = &t.regions {
+            truth[k].regions = regions(&format!("{f}.regions"), specs)?;
+        }
+    }
+    Ok(truth)
+}
+
+/// A sensor's regions (`[[sensors.regions]]` or a truth override's); `field` is the dotted path
+/// of the list.
+fn regions(field: &str, specs: &[RegionSpec]) -> Result<Vec<Region>, ScenarioError> {
+    let mut regions = Vec::with_capacity(specs.len());
+    for (j, r) in specs.iter().enumerate() {
+        let rf = format!("{field}[{j}]");
+        let vertices = vec2s(&format!("{rf}.vertices"), &r.vertices)?;
+        if vertices.len() < 3 {
+            return Err(invalid(format!("{rf}.vertices"), "a region needs at least 3 vertices"));
+        }
+        let name = if r.name.is_empty() { format!("region{j}") } else { r.name.clone() };
+        let loss = path_loss(&format!("{rf}.loss"), &r.loss)?;
+        regions.push(
+            Region::new(name, vertices, loss, r.los).map_err(|e| invalid(format!("{rf}.vertices"), e.to_string()))?,
+        );
+    }
+    Ok(regions)
+}
+
+impl ScenarioFile {
+    /// Validates every section, in file order, and builds the scenario.
+    pub fn validate(&self) -> Result<Scenario, ScenarioError> {
+        let robot = robot(&self.robot)?;
+        planner(&self.planner)?;
+        weights(&self.weights)?;
+        let (scheme, reference) = mission(&self.mission)?;
+        let link = channel(&self.channel)?;
+        let (obstacles, obstacle_names) = obstacles(&self.obstacles)?;
+        placement(&robot, &self.mission, &obstacles, &obstacle_names)?;
+        let models = models(&self.models)?;
+        let sensors = sensors(&self.sensors, &self.models, &obstacles, &obstacle_names)?;
+        let truth_sensors = truth(&self.truth, &sensors)?;
+        let mission = Mission {
+            name: self.name.clone(),
+            robot,
+            settings: self.planner.clone(),
+            scheme,
+            weights: self.weights,
+            reference,
+            goal_tolerance: self.mission.goal_tolerance,
+            link,
+            sensors,
+            models,
+        };
+        Ok(Scenario { mission, start: self.mission.start, obstacles, obstacle_names, truth_sensors })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::BUILT_IN;
+
+    fn factory() -> ScenarioFile {
+        let (_, text) = BUILT_IN.iter().find(|(n, _)| *n == "factory").expect("built in");
+        ScenarioFile::parse(text).expect("factory parses")
+    }
+
+    /// Validates `file` and returns the field of the error, with its message.
+    fn refused(file: &ScenarioFile) -> (String, String) {
+        match file.validate() {
+            Ok(_) => panic!("must be refused"),
+            Err(ScenarioError::Invalid { field, message }) => (field, message),
+            Err(e) => panic!("not a field error: {e}"),
+        }
+    }
+
+    #[test]
+    fn the_built_in_scenes_are_valid() {
+        for (name, text) in BUILT_IN {
+            let sc = ScenarioFile::parse(text).and_then(|f| f.validate());
+            assert!(sc.is_ok(), "{name}: {:?}", sc.err());
+        }
+    }
+
+    #[test]
+    fn robot_section() {
+        let mut f = factory();
+        f.robot.kinematics = "tank".into();
+        let (field, message) = refused(&f);
+        assert_eq!(field, "robot.kinematics");
+        assert!(message.contains("tank"), "{message}");
+        let mut f = factory();
+        f.robot.footprint = vec![[1.0, 1.0], [2.0, 1.0], [2.0, 2.0], [1.0, 2.0]];
+        assert_eq!(refused(&f).0, "robot.footprint");
+        let mut f = factory();
+        f.robot.nominal_speed = 2.0;
+        assert_eq!(refused(&f).0, "robot.nominal_speed");
+    }
+
+    #[test]
+    fn planner_section() {
+        let mut f = factory();
+        f.planner.horizon = 0;
+        assert_eq!(refused(&f).0, "planner.horizon");
+        let mut f = factory();
+        f.planner.d_max = 0.01;
+        assert_eq!(refused(&f).0, "planner.d_max");
+        let mut f = factory();
+        f.planner.trust_heading_rad = f64::NAN;
+        assert_eq!(refused(&f).0, "planner.trust_heading_rad");
+    }
+
+    #[test]
+    fn weights_section() {
+        let mut f = factory();
+        f.weights.learning = -1.0;
+        let (field, message) = refused(&f);
+        assert_eq!(field, "weights.learning");
+        assert!(message.contains("-1"), "{message}");
+    }
+
+    #[test]
+    fn mission_section() {
+        let mut f = factory();
+        f.mission.scheme = "fastest".into();
+        assert_eq!(refused(&f).0, "mission.scheme");
+        let mut f = factory();
+        f.mission.goal = [f.mission.start[0], f.mission.start[1]];
+        assert_eq!(refused(&f).0, "mission.goal");
+        let mut f = factory();
+        f.mission.waypoints = vec![[3.0, f64::INFINITY]];
+        assert_eq!(refused(&f).0, "mission.waypoints[0]");
+        let mut f = factory();
+        f.mission.start = [4.0, 5.2, 0.0];
+        let (field, message) = refused(&f);
+        assert_eq!(field, "mission.start");
+        assert!(message.contains("crate"), "{message}");
+    }
+
+    #[test]
+    fn channel_section() {
+        let mut f = factory();
+        f.channel.bandwidth_hz = 0.0;
+        assert_eq!(refused(&f).0, "channel.bandwidth_hz");
+    }
+
+    #[test]
+    fn obstacles_section() {
+        let mut f = factory();
+        f.obstacles[2].vertices = vec![[0.0, 0.0], [2.0, 0.0], [1.0, 0.5], [2.0, 2.0], [0.0, 2.0]];
+        assert_eq!(refused(&f).0, "obstacles[2].vertices");
+    }
+
+    #[test]
+    fn models_section() {
+        let mut f = factory();
+        f.models[1].name = f.models[0].name.clone();
+        let (field, message) = refused(&f);
+        assert_eq!(field, "models[1].name");
+        assert!(message.contains("duplicate"), "{message}");
+        let mut f = factory();
+        f.models[0].b = 0.0;
+        assert_eq!(refused(&f).0, "models[0].b");
+    }
+
+    #[test]
+    fn sensors_section() {
+        let mut f = factory();
+        f.sensors[0].model = "gpt".into();
+        assert_eq!(refused(&f).0, "sensors[0].model");
+        let mut f = factory();
+        f.sensors[1].loss.alpha = 11.0;
+        assert_eq!(refused(&f).0, "sensors[1].loss.alpha");
+        let mut f = factory();
+        f.sensors[0].position = [4.0, 5.2];
+        assert_eq!(refused(&f).0, "sensors[0].position");
+    }
+
+    #[test]
+    fn regions_of_a_sensor() {
+        let mut f = factory();
+        f.sensors[1].regions[0].vertices.truncate(2);
+        let (field, message) = refused(&f);
+        assert_eq!(field, "sensors[1].regions[0].vertices");
+        assert!(message.contains("3 vertices"), "{message}");
+    }
+
+    #[test]
+    fn truth_section() {
+        let mut f = factory();
+        f.truth.sensors.push(super::super::file::TruthSensorSpec { name: "s7".into(), loss: None, regions: None });
+        let (field, message) = refused(&f);
+        assert_eq!(field, "truth.sensors[0].name");
+        assert!(message.contains("s7"), "{message}");
+    }
+}

@@ -21,7 +21,7 @@ use parry2d_f64::math::{Pose, Vector};
 use parry2d_f64::query::{Ray, RayCast};
 
 use crate::model::channel::{PathLoss, Region};
-use crate::model::geometry::{point_in_simple_polygon, ConvexPolygon2, PolygonError, Vec2};
+use crate::model::geometry::{clip_half_plane, point_in_simple_polygon, ConvexPolygon2, Crossing, PolygonError, Vec2};
 use crate::scenario::Scenario;
 
 /// Margin added on every side of the scenario's bounding box to make the floor, metres.
@@ -79,22 +79,6 @@ pub fn line_of_sight(sensor: Vec2, z: Vec2, obstacles: &[ConvexPolygon2]) -> boo
     obstacles.iter().all(|o| o.shape().cast_ray(&identity, &ray, 1.0, true).is_none())
 }
 
-/// Sutherland-Hodgman: the part of convex polygon `poly` with `m . z <= c`.
-fn clip(poly: &[Vec2], m: Vec2, c: f64) -> Vec<Vec2> {
-    let mut out = Vec::with_capacity(poly.len() + 1);
-    for i in 0..poly.len() {
-        let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
-        let (fp, fq) = (m.dot(&p) - c, m.dot(&q) - c);
-        if fp <= 0.0 {
-            out.push(p);
-        }
-        if (fp < 0.0 && fq > 0.0) || (fp > 0.0 && fq < 0.0) {
-            out.push(p + (q - p) * (fp / (fp - fq)));
-        }
-    }
-    out
-}
-
 /// Drops consecutive vertices closer than `tol` (and a last one equal to the first).
 fn dedup(poly: Vec<Vec2>, tol: f64) -> Vec<Vec2> {
     let mut out: Vec<Vec2> = Vec::with_capacity(poly.len());
@@ -125,7 +109,7 @@ pub fn shadow(sensor: Vec2, obstacle: &ConvexPolygon2, floor: &Floor) -> Option<
     let mut poly: Vec<Vec2> = floor.corners().to_vec();
     for i in 0..n {
         if visible[i] {
-            poly = clip(&poly, normals[i], offsets[i]);
+            poly = clip_half_plane(&poly, normals[i], offsets[i], Crossing::Strict);
         }
         // Vertex i joins edge i-1 and edge i: a silhouette vertex where visibility changes.
         if visible[(i + n - 1) % n] != visible[i] {
@@ -135,7 +119,7 @@ pub fn shadow(sensor: Vec2, obstacle: &ConvexPolygon2, floor: &Floor) -> Option<
                 m = -m;
             }
             // Keep the side of the line through the sensor and v[i] that holds the obstacle.
-            poly = clip(&poly, m, m.dot(&sensor));
+            poly = clip_half_plane(&poly, m, m.dot(&sensor), Crossing::Strict);
         }
     }
     let scale = floor.size().norm();

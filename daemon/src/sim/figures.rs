@@ -14,7 +14,7 @@ use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
 use thiserror::Error;
 
-use crate::model::geometry::{Pose2, Vec2};
+use crate::model::geometry::{clip_to_box, Crossing, Pose2, Vec2};
 use crate::model::kinematics::State;
 use crate::scenario::Scenario;
 
@@ -118,27 +118,10 @@ pub struct Panel {
     pub trajectory: Vec<State>,
 }
 
-/// Clips a simple polygon to the box `(x0, x1, y0, y1)` (Sutherland-Hodgman: one pass per
-/// box edge, keeping the inside and the crossing points).
-fn clip(poly: &[Point], (x0, x1, y0, y1): (f64, f64, f64, f64)) -> Vec<Point> {
-    type Edge = (fn(Point, f64) -> f64, f64);
-    let edges: [Edge; 4] = [(|p, c| p.0 - c, x0), (|p, c| c - p.0, x1), (|p, c| p.1 - c, y0), (|p, c| c - p.1, y1)];
-    let mut out = poly.to_vec();
-    for (inside, c) in edges {
-        let input = std::mem::take(&mut out);
-        for (i, &p) in input.iter().enumerate() {
-            let q = input[(i + 1) % input.len()];
-            let (dp, dq) = (inside(p, c), inside(q, c));
-            if dp >= 0.0 {
-                out.push(p);
-            }
-            if (dp >= 0.0) != (dq >= 0.0) {
-                let t = dp / (dp - dq);
-                out.push((p.0 + t * (q.0 - p.0), p.1 + t * (q.1 - p.1)));
-            }
-        }
-    }
-    out
+/// Clips a simple polygon to the box `(x0, x1, y0, y1)` ([`clip_to_box`], inclusive crossings).
+fn clip(poly: &[Point], bounds: (f64, f64, f64, f64)) -> Vec<Point> {
+    let vertices: Vec<Vec2> = poly.iter().map(|&(x, y)| Vec2::new(x, y)).collect();
+    clip_to_box(&vertices, bounds, Crossing::Inclusive).iter().map(|v| (v.x, v.y)).collect()
 }
 
 const OBSTACLE: RGBColor = BLACK;
@@ -462,5 +445,59 @@ mod tests {
         }
         let outside = [(5.0, 5.0), (6.0, 5.0), (6.0, 6.0)];
         assert!(clip(&outside, (0.0, 2.0, 0.0, 2.0)).is_empty());
+    }
+
+    /// The rectangle clip the figures had before it became four half-plane clips.
+    fn box_clip_reference(poly: &[Point], (x0, x1, y0, y1): (f64, f64, f64, f64)) -> Vec<Point> {
+        type Edge = (fn(Point, f64) -> f64, f64);
+        let edges: [Edge; 4] = [(|p, c| p.0 - c, x0), (|p, c| c - p.0, x1), (|p, c| p.1 - c, y0), (|p, c| c - p.1, y1)];
+        let mut out = poly.to_vec();
+        for (inside, c) in edges {
+            let input = std::mem::take(&mut out);
+            for (i, &p) in input.iter().enumerate() {
+                let q = input[(i + 1) % input.len()];
+                let (dp, dq) = (inside(p, c), inside(q, c));
+                if dp >= 0.0 {
+                    out.push(p);
+                }
+                if (dp >= 0.0) != (dq >= 0.0) {
+                    let t = dp / (dp - dq);
+                    out.push((p.0 + t * (q.0 - p.0), p.1 + t * (q.1 - p.1)));
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn clipping_is_the_rectangle_clip_it_replaced() {
+        let bounds = (-0.5, 7.25, 0.7, 9.1);
+        // Coordinates on a coarse grid (many vertices exactly on a bound) and off it.
+        let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let grid = [-3.0, -0.5, 0.0, 0.7, 2.0, 7.25, 9.1, 12.0];
+        for case in 0..2000 {
+            let n = 3 + (next() % 6) as usize;
+            let poly: Vec<Point> = (0..n)
+                .map(|_| {
+                    let mut c = || {
+                        let r = next();
+                        if case % 2 == 0 {
+                            grid[(r % grid.len() as u64) as usize]
+                        } else {
+                            (r % 1_000_000) as f64 * 1.6e-5 - 2.0
+                        }
+                    };
+                    (c(), c())
+                })
+                .collect();
+            let (new, old) = (clip(&poly, bounds), box_clip_reference(&poly, bounds));
+            assert_eq!(new, old, "{poly:?}");
+        }
     }
 }

@@ -71,7 +71,7 @@ impl SensorLayout {
     }
 
     /// The group of a sample at `z`.
-    pub fn group_of(&self, z: crate::model::geometry::Vec2) -> FitGroup {
+    fn group_of(&self, z: crate::model::geometry::Vec2) -> FitGroup {
         match self.regions.iter().position(|r| point_in_simple_polygon(&r.vertices, z)) {
             None => FitGroup::Default,
             Some(_) if self.derived => FitGroup::Shadows,
@@ -93,7 +93,7 @@ impl SensorLayout {
     }
 
     /// A name for reports.
-    pub fn group_name(&self, g: FitGroup) -> String {
+    fn group_name(&self, g: FitGroup) -> String {
         match g {
             FitGroup::Default => "default (loss)".into(),
             FitGroup::Region(j) => self.regions[j].name.clone(),
@@ -211,7 +211,7 @@ impl GroupFit {
 }
 
 /// `(10 log10 r, G_dB)` of a sample heard from `sensor`: the regression's point.
-pub fn regression_point(sample: &ChannelSample, sensor: &Sensor, link: &LinkBudget) -> (f64, f64) {
+fn regression_point(sample: &ChannelSample, sensor: &Sensor, link: &LinkBudget) -> (f64, f64) {
     let r = (sample.position - sensor.position).norm();
     let gain_db = sample.rx_dbm - 30.0 - 10.0 * (sensor.power_w * link.array_gain).log10();
     (10.0 * r.log10(), gain_db)

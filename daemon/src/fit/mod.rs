@@ -11,4 +11,6 @@ pub mod regions;
 pub mod regions_svg;
 pub mod samples;
 pub mod scenario_copy;
-pub mod table;
+pub(crate) mod table;
+
+pub use table::TableError;

@@ -4,8 +4,10 @@
 
 pub mod closed_loop;
 pub mod demo;
-pub mod figures;
+pub(crate) mod figures;
 pub mod report;
 pub mod summary;
 pub mod sweep;
-pub mod world;
+pub(crate) mod world;
+
+pub use figures::FigureError;

@@ -180,7 +180,7 @@ fn truth_differs(model: &Sensor, truth: &Sensor) -> bool {
 }
 
 /// Names of the sensors whose simulated channel differs from the planner's model.
-pub fn truth_overrides(scenario: &Scenario) -> Vec<String> {
+fn truth_overrides(scenario: &Scenario) -> Vec<String> {
     scenario
         .mission
         .sensors

@@ -76,15 +76,7 @@ pub fn findings(runs: &[RunSummary]) -> Vec<Finding> {
     let accurate: Vec<&RunSummary> =
         [Scheme::Obca, Scheme::Rda, Scheme::RdaCommu, Scheme::Cld].into_iter().filter_map(get).collect();
     if !accurate.is_empty() {
-        out.push(Finding {
-            claim: "the shape-accurate schemes (OBCA, RDA, RDA+Commu, CLD) never collide".into(),
-            holds: accurate.iter().all(|r| r.collisions == 0),
-            measured: accurate
-                .iter()
-                .map(|r| format!("{}: {} collisions, min clearance {:.3} m", r.scheme, r.collisions, r.min_clearance_m))
-                .collect::<Vec<_>>()
-                .join("; "),
-        });
+        out.push(no_collisions(&accurate));
     }
     if let Some(cld) = get(Scheme::Cld) {
         out.push(Finding {
@@ -105,52 +97,10 @@ pub fn findings(runs: &[RunSummary]) -> Vec<Finding> {
     }
     if let Some(cld) = get(Scheme::Cld) {
         for other in [Scheme::Rda, Scheme::Obca].into_iter().filter_map(get) {
-            out.push(Finding {
-                claim: format!("CLD collects more data in total than {}", other.scheme),
-                holds: cld.total_bits > other.total_bits,
-                measured: format!(
-                    "CLD {:.2} Mbit in {:.1} s ({:.3} Mbit/s); {} {:.2} Mbit in {:.1} s ({:.3} Mbit/s); \
-                     difference {:+.1} %",
-                    mbit(cld.total_bits),
-                    cld.time_s,
-                    mbit(cld.total_bits) / cld.time_s,
-                    other.scheme,
-                    mbit(other.total_bits),
-                    other.time_s,
-                    mbit(other.total_bits) / other.time_s,
-                    percent(cld.total_bits, other.total_bits)
-                ),
-            });
+            out.push(more_data(cld, other));
         }
         if let Some(rda) = get(Scheme::Rda) {
-            let mean = |r: &RunSummary| {
-                r.classification_error.values().sum::<f64>() / r.classification_error.len().max(1) as f64
-            };
-            out.push(Finding {
-                claim: "CLD's mean classification error over the models (what its C2 term minimises) is \
-                        lower than RDA's"
-                    .into(),
-                holds: mean(cld) < mean(rda),
-                measured: format!(
-                    "CLD {:.5}, RDA {:.5}; difference {:+.2} %",
-                    mean(cld),
-                    mean(rda),
-                    percent(mean(cld), mean(rda))
-                ),
-            });
-            for (model, e_cld) in &cld.classification_error {
-                let e_rda = rda.classification_error.get(model).copied().unwrap_or(f64::NAN);
-                out.push(Finding {
-                    claim: format!("CLD's {model} classification error is lower than RDA's"),
-                    holds: *e_cld < e_rda,
-                    measured: format!(
-                        "CLD {e_cld:.5} ({:.0} samples), RDA {e_rda:.5} ({:.0} samples); difference {:+.2} %",
-                        cld.samples.get(model).copied().unwrap_or(f64::NAN),
-                        rda.samples.get(model).copied().unwrap_or(f64::NAN),
-                        percent(*e_cld, e_rda)
-                    ),
-                });
-            }
+            out.extend(lower_errors(cld, rda));
         }
     }
     if let (Some(rda), Some(commu), Some(cld)) = (get(Scheme::Rda), get(Scheme::RdaCommu), get(Scheme::Cld)) {
@@ -162,6 +112,71 @@ pub fn findings(runs: &[RunSummary]) -> Vec<Finding> {
             measured: format!(
                 "tracking RMSE RDA {:.3} m, RDA+Commu {:.3} m, CLD {:.3} m",
                 rda.tracking_rmse_m, commu.tracking_rmse_m, cld.tracking_rmse_m
+            ),
+        });
+    }
+    out
+}
+
+/// The shape-accurate schemes present never collide.
+fn no_collisions(accurate: &[&RunSummary]) -> Finding {
+    Finding {
+        claim: "the shape-accurate schemes (OBCA, RDA, RDA+Commu, CLD) never collide".into(),
+        holds: accurate.iter().all(|r| r.collisions == 0),
+        measured: accurate
+            .iter()
+            .map(|r| format!("{}: {} collisions, min clearance {:.3} m", r.scheme, r.collisions, r.min_clearance_m))
+            .collect::<Vec<_>>()
+            .join("; "),
+    }
+}
+
+/// CLD collects more data in total than `other`.
+fn more_data(cld: &RunSummary, other: &RunSummary) -> Finding {
+    Finding {
+        claim: format!("CLD collects more data in total than {}", other.scheme),
+        holds: cld.total_bits > other.total_bits,
+        measured: format!(
+            "CLD {:.2} Mbit in {:.1} s ({:.3} Mbit/s); {} {:.2} Mbit in {:.1} s ({:.3} Mbit/s); \
+             difference {:+.1} %",
+            mbit(cld.total_bits),
+            cld.time_s,
+            mbit(cld.total_bits) / cld.time_s,
+            other.scheme,
+            mbit(other.total_bits),
+            other.time_s,
+            mbit(other.total_bits) / other.time_s,
+            percent(cld.total_bits, other.total_bits)
+        ),
+    }
+}
+
+/// CLD's mean classification error over the models, then each model's, is lower than RDA's.
+fn lower_errors(cld: &RunSummary, rda: &RunSummary) -> Vec<Finding> {
+    let mean =
+        |r: &RunSummary| r.classification_error.values().sum::<f64>() / r.classification_error.len().max(1) as f64;
+    let mut out = vec![Finding {
+        claim: "CLD's mean classification error over the models (what its C2 term minimises) is \
+                lower than RDA's"
+            .into(),
+        holds: mean(cld) < mean(rda),
+        measured: format!(
+            "CLD {:.5}, RDA {:.5}; difference {:+.2} %",
+            mean(cld),
+            mean(rda),
+            percent(mean(cld), mean(rda))
+        ),
+    }];
+    for (model, e_cld) in &cld.classification_error {
+        let e_rda = rda.classification_error.get(model).copied().unwrap_or(f64::NAN);
+        out.push(Finding {
+            claim: format!("CLD's {model} classification error is lower than RDA's"),
+            holds: *e_cld < e_rda,
+            measured: format!(
+                "CLD {e_cld:.5} ({:.0} samples), RDA {e_rda:.5} ({:.0} samples); difference {:+.2} %",
+                cld.samples.get(model).copied().unwrap_or(f64::NAN),
+                rda.samples.get(model).copied().unwrap_or(f64::NAN),
+                percent(*e_cld, e_rda)
             ),
         });
     }

@@ -3,7 +3,7 @@
 
 use std::hint::black_box;
 
-use cldnav::bench::{closed_loop_cases, obstacle_field};
+use cldnav::bench::replan::{closed_loop_cases, obstacle_field};
 use cldnav::planner::{Planner, RobotState, Snapshot, WarmStart};
 use cldnav::scenario::Scenario;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};

@@ -9,7 +9,6 @@
 #![deny(missing_docs)]
 
 pub mod bench;
-pub mod bench_ipc;
 pub mod demo;
 pub mod fit;
 pub mod model;

@@ -1,5 +1,5 @@
-//! Workloads shared by the criterion benchmarks (`benches/replan.rs`) and `cldnav bench`, which
-//! prints percentiles as JSON.
+//! Replan workloads shared by the criterion benchmarks (`benches/replan.rs`) and `cldnav bench`,
+//! which prints their percentiles as JSON.
 
 use crate::model::geometry::{ConvexPolygon2, Vec2};
 use crate::model::learning::{credit_step, DataLedger};
@@ -174,11 +174,12 @@ pub fn report(repeats: usize) -> serde_json::Value {
 /// The solve loop with and without the trace writer, side by side: every closed-loop replan of
 /// `factory` re-solved `rounds` times in alternation, once with its solve record built and
 /// handed to a [`crate::trace::TraceWriter`] (writing to `path`), once without. Returns the median
-/// loop times (ms) untraced and traced, the records dropped and the bytes per solve.
-pub fn trace_overhead(path: &std::path::Path, rounds: usize) -> serde_json::Value {
+/// loop times (ms) untraced and traced, the records dropped and the bytes per solve; fails when the
+/// trace file cannot be created or finished.
+pub fn trace_overhead(path: &std::path::Path, rounds: usize) -> Result<serde_json::Value, crate::trace::TraceError> {
     let sc = Scenario::load("factory").expect("built-in scenario");
     let cases = closed_loop_cases(&sc, 600);
-    let writer = crate::trace::TraceWriter::create(path, crate::trace::writer::QUEUE).expect("trace file");
+    let writer = crate::trace::TraceWriter::create(path, crate::trace::writer::QUEUE)?;
     writer.config(crate::trace::ConfigRecord { version: 1, mission: sc.mission.clone() });
     let mut planner = Planner::new();
     let (mut off, mut on) = (Vec::new(), Vec::new());
@@ -214,14 +215,14 @@ pub fn trace_overhead(path: &std::path::Path, rounds: usize) -> serde_json::Valu
         }
     }
     let dropped = writer.dropped();
-    let stats = writer.finish().expect("trace finished");
+    let stats = writer.finish()?;
     let (p_off, p_on) = (quantile(&mut off, 0.5), quantile(&mut on, 0.5));
-    serde_json::json!({
+    Ok(serde_json::json!({
         "replans_each": off.len(),
         "untraced_p50_ms": p_off,
         "traced_p50_ms": p_on,
         "slowdown_percent": (p_on / p_off - 1.0) * 100.0,
         "dropped": dropped,
         "bytes_per_solve": stats.bytes as f64 / stats.solves_written.max(1) as f64,
-    })
+    }))
 }

@@ -3,12 +3,11 @@
 //! files that must fail with the line named.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
 use cldnav::model::channel::Sensor;
 use cldnav::scenario::Scenario;
-
-const FACTORY: &str = include_str!("../scenarios/factory.toml");
+use cldnav_tests::FACTORY_TOML as FACTORY;
 
 fn dir() -> PathBuf {
     let d = std::env::temp_dir().join(format!("cldnav-fit-{}", std::process::id()));
@@ -27,7 +26,7 @@ fn path(name: &str) -> String {
 }
 
 fn cldnav(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cldnav")).args(args).output().expect("cldnav runs")
+    cldnav_tests::run(args)
 }
 
 fn ok(args: &[&str]) -> String {
@@ -60,6 +59,7 @@ fn generate_fit_and_reload_a_channel() {
     let samples = path("samples.csv");
     let fitted = path("fitted.toml");
     let printed = ok(&[
+        "fit",
         "gen-samples",
         "--scenario",
         "factory",
@@ -146,7 +146,7 @@ fn fit_learning_curves_into_a_scenario() {
 #[test]
 fn regions_picture_and_generator_checks() {
     let svg = path("regions.svg");
-    let printed = ok(&["regions", "--scenario", "factory", "--out", &svg]);
+    let printed = ok(&["fit", "regions", "--scenario", "factory", "--out", &svg]);
     assert!(
         printed.contains("sensor s1: 8 regions derived") && printed.contains("sensor s2: 1 regions from the scenario"),
         "{printed}"
@@ -157,6 +157,7 @@ fn regions_picture_and_generator_checks() {
     assert_eq!(text.matches("<title>machine-shadow</title>").count(), 1);
     let moved = file("moved.toml", &FACTORY.replace("position = [7.0, 8.6]", "position = [7.0, 9.0]"));
     let err = fails(&[
+        "fit",
         "gen-samples",
         "--scenario",
         "factory",
@@ -170,6 +171,7 @@ fn regions_picture_and_generator_checks() {
         &path("m.csv"),
     ]);
     assert!(err.contains("truth sensor \"s1\" is not in the scenario"), "{err}");
-    let err = fails(&["gen-samples", "--scenario", "factory", "--noise-db=-1", "--n", "10", "--out", &path("m.csv")]);
+    let err =
+        fails(&["fit", "gen-samples", "--scenario", "factory", "--noise-db=-1", "--n", "10", "--out", &path("m.csv")]);
     assert!(err.contains("noise must be"), "{err}");
 }

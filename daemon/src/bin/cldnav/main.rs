@@ -1,0 +1,420 @@
+//! The `cldnav` command-line tool: the clap types and the dispatch. Each command family lives in
+//! a file of its own (solve, sim, serve: daemon and demo, trace, fit, bench), each command a few
+//! lines calling the library; `edge.rs` holds what touches the outside (stdout, files, the
+//! environment).
+
+use std::ffi::OsStr;
+use std::io::Write;
+use std::marker::PhantomData;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::builder::{PossibleValue, TypedValueParser};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use cldnav::planner::scheme::Scheme;
+
+mod bench;
+mod edge;
+mod fit;
+mod serve;
+mod sim;
+mod solve;
+mod trace;
+
+#[derive(Parser)]
+#[command(name = "cldnav", version, about = "Communication-and-learning dual-driven navigation planner")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// One replan from the scenario's start state.
+    Solve(SolveArgs),
+    /// Run the planner daemon over iceoryx2 shared memory until SIGINT or SIGTERM.
+    Daemon(DaemonArgs),
+    /// Start the daemon on a scenario and a simulated robot as a separate process that drives
+    /// with its plans through shared memory; prints progress and a summary.
+    Demo(DemoArgs),
+    /// Closed-loop runs of the schemes on a scenario: tables, figures and the paper's
+    /// statements checked (DIR/summary.json, summary.md, trajectories.svg/.png, data.png,
+    /// errors.png); with --sweep, one scheme's run repeated per value of a weight (DIR/sweep.*).
+    Sim(SimArgs),
+    /// Replan timing on the built-in factory scene, printed as JSON (percentiles, MM iterations,
+    /// program sizes, growth with the horizon and with the obstacles); subcommands for the IPC
+    /// round trip, a per-replan profile and solver settings. Build with --release.
+    Bench(BenchArgs),
+    /// Read an MCAP trace back: summary, replay, CSV export.
+    Trace {
+        #[command(subcommand)]
+        what: TraceCommand,
+    },
+    /// Models from data (docs/fitting.md): fit channel or learning models, draw regions,
+    /// generate synthetic samples.
+    Fit {
+        #[command(subcommand)]
+        what: FitCommand,
+    },
+}
+
+/// A scheme on the command line (the planner's [`Scheme`], by its command-line name).
+#[derive(Clone, Copy, ValueEnum)]
+enum SchemeArg {
+    Cld,
+    RdaCommu,
+    Rda,
+    Obca,
+    PmmCommu,
+}
+
+impl From<SchemeArg> for Scheme {
+    fn from(s: SchemeArg) -> Self {
+        match s {
+            SchemeArg::Cld => Scheme::Cld,
+            SchemeArg::RdaCommu => Scheme::RdaCommu,
+            SchemeArg::Rda => Scheme::Rda,
+            SchemeArg::Obca => Scheme::Obca,
+            SchemeArg::PmmCommu => Scheme::PmmCommu,
+        }
+    }
+}
+
+/// `sim --scheme`: one scheme, or all of them.
+#[derive(Clone, Copy, ValueEnum)]
+enum SimScheme {
+    All,
+    Cld,
+    RdaCommu,
+    Rda,
+    Obca,
+    PmmCommu,
+}
+
+impl SimScheme {
+    /// The one scheme chosen, or None for all.
+    fn single(self) -> Option<Scheme> {
+        let one = match self {
+            SimScheme::All => return None,
+            SimScheme::Cld => SchemeArg::Cld,
+            SimScheme::RdaCommu => SchemeArg::RdaCommu,
+            SimScheme::Rda => SchemeArg::Rda,
+            SimScheme::Obca => SchemeArg::Obca,
+            SimScheme::PmmCommu => SchemeArg::PmmCommu,
+        };
+        Some(one.into())
+    }
+}
+
+/// Parses a scheme enum like clap's own enum parser (same possible values in --help), but
+/// refuses an unknown name with "unknown scheme" and the list, as the tool always has.
+struct SchemeParser<E>(PhantomData<E>);
+
+impl<E> SchemeParser<E> {
+    fn new() -> Self {
+        Self(PhantomData)
+    }
+}
+
+impl<E> Clone for SchemeParser<E> {
+    fn clone(&self) -> Self {
+        Self::new()
+    }
+}
+
+impl<E: ValueEnum + Clone + Send + Sync + 'static> TypedValueParser for SchemeParser<E> {
+    type Value = E;
+
+    fn parse_ref(&self, cmd: &clap::Command, _: Option<&clap::Arg>, value: &OsStr) -> Result<E, clap::Error> {
+        let text = value.to_string_lossy();
+        E::from_str(&text, false).map_err(|_| {
+            let names: Vec<String> =
+                E::value_variants().iter().filter_map(|v| v.to_possible_value()).map(|p| p.get_name().into()).collect();
+            let message = format!("unknown scheme \"{text}\" (expected {})\n", names.join(", "));
+            clap::Error::raw(clap::error::ErrorKind::InvalidValue, message).with_cmd(cmd)
+        })
+    }
+
+    fn possible_values(&self) -> Option<Box<dyn Iterator<Item = PossibleValue> + '_>> {
+        Some(Box::new(E::value_variants().iter().filter_map(|v| v.to_possible_value())))
+    }
+}
+
+#[derive(Args)]
+struct SolveArgs {
+    /// A scenario file, or the name of a built-in scenario (factory).
+    #[arg(long, default_value = "factory")]
+    scenario: String,
+    /// Scheme (default: the scenario's).
+    #[arg(long, value_parser = SchemeParser::<SchemeArg>::new())]
+    scheme: Option<SchemeArg>,
+    /// Print one JSON object instead of the human summary.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct DaemonArgs {
+    /// A scenario file, or the name of a built-in scenario (factory).
+    #[arg(long, default_value = "factory")]
+    scenario: String,
+    /// Prefix of the service names.
+    #[arg(long, default_value = cldnav::service::DEFAULT_PREFIX)]
+    prefix: String,
+    /// Scheme (default: the scenario's).
+    #[arg(long, value_parser = SchemeParser::<SchemeArg>::new())]
+    scheme: Option<SchemeArg>,
+    /// Log level (error, warn, info, debug, trace); RUST_LOG overrides it.
+    #[arg(long, default_value = "info")]
+    log_level: String,
+    /// Record every solve into this MCAP file (flushed and indexed at shutdown).
+    #[arg(long)]
+    trace: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct DemoArgs {
+    /// A scenario file, or the name of a built-in scenario (factory).
+    #[arg(long, default_value = "factory")]
+    scenario: String,
+    /// State publications per second (default: 1 / T0, lockstep with the planner).
+    #[arg(long)]
+    rate_hz: Option<f64>,
+    /// Do not pace the robot in real time (lockstep mode only).
+    #[arg(long)]
+    fast: bool,
+    /// The robot polls shared memory for its plan instead of blocking on the plan-ready
+    /// event: no wake-up latency, one core busy while the daemon solves (lockstep mode only).
+    #[arg(long)]
+    spin: bool,
+    /// Directory for the daemon's log, the trace and the summary.
+    #[arg(long, default_value = "out/demo")]
+    out: PathBuf,
+    /// Do not record the MCAP trace (it is on by default: DIR/trace.mcap).
+    #[arg(long)]
+    no_trace: bool,
+}
+
+#[derive(Args)]
+struct SimArgs {
+    /// A scenario file, or the name of a built-in scenario (factory, warehouse).
+    #[arg(long, default_value = "factory")]
+    scenario: String,
+    /// Scheme, or all. With --sweep, the scheme swept (all means cld).
+    #[arg(long, default_value = "all", value_parser = SchemeParser::<SimScheme>::new())]
+    scheme: SimScheme,
+    /// Directory to write into (created if needed).
+    #[arg(long)]
+    out: PathBuf,
+    /// Sweep one weight: NAME=V1,V2,... with NAME alpha0..alpha3 (tracking, rate, learning,
+    /// safety) or a weight's field name, e.g. alpha2=0,1,5,20.
+    #[arg(long)]
+    sweep: Option<String>,
+    /// Record every replan into an MCAP trace; with several runs, one file each, named
+    /// FILE-<scheme>.mcap (or FILE-<weight>=<value>.mcap for a sweep).
+    #[arg(long)]
+    trace: Option<PathBuf>,
+}
+
+#[derive(Args)]
+#[command(args_conflicts_with_subcommands = true)]
+struct BenchArgs {
+    /// Repetitions of each cold replan.
+    #[arg(long, default_value_t = 30)]
+    repeats: usize,
+    /// Instead: the solve loop with and without the trace writer, side by side, writing the
+    /// trace to this file.
+    #[arg(long)]
+    trace_overhead: Option<PathBuf>,
+    #[command(subcommand)]
+    what: Option<BenchCommand>,
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Round trip of the plan type between two processes over iceoryx2 (event-woken and
+    /// busy-polling), printed as JSON.
+    Ipc {
+        /// Round trips to time.
+        #[arg(long, default_value_t = 2000)]
+        rounds: usize,
+        /// Internal: run as the echo process on this prefix.
+        #[arg(long, hide = true)]
+        echo: Option<String>,
+        /// Internal: the echo process busy-polls.
+        #[arg(long, hide = true)]
+        busy: bool,
+    },
+    /// Every replan of a closed-loop run re-solved from its recorded warm start, with its MM
+    /// iterations, slowest first (CLDNAV_DUMP_PROGRAMS=DIR also dumps every program solved).
+    Profile {
+        /// A scenario file, or the name of a built-in scenario.
+        #[arg(long, default_value = "factory")]
+        scenario: String,
+        /// Scheme (default: the scenario's).
+        #[arg(long, value_parser = SchemeParser::<SchemeArg>::new())]
+        scheme: Option<SchemeArg>,
+        /// Rows to print.
+        #[arg(long, default_value_t = 25)]
+        rows: usize,
+        /// Instead of the table: replan CASE's whole outcome as JSON (0 is the first replan).
+        #[arg(long)]
+        case: Option<usize>,
+    },
+    /// Re-solve dumped programs (CLDNAV_DUMP_PROGRAMS) under Clarabel setting variants: IP
+    /// iterations, solver time, unsolved programs, largest change of the optimal value.
+    SolverSettings {
+        /// Program files in Clarabel's JSON format.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+}
+
+#[derive(Subcommand)]
+enum TraceCommand {
+    /// Counts, time span, statuses, solve-time percentiles, clearance, data, drops.
+    Summary {
+        /// The trace.
+        file: PathBuf,
+        /// One JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Re-solve every record with the recorded configuration (or a changed one) and report how
+    /// far the new plans are from the recorded ones.
+    Replay {
+        /// The trace.
+        file: PathBuf,
+        /// Plan with this scheme instead.
+        #[arg(long, value_parser = SchemeParser::<SchemeArg>::new())]
+        scheme: Option<SchemeArg>,
+        /// Change a weight, e.g. --set alpha1=0.5 (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        /// One JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write DIR/solves.csv and DIR/plan_steps.csv.
+    Export {
+        /// The trace.
+        file: PathBuf,
+        /// Directory to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum FitCommand {
+    /// Path loss (beta, alpha) per sensor and region from received-power samples.
+    Channel {
+        /// A scenario file, or the name of a built-in scenario.
+        #[arg(long)]
+        scenario: String,
+        /// CSV with columns x, y, sensor, rx_dbm.
+        #[arg(long)]
+        samples: PathBuf,
+        /// Write a copy of the scenario with the fitted parameters here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Learning curves Psi = a n^-b per model from classification results.
+    Learning {
+        /// CSV with columns model, samples, error.
+        #[arg(long)]
+        results: PathBuf,
+        /// The scenario to copy with the fitted (a, b) (needs --out).
+        #[arg(long, requires = "out")]
+        scenario: Option<String>,
+        /// Write the copy here (needs --scenario).
+        #[arg(long, requires = "scenario")]
+        out: Option<PathBuf>,
+    },
+    /// Draw each sensor's LoS/NLoS regions (the scenario's, or derived from the obstacles) as SVG.
+    Regions {
+        /// A scenario file, or the name of a built-in scenario.
+        #[arg(long)]
+        scenario: String,
+        /// The SVG file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Write synthetic received-power samples with log-normal shadowing.
+    GenSamples(GenSamplesArgs),
+}
+
+#[derive(Args)]
+struct GenSamplesArgs {
+    /// The scenario the samples are for (its floor and sensor names).
+    #[arg(long)]
+    scenario: String,
+    /// The scenario whose channel generates the samples (default: --scenario's own).
+    #[arg(long)]
+    truth: Option<String>,
+    /// Standard deviation of the shadowing, dB.
+    #[arg(long)]
+    noise_db: f64,
+    /// Number of samples, all sensors together.
+    #[arg(long)]
+    n: usize,
+    /// The CSV file to write.
+    #[arg(long)]
+    out: PathBuf,
+    /// Seed of the generator.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+/// Runs one command; `Ok(false)` is a command that ran but reports failure (exit code 2).
+fn dispatch(command: Command, out: &mut dyn Write) -> anyhow::Result<bool> {
+    match command {
+        Command::Solve(args) => solve::solve(args, out),
+        Command::Daemon(args) => serve::daemon(args),
+        Command::Demo(args) => serve::demo(args, out),
+        Command::Sim(args) => sim::sim(args, out),
+        Command::Bench(args) => bench::bench(args, out),
+        Command::Trace { what } => trace::trace(what, out),
+        Command::Fit { what } => fit::fit(what, out),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let mut out = edge::stdout();
+    let result = dispatch(cli.command, &mut out).and_then(|ok| edge::flush(&mut out).map(|()| ok));
+    match result {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(2),
+        Err(e) if edge::is_broken_pipe(&e) => ExitCode::from(edge::BROKEN_PIPE_EXIT),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The command-line names are the planner's own (`Scheme::name`, which traces also use).
+    #[test]
+    fn scheme_names_match_the_planner() {
+        for arg in SchemeArg::value_variants() {
+            let name = arg.to_possible_value().map(|p| p.get_name().to_string());
+            assert_eq!(name.as_deref(), Some(Scheme::from(*arg).name()));
+        }
+        for arg in SimScheme::value_variants() {
+            let name = arg.to_possible_value().map(|p| p.get_name().to_string());
+            assert_eq!(name.as_deref(), Some(arg.single().map_or("all", Scheme::name)));
+        }
+        Cli::command_for_tests().debug_assert();
+    }
+
+    impl Cli {
+        fn command_for_tests() -> clap::Command {
+            <Cli as clap::CommandFactory>::command()
+        }
+    }
+}

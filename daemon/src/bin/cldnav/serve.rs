@@ -1,0 +1,170 @@
+//! `cldnav daemon` (the planner served over iceoryx2) and `cldnav demo` (the daemon as a child
+//! process and a simulated robot driving with its plans).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Child, ExitStatus};
+use std::time::Duration;
+
+use anyhow::{anyhow, Context, Result};
+// The demo's simulated robot: every use of the module goes through this one name.
+use cldnav::demo as robot;
+use cldnav::scenario::Scenario;
+
+use crate::{edge, DaemonArgs, DemoArgs};
+
+/// Serves until SIGINT or SIGTERM, with the trace (if asked for) finished at shutdown.
+pub fn daemon(args: DaemonArgs) -> Result<bool> {
+    let log_level = &args.log_level;
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .or_else(|_| tracing_subscriber::EnvFilter::try_new(log_level))
+        .with_context(|| format!("bad log level \"{log_level}\""))?;
+    let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_ansi(ansi).init();
+    let mut sc = edge::load(&args.scenario)?;
+    if let Some(s) = args.scheme {
+        sc.mission.scheme = s.into();
+    }
+    let settings = cldnav::service::DaemonSettings {
+        prefix: args.prefix.clone(),
+        program_dump: edge::program_dump_dir(),
+        ..Default::default()
+    };
+    let mut tracer = match &args.trace {
+        Some(path) => Some(cldnav::trace::DaemonTracer::new(cldnav::trace::TraceWriter::create(
+            path,
+            cldnav::trace::writer::QUEUE,
+        )?)),
+        None => None,
+    };
+    let served = cldnav::service::run(sc.mission, sc.obstacles, &settings, |e| {
+        if let Some(t) = tracer.as_mut() {
+            t.observe(e);
+        }
+    });
+    if let Some(t) = tracer {
+        let stats = t.finish()?;
+        tracing::info!(
+            written = stats.solves_written,
+            dropped = stats.solves_dropped,
+            bytes = stats.bytes,
+            "trace finished"
+        );
+    }
+    served?;
+    Ok(true)
+}
+
+/// Starts the daemon as a child process, drives the simulated robot to the end, stops the daemon
+/// (SIGINT) and prints and writes the summary; `Ok(false)` when the robot did not reach the goal.
+pub fn demo(args: DemoArgs, out: &mut dyn Write) -> Result<bool> {
+    let sc = edge::load(&args.scenario)?;
+    let t0 = sc.mission.settings.step_s;
+    let rate_hz = args.rate_hz.unwrap_or(1.0 / t0);
+    if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= 1000.0) {
+        return Err(anyhow!("--rate-hz must be in (0, 1000], got {rate_hz}"));
+    }
+    let dir = &args.out;
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let prefix = format!("cldnav-demo-{}", std::process::id());
+    let trace_path = (!args.no_trace).then(|| dir.join("trace.mcap"));
+    let mut child = spawn_daemon(&args.scenario, &prefix, dir, trace_path.as_deref())?;
+    let result = drive(&sc, &prefix, rate_hz, &args);
+    // SIGINT: the daemon's iceoryx2 signal handling stops its loop and it shuts down cleanly.
+    let _ = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status();
+    let status = child.wait().context("waiting for the daemon")?;
+    let summary = result?;
+    let summary_path = dir.join("summary.json");
+    std::fs::write(&summary_path, serde_json::to_string_pretty(&summary)?)?;
+    write_summary(out, &sc, &summary, status)?;
+    writeln!(
+        out,
+        "  wrote {}, {}{}",
+        summary_path.display(),
+        dir.join("daemon.log").display(),
+        match &trace_path {
+            Some(p) => format!(" and {} (cldnav trace summary {0})", p.display()),
+            None => String::new(),
+        }
+    )?;
+    Ok(summary.end == robot::DemoEnd::Goal)
+}
+
+/// `cldnav daemon --scenario S --prefix P [--trace FILE]`, this binary, logging into DIR/daemon.log.
+fn spawn_daemon(scenario: &str, prefix: &str, dir: &Path, trace: Option<&Path>) -> Result<Child> {
+    let log_path = dir.join("daemon.log");
+    let log = std::fs::File::create(&log_path).with_context(|| format!("creating {}", log_path.display()))?;
+    let exe = std::env::current_exe().context("locating the cldnav binary")?;
+    eprintln!("starting the daemon (prefix {prefix}, log {})", log_path.display());
+    let mut args: Vec<std::ffi::OsString> =
+        ["daemon", "--scenario", scenario, "--prefix", prefix].iter().map(Into::into).collect();
+    if let Some(path) = trace {
+        args.push("--trace".into());
+        args.push(PathBuf::from(path).into());
+    }
+    std::process::Command::new(exe)
+        .args(&args)
+        .stdout(log.try_clone()?)
+        .stderr(log)
+        .spawn()
+        .context("starting the daemon process")
+}
+
+/// Connects to the daemon under `prefix` and drives the robot until the demo ends, with a
+/// progress line on stderr about once a second.
+fn drive(sc: &Scenario, prefix: &str, rate_hz: f64, args: &DemoArgs) -> Result<robot::DemoSummary> {
+    let mut client = robot::connect_when_ready(prefix, sc.start, Duration::from_secs(20)).map_err(|e| anyhow!(e))?;
+    let settings = robot::RobotSettings {
+        rate_hz,
+        fast: args.fast,
+        max_steps: (120.0 / (1.0 / rate_hz)) as usize,
+        plan_timeout: Duration::from_secs(2),
+        spin: args.spin,
+    };
+    eprintln!(
+        "driving {} at {rate_hz} Hz{}{} ...",
+        sc.mission.name,
+        if args.fast { " (unpaced)" } else { "" },
+        if args.spin { ", polling for plans" } else { "" }
+    );
+    let every = (rate_hz as usize).max(1);
+    robot::drive(&mut client, sc, &settings, |step, left, status| {
+        if step % every == 0 {
+            eprintln!("  t = {:5.1} s  {:6.2} m to go  last plan {status}", step as f64 / rate_hz, left);
+        }
+    })
+    .map_err(|e| anyhow!(e))
+}
+
+/// The demo's summary as text: the end, data, errors, latency percentiles, plan counts.
+fn write_summary(out: &mut dyn Write, sc: &Scenario, summary: &robot::DemoSummary, daemon: ExitStatus) -> Result<()> {
+    writeln!(
+        out,
+        "demo on {}: {:?} after {} steps ({:.1} s simulated, {:.1} s wall)",
+        sc.mission.name, summary.end, summary.steps, summary.time_s, summary.wall_s
+    )?;
+    for (name, bits) in &summary.data_bits {
+        writeln!(out, "  data from {name}: {:.3} Mbit", bits / 1e6)?;
+    }
+    for (name, e) in &summary.classification_error {
+        writeln!(out, "  classification error of {name}: {e:.4}")?;
+    }
+    let p = |v: &[f64; 4]| format!("p50 {:.2}  p90 {:.2}  p99 {:.2}  max {:.2}", v[0], v[1], v[2], v[3]);
+    writeln!(out, "  solve ms:        {}", p(&summary.solve_ms))?;
+    writeln!(out, "  round trip ms:   {}", p(&summary.round_trip_ms))?;
+    writeln!(out, "  overhead us:     {}", p(&summary.overhead_us))?;
+    writeln!(out, "    wake-up us:    {}", p(&summary.wake_us))?;
+    writeln!(out, "    daemon us:     {}", p(&summary.daemon_us))?;
+    writeln!(out, "    delivery us:   {}", p(&summary.delivery_us))?;
+    writeln!(
+        out,
+        "  plans {} for {} states ({} skipped by the daemon, {} ticks without a new plan); statuses {:?}",
+        summary.plans_received,
+        summary.states_published,
+        summary.states_skipped_by_daemon,
+        summary.ticks_without_new_plan,
+        summary.statuses
+    )?;
+    writeln!(out, "  min clearance {:.3} m; daemon exited with {daemon}", summary.min_clearance_m)?;
+    Ok(())
+}

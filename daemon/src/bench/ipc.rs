@@ -235,3 +235,19 @@ pub fn measure(
         max_us: quantile(&mut times, 1.0),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The step that failed is the message; iceoryx2's error stays reachable as the source.
+    #[test]
+    fn an_ipc_error_names_its_step_and_keeps_its_cause() {
+        let cause = std::io::Error::other("no shared memory");
+        let e = ipc("creating the node")(cause);
+        assert_eq!(e.to_string(), "iceoryx2: creating the node");
+        let source = std::error::Error::source(&e).map(ToString::to_string);
+        assert_eq!(source.as_deref(), Some("no shared memory"));
+        assert_eq!(IpcBenchError::Unanswered { lost: 3 }.to_string(), "3 round trips got no answer within 1 s");
+    }
+}

@@ -74,3 +74,30 @@ pub fn profile(scenario: &Scenario, planner: &mut Planner) -> Vec<ProfiledReplan
 pub fn slowest_first(replans: &mut [ProfiledReplan]) {
     replans.sort_by(|a, b| b.outcome.diagnostics.solve_ms.total_cmp(&a.outcome.diagnostics.solve_ms));
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::learning::DataLedger;
+    use crate::planner::{RobotState, WarmStart};
+
+    /// A profile row names its replan, its status and one entry per MM iteration.
+    #[test]
+    fn a_row_has_one_entry_per_mm_iteration() {
+        let sc = Scenario::load("factory").expect("built-in scenario");
+        let ledger = DataLedger::new(sc.mission.sensors.len(), sc.mission.models.len());
+        let snap = Snapshot {
+            state: RobotState { pose: sc.start, control: [0.0, 0.0], time_s: 0.0 },
+            obstacles: &sc.obstacles,
+            mission: &sc.mission,
+            ledger: &ledger,
+        };
+        let outcome = Planner::new().plan(&snap, &mut WarmStart::default());
+        let iterations = outcome.diagnostics.iterations.len();
+        let row = ProfiledReplan { case: 7, outcome };
+        let line = row.line();
+        assert!(line.starts_with("  7 "), "{line}");
+        assert!(line.contains(row.outcome.status.name()) && line.contains("seed="), "{line}");
+        assert_eq!(line.matches("ms").count(), 1 + iterations, "{line}");
+    }
+}

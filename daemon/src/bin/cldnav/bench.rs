@@ -12,7 +12,7 @@ use crate::{edge, BenchArgs, BenchCommand, SchemeArg};
 
 /// The arguments that select `bench ipc`: [`ipc::measure`] starts this binary with them (and
 /// `--echo`) as the echo process.
-const IPC_ECHO_ARGS: &[&str] = &["bench", "ipc"];
+pub const IPC_ECHO_ARGS: &[&str] = &["bench", "ipc"];
 
 /// Runs `cldnav bench` or one of its subcommands.
 pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<bool> {

@@ -412,6 +412,50 @@ mod tests {
         Cli::command_for_tests().debug_assert();
     }
 
+    fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
+        Cli::try_parse_from(std::iter::once("cldnav").chain(args.iter().copied()))
+    }
+
+    #[test]
+    fn an_unknown_scheme_is_refused_by_name() {
+        for args in [&["solve", "--scheme", "teleport"][..], &["sim", "--out", "x", "--scheme", "teleport"]] {
+            let err = parse(args).err().map(|e| e.to_string()).unwrap_or_default();
+            assert!(err.contains("unknown scheme \"teleport\""), "{args:?}: {err}");
+        }
+        assert!(matches!(
+            parse(&["sim", "--out", "x"]),
+            Ok(Cli { command: Command::Sim(SimArgs { scheme: SimScheme::All, .. }) })
+        ));
+    }
+
+    /// `bench` alone is the replan report; the echo process's command line (`bench::IPC_ECHO_ARGS`
+    /// and what `ipc::measure` appends) parses.
+    #[test]
+    fn bench_parses_with_and_without_a_subcommand() {
+        assert!(matches!(
+            parse(&["bench"]),
+            Ok(Cli { command: Command::Bench(BenchArgs { what: None, repeats: 30, .. }) })
+        ));
+        let echo: Vec<&str> =
+            bench::IPC_ECHO_ARGS.iter().copied().chain(["--echo", "p", "--rounds", "52", "--busy"]).collect();
+        let echo = parse(&echo);
+        assert!(
+            matches!(
+                &echo,
+                Ok(Cli {
+                    command: Command::Bench(BenchArgs {
+                        what: Some(BenchCommand::Ipc { rounds: 52, busy: true, .. }),
+                        ..
+                    })
+                })
+            ),
+            "{:?}",
+            echo.err()
+        );
+        assert!(parse(&["fit", "regions", "--scenario", "factory", "--out", "r.svg"]).is_ok());
+        assert!(parse(&["regions", "--scenario", "factory", "--out", "r.svg"]).is_err());
+    }
+
     impl Cli {
         fn command_for_tests() -> clap::Command {
             <Cli as clap::CommandFactory>::command()

@@ -22,6 +22,9 @@ impl ProfiledReplan {
     /// One line: index, solve time, status, seed, convergence, and per MM iteration
     /// `<IP iterations>[!]:<solver ms>/<iteration ms>ms[x]` (`!`: the solver did not end
     /// `Solved`; `x`: the step was rejected).
+    // The status is compared through its Display form so that this reads the same whether
+    // `solver_status` is a string or the planner's status enum.
+    #[allow(clippy::cmp_owned)]
     pub fn line(&self) -> String {
         let d = &self.outcome.diagnostics;
         let its: Vec<String> = d

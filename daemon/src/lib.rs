@@ -2,14 +2,15 @@
 //! its way (communication-and-learning dual-driven navigation), solved as a sequence of convex
 //! conic programs with Clarabel and certified against the true shapes with parry.
 //!
-//! Layers, bottom up: [`model`] (pure math), [`problem`] (the conic program and its terms),
-//! [`planner`] (MM loop, guide, verification, schemes), [`scenario`] (the TOML format and the
-//! built-in scenes), [`sim`] (the closed-loop simulator and the comparison's reports). Nothing
-//! below imports upward.
+//! Floors, bottom up: [`stats`] and [`model`] (pure math), [`problem`] (the conic program and
+//! its terms), [`planner`] (MM loop, seeds, guide, verification, schemes), [`scenario`] (the
+//! TOML format and the built-in scenes); above them the wings: [`service`] (the daemon over
+//! iceoryx2), [`trace`] (MCAP records, reader, replay), [`sim`] (the simulated world, the
+//! closed-loop simulator, the demo's robot, the comparison's reports), [`fit`] (models from
+//! data) and [`bench`]. Nothing below imports upward; `tests/layering.rs` checks it.
 #![deny(missing_docs)]
 
 pub mod bench;
-pub mod bench_ipc;
 pub mod fit;
 pub mod model;
 pub mod planner;

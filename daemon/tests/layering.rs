@@ -5,7 +5,8 @@
 //! Among the wings: the trace never imports the service (the service hands it a record), the
 //! service never imports the simulator, the bench or the fitting tools, and the simulator never
 //! imports the service. Every `crate::<module>` path in a module's source files counts, in
-//! `use` lines and inline paths alike (test modules included: a test is code too).
+//! `use` lines and inline paths alike, up to the file's `#[cfg(test)]` module: unit tests may
+//! take their fixtures from a higher floor (a built-in scene), the library may not.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -93,7 +94,8 @@ fn no_module_imports_from_a_higher_floor() {
         }
         for file in files {
             let text = std::fs::read_to_string(&file).expect("source file");
-            for used in crate_paths(&text) {
+            let library = text.split("#[cfg(test)]").next().unwrap_or("");
+            for used in crate_paths(library) {
                 if !allowed.contains(&used.as_str()) {
                     violations.push(format!("{}: `{module}` imports `crate::{used}`", file.display()));
                 }

@@ -270,7 +270,7 @@ fn the_daemon_shuts_down_on_sigint_while_a_client_floods_it() {
 #[test]
 fn a_periodic_client_gets_a_plan_for_every_state_promptly() {
     // After two equal gaps the daemon sleeps until just before the next state is due and polls
-    // through it (service/arrival.rs). States on time, late (after the polling window), early
+    // through it (service/pacing.rs). States on time, late (after the polling window), early
     // (during the sleep) and with no forecast must all be taken at once, not at the 500 ms
     // fallback timeout.
     let prefix = unique_prefix("periodic");

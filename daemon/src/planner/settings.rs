@@ -184,10 +184,10 @@ impl PlannerSettings {
 /// the retry of a stalled solve).
 ///
 /// Ruiz equilibration and iterative refinement are off: on the programs of this family they
-/// cost solver time and retries without changing a status (`examples/clarabel_settings_probe.rs`
-/// re-solves dumped programs under both variants). Without equilibration the tolerances apply to
-/// the program as stamped, which the terms keep in metres, radians and normalised costs of order
-/// one.
+/// cost solver time and retries without changing a status (docs/solver-settings.md has the
+/// measurements; `cldnav bench solver-settings` re-solves dumped programs under variants).
+/// Without equilibration the tolerances apply to the program as stamped, which the terms keep in
+/// metres, radians and normalised costs of order one.
 pub(crate) fn clarabel_settings(max_step_fraction: f64) -> DefaultSettings<f64> {
     DefaultSettings {
         verbose: false,

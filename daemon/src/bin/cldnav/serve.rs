@@ -8,8 +8,8 @@ use std::time::Duration;
 
 use anyhow::{anyhow, Context, Result};
 // The demo's simulated robot: every use of the module goes through this one name.
-use cldnav::sim::demo as robot;
 use cldnav::scenario::Scenario;
+use cldnav::sim::demo as robot;
 
 use crate::{edge, DaemonArgs, DemoArgs};
 

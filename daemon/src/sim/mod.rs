@@ -5,6 +5,7 @@
 pub mod closed_loop;
 pub mod demo;
 pub(crate) mod figures;
+mod learning_report;
 pub mod report;
 pub mod summary;
 pub mod sweep;

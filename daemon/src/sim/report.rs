@@ -13,6 +13,7 @@ use serde::Serialize;
 use thiserror::Error;
 
 use super::figures::{self, Bars, FigureError, Lines, Panel, Scene};
+use super::learning_report::learning_markdown;
 use super::summary::RunSummary;
 use super::sweep::SweepSpec;
 use crate::model::channel::Sensor;
@@ -310,6 +311,7 @@ pub fn comparison_markdown(scenario: &Scenario, runs: &[SchemeRun]) -> String {
         );
     }
     md += &time_note(&owned);
+    md += &learning_markdown(&scenario.mission.models, &summaries);
     md
 }
 

@@ -19,6 +19,9 @@ pub enum PlanStatusCode {
     StaleInput = 4,
     /// The input was refused; `reason` says why; no plan is attached.
     BadInput = 5,
+    /// The robot already overlaps an obstacle; a recovery plan is attached (back out or brake):
+    /// a robot stack should treat this as a fault to report, not as a plan to follow blindly.
+    InCollision = 6,
 }
 
 impl PlanStatusCode {
@@ -31,6 +34,7 @@ impl PlanStatusCode {
             3 => Self::Unsafe,
             4 => Self::StaleInput,
             5 => Self::BadInput,
+            6 => Self::InCollision,
             _ => return None,
         })
     }
@@ -44,6 +48,7 @@ impl PlanStatusCode {
             Self::Unsafe => "unsafe",
             Self::StaleInput => "stale_input",
             Self::BadInput => "bad_input",
+            Self::InCollision => "in_collision",
         }
     }
 }

@@ -110,6 +110,17 @@ impl RegionCut {
     }
 }
 
+/// The transmit powers a sensor may have, watts, inclusive: from 1 uW (-30 dBm) to 10 W
+/// (+40 dBm), beyond every radio a factory sensor carries. Outside this range the rate
+/// surrogate's numbers leave what the cones can represent (a power of 5e-324 W made every
+/// program infeasible). Scenario files and control requests are checked against it.
+pub const POWER_RANGE_W: (f64, f64) = (1e-6, 10.0);
+
+/// Whether `power_w` is a transmit power the planner can use ([`POWER_RANGE_W`]).
+pub fn power_in_range(power_w: f64) -> bool {
+    power_w.is_finite() && (POWER_RANGE_W.0..=POWER_RANGE_W.1).contains(&power_w)
+}
+
 /// A wireless sensor and the regions of its map.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Sensor {

@@ -21,6 +21,11 @@ pub enum PlanStatus {
     Infeasible,
     /// The plan failed verification against the true shapes; a braking plan is attached.
     Unsafe,
+    /// The robot's footprint already overlaps an obstacle at the measured state (pushed, or an
+    /// obstacle appeared on it): the plan attached is a recovery plan (backing out towards free
+    /// space where the robot can, braking otherwise), never a plan to follow as if all were
+    /// well.
+    InCollision,
     /// The input cannot be planned from.
     BadInput(String),
 }
@@ -33,6 +38,7 @@ impl PlanStatus {
             PlanStatus::Degraded => "degraded",
             PlanStatus::Infeasible => "infeasible",
             PlanStatus::Unsafe => "unsafe",
+            PlanStatus::InCollision => "in_collision",
             PlanStatus::BadInput(_) => "bad_input",
         }
     }

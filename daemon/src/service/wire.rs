@@ -103,6 +103,7 @@ pub(crate) fn status_code(s: &PlanStatus) -> PlanStatusCode {
         PlanStatus::Degraded => PlanStatusCode::Degraded,
         PlanStatus::Infeasible => PlanStatusCode::Infeasible,
         PlanStatus::Unsafe => PlanStatusCode::Unsafe,
+        PlanStatus::InCollision => PlanStatusCode::InCollision,
         PlanStatus::BadInput(_) => PlanStatusCode::BadInput,
     }
 }
@@ -113,6 +114,7 @@ pub(crate) fn status_reason(s: &PlanStatus) -> String {
         PlanStatus::BadInput(r) => r.clone(),
         PlanStatus::Unsafe => "plan failed verification; braking plan".to_string(),
         PlanStatus::Infeasible => "no convex program could be solved; braking plan".to_string(),
+        PlanStatus::InCollision => "the robot overlaps an obstacle; recovery plan".to_string(),
         _ => String::new(),
     }
 }

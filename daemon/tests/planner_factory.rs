@@ -115,3 +115,118 @@ fn a_measured_control_outside_the_box_still_plans() {
         assert!(matches!(out.status, PlanStatus::Ok | PlanStatus::Degraded), "{control:?}: {:?}", out.status);
     }
 }
+
+/// The footprint's front edge at `pose` continued by a `length` x 0.4 m box `gap` metres ahead
+/// (the factory robot is 0.6 m x 0.4 m about its centre).
+fn box_ahead(pose: [f64; 3], gap: f64, length: f64) -> ConvexPolygon2 {
+    let (s, c) = pose[2].sin_cos();
+    let at = |x: f64, y: f64| Vec2::new(pose[0] + c * x - s * y, pose[1] + s * x + c * y);
+    let x0 = 0.3 + gap;
+    ConvexPolygon2::new(&[at(x0, -0.2), at(x0 + length, -0.2), at(x0 + length, 0.2), at(x0, 0.2)]).unwrap()
+}
+
+/// Issue 13, finding 1: an obstacle whose edge is flush with the robot's front edge made parry's
+/// contact query return `None` (GJK: intersecting, then EPA failed) and the planner panic, on
+/// about one heading in nine. Touching is contact: `InCollision`, never `Ok`.
+#[test]
+fn an_obstacle_flush_with_the_footprint_is_contact_not_a_panic() {
+    let sc = factory();
+    let ledger = DataLedger::new(sc.mission.sensors.len(), sc.mission.models.len());
+    let mut planner = Planner::new();
+    for k in 0..64 {
+        for gap in [0.0, 1e-12] {
+            let pose = [6.62274, 8.27040, k as f64 * 0.1];
+            let mut obstacles = sc.obstacles.clone();
+            obstacles.push(box_ahead(pose, gap, 1.0));
+            let state = RobotState { pose, control: [0.0, 0.0], time_s: 0.0 };
+            let snap = Snapshot { state, obstacles: &obstacles, mission: &sc.mission, ledger: &ledger };
+            let out = planner.plan(&snap, &mut WarmStart::default());
+            assert_eq!(out.status, PlanStatus::InCollision, "heading {}, gap {gap}", pose[2]);
+            assert!(out.plan.clearance.iter().all(|c| c.is_finite()), "{:?}", out.plan.clearance);
+        }
+    }
+}
+
+/// The issue's own example (coordinates rounded to 5 decimals: the box overlaps the front edge
+/// by 5e-7 m), after the factory obstacles and one warm-up state.
+#[test]
+fn the_issue_example_is_in_collision() {
+    let sc = factory();
+    let touching = ConvexPolygon2::new(&[
+        Vec2::new(6.40942, 8.56108),
+        Vec2::new(5.46996, 8.90372),
+        Vec2::new(5.33290, 8.52793),
+        Vec2::new(6.27237, 8.18529),
+    ])
+    .unwrap();
+    let mut obstacles = sc.obstacles.clone();
+    obstacles.push(touching);
+    let ledger = DataLedger::new(sc.mission.sensors.len(), sc.mission.models.len());
+    let mut planner = Planner::new();
+    let mut warm = WarmStart::default();
+    let warm_up = Snapshot { state: start(&sc), obstacles: &sc.obstacles, mission: &sc.mission, ledger: &ledger };
+    planner.plan(&warm_up, &mut warm);
+    let state = RobotState { pose: [6.62274, 8.27040, 2.79187], control: [0.0, 0.0], time_s: 0.2 };
+    let snap = Snapshot { state, obstacles: &obstacles, mission: &sc.mission, ledger: &ledger };
+    let out = planner.plan(&snap, &mut warm);
+    assert_eq!(out.status, PlanStatus::InCollision);
+}
+
+/// Issue 13, finding 2: under PMM+Commu a triangle of circumradius 0.4 mm (valid input) made a
+/// disc 16-gon the convexity check refuses, and the planner panicked.
+#[test]
+fn a_tiny_obstacle_under_pmm_plans() {
+    let mut sc = factory();
+    sc.mission.scheme = Scheme::PmmCommu;
+    let c = Vec2::new(2.5, 5.0);
+    let r = 4e-4;
+    let tiny = ConvexPolygon2::new(&[0.0f64, 2.1, 4.2].map(|a| c + Vec2::new(a.cos(), a.sin()) * r)).unwrap();
+    let mut obstacles = sc.obstacles.clone();
+    obstacles.push(tiny);
+    let out = plan_from(&sc, start(&sc), &obstacles);
+    assert!(!matches!(out.status, PlanStatus::BadInput(_) | PlanStatus::InCollision), "{:?}", out.status);
+    if matches!(out.status, PlanStatus::Ok | PlanStatus::Degraded) {
+        assert!(out.plan.clearance.iter().all(|c| *c >= sc.mission.settings.d_min), "{:?}", out.plan.clearance);
+    }
+}
+
+/// Issue 13, finding 8: a robot overlapping an obstacle gets `InCollision` and a recovery plan
+/// that never goes deeper: an obstacle over its rear is left forward, one over its front (the
+/// factory robot cannot reverse) is braked at, and with reverse allowed it backs out.
+#[test]
+fn a_robot_in_collision_gets_a_recovery_plan() {
+    let sc = factory();
+    let pose: [f64; 3] = [5.0, 8.0, 0.4];
+    let (s, c) = pose[2].sin_cos();
+    let behind = |depth: f64| {
+        let at = |x: f64, y: f64| Vec2::new(pose[0] + c * x - s * y, pose[1] + s * x + c * y);
+        let x1 = -0.3 + depth;
+        ConvexPolygon2::new(&[at(x1 - 1.0, -0.3), at(x1, -0.3), at(x1, 0.3), at(x1 - 1.0, 0.3)]).unwrap()
+    };
+    let cases = [
+        (behind(0.05), [0.0, 1.0], "recovery-forward"),
+        (box_ahead(pose, -0.05, 1.0), [0.0, 1.0], "recovery-brake"),
+        (box_ahead(pose, -0.05, 1.0), [-0.5, 1.0], "recovery-reverse"),
+    ];
+    for (obstacle, speed, expected) in cases {
+        let mut sc = sc.clone();
+        sc.mission.robot.limits.min[0] = speed[0];
+        sc.mission.robot.limits.max[0] = speed[1];
+        let obstacles = [obstacle];
+        let state = RobotState { pose, control: [0.0, 0.0], time_s: 0.0 };
+        let out = plan_from(&sc, state, &obstacles);
+        assert_eq!(out.status, PlanStatus::InCollision, "{expected}");
+        assert_eq!(out.diagnostics.seed, expected);
+        let now = verify(&sc.mission.robot, &[pose, pose], &obstacles, 0.0).clearance[0];
+        assert!((now + 0.05).abs() < 1e-9, "{now}");
+        let clearance = &out.plan.clearance;
+        assert!(clearance.iter().all(|c| *c >= now - 1e-9), "{expected}: never deeper: {clearance:?}");
+        if expected != "recovery-brake" {
+            assert!(
+                clearance.last().unwrap() >= &sc.mission.settings.d_min,
+                "{expected}: out and clear: {clearance:?}"
+            );
+        }
+        assert!(out.plan.controls.last().unwrap()[0] == 0.0, "{expected}: ends stopped: {:?}", out.plan.controls);
+    }
+}

@@ -74,7 +74,27 @@ impl ConvexPolygon2 {
             PolygonIssue::Degenerate(i) => PolygonError::Degenerate(i),
             PolygonIssue::NotConvex(i) => PolygonError::NotConvex(i),
         })?;
+        Self::assemble(vertices)
+    }
+
+    /// Builds the H-representation and the parry shape of vertices known to be convex (validated
+    /// input, or a polygon derived from one by a convexity-preserving map): only what the
+    /// representation itself needs is checked (at least three finite vertices, every edge of
+    /// non-zero length, non-zero area). The derived polygons (translated, inflated, the disc
+    /// polygon) come through here rather than through [`check_convex`], whose tolerances are
+    /// input validation and may refuse a tiny but exact polygon (issue 13, finding 2).
+    fn assemble(vertices: &[Vec2]) -> Result<Self, PolygonError> {
+        let n = vertices.len();
+        if n < 3 {
+            return Err(PolygonError::TooFewVertices(n));
+        }
+        if let Some(i) = vertices.iter().position(|v| !v.x.is_finite() || !v.y.is_finite()) {
+            return Err(PolygonError::NotFinite(i));
+        }
         let area2: f64 = (0..n).map(|i| vertices[i].perp(&vertices[(i + 1) % n])).sum();
+        if !area2.is_finite() || area2 == 0.0 {
+            return Err(PolygonError::Degenerate(0));
+        }
         let mut verts: Vec<Vec2> = vertices.to_vec();
         if area2 < 0.0 {
             verts.reverse();
@@ -84,12 +104,29 @@ impl ConvexPolygon2 {
         for i in 0..n {
             let e = verts[(i + 1) % n] - verts[i];
             let normal = Vec2::new(e.y, -e.x) / e.norm();
+            if !normal.x.is_finite() || !normal.y.is_finite() {
+                return Err(PolygonError::Degenerate(i));
+            }
             offsets.push(normal.dot(&verts[i]));
             normals.push(normal);
         }
         let points: Vec<Vector> = verts.iter().map(|v| Vector::new(v.x, v.y)).collect();
         let shape = ConvexPolygon::from_convex_polyline_unmodified(points).ok_or(PolygonError::Degenerate(0))?;
         Ok(Self { vertices: verts, normals, offsets, shape })
+    }
+
+    /// The axis-aligned box `[lo, hi]` widened by `r` on every side, as a polygon; `None` when it
+    /// cannot be represented (zero extent, or numbers beyond `f64`).
+    fn bounding_box(lo: Vec2, hi: Vec2, r: f64) -> Option<Self> {
+        let (lo, hi) = (lo - Vec2::new(r, r), hi + Vec2::new(r, r));
+        Self::assemble(&[lo, Vec2::new(hi.x, lo.y), hi, Vec2::new(lo.x, hi.y)]).ok()
+    }
+
+    /// The smallest and largest coordinates of the vertices.
+    fn extent(&self) -> (Vec2, Vec2) {
+        let lo = self.vertices.iter().fold(Vec2::repeat(f64::INFINITY), |a, v| a.inf(v));
+        let hi = self.vertices.iter().fold(Vec2::repeat(f64::NEG_INFINITY), |a, v| a.sup(v));
+        (lo, hi)
     }
 
     /// Axis-aligned rectangle centred at `center` with the given full sizes, rotated by `angle`.
@@ -99,6 +136,24 @@ impl ConvexPolygon2 {
         let corners =
             [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)].map(|(x, y)| center + Vec2::new(c * x - s * y, s * x + c * y));
         Self::new(&corners)
+    }
+
+    /// The regular polygon with `sides` vertices on the circle of radius `circumradius` about
+    /// `center`, the first at angle 0. Refused when it cannot be represented (fewer than three
+    /// sides, a radius that is not positive and finite, or one too small against `center` for
+    /// the vertices to differ in `f64`); the input-validation tolerances of [`Self::new`] do not
+    /// apply (it is convex by construction, however small).
+    pub fn regular(center: Vec2, circumradius: f64, sides: usize) -> Result<Self, PolygonError> {
+        if !(circumradius.is_finite() && circumradius > 0.0) {
+            return Err(PolygonError::Degenerate(0));
+        }
+        let pts: Vec<Vec2> = (0..sides)
+            .map(|i| {
+                let a = i as f64 * std::f64::consts::TAU / sides as f64;
+                center + Vec2::new(a.cos(), a.sin()) * circumradius
+            })
+            .collect();
+        Self::assemble(&pts)
     }
 
     /// Counter-clockwise vertices.
@@ -136,10 +191,16 @@ impl ConvexPolygon2 {
         self.normals.iter().zip(&self.offsets).all(|(n, h)| n.dot(&p) <= *h + 1e-12)
     }
 
-    /// The polygon moved by `offset`.
+    /// The polygon moved by `offset`. Translation keeps the shape; should rounding at large
+    /// coordinates collapse an edge, the result is the polygon's bounding box moved by `offset`
+    /// (it contains the moved polygon), and where even that cannot be represented (an offset
+    /// beyond `f64`), the polygon itself.
     pub fn translated(&self, offset: Vec2) -> Self {
         let verts: Vec<Vec2> = self.vertices.iter().map(|v| v + offset).collect();
-        Self::new(&verts).expect("a translated valid polygon stays valid")
+        Self::assemble(&verts).ok().unwrap_or_else(|| {
+            let (lo, hi) = self.extent();
+            Self::bounding_box(lo + offset, hi + offset, 0.0).unwrap_or_else(|| self.clone())
+        })
     }
 
     /// The polygon with every edge pushed outwards by `r`: a polygon that contains the
@@ -155,7 +216,14 @@ impl ConvexPolygon2 {
                 self.vertices[i] + bis * k
             })
             .collect();
-        Self::new(&verts).expect("inflating a valid convex polygon keeps it valid")
+        // Pushing the edges of a convex polygon outwards keeps it convex; what can fail is the
+        // arithmetic (a needle-sharp vertex moves out by r / cos of nearly a right angle, beyond
+        // f64). The fallback is the bounding box widened by r, which also contains the Minkowski
+        // sum; when r itself is not a usable number, the polygon itself.
+        Self::assemble(&verts).ok().unwrap_or_else(|| {
+            let (lo, hi) = self.extent();
+            Self::bounding_box(lo, hi, r).unwrap_or_else(|| self.clone())
+        })
     }
 }
 
@@ -196,23 +264,71 @@ pub struct Separation {
 
 /// Signed distance from `footprint` placed at `pose` to `obstacle` (world frame), with the
 /// separating direction, computed by parry on the true shapes.
+///
+/// Total: parry's contact query returns `None` when GJK reports an intersection and EPA then
+/// fails, which happens on touching shapes (an obstacle edge flush with the footprint's edge,
+/// issue 13 finding 1). Then, and on any answer that is not a finite number, the separating-axis
+/// answer of [`separating_axis`] is used, capped at 0 because GJK said the shapes meet: touching
+/// counts as contact at distance 0, overlap as its exact penetration depth. Its normal is the
+/// edge normal of the axis of least overlap, which for convex polygons is the direction of the
+/// shortest translation that separates them: the conservative choice for the collision rows (it
+/// pushes the robot out the shortest way) and exact for the depth.
 pub fn separation(footprint: &ConvexPolygon2, pose: Pose2, obstacle: &ConvexPolygon2) -> Separation {
     let identity = Pose::new(Vector::new(0.0, 0.0), 0.0);
-    let contact = query::contact(&pose.parry(), footprint.shape(), &identity, obstacle.shape(), f64::MAX)
-        .expect("convex polygon pairs are supported by parry")
-        .expect("a contact always exists with an unbounded prediction");
-    // normal1 is the robot's outward normal at its witness point (towards the obstacle).
-    let normal = -Vec2::new(contact.normal1.x, contact.normal1.y);
-    Separation { distance: contact.dist, normal }
+    let contact = query::contact(&pose.parry(), footprint.shape(), &identity, obstacle.shape(), f64::MAX);
+    match contact {
+        Ok(Some(c)) if c.dist.is_finite() && c.normal1.x.is_finite() && c.normal1.y.is_finite() => {
+            // normal1 is the robot's outward normal at its witness point (towards the obstacle).
+            Separation { distance: c.dist, normal: -Vec2::new(c.normal1.x, c.normal1.y) }
+        }
+        _ => {
+            let sat = separating_axis(footprint, pose, obstacle);
+            Separation { distance: sat.distance.min(0.0), normal: sat.normal }
+        }
+    }
+}
+
+/// The separating-axis answer for the footprint at `pose` and `obstacle`: over the edge normals
+/// of both polygons, the largest gap between their projections, with its axis oriented from
+/// the obstacle towards the robot. For overlapping convex polygons it is exactly minus the
+/// penetration depth; for separated ones a lower bound of the distance (the projection onto an
+/// axis never lengthens a segment). Plain arithmetic on the vertices, no iteration: it always
+/// answers.
+pub fn separating_axis(footprint: &ConvexPolygon2, pose: Pose2, obstacle: &ConvexPolygon2) -> Separation {
+    let robot: Vec<Vec2> = footprint.vertices().iter().map(|z| pose.apply(*z)).collect();
+    let project = |pts: &[Vec2], axis: Vec2| {
+        pts.iter().map(|p| axis.dot(p)).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| (lo.min(s), hi.max(s)))
+    };
+    let (sin, cos) = pose.theta.sin_cos();
+    let body_normals = footprint.normals().iter().map(|n| Vec2::new(cos * n.x - sin * n.y, sin * n.x + cos * n.y));
+    let mut best = Separation { distance: f64::NEG_INFINITY, normal: Vec2::new(1.0, 0.0) };
+    for axis in obstacle.normals().iter().copied().chain(body_normals) {
+        let (r_lo, r_hi) = project(&robot, axis);
+        let (o_lo, o_hi) = project(obstacle.vertices(), axis);
+        // The gap on either side of the obstacle along this axis; the robot lies on the side
+        // with the larger one.
+        let (gap, normal) = if r_lo - o_hi >= o_lo - r_hi { (r_lo - o_hi, axis) } else { (o_lo - r_hi, -axis) };
+        if gap > best.distance {
+            best = Separation { distance: gap, normal };
+        }
+    }
+    if !best.distance.is_finite() {
+        // Only reachable with non-finite poses, which admission refuses: the shapes are taken as
+        // touching.
+        best.distance = 0.0;
+    }
+    best
 }
 
 /// Exact unsigned distance (0 when touching or overlapping) between the footprint at `pose` and
-/// `obstacle`, from parry's distance query.
+/// `obstacle`, from parry's distance query; should parry not answer with a finite number, the
+/// separating-axis lower bound (never more than the true distance).
 pub fn distance(footprint: &ConvexPolygon2, pose: Pose2, obstacle: &ConvexPolygon2) -> f64 {
     let identity = Pose::new(Vector::new(0.0, 0.0), 0.0);
-    query::distance(&pose.parry(), footprint.shape(), &identity, obstacle.shape())
-        .expect("convex polygon pairs are supported by parry")
-        .distance
+    match query::distance(&pose.parry(), footprint.shape(), &identity, obstacle.shape()) {
+        Ok(d) if d.distance.is_finite() => d.distance,
+        _ => separating_axis(footprint, pose, obstacle).distance.max(0.0),
+    }
 }
 
 /// Whether the open segment from `a` to `b` passes through the interior of `poly`
@@ -408,5 +524,77 @@ mod tests {
         let l_shape = [v(0., 0.), v(2., 0.), v(2., 1.), v(1., 1.), v(1., 2.), v(0., 2.)];
         assert!(point_in_simple_polygon(&l_shape, v(0.5, 1.5)));
         assert!(!point_in_simple_polygon(&l_shape, v(1.5, 1.5)));
+    }
+
+    /// An obstacle edge flush with the footprint's front edge, at 2000 headings: parry's contact
+    /// query gives up on about one in nine (it returned `None`, which was `expect`ed); the
+    /// separation still answers, with a touching distance and the edge's normal.
+    #[test]
+    fn touching_shapes_have_a_separation() {
+        let fp = ConvexPolygon2::rectangle(Vec2::zeros(), v(0.6, 0.4), 0.0).unwrap();
+        let identity = Pose::new(Vector::new(0.0, 0.0), 0.0);
+        let mut parry_gave_up = 0;
+        for k in 0..2000 {
+            let pose = Pose2::new(6.62274, 8.27040, k as f64 * 0.00314);
+            let corners = [(0.3, -0.2), (1.3, -0.2), (1.3, 0.2), (0.3, 0.2)].map(|(x, y)| pose.apply(v(x, y)));
+            let o = ConvexPolygon2::new(&corners).unwrap();
+            let raw = query::contact(&pose.parry(), fp.shape(), &identity, o.shape(), f64::MAX);
+            if !matches!(raw, Ok(Some(_))) {
+                parry_gave_up += 1;
+            }
+            let sep = separation(&fp, pose, &o);
+            assert!(sep.distance.abs() < 1e-9, "heading {}: {sep:?}", pose.theta);
+            let ahead = v(pose.theta.cos(), pose.theta.sin());
+            assert!((sep.normal + ahead).norm() < 1e-6, "the normal points from the box to the robot: {sep:?}");
+            assert!(distance(&fp, pose, &o) < 1e-9);
+        }
+        assert!(parry_gave_up > 0, "the configuration still makes parry give up");
+    }
+
+    /// The separating-axis answer is parry's penetration depth on overlapping pairs and a lower
+    /// bound of the distance on separated ones.
+    #[test]
+    fn separating_axis_matches_parry() {
+        let fp = ConvexPolygon2::new(&[v(-0.3, -0.2), v(0.3, -0.2), v(0.4, 0.0), v(0.3, 0.2), v(-0.3, 0.2)]).unwrap();
+        let o = ConvexPolygon2::new(&[v(0.0, 0.0), v(1.0, -0.2), v(1.3, 0.6), v(0.2, 0.9)]).unwrap();
+        let mut seed = 1u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..500 {
+            let pose = Pose2::new(-1.0 + 3.0 * next(), -1.0 + 2.5 * next(), 6.3 * next());
+            let sat = separating_axis(&fp, pose, &o);
+            let exact = separation(&fp, pose, &o);
+            if exact.distance < -1e-6 {
+                assert!((sat.distance - exact.distance).abs() < 1e-9, "{sat:?} vs {exact:?}");
+            } else {
+                assert!(sat.distance <= distance(&fp, pose, &o) + 1e-9, "{sat:?} vs {exact:?}");
+            }
+        }
+    }
+
+    /// Polygons derived from a valid one (moved, inflated, its disc) exist however small it is:
+    /// the disc 16-gon of a triangle of circumradius 0.4 mm was refused by the input check.
+    #[test]
+    fn derived_polygons_of_tiny_ones_exist() {
+        let c = v(12.0, 7.0);
+        let tiny = ConvexPolygon2::new(&[0.0f64, 2.1, 4.2].map(|a| c + v(a.cos(), a.sin()) * 4e-4)).unwrap();
+        let r = tiny.radius_about(tiny.centroid());
+        let disc: Vec<Vec2> =
+            (0..16).map(|i| c + v((i as f64 * 0.3927).cos(), (i as f64 * 0.3927).sin()) * r).collect();
+        assert!(ConvexPolygon2::new(&disc).is_err(), "the input check refuses the disc (the bug's cause)");
+        let regular = ConvexPolygon2::regular(tiny.centroid(), r / (std::f64::consts::PI / 16.0).cos(), 16).unwrap();
+        assert_eq!(regular.vertices().len(), 16);
+        assert!(tiny.vertices().iter().all(|p| regular.contains(*p)));
+        let moved = tiny.translated(v(5e5, -5e5));
+        assert!((moved.centroid() - tiny.centroid() - v(5e5, -5e5)).norm() < 1e-6);
+        let inflated = tiny.inflated(0.5);
+        assert!(inflated.contains(c + v(0.49, 0.0)) && inflated.contains(c - v(0.0, 0.49)));
+        // A needle: its tip moves out by about r / sin(half its angle), far but finite.
+        let needle = ConvexPolygon2::new(&[v(0.0, 0.0), v(10.0, 0.0), v(10.0, 1e-6)]).unwrap();
+        let fat = needle.inflated(0.5);
+        assert!(fat.vertices().iter().all(|p| p.x.is_finite() && p.y.is_finite()));
+        assert!(fat.contains(v(-0.49, 0.0)) && fat.contains(v(10.49, 0.0)));
     }
 }

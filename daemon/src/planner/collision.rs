@@ -142,14 +142,14 @@ impl CollisionModel {
 }
 
 /// A 16-gon circumscribing the obstacle's disc about its centroid (the PMM guide's obstacle).
+///
+/// The 16-gon is convex by construction, however small the obstacle (a triangle of
+/// circumradius 0.4 mm made the input-validation check refuse it: issue 13, finding 2). Should
+/// it still not be representable (a radius below the rounding of the centre's coordinates),
+/// the obstacle itself stands in: at that size it is its own disc to within rounding, and the
+/// guide only decides sides.
 fn disc_polygon(o: &ConvexPolygon2) -> ConvexPolygon2 {
     let c = o.centroid();
     let r = o.radius_about(c) / (std::f64::consts::PI / 16.0).cos();
-    let pts: Vec<Vec2> = (0..16)
-        .map(|i| {
-            let a = i as f64 * std::f64::consts::TAU / 16.0;
-            c + Vec2::new(a.cos(), a.sin()) * r
-        })
-        .collect();
-    ConvexPolygon2::new(&pts).expect("a regular polygon is convex")
+    ConvexPolygon2::regular(c, r, 16).unwrap_or_else(|_| o.clone())
 }

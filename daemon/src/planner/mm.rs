@@ -14,16 +14,20 @@
 //!    at `max_mm_iterations` (then the plan is `Degraded`).
 //! 5. Verify the final rollout against every obstacle of the snapshot with parry; a plan that
 //!    fails, or a replan without any solved program, publishes the braking plan.
+//!
+//! A robot that touches or overlaps an obstacle at the measured state skips 2 to 5: it gets
+//! `InCollision` and a recovery plan ([`super::recovery`]).
 
 use std::time::Instant;
 
 use clarabel::solver::SolverStatus;
 
 use super::context::Context;
+use super::recovery;
 use super::scheme::term_table;
 use super::seeds;
 use super::settings::clarabel_settings;
-use super::verify::{self, braking_plan, verify};
+use super::verify::{braking_plan, verify};
 use super::{Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, Snapshot, SolverOutcome};
 use super::{RobotState, WarmStart};
 use crate::model::kinematics::Control;
@@ -40,6 +44,12 @@ pub(crate) fn replan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &m
         Err(reason) => return bad_input(reason),
     };
     let snap = &admitted;
+    if recovery::in_collision(&snap.mission.robot, snap.state.pose, snap.obstacles) {
+        let (name, plan) = recovery::recovery_plan(snap);
+        warm.previous = Some((snap.state.time_s, plan.controls.clone()));
+        let diagnostics = Diagnostics { seed: name.to_string(), ..Default::default() };
+        return PlanOutcome { status: PlanStatus::InCollision, plan, diagnostics };
+    }
     let ctx = Context::new(snap, warm.progress, term_table(snap.mission));
     let seed = seeds::choose(&ctx, warm);
     let mut diag = Diagnostics {
@@ -81,6 +91,9 @@ fn admit<'a>(snap: &Snapshot<'a>) -> Result<Snapshot<'a>, &'static str> {
     }
     if snap.mission.settings.horizon == 0 {
         return Err("horizon is 0");
+    }
+    if snap.mission.reference.is_empty() {
+        return Err("mission.reference is empty");
     }
     Ok(Snapshot { state, ..*snap })
 }
@@ -237,13 +250,15 @@ fn solve(program: &ProgramBuilder) -> (Result<ConicSolution, SolveError>, f64) {
 /// The status and the plan: the final iterate when it verifies against every obstacle of the
 /// snapshot and some program was solved, the braking plan otherwise.
 ///
-/// A robot already closer than `d_min` (pushed, or an obstacle appeared) may still move if its
-/// plan never gets closer than it is now: the threshold is `min(d_min, clearance now)`.
+/// A robot already closer than `d_min` (pushed, or an obstacle appeared) but not touching may
+/// still move if its plan never gets closer than it is now: the threshold is
+/// `min(d_min, clearance now)`. (A robot touching or overlapping an obstacle never gets here:
+/// [`recovery`].)
 fn conclude(ctx: &Context<'_>, mm: Mm) -> (PlanStatus, Plan) {
     let snap = ctx.snap;
     let robot = &snap.mission.robot;
     let s0 = snap.state.pose;
-    let now = verify::clearances(robot, &[s0, s0], snap.obstacles)[0];
+    let now = recovery::clearance_at(robot, s0, snap.obstacles);
     let verification = verify(robot, &mm.eval.states, snap.obstacles, ctx.settings().d_min.min(now));
     if verification.passed() && mm.any_solved {
         let status = if mm.converged { PlanStatus::Ok } else { PlanStatus::Degraded };

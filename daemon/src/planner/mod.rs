@@ -8,7 +8,8 @@
 //! replan), asks `seeds` for its starting point (guide path in `guide`, reference in
 //! [`reference`](mod@reference)), stamps the [`scheme`]'s terms at each iterate, with
 //! `collision` deciding what the collision model keeps, and checks the result with [`verify`].
-//! `outcome` holds what it returns, [`settings`] the knobs.
+//! `outcome` holds what it returns, [`settings`] the knobs. A robot that already touches an
+//! obstacle skips MM: `recovery` plans its way out ([`PlanStatus::InCollision`]).
 
 mod collision;
 mod context;
@@ -16,11 +17,14 @@ pub(crate) mod guide;
 pub mod mission;
 mod mm;
 mod outcome;
+mod recovery;
 pub mod reference;
 pub mod scheme;
 mod seeds;
 pub mod settings;
 pub mod verify;
+
+pub use recovery::CONTACT_TOLERANCE;
 
 pub use outcome::{
     Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, SolverOutcome, UnknownSolverOutcome,

@@ -157,7 +157,8 @@ pub struct Diagnostics {
 pub struct PlanOutcome {
     /// How it ended.
     pub status: PlanStatus,
-    /// The plan to follow (a braking plan when the status is `Unsafe` or `Infeasible`).
+    /// The plan to follow (a braking plan when the status is `Unsafe` or `Infeasible`, a
+    /// recovery plan when it is `InCollision`).
     pub plan: Plan,
     /// Numbers for logs, traces and benchmarks.
     pub diagnostics: Diagnostics,

@@ -230,3 +230,41 @@ fn a_robot_in_collision_gets_a_recovery_plan() {
         assert!(out.plan.controls.last().unwrap()[0] == 0.0, "{expected}: ends stopped: {:?}", out.plan.controls);
     }
 }
+
+/// Issue 13, finding 9: every value the validation accepts is one the planner can use. From the
+/// factory start, with every weight at `MAX_WEIGHT`, with each single weight there (the others
+/// at their defaults), and with every sensor at either end of `POWER_RANGE_W`, the plan is
+/// verified (`Ok` or `Degraded`), never `Infeasible` or `Unsafe`.
+#[test]
+fn every_accepted_weight_and_power_plans_a_verified_plan() {
+    use cldnav::model::channel::POWER_RANGE_W;
+    use cldnav::planner::settings::{Weights, MAX_WEIGHT};
+    let base = factory();
+    let mut cases: Vec<(String, Scenario)> = Vec::new();
+    let mut all = base.clone();
+    for name in Weights::NAMES {
+        all.mission.weights.set(name, MAX_WEIGHT).unwrap();
+        let mut one = base.clone();
+        one.mission.weights.set(name, MAX_WEIGHT).unwrap();
+        cases.push((format!("{name} at MAX_WEIGHT"), one));
+    }
+    cases.push(("every weight at MAX_WEIGHT".into(), all));
+    for power in [POWER_RANGE_W.0, POWER_RANGE_W.1] {
+        let mut sc = base.clone();
+        sc.mission.sensors.iter_mut().for_each(|s| s.power_w = power);
+        cases.push((format!("every sensor at {power} W"), sc));
+    }
+    let mut failures = Vec::new();
+    for (what, sc) in &cases {
+        for scheme in Scheme::ALL {
+            let mut sc = sc.clone();
+            sc.mission.scheme = scheme;
+            let out = plan_from(&sc, start(&sc), &sc.obstacles);
+            let verified = out.plan.clearance.iter().all(|c| *c >= sc.mission.settings.d_min);
+            if !matches!(out.status, PlanStatus::Ok | PlanStatus::Degraded) || !verified {
+                failures.push(format!("{what}, {scheme}: {:?}", out.status));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}

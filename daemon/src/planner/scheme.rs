@@ -90,8 +90,11 @@ impl Scheme {
 /// distance, the collision model's rows, tracking, speed, smoothness, and, when the scheme uses
 /// them and the mission has sensors (and models), the rate link, C1 and C2. The link comes
 /// before the terms that read it.
+///
+/// The weights go in divided by [`Weights::objective_scale`](super::settings::Weights::objective_scale)
+/// (1 for the defaults).
 pub(crate) fn term_table(m: &Mission) -> Vec<Box<dyn Term>> {
-    let w = &m.weights;
+    let w = &m.weights.scaled();
     let scheme = m.scheme;
     let mut terms: Vec<Box<dyn Term>> = vec![
         Box::new(Dynamics),

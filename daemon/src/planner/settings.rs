@@ -34,7 +34,10 @@ impl Default for Weights {
 }
 
 /// The largest weight accepted anywhere (scenario files, control requests, `--set`): the terms
-/// are normalised to order one, so a weight of 1e6 already drowns every other term.
+/// are normalised to order one, so a weight of 1e6 already drowns every other term. Any weights
+/// in `[0, MAX_WEIGHT]` give programs the solver can take, because the planner divides the
+/// objective by [`Weights::objective_scale`] (a test plans the factory start with every weight,
+/// and each one alone, at this bound).
 pub const MAX_WEIGHT: f64 = 1e6;
 
 /// Why a weight cannot be set by name.
@@ -98,6 +101,48 @@ impl Weights {
     pub fn validate(&self) -> Result<(), WeightError> {
         let values = [self.tracking, self.heading, self.speed, self.smoothness, self.rate, self.learning, self.safety];
         Self::NAMES.into_iter().zip(values).try_for_each(|(name, value)| check_weight(name, value))
+    }
+
+    /// What the objective is divided by before the planner uses it: `max(1, w)` with `w` the
+    /// largest effective weight (the heading weight counts times the tracking weight, which it
+    /// is a ratio of).
+    ///
+    /// Scaling every weight by one factor leaves the best trade-off between the cost terms where
+    /// it is, but not the two things the weights are measured against: the exact penalty on
+    /// clearance shortfalls (`slack_penalty`, which must exceed the terms' pull for the program
+    /// to prefer safety) and Clarabel's absolute tolerances (the program is stamped without
+    /// equilibration, so costs must stay of order one). Measured from the factory start (issue
+    /// 13, finding 9): one weight at 1e4 gave `Unsafe`, every weight at 20 gave `Unsafe` under
+    /// RDA, every weight at 1e6 gave `Infeasible` under every scheme; with the objective divided
+    /// by this scale every weight up to [`MAX_WEIGHT`] plans verified. With every weight at
+    /// most 1 (the defaults) the scale is 1 and the programs are exactly those of before.
+    pub fn objective_scale(&self) -> f64 {
+        [
+            self.tracking,
+            self.tracking * self.heading,
+            self.speed,
+            self.smoothness,
+            self.rate,
+            self.learning,
+            self.safety,
+        ]
+        .into_iter()
+        .fold(1.0, f64::max)
+    }
+
+    /// The weights the planner uses: every weight divided by [`Self::objective_scale`], except
+    /// `heading`, a ratio inside the tracking term.
+    pub fn scaled(&self) -> Self {
+        let k = self.objective_scale();
+        Self {
+            tracking: self.tracking / k,
+            heading: self.heading,
+            speed: self.speed / k,
+            smoothness: self.smoothness / k,
+            rate: self.rate / k,
+            learning: self.learning / k,
+            safety: self.safety / k,
+        }
     }
 
     /// The weight called `name`.
@@ -218,5 +263,18 @@ mod tests {
         assert!(matches!(w.set("alpha4", 1.0), Err(WeightError::Unknown(_))));
         assert!(matches!(w.set("rate", -1.0), Err(WeightError::OutOfRange { name: "rate", .. })));
         assert!(matches!(w.set("rate", f64::NAN), Err(WeightError::OutOfRange { .. })));
+    }
+
+    #[test]
+    fn the_default_weights_are_used_as_they_are() {
+        let w = Weights::default();
+        assert_eq!(w.objective_scale(), 1.0);
+        assert_eq!(w.scaled(), w);
+        let mut big = w;
+        big.set("tracking", 100.0).unwrap();
+        big.set("heading", 4.0).unwrap();
+        assert_eq!(big.objective_scale(), 400.0);
+        let s = big.scaled();
+        assert_eq!((s.tracking, s.heading, s.safety), (0.25, 4.0, 1.0 / 400.0));
     }
 }

@@ -19,6 +19,11 @@ fn drive(pose: [f64; 3], control: [f64; 2]) -> [f64; 3] {
     [pose[0] + v * T0 * pose[2].cos(), pose[1] + v * T0 * pose[2].sin(), pose[2] + omega * T0]
 }
 
+/// Stand-in for the robot: commands zero speed and zero turn rate.
+fn drive_stop() {
+    eprintln!("robot: stop");
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let prefix = args.next().unwrap_or_else(|| "cldnav".to_string());
@@ -42,6 +47,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     Some(PlanStatusCode::Unsafe | PlanStatusCode::Infeasible) => {
                         control = plan.controls().first().copied().unwrap_or([0.0, 0.0]);
                         // a braking plan
+                    }
+                    Some(PlanStatusCode::InCollision) => {
+                        // The footprint touches or overlaps an obstacle: this loop stops the robot
+                        // and hands over. The plan attached is the daemon's recovery plan (backing
+                        // out straight, or braking); a robot with a supervised recovery behaviour
+                        // may follow it, watching its bumpers, instead of stopping.
+                        drive_stop();
+                        return Err(format!(
+                            "step {step}: the robot at {pose:.3?} touches or overlaps an obstacle ({}); \
+                             stopped, free it before restarting",
+                            plan.reason()
+                        )
+                        .into());
                     }
                     other => {
                         eprintln!("step {step}: no plan to follow ({other:?}): {}", plan.reason());

@@ -137,7 +137,8 @@ proptest! {
     }
 
     /// Random scenes on the factory floor: the factory's obstacles plus tiny triangles, huge
-    /// boxes, an obstacle nested inside another, boxes overlapping the robot, any control.
+    /// boxes, an obstacle nested inside another, boxes overlapping the robot, a goal inside an
+    /// obstacle, any control.
     #[test]
     fn random_scenes(
         scheme in scheme(),
@@ -147,8 +148,16 @@ proptest! {
         huge in prop::option::weighted(0.25, (-60.0..80.0f64, -60.0..70.0f64, 0.0..1.6f64)),
         nested in prop::option::weighted(0.5, (0.0..20.0f64, 0.0..10.0f64, 0.3..3.0f64, 0.1..0.9f64)),
         overlap in prop::option::weighted(0.3, (-0.5..0.5f64, -0.4..0.4f64, 0.05..0.8f64)),
+        goal_inside in prop::option::weighted(0.2, 0..8usize),
     ) {
-        let sc = factory(scheme);
+        let mut sc = factory(scheme);
+        if let Some(k) = goal_inside {
+            // The goal (the reference's last point) inside one of the factory's obstacles.
+            let inside = sc.obstacles[k % sc.obstacles.len()].centroid();
+            if let Some(goal) = sc.mission.reference.last_mut() {
+                *goal = inside;
+            }
+        }
         let pose = [x, y, theta];
         let mut obstacles = sc.obstacles.clone();
         for (cx, cy, r) in tiny {

@@ -251,8 +251,14 @@ impl Sensor {
                 .iter()
                 .zip(hull.offsets())
                 .map(|(n, c)| (*n, *c, n.dot(&z_star) - c))
-                .max_by(|a, b| a.2.total_cmp(&b.2))
-                .expect("a hull has edges")
+                // The last of the largest, as `max_by` would pick (a hull always has edges).
+                .fold((Vec2::new(1.0, 0.0), f64::INFINITY, f64::NEG_INFINITY), |best, e| {
+                    if e.2.total_cmp(&best.2).is_ge() {
+                        e
+                    } else {
+                        best
+                    }
+                })
         };
         let outside: Vec<&Region> =
             self.regions.iter().filter(|r| !point_in_simple_polygon(&r.vertices, z_star)).collect();

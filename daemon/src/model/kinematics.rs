@@ -95,10 +95,11 @@ impl Kinematics {
     /// Rolls `controls` out from `s0`: returns `H + 1` states, the first being `s0`.
     pub fn rollout(&self, s0: State, controls: &[Control], dt: f64) -> Vec<State> {
         let mut states = Vec::with_capacity(controls.len() + 1);
-        states.push(s0);
+        let mut s = s0;
+        states.push(s);
         for u in controls {
-            let next = self.step(*states.last().expect("non-empty"), *u, dt);
-            states.push(next);
+            s = self.step(s, *u, dt);
+            states.push(s);
         }
         states
     }

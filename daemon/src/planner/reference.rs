@@ -20,20 +20,21 @@ impl Polyline {
         }
         let mut arc = vec![0.0];
         for w in pts.windows(2) {
-            arc.push(arc.last().expect("non-empty") + (w[1] - w[0]).norm());
+            let before = arc.last().copied().unwrap_or(0.0);
+            arc.push(before + (w[1] - w[0]).norm());
         }
         Self { points: pts, arc }
     }
 
     /// Total length.
     pub fn length(&self) -> f64 {
-        *self.arc.last().expect("non-empty")
+        self.arc.last().copied().unwrap_or(0.0)
     }
 
     /// Distance from `p` to the nearest point of the polyline, metres.
     pub fn distance(&self, p: Vec2) -> f64 {
-        if self.points.len() == 1 {
-            return (p - self.points[0]).norm();
+        if let [only] = self.points.as_slice() {
+            return (p - only).norm();
         }
         self.points
             .windows(2)
@@ -47,8 +48,9 @@ impl Polyline {
 
     /// The point at arc length `s` (clamped to the ends) and the heading of its segment.
     pub fn at(&self, s: f64) -> (Vec2, f64) {
-        if self.points.len() == 1 {
-            return (self.points[0], 0.0);
+        if self.points.len() <= 1 {
+            // A single point (or none: a polyline through nothing is the origin).
+            return (self.points.first().copied().unwrap_or_else(Vec2::zeros), 0.0);
         }
         let s = s.clamp(0.0, self.length());
         let i = match self.arc.partition_point(|&a| a <= s) {
@@ -64,7 +66,7 @@ impl Polyline {
     /// Arc length of the point of the polyline closest to `p`, among points with arc length at
     /// least `s_min` (so that a path that doubles back is not projected onto its past).
     pub fn project(&self, p: Vec2, s_min: f64) -> f64 {
-        if self.points.len() == 1 {
+        if self.points.len() <= 1 {
             return 0.0;
         }
         let mut best = (f64::MAX, s_min.clamp(0.0, self.length()));

@@ -64,11 +64,32 @@ pub enum PolygonIssue {
 ///
 /// With `t_i = (v_{i+1} - v_i) x (v_{i+2} - v_{i+1})` the turn at vertex `i + 1`: all `t_i`
 /// share one sign and are clear of zero, and the exterior angles sum to `2 pi`.
+///
+/// The tolerances belong to the polygon, not to its place: lengths are compared with its
+/// bounding-box diagonal `L` (areas with `L^2`), and the area is summed relative to the first
+/// vertex. A floor keeps what the coordinates cannot resolve degenerate: an edge must be
+/// longer than 1 nm and than 1000 ulps of the largest coordinate (0.1 um at 5e5 m), a turn
+/// clear of the rounding of its own cross product. (The tolerances once scaled with the
+/// distance from the origin, so a 20 m box at 5e5 m was refused as degenerate: issue 13.)
 pub fn check_convex(vertices: &[[f64; 2]]) -> Result<(), PolygonIssue> {
     let n = vertices.len();
-    let scale = vertices.iter().map(|v| v[0].hypot(v[1])).fold(1.0_f64, f64::max);
-    let area2: f64 = (0..n).map(|i| cross(vertices[i], vertices[(i + 1) % n])).sum();
-    if area2.abs() <= 1e-12 * scale * scale {
+    let Some(&origin) = vertices.first() else { return Err(PolygonIssue::Degenerate(0)) };
+    let (mut lo, mut hi, mut magnitude) = (origin, origin, 0.0_f64);
+    for v in vertices {
+        lo = [lo[0].min(v[0]), lo[1].min(v[1])];
+        hi = [hi[0].max(v[0]), hi[1].max(v[1])];
+        magnitude = magnitude.max(v[0].abs()).max(v[1].abs());
+    }
+    let size = (hi[0] - lo[0]).hypot(hi[1] - lo[1]);
+    // Absolute rounding of a coordinate difference at this distance from the origin.
+    let noise = 4.0 * f64::EPSILON * magnitude;
+    let min_edge = (1e-9 * size).max(1e-9).max(250.0 * noise);
+    let local = |i: usize| {
+        let v = vertices[i % n];
+        [v[0] - origin[0], v[1] - origin[1]]
+    };
+    let area2: f64 = (0..n).map(|i| cross(local(i), local(i + 1))).sum();
+    if !(area2.abs() > 1e-12 * size * size + 4.0 * n as f64 * noise * size) {
         return Err(PolygonIssue::Degenerate(0));
     }
     let sign = area2.signum();
@@ -77,17 +98,18 @@ pub fn check_convex(vertices: &[[f64; 2]]) -> Result<(), PolygonIssue> {
         let (a, b, c) = (vertices[i], vertices[(i + 1) % n], vertices[(i + 2) % n]);
         let d1 = [b[0] - a[0], b[1] - a[1]];
         let d2 = [c[0] - b[0], c[1] - b[1]];
-        if d1[0].hypot(d1[1]) <= 1e-9 * scale {
+        let (l1, l2) = (d1[0].hypot(d1[1]), d2[0].hypot(d2[1]));
+        if l1 <= min_edge {
             return Err(PolygonIssue::Degenerate((i + 1) % n));
         }
         let turn = cross(d1, d2) * sign;
-        if turn.abs() <= 1e-9 * scale * scale {
+        if turn.abs() <= 1e-9 * size * size + 4.0 * noise * (l1 + l2) {
             return Err(PolygonIssue::Degenerate((i + 1) % n));
         }
         if turn < 0.0 {
             return Err(PolygonIssue::NotConvex((i + 1) % n));
         }
-        winding += (cross(d1, d2) * sign).atan2(d1[0] * d2[0] + d1[1] * d2[1]);
+        winding += turn.atan2(d1[0] * d2[0] + d1[1] * d2[1]);
     }
     if (winding - std::f64::consts::TAU).abs() > 1e-6 {
         return Err(PolygonIssue::NotConvex(0));
@@ -175,6 +197,56 @@ mod tests {
             })
             .collect();
         assert!(matches!(check_convex(&star), Err(PolygonIssue::NotConvex(_))));
+    }
+
+    /// A `w` x `h` rectangle centred at `c`, turned by `heading`.
+    fn rectangle(c: [f64; 2], w: f64, h: f64, heading: f64) -> Vec<[f64; 2]> {
+        let (s, k) = heading.sin_cos();
+        [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]
+            .iter()
+            .map(|[x, y]| [c[0] + k * x * w - s * y * h, c[1] + s * x * w + k * y * h])
+            .collect()
+    }
+
+    #[test]
+    fn tolerances_scale_with_the_polygon_not_with_its_distance_from_the_origin() {
+        // Site coordinates around 5e5 m (issue 13, finding 6): these were refused as degenerate.
+        for c in [[5e5, 5e5], [-7e5, 3e5], [9.9e5, -9.9e5]] {
+            for (w, h) in [(1.0, 1.0), (20.0, 20.0), (0.3, 2.0), (0.05, 0.05)] {
+                for heading in [0.0, 0.3, 2.79187] {
+                    let p = rectangle(c, w, h, heading);
+                    assert_eq!(check_convex(&p), Ok(()), "{w} x {h} m at {c:?}, heading {heading}");
+                    let rev: Vec<_> = p.iter().rev().copied().collect();
+                    assert_eq!(check_convex(&rev), Ok(()), "clockwise {w} x {h} m at {c:?}");
+                }
+            }
+            let triangle = [[c[0], c[1]], [c[0] + 1.0, c[1]], [c[0], c[1] + 1.0]];
+            assert_eq!(check_convex(&triangle), Ok(()));
+        }
+    }
+
+    #[test]
+    fn degenerate_polygons_are_refused_far_from_the_origin_too() {
+        let c = [5e5, 5e5];
+        // Collinear, repeated, and thinner than the coordinates can resolve (1 ulp there is
+        // 1.2e-10 m).
+        let collinear = [[c[0], c[1]], [c[0] + 1.0, c[1]], [c[0] + 2.0, c[1]]];
+        assert!(matches!(check_convex(&collinear), Err(PolygonIssue::Degenerate(_))));
+        let repeated = [[c[0], c[1]], [c[0] + 1.0, c[1]], [c[0] + 1.0, c[1]], [c[0], c[1] + 1.0]];
+        assert!(matches!(check_convex(&repeated), Err(PolygonIssue::Degenerate(_))));
+        for thin in [1e-9, 1e-8] {
+            let sliver = rectangle(c, 1.0, thin, 0.0);
+            assert!(matches!(check_convex(&sliver), Err(PolygonIssue::Degenerate(_))), "{thin} m thin");
+        }
+        let tiny = rectangle(c, 1e-8, 1e-8, 0.4);
+        assert!(matches!(check_convex(&tiny), Err(PolygonIssue::Degenerate(_))));
+        // A real non-convex one is still found.
+        let dent =
+            [[c[0], c[1]], [c[0] + 2.0, c[1]], [c[0] + 1.0, c[1] + 0.5], [c[0] + 2.0, c[1] + 2.0], [c[0], c[1] + 2.0]];
+        assert!(matches!(check_convex(&dent), Err(PolygonIssue::NotConvex(_))));
+        // Near the origin a nanometre edge stays degenerate, as before.
+        assert!(matches!(check_convex(&rectangle([0.0, 0.0], 1e-9, 1e-9, 0.0)), Err(PolygonIssue::Degenerate(_))));
+        assert!(matches!(check_convex(&[]), Err(PolygonIssue::Degenerate(0))));
     }
 
     #[test]

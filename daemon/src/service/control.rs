@@ -5,9 +5,10 @@
 use cldnav_schema::{ControlKind, ControlRequest, SchemeCode, MAX_WAYPOINTS};
 
 use super::wire;
+use crate::model::channel::{power_in_range, POWER_RANGE_W};
 use crate::model::geometry::{ConvexPolygon2, Vec2};
 use crate::planner::mission::Mission;
-use crate::planner::settings::WeightError;
+use crate::planner::settings::{WeightError, Weights};
 
 /// Why a control request was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -24,15 +25,28 @@ pub(crate) enum ControlRefusal {
     /// Too few or too many waypoints.
     #[error("a reference needs 1 to {MAX_WAYPOINTS} waypoints, got {0}")]
     WaypointCount(u32),
-    /// A waypoint is NaN or infinite, or the goal is inside an obstacle.
+    /// A waypoint is NaN or infinite, or inside an obstacle (any waypoint: the reference
+    /// is tracked through every one of them).
     #[error("waypoint {0} is not usable: {1}")]
     BadWaypoint(usize, &'static str),
     /// No such sensor.
     #[error("no sensor {0} (the mission has {1})")]
     NoSensor(u32, usize),
-    /// A sensor's new position or power is not usable.
+    /// A sensor's new position is not usable.
     #[error("sensor {0}: {1}")]
     BadSensor(u32, &'static str),
+    /// A sensor's new power is outside [`POWER_RANGE_W`] (the one bound the scenario files
+    /// are checked against too: a power of 5e-324 W made every program infeasible).
+    #[error("sensor {0}: power must be a finite number in [{lo:e}, {hi} W], got {1:e}", lo = POWER_RANGE_W.0, hi = POWER_RANGE_W.1)]
+    BadPower(u32, f64),
+}
+
+/// The weights as `name=value` pairs, in [`Weights::NAMES`] order (the control response's
+/// text; values printed exactly, so a client can parse them back).
+fn describe(w: &Weights) -> String {
+    let values = [w.tracking, w.heading, w.speed, w.smoothness, w.rate, w.learning, w.safety];
+    let pairs: Vec<String> = Weights::NAMES.iter().zip(values).map(|(name, v)| format!("{name}={v}")).collect();
+    pairs.join(" ")
 }
 
 /// Applies `r` to `mission` (the robot's current position starts a new reference); returns a
@@ -48,7 +62,7 @@ pub(crate) fn apply(
             let candidate = wire::weights(&r.weights);
             candidate.validate().map_err(ControlRefusal::BadWeight)?;
             mission.weights = candidate;
-            Ok(format!("weights set to {:?}", mission.weights))
+            Ok(format!("weights set: {}", describe(&mission.weights)))
         }
         ControlKind::SetScheme => {
             let scheme = wire::scheme(SchemeCode::from_u8(r.scheme).ok_or(ControlRefusal::UnknownScheme(r.scheme))?);
@@ -57,20 +71,23 @@ pub(crate) fn apply(
         }
         ControlKind::SetReference => {
             let n = r.waypoint_count as usize;
-            if n == 0 || n > MAX_WAYPOINTS {
-                return Err(ControlRefusal::WaypointCount(r.waypoint_count));
-            }
+            let waypoints = match r.waypoints.get(..n) {
+                Some(w) if n > 0 => w,
+                _ => return Err(ControlRefusal::WaypointCount(r.waypoint_count)),
+            };
             let mut reference = vec![robot_position];
-            for (i, w) in r.waypoints[..n].iter().enumerate() {
+            for (i, w) in waypoints.iter().enumerate() {
                 if cldnav_schema::validate::coordinates("waypoint", w).is_err() {
                     return Err(ControlRefusal::BadWaypoint(i, "not a finite number within 1e6 m"));
                 }
-                reference.push(Vec2::new(w[0], w[1]));
+                let point = Vec2::new(w[0], w[1]);
+                if obstacles.iter().any(|o| o.contains(point)) {
+                    let what = if i + 1 == n { "the goal is inside an obstacle" } else { "inside an obstacle" };
+                    return Err(ControlRefusal::BadWaypoint(i, what));
+                }
+                reference.push(point);
             }
-            let goal = *reference.last().expect("non-empty");
-            if obstacles.iter().any(|o| o.contains(goal)) {
-                return Err(ControlRefusal::BadWaypoint(n - 1, "the goal is inside an obstacle"));
-            }
+            let goal = reference.last().copied().unwrap_or(robot_position);
             mission.reference = reference;
             Ok(format!("reference set: {n} waypoints, goal ({:.2}, {:.2})", goal.x, goal.y))
         }
@@ -82,8 +99,8 @@ pub(crate) fn apply(
             if cldnav_schema::validate::coordinates("sensor", &p).is_err() {
                 return Err(ControlRefusal::BadSensor(r.sensor_index, "position is not a finite number within 1e6 m"));
             }
-            if !r.sensor_power_w.is_finite() || r.sensor_power_w <= 0.0 {
-                return Err(ControlRefusal::BadSensor(r.sensor_index, "power must be a positive finite number"));
+            if !power_in_range(r.sensor_power_w) {
+                return Err(ControlRefusal::BadPower(r.sensor_index, r.sensor_power_w));
             }
             let position = Vec2::new(p[0], p[1]);
             if obstacles.iter().any(|o| o.contains(position)) {
@@ -93,5 +110,93 @@ pub(crate) fn apply(
             sensor.power_w = r.sensor_power_w;
             Ok(format!("sensor {} moved to ({:.2}, {:.2}), power {} W", sensor.name, p[0], p[1], r.sensor_power_w))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+    use cldnav_schema::ControlKind;
+
+    fn request(kind: ControlKind) -> ControlRequest {
+        let mut r = std::mem::MaybeUninit::<ControlRequest>::uninit();
+        // SAFETY: placement_default initialises every field.
+        let mut r = unsafe {
+            <ControlRequest as iceoryx2::prelude::PlacementDefault>::placement_default(r.as_mut_ptr());
+            r.assume_init()
+        };
+        r.kind = kind as u8;
+        r
+    }
+
+    fn factory() -> Scenario {
+        Scenario::load("factory").expect("the built-in scene")
+    }
+
+    #[test]
+    fn a_sensor_power_outside_the_planners_range_is_refused() {
+        let sc = factory();
+        let mut mission = sc.mission.clone();
+        let mut r = request(ControlKind::SetSensor);
+        r.sensor_position = [7.0, 8.6];
+        for power in [5e-324, 0.0, -1.0, 1e-7, 10.5, 1e300, f64::NAN, f64::INFINITY] {
+            r.sensor_power_w = power;
+            let refusal = apply(&r, &mut mission, Vec2::new(1.0, 5.0), &sc.obstacles).unwrap_err();
+            assert!(matches!(refusal, ControlRefusal::BadPower(0, _)), "{power}: {refusal}");
+            assert!(refusal.to_string().contains("power must be a finite number in [1e-6, 10 W]"), "{refusal}");
+            assert_eq!(mission.sensors[0].power_w, sc.mission.sensors[0].power_w, "nothing applied");
+        }
+        for power in [POWER_RANGE_W.0, 0.02, POWER_RANGE_W.1] {
+            r.sensor_power_w = power;
+            assert!(apply(&r, &mut mission, Vec2::new(1.0, 5.0), &sc.obstacles).is_ok(), "{power} W");
+            assert_eq!(mission.sensors[0].power_w, power);
+        }
+    }
+
+    #[test]
+    fn every_waypoint_inside_an_obstacle_is_refused_not_only_the_goal() {
+        let sc = factory();
+        let mut mission = sc.mission.clone();
+        let mut r = request(ControlKind::SetReference);
+        // The crate spans [3.4, 4.6] x [4.7, 5.7].
+        r.waypoint_count = 3;
+        r.waypoints[..3].copy_from_slice(&[[2.0, 2.0], [4.0, 5.2], [20.0, 5.0]]);
+        let refusal = apply(&r, &mut mission, Vec2::new(1.0, 5.0), &sc.obstacles).unwrap_err();
+        assert_eq!(refusal, ControlRefusal::BadWaypoint(1, "inside an obstacle"));
+        assert_eq!(mission.reference, sc.mission.reference, "nothing applied");
+        r.waypoints[..3].copy_from_slice(&[[2.0, 2.0], [3.0, 3.0], [4.0, 5.2]]);
+        let refusal = apply(&r, &mut mission, Vec2::new(1.0, 5.0), &sc.obstacles).unwrap_err();
+        assert_eq!(refusal, ControlRefusal::BadWaypoint(2, "the goal is inside an obstacle"));
+        r.waypoints[..3].copy_from_slice(&[[2.0, 2.0], [3.0, 3.0], [20.0, 5.0]]);
+        assert!(apply(&r, &mut mission, Vec2::new(1.0, 5.0), &sc.obstacles).is_ok());
+        assert_eq!(mission.reference.len(), 4);
+        for count in [0, MAX_WAYPOINTS as u32 + 1, u32::MAX] {
+            r.waypoint_count = count;
+            let refusal = apply(&r, &mut mission, Vec2::new(1.0, 5.0), &sc.obstacles).unwrap_err();
+            assert_eq!(refusal, ControlRefusal::WaypointCount(count));
+        }
+    }
+
+    #[test]
+    fn accepted_weights_are_echoed_as_name_value_pairs() {
+        let sc = factory();
+        let mut mission = sc.mission.clone();
+        let mut r = request(ControlKind::SetWeights);
+        r.weights = cldnav_schema::WeightsWire {
+            tracking: 5.0,
+            heading: 0.05,
+            speed: 1.0,
+            smoothness: 0.1,
+            rate: 0.0,
+            learning: 0.25,
+            safety: 1.0,
+        };
+        let message = apply(&r, &mut mission, Vec2::new(1.0, 5.0), &sc.obstacles).unwrap();
+        assert_eq!(
+            message,
+            "weights set: tracking=5 heading=0.05 speed=1 smoothness=0.1 rate=0 learning=0.25 safety=1"
+        );
+        assert!(!message.contains("Weights {"), "no Rust Debug text");
     }
 }

@@ -120,6 +120,10 @@ pub enum ReceiveError {
     /// Waiting on the plan-ready event failed.
     #[error("cannot wait for a plan")]
     Wait(#[source] ListenerWaitError),
+    /// SIGINT or SIGTERM arrived while waiting (a process that let iceoryx2 handle termination
+    /// requests, e.g. by calling `Node::wait`): not a failure, the robot loop should stop.
+    #[error("interrupted by a termination request")]
+    Interrupted,
 }
 
 /// Why a control request failed.
@@ -230,26 +234,67 @@ impl Client {
         Ok(self.state_sequence)
     }
 
+    /// Publishes a state sample written by the caller, every field included (epoch, sequence
+    /// and stamp are not touched: for tests and for stacks that fill the wire type directly).
+    /// No validation: the daemon validates.
+    pub fn publish_state_raw(&mut self, sample: StateSample) -> Result<(), PublishError> {
+        let loan = self.state.loan_uninit().map_err(|e| transport("state", SendFailure::Loan(e)))?;
+        loan.write_payload(sample).send().map_err(|e| transport("state", SendFailure::Send(e)))?;
+        self.wake
+            .notify_with_custom_event_id(EventId::new(WAKE_STATE))
+            .map_err(|e| transport("wake", SendFailure::Notify(e)))?;
+        Ok(())
+    }
+
     /// Publishes the current obstacles (convex polygons as vertex lists), written in place in
     /// shared memory; refuses, without sending, more than the capacities.
     pub fn publish_obstacles(&mut self, polygons: &[Vec<[f64; 2]>]) -> Result<u64, PublishError> {
-        self.publish_obstacles_with(|o| o.fill(polygons))
+        self.publish_obstacles_with(|o| o.fill(polygons), now_ns())
+    }
+
+    /// Like [`Client::publish_obstacles`], with an explicit perception stamp (ns since the Unix
+    /// epoch). The daemon refuses a set older than its stale limit (1 s by default) like a
+    /// state: publish obstacles at least that often.
+    pub fn publish_obstacles_at(&mut self, polygons: &[Vec<[f64; 2]>], stamp_ns: u64) -> Result<u64, PublishError> {
+        self.publish_obstacles_with(|o| o.fill(polygons), stamp_ns)
+    }
+
+    /// Publishes an obstacle sample written by the caller into a loaned, zeroed sample, every
+    /// field included (epoch, sequence and stamp as written: for tests that send arbitrary
+    /// bytes). No validation: the daemon validates.
+    pub fn publish_obstacles_bytes(&mut self, write: impl FnOnce(&mut ObstacleSample)) -> Result<(), PublishError> {
+        let mut loan = self.obstacles.loan_uninit().map_err(|e| transport("obstacles", SendFailure::Loan(e)))?;
+        // SAFETY: placement_default initialises every field of the loaned sample in place.
+        let mut sample = unsafe {
+            ObstacleSample::placement_default(loan.payload_mut().as_mut_ptr());
+            loan.assume_init()
+        };
+        write(sample.payload_mut());
+        sample.send().map_err(|e| transport("obstacles", SendFailure::Send(e)))?;
+        self.wake
+            .notify_with_custom_event_id(EventId::new(WAKE_OBSTACLES))
+            .map_err(|e| transport("wake", SendFailure::Notify(e)))?;
+        Ok(())
     }
 
     /// Publishes an obstacle sample written by the caller into a loaned sample (for tests and for
     /// stacks that fill the wire type directly). No validation: the daemon validates.
     pub fn publish_obstacles_raw(&mut self, write: impl FnOnce(&mut ObstacleSample)) -> Result<u64, PublishError> {
-        self.publish_obstacles_with(|o| {
-            write(o);
-            Ok(())
-        })
+        self.publish_obstacles_with(
+            |o| {
+                write(o);
+                Ok(())
+            },
+            now_ns(),
+        )
     }
 
     /// Loans a sample, initialises it in place, lets `write` fill it (a refusal drops the loan
-    /// unsent), stamps and sends it, and wakes the daemon.
+    /// unsent), stamps it with `stamp_ns`, sends it, and wakes the daemon.
     fn publish_obstacles_with(
         &mut self,
         write: impl FnOnce(&mut ObstacleSample) -> Result<(), InputError>,
+        stamp_ns: u64,
     ) -> Result<u64, PublishError> {
         let mut loan = self.obstacles.loan_uninit().map_err(|e| transport("obstacles", SendFailure::Loan(e)))?;
         // SAFETY: placement_default initialises every field of the loaned, uninitialised sample
@@ -263,7 +308,7 @@ impl Client {
         let p = sample.payload_mut();
         p.epoch = self.epoch;
         p.sequence = self.obstacle_sequence;
-        p.stamp_ns = now_ns();
+        p.stamp_ns = stamp_ns;
         sample.send().map_err(|e| transport("obstacles", SendFailure::Send(e)))?;
         self.wake
             .notify_with_custom_event_id(EventId::new(WAKE_OBSTACLES))
@@ -294,7 +339,17 @@ impl Client {
             if now >= deadline {
                 return Ok(None);
             }
-            self.plan_ready.timed_wait(|_| {}, deadline - now).map_err(ReceiveError::Wait)?;
+            match self.plan_ready.timed_wait(|_| {}, deadline - now) {
+                Ok(_) => {}
+                // A signal ended the wait: SIGINT or SIGTERM (iceoryx2's handler recorded it)
+                // ends it for good; any other signal only restarts it.
+                Err(ListenerWaitError::InterruptSignal) => {
+                    if self.node.wait(Duration::ZERO).is_err() {
+                        return Err(ReceiveError::Interrupted);
+                    }
+                }
+                Err(e) => return Err(ReceiveError::Wait(e)),
+            }
         }
     }
 
@@ -369,4 +424,42 @@ pub fn set_scheme_request(scheme: schema::SchemeCode) -> ControlRequest {
     let mut r = control_request(schema::ControlKind::SetScheme);
     r.scheme = scheme as u8;
     r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    extern "C" {
+        fn pthread_kill(thread: std::os::unix::thread::RawPthread, signal: std::ffi::c_int) -> std::ffi::c_int;
+    }
+    const SIGINT: std::ffi::c_int = 2;
+    const SIGWINCH: std::ffi::c_int = 28;
+
+    #[test]
+    fn a_termination_request_while_waiting_for_a_plan_is_interrupted_not_an_error() {
+        use std::os::unix::thread::JoinHandleExt;
+        let prefix = format!("cldnav-client-test-{}-interrupt", std::process::id());
+        let waiter = std::thread::spawn(move || {
+            let mut client = Client::connect(&prefix).expect("connect");
+            // As a robot loop does: let iceoryx2 handle SIGINT and SIGTERM.
+            assert!(client.node().wait(Duration::ZERO).is_ok());
+            let started = Instant::now();
+            let result = client.next_plan(Duration::from_secs(20));
+            (result.map(|p| p.is_some()), started.elapsed())
+        });
+        // Another signal first (it must only restart the wait), then SIGINT, both to the
+        // waiting thread.
+        std::thread::sleep(Duration::from_millis(500));
+        let thread = waiter.as_pthread_t();
+        // SAFETY: the thread is alive (it waits up to 20 s) and both signals have handlers or
+        // are ignored by default (SIGWINCH).
+        assert_eq!(unsafe { pthread_kill(thread, SIGWINCH) }, 0);
+        std::thread::sleep(Duration::from_millis(200));
+        // SAFETY: as above; iceoryx2's handler for SIGINT was installed by `Node::wait`.
+        assert_eq!(unsafe { pthread_kill(thread, SIGINT) }, 0);
+        let (result, waited) = waiter.join().expect("the waiting thread");
+        assert!(matches!(result, Err(ReceiveError::Interrupted)), "{result:?}");
+        assert!(waited >= Duration::from_millis(600) && waited < Duration::from_secs(10), "{waited:?}");
+    }
 }

@@ -128,9 +128,71 @@ fn bad_samples_get_bad_input_and_the_daemon_keeps_serving() {
         assert_eq!(plan.status_code(), Some(PlanStatusCode::BadInput));
         assert!(plan.reason().contains(needle), "expected `{needle}` in: {}", plan.reason());
     }
-    // The daemon serves the next good sample, with the last good obstacles.
+    // The daemon serves the next good sample once perception publishes a usable set again.
+    client.publish_obstacles(&[vec![[3.4, 4.7], [4.6, 4.7], [4.6, 5.7], [3.4, 5.7]]]).unwrap();
     let (_, plan) = plan_for(&mut client, START, Duration::from_secs(10));
     assert!(matches!(plan.status_code(), Some(PlanStatusCode::Ok | PlanStatusCode::Degraded)));
+}
+
+/// Publishes a state and returns the plan that answers it (other plans are skipped).
+fn answer_to(client: &mut Client, pose: [f64; 3]) -> PlanView {
+    let seq = client.publish_state(pose, [0.0, 0.0]).unwrap();
+    let deadline = Instant::now() + Duration::from_secs(5);
+    loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        let plan = client.next_plan(left).unwrap().unwrap_or_else(|| panic!("no answer to state {seq}"));
+        if plan.state_epoch == client.epoch() && plan.state_sequence == seq {
+            return plan;
+        }
+    }
+}
+
+#[test]
+fn a_refused_obstacle_set_answers_the_robots_next_states_until_a_usable_set_arrives() {
+    // Issue 13, finding 7: the refusal answered only the daemon's previous state, and the next
+    // state was planned `Ok` against the old obstacles.
+    let prefix = unique_prefix("obst-refused");
+    let _daemon = Daemon::start(&prefix);
+    let mut client = Client::connect(&prefix).unwrap();
+    plan_for(&mut client, START, Duration::from_secs(20));
+    let crate_box = vec![[3.4, 4.7], [4.6, 4.7], [4.6, 5.7], [3.4, 5.7]];
+
+    // Non-convex: every state is answered with the refusal, not planned.
+    client
+        .publish_obstacles_raw(|o| {
+            o.count = 1;
+            o.polygons[0].vertex_count = 5;
+            o.polygons[0].vertices[..5].copy_from_slice(&[[0., 0.], [2., 0.], [1., 0.5], [2., 2.], [0., 2.]]);
+        })
+        .unwrap();
+    for _ in 0..3 {
+        let plan = answer_to(&mut client, START);
+        assert_eq!(plan.status_code(), Some(PlanStatusCode::BadInput));
+        assert!(plan.reason().contains("obstacle sample") && plan.reason().contains("not convex"), "{}", plan.reason());
+        assert_eq!(plan.horizon, 0, "no plan to follow");
+    }
+    client.publish_obstacles(&[crate_box.clone()]).unwrap();
+    let plan = answer_to(&mut client, START);
+    assert!(matches!(plan.status_code(), Some(PlanStatusCode::Ok | PlanStatusCode::Degraded)), "{}", plan.reason());
+    drop(plan);
+
+    // Stamped an hour ago: stale, like a state.
+    let hour = 3_600_000_000_000;
+    let now = cldnav_client::schema::now_ns();
+    client.publish_obstacles_at(&[crate_box.clone()], now - hour).unwrap();
+    let plan = answer_to(&mut client, START);
+    assert_eq!(plan.status_code(), Some(PlanStatusCode::StaleInput));
+    assert!(plan.reason().contains("obstacle sample") && plan.reason().ends_with(" s old"), "{}", plan.reason());
+    drop(plan);
+    // Stamped two hours ahead: bad input.
+    client.publish_obstacles_at(&[crate_box.clone()], now + 2 * hour).unwrap();
+    let plan = answer_to(&mut client, START);
+    assert_eq!(plan.status_code(), Some(PlanStatusCode::BadInput));
+    assert!(plan.reason().ends_with(" s in the future"), "{}", plan.reason());
+    drop(plan);
+    client.publish_obstacles(&[crate_box]).unwrap();
+    let plan = answer_to(&mut client, START);
+    assert!(matches!(plan.status_code(), Some(PlanStatusCode::Ok | PlanStatusCode::Degraded)), "{}", plan.reason());
 }
 
 #[test]

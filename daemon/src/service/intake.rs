@@ -1,7 +1,7 @@
 //! The daemon's input: the newest obstacle sample and the newest state from their buffers
 //! (older samples are dropped: the daemon never works through a backlog), validated and
-//! converted to domain types; a state stamped too long ago or too far ahead is refused. Every
-//! refusal carries the status code and the reason it is answered with.
+//! converted to domain types; a state or an obstacle sample stamped too long ago or too far
+//! ahead is refused. Every refusal carries the status code and the reason it is answered with.
 
 use std::time::{Duration, Instant};
 
@@ -70,10 +70,11 @@ pub(crate) enum ObstacleIntake {
     Refused(Refusal),
 }
 
-/// Takes the newest obstacle sample, validated and converted to polygons.
-pub(crate) fn take_obstacles(ports: &Ports) -> Result<ObstacleIntake, ReceiveError> {
+/// Takes the newest obstacle sample, validated and converted to polygons, its stamp checked
+/// like a state's (not older than `stale_after`, not more than [`FUTURE_TOLERANCE`] ahead).
+pub(crate) fn take_obstacles(ports: &Ports, stale_after: Duration) -> Result<ObstacleIntake, ReceiveError> {
     let Some(sample) = ports.newest_obstacles()? else { return Ok(ObstacleIntake::Nothing) };
-    Ok(match obstacles(&sample) {
+    Ok(match obstacles(&sample, stale_after) {
         Ok(polygons) => ObstacleIntake::Accepted(polygons),
         Err(refusal) => ObstacleIntake::Refused(refusal),
     })
@@ -91,12 +92,40 @@ pub(crate) fn take_state(ports: &Ports, pacer: &mut Pacer, stale_after: Duration
     })
 }
 
-/// An obstacle sample's polygons, or why the sample is refused.
-fn obstacles(sample: &ObstacleSample) -> Result<Vec<ConvexPolygon2>, Refusal> {
-    wire::polygons(sample).map_err(|e| Refusal {
+/// An obstacle sample's polygons, or why the sample is refused: bad polygons (`BadInput`),
+/// older than `stale_after` (`StaleInput`: the world may have changed since), stamped more
+/// than [`FUTURE_TOLERANCE`] ahead (`BadInput`).
+fn obstacles(sample: &ObstacleSample, stale_after: Duration) -> Result<Vec<ConvexPolygon2>, Refusal> {
+    let polygons = wire::polygons(sample).map_err(|e| Refusal {
         code: PlanStatusCode::BadInput,
         reason: format!("obstacle sample {} refused: {e}", sample.sequence),
-    })
+    })?;
+    stamp("obstacle sample", sample.sequence, sample.stamp_ns, stale_after)?;
+    Ok(polygons)
+}
+
+/// Checks a sample's stamp against the daemon's clock: not older than `stale_after`
+/// (`StaleInput`), not more than [`FUTURE_TOLERANCE`] ahead (`BadInput`).
+fn stamp(what: &str, sequence: u64, stamp_ns: u64, stale_after: Duration) -> Result<(), Refusal> {
+    let now = now_ns();
+    let limit = u64::try_from(stale_after.as_nanos()).unwrap_or(u64::MAX);
+    let future = u64::try_from(FUTURE_TOLERANCE.as_nanos()).unwrap_or(u64::MAX);
+    if now.saturating_sub(stamp_ns) > limit {
+        Err(Refusal {
+            code: PlanStatusCode::StaleInput,
+            reason: format!("{what} {sequence} is {:.3} s old", now.saturating_sub(stamp_ns) as f64 * 1e-9),
+        })
+    } else if stamp_ns.saturating_sub(now) > future {
+        Err(Refusal {
+            code: PlanStatusCode::BadInput,
+            reason: format!(
+                "{what} {sequence} is stamped {:.3} s in the future",
+                stamp_ns.saturating_sub(now) as f64 * 1e-9
+            ),
+        })
+    } else {
+        Ok(())
+    }
 }
 
 /// Checks a state: finite numbers within range, not older than `stale_after` (`StaleInput`),
@@ -108,25 +137,7 @@ fn state(state: &StateSample, stale_after: Duration) -> Result<(), Refusal> {
             reason: format!("state sample {} refused: {e}", state.sequence),
         });
     }
-    let now = now_ns();
-    let limit = stale_after.as_nanos() as u64;
-    if now.saturating_sub(state.stamp_ns) > limit {
-        Err(Refusal {
-            code: PlanStatusCode::StaleInput,
-            reason: format!("state sample {} is {:.3} s old", state.sequence, (now - state.stamp_ns) as f64 * 1e-9),
-        })
-    } else if state.stamp_ns.saturating_sub(now) > FUTURE_TOLERANCE.as_nanos() as u64 {
-        Err(Refusal {
-            code: PlanStatusCode::BadInput,
-            reason: format!(
-                "state sample {} is stamped {:.3} s in the future",
-                state.sequence,
-                (state.stamp_ns - now) as f64 * 1e-9
-            ),
-        })
-    } else {
-        Ok(())
-    }
+    stamp("state sample", state.sequence, state.stamp_ns, stale_after)
 }
 
 #[cfg(test)]
@@ -156,5 +167,44 @@ mod tests {
         let refusal = state(&at(now_ns() + ahead), second).unwrap_err();
         assert_eq!(refusal.code, PlanStatusCode::BadInput);
         assert!(refusal.reason.ends_with(" s in the future"), "{}", refusal.reason);
+    }
+
+    fn obstacles_at(stamp_ns: u64) -> Box<ObstacleSample> {
+        let mut b = Box::<std::mem::MaybeUninit<ObstacleSample>>::new_uninit();
+        // SAFETY: placement_default initialises every field of the uninitialised allocation.
+        let mut o = unsafe {
+            <ObstacleSample as iceoryx2::prelude::PlacementDefault>::placement_default(b.as_mut_ptr().cast());
+            b.assume_init().assume_init()
+        };
+        o.sequence = 4;
+        o.stamp_ns = stamp_ns;
+        o.fill(&[vec![[3.0, 4.0], [4.0, 4.0], [4.0, 5.0], [3.0, 5.0]]]).unwrap();
+        o
+    }
+
+    #[test]
+    fn obstacle_stamps_are_checked_like_a_states() {
+        let second = Duration::from_secs(1);
+        assert_eq!(obstacles(&obstacles_at(now_ns()), second).map(|p| p.len()), Ok(1));
+
+        let refusal = obstacles(&obstacles_at(now_ns() - 3_600_000_000_000), second).unwrap_err();
+        assert_eq!(refusal.code, PlanStatusCode::StaleInput);
+        assert!(refusal.reason.starts_with("obstacle sample 4 is 36"), "{}", refusal.reason);
+        assert!(refusal.reason.ends_with(" s old"), "{}", refusal.reason);
+        let refusal = obstacles(&obstacles_at(0), second).unwrap_err();
+        assert_eq!(refusal.code, PlanStatusCode::StaleInput, "never stamped");
+
+        let ahead = FUTURE_TOLERANCE.as_nanos() as u64 + 60_000_000_000;
+        let refusal = obstacles(&obstacles_at(now_ns() + ahead), second).unwrap_err();
+        assert_eq!(refusal.code, PlanStatusCode::BadInput);
+        assert!(refusal.reason.ends_with(" s in the future"), "{}", refusal.reason);
+        let refusal = obstacles(&obstacles_at(u64::MAX), second).unwrap_err();
+        assert_eq!(refusal.code, PlanStatusCode::BadInput);
+
+        let mut bad = obstacles_at(now_ns());
+        bad.polygons[0].vertices[2] = [f64::NAN, 0.0];
+        let refusal = obstacles(&bad, second).unwrap_err();
+        assert_eq!(refusal.code, PlanStatusCode::BadInput);
+        assert!(refusal.reason.starts_with("obstacle sample 4 refused: "), "{}", refusal.reason);
     }
 }

@@ -7,6 +7,12 @@
 //! (`intake.rs`), plan, write the plan in place into a loaned sample (`wire.rs`), publish,
 //! notify (`ports.rs`), hand the solve to the observer (the trace writer). Bad input never
 //! crashes it: it answers with a `BadInput` plan and serves the next sample.
+//!
+//! A refused obstacle sample (bad polygons, stale or future stamp) is answered at once for the
+//! last state planned from, and then for every state until perception publishes a usable set:
+//! the obstacles in force are no longer what perception reports, so no state is planned
+//! against them (issue 13: a robot waiting with `next_plan` never saw the refusal, and its next
+//! state was planned `Ok` against the old set).
 
 mod control;
 mod intake;
@@ -101,9 +107,19 @@ pub fn run(
             break;
         }
         daemon.serve_control()?;
-        daemon.take_obstacles()?;
-        let Some(taken) = daemon.take_state()? else { continue };
-        daemon.plan_and_publish(taken)?;
+        let fresh_refusal = daemon.take_obstacles()?;
+        match daemon.take_state()? {
+            Some(taken) => match daemon.obstacle_refusal.clone() {
+                None => daemon.plan_and_publish(taken)?,
+                Some(refusal) => daemon.refuse_for_obstacles(refusal, taken)?,
+            },
+            None => {
+                if let Some(refusal) = daemon.obstacle_refusal.clone().filter(|_| fresh_refusal) {
+                    let answered = daemon.last_state.unwrap_or_default();
+                    daemon.refuse(refusal, answered, None)?;
+                }
+            }
+        }
     }
     info!(plans = daemon.plan_sequence, "cldnav daemon stopping");
     Ok(())
@@ -125,6 +141,9 @@ struct Daemon<'a, O> {
     warm: WarmStart,
     ledger: DataLedger,
     last_state: Option<StateSample>,
+    /// The refusal of the newest obstacle sample, while no usable one has followed it: every
+    /// state is answered with it.
+    obstacle_refusal: Option<Refusal>,
     pacer: Pacer,
 }
 
@@ -152,6 +171,7 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
             warm: WarmStart::default(),
             ledger,
             last_state: None,
+            obstacle_refusal: None,
             pacer: Pacer::default(),
         }
     }
@@ -182,15 +202,32 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
         Ok(())
     }
 
-    /// Takes the newest obstacle sample: its polygons replace the obstacles in force, or it is
-    /// answered with a refusal (for the last state planned from).
-    fn take_obstacles(&mut self) -> Result<(), DaemonError> {
-        match intake::take_obstacles(self.ports)? {
-            ObstacleIntake::Nothing => {}
-            ObstacleIntake::Accepted(polygons) => self.obstacles = polygons,
-            ObstacleIntake::Refused(refusal) => self.refuse(refusal, self.last_state.unwrap_or_default(), None)?,
-        }
-        Ok(())
+    /// Takes the newest obstacle sample: its polygons replace the obstacles in force (and end a
+    /// refusal), or its refusal is kept to answer states with; true when a sample was refused
+    /// just now.
+    fn take_obstacles(&mut self) -> Result<bool, DaemonError> {
+        Ok(match intake::take_obstacles(self.ports, self.stale_after)? {
+            ObstacleIntake::Nothing => false,
+            ObstacleIntake::Accepted(polygons) => {
+                if self.obstacle_refusal.take().is_some() {
+                    info!("usable obstacles again: planning resumes");
+                }
+                self.obstacles = polygons;
+                false
+            }
+            ObstacleIntake::Refused(refusal) => {
+                self.obstacle_refusal = Some(refusal);
+                true
+            }
+        })
+    }
+
+    /// Answers a valid state while the newest obstacle sample stands refused: the refusal, for
+    /// this state (the ledger is credited with the step: the robot did move).
+    fn refuse_for_obstacles(&mut self, refusal: Refusal, taken: Taken) -> Result<(), DaemonError> {
+        self.credit(&taken.sample);
+        self.last_state = Some(taken.sample);
+        self.refuse(refusal, taken.sample, Some(taken.received_ns))
     }
 
     /// Takes the newest state: the state to plan from, or `None` when there is none or it was

@@ -357,3 +357,59 @@ fn a_periodic_client_gets_a_plan_for_every_state_promptly() {
     }
     assert!(daemon.stop(), "the daemon shuts down cleanly on SIGINT");
 }
+
+#[test]
+fn a_second_daemon_on_a_prefix_refuses_to_start_and_names_the_running_one() {
+    // Issue 13, finding 5: two daemons on one prefix both served, from two planners.
+    let prefix = unique_prefix("one-per-prefix");
+    let mut first = Daemon::start(&prefix);
+    let mut client = Client::connect(&prefix).unwrap();
+    let (_, plan) = plan_for(&mut client, START, Duration::from_secs(20));
+    let first_epoch = plan.epoch;
+    drop(plan);
+    let mut second = std::process::Command::new(cldnav_tests::cldnav_bin())
+        .args(["daemon", "--scenario", "factory", "--prefix", &prefix, "--log-level", "warn"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while matches!(second.try_wait(), Ok(None)) {
+        if Instant::now() >= deadline {
+            let _ = second.kill();
+            panic!("the second daemon is still running: it serves the prefix too");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let second = second.wait_with_output().unwrap();
+    assert!(!second.status.success(), "the second daemon must not serve");
+    let stderr = String::from_utf8_lossy(&second.stderr);
+    assert!(stderr.contains("another cldnav daemon already serves prefix"), "{stderr}");
+    assert!(stderr.contains(&format!("process {}", first.child.id())), "names the running one: {stderr}");
+    assert!(stderr.contains("--takeover"), "{stderr}");
+    // The first one still serves, alone: every plan comes from its instance.
+    for _ in 0..5 {
+        let (_, plan) = plan_for(&mut client, START, Duration::from_secs(10));
+        assert_eq!(plan.epoch, first_epoch);
+    }
+    assert!(matches!(first.child.try_wait(), Ok(None)), "the first daemon is untouched");
+
+    // --takeover: the first shuts down cleanly (SIGTERM), the second serves alone.
+    let _second = Daemon::start_with(&prefix, &["--takeover"]);
+    let deadline = Instant::now() + Duration::from_secs(15);
+    let status = loop {
+        if let Ok(Some(status)) = first.child.try_wait() {
+            break status;
+        }
+        assert!(Instant::now() < deadline, "the first daemon did not stop");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(status.success(), "SIGTERM is a clean shutdown: {status:?}");
+    let (_, plan) = plan_for(&mut client, START, Duration::from_secs(20));
+    let second_epoch = plan.epoch;
+    assert_ne!(second_epoch, first_epoch);
+    drop(plan);
+    for _ in 0..5 {
+        let (_, plan) = plan_for(&mut client, START, Duration::from_secs(10));
+        assert_eq!(plan.epoch, second_epoch, "one instance answers");
+    }
+}

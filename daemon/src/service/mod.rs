@@ -16,6 +16,7 @@
 
 mod control;
 mod intake;
+pub mod notify;
 mod pacing;
 mod ports;
 mod wire;
@@ -35,7 +36,7 @@ use ports::Ports;
 use wire::PlanHeader;
 
 pub use crate::trace::SolveEvent;
-pub use ports::{OpenError, PublishError, ReceiveError, WaitError};
+pub use ports::{Instance, OpenError, PublishError, ReceiveError, WaitError};
 pub use wire::CapacityError;
 
 /// The default service prefix.
@@ -52,7 +53,19 @@ pub struct DaemonSettings {
     /// Where every conic program the planner solves is written (Clarabel's JSON), if anywhere
     /// (default none; the binary sets it from `CLDNAV_DUMP_PROGRAMS`).
     pub program_dump: Option<std::path::PathBuf>,
+    /// When another daemon already serves the prefix: stop it (SIGTERM, wait up to
+    /// [`TAKEOVER_WAIT`], then SIGKILL) and serve in its place, instead of refusing to start
+    /// (default false).
+    pub takeover: bool,
+    /// The supervisor's notification socket (systemd's `$NOTIFY_SOCKET`: a path or `@name`), told
+    /// `READY=1` once every port is open and `STOPPING=1` at shutdown (default none).
+    pub notify_socket: Option<String>,
 }
+
+/// How long a takeover waits for the running daemon to shut down cleanly after SIGTERM before
+/// it is killed (a clean shutdown finishes its trace: a solve in progress, then the writer's
+/// queue).
+pub const TAKEOVER_WAIT: Duration = Duration::from_secs(10);
 
 impl Default for DaemonSettings {
     fn default() -> Self {
@@ -60,6 +73,8 @@ impl Default for DaemonSettings {
             prefix: cldnav_schema::DEFAULT_PREFIX.to_string(),
             stale_after: Duration::from_secs(1),
             program_dump: None,
+            takeover: false,
+            notify_socket: None,
         }
     }
 }
@@ -73,6 +88,27 @@ pub enum DaemonError {
     /// An endpoint could not be opened.
     #[error(transparent)]
     Open(#[from] OpenError),
+    /// Another daemon serves the prefix (two would both answer every state, from two planners
+    /// with separate warm starts, ledgers and configurations).
+    #[error(
+        "another cldnav daemon already serves prefix \"{prefix}\" ({instance}); stop it, or start this one with --takeover to replace it"
+    )]
+    AlreadyServing {
+        /// The prefix.
+        prefix: String,
+        /// The running instance.
+        instance: Instance,
+    },
+    /// A takeover could not stop the running daemon.
+    #[error(
+        "cannot take over prefix \"{prefix}\": the running daemon ({instance}) did not exit after SIGTERM and SIGKILL"
+    )]
+    Takeover {
+        /// The prefix.
+        prefix: String,
+        /// The running instance.
+        instance: Instance,
+    },
     /// Waiting for input failed.
     #[error(transparent)]
     Wait(#[from] WaitError),
@@ -84,8 +120,36 @@ pub enum DaemonError {
     Publish(#[from] PublishError),
 }
 
-/// Runs the daemon until SIGINT or SIGTERM: serves `mission` from `initial_obstacles` (used until
-/// a perception client publishes obstacles), calling `observe` after every published plan.
+/// The prefix, claimed: this process's daemon node exists under the prefix's name and no
+/// earlier daemon serves it (any that did was stopped by a takeover). Claim before creating
+/// anything a second instance must not touch (the trace file).
+pub struct Claim {
+    node: iceoryx2::prelude::Node<iceoryx2::prelude::ipc::Service>,
+    prefix: String,
+}
+
+/// Claims `settings.prefix` for this process: removes what dead nodes left behind, creates the
+/// daemon's node (named by the prefix, so that other daemons find it), and refuses with
+/// [`DaemonError::AlreadyServing`] when a live daemon came first, or stops it
+/// (`settings.takeover`: SIGTERM, then SIGKILL after [`TAKEOVER_WAIT`]).
+pub fn claim(settings: &DaemonSettings) -> Result<Claim, DaemonError> {
+    let cleaned = ports::clean_dead_nodes();
+    if cleaned > 0 {
+        info!(cleaned, "removed resources of dead iceoryx2 nodes");
+    }
+    let prefix = settings.prefix.as_str();
+    let node = ports::create_node(prefix)?;
+    for instance in ports::earlier_instances(&node) {
+        if !settings.takeover {
+            return Err(DaemonError::AlreadyServing { prefix: prefix.to_string(), instance });
+        }
+        take_over(prefix, instance)?;
+    }
+    Ok(Claim { node, prefix: prefix.to_string() })
+}
+
+/// Runs the daemon until SIGINT or SIGTERM: claims the prefix ([`claim`]) and serves it
+/// ([`serve`]).
 pub fn run(
     mission: Mission,
     initial_obstacles: Vec<ConvexPolygon2>,
@@ -93,14 +157,27 @@ pub fn run(
     observe: impl FnMut(&SolveEvent<'_>),
 ) -> Result<(), DaemonError> {
     wire::check_capacity(&mission)?;
-    let cleaned = ports::clean_dead_nodes();
-    if cleaned > 0 {
-        info!(cleaned, "removed resources of dead iceoryx2 nodes");
-    }
-    let prefix = settings.prefix.as_str();
-    let ports = Ports::open(prefix)?;
+    let claimed = claim(settings)?;
+    serve(claimed, mission, initial_obstacles, settings, observe)
+}
+
+/// Serves the claimed prefix until SIGINT or SIGTERM: `mission` from `initial_obstacles` (used
+/// until a perception client publishes obstacles), calling `observe` after every published plan.
+pub fn serve(
+    claimed: Claim,
+    mission: Mission,
+    initial_obstacles: Vec<ConvexPolygon2>,
+    settings: &DaemonSettings,
+    observe: impl FnMut(&SolveEvent<'_>),
+) -> Result<(), DaemonError> {
+    wire::check_capacity(&mission)?;
+    let Claim { node, prefix } = claimed;
+    let prefix = prefix.as_str();
+    let ports = Ports::open(node, prefix)?;
     let _guard = ports.attach()?;
     info!(prefix, horizon = mission.settings.horizon, scheme = %mission.scheme, "cldnav daemon serving");
+    let notify_socket = settings.notify_socket.as_deref();
+    notify::tell(notify_socket, &format!("READY=1\nMAINPID={}\nSTATUS=serving prefix {prefix}", std::process::id()));
     let mut daemon = Daemon::new(&ports, settings, mission, initial_obstacles, observe);
     loop {
         if daemon.pacer.wait(&ports)? == Woken::Stop {
@@ -122,7 +199,41 @@ pub fn run(
         }
     }
     info!(plans = daemon.plan_sequence, "cldnav daemon stopping");
+    notify::tell(notify_socket, "STOPPING=1");
     Ok(())
+}
+
+/// Stops the daemon `instance` serving `prefix`: SIGTERM (it shuts down cleanly: trace
+/// finished, services removed), up to [`TAKEOVER_WAIT`] for its node to go, then SIGKILL and the
+/// removal of what it left. A clean stop first, because a killed daemon's trace loses its open
+/// chunk and its index; and the new daemon opens its ports only after the old one is gone, so
+/// that no state is ever answered by both.
+fn take_over(prefix: &str, instance: Instance) -> Result<(), DaemonError> {
+    let gone = |within: Duration| {
+        let deadline = std::time::Instant::now() + within;
+        while ports::alive(&instance) {
+            if std::time::Instant::now() >= deadline {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        true
+    };
+    warn!(prefix, %instance, "taking over: stopping the running daemon (SIGTERM)");
+    let sent = ports::signal(&instance, iceoryx2_bb_posix::signal::Signal::Terminate);
+    if sent && gone(TAKEOVER_WAIT) {
+        info!(%instance, "the running daemon has stopped");
+        return Ok(());
+    }
+    warn!(%instance, "the running daemon did not stop; SIGKILL");
+    ports::signal(&instance, iceoryx2_bb_posix::signal::Signal::Kill);
+    if gone(Duration::from_secs(2)) {
+        let cleaned = ports::clean_dead_nodes();
+        info!(cleaned, "removed resources of the killed daemon");
+        Ok(())
+    } else {
+        Err(DaemonError::Takeover { prefix: prefix.to_string(), instance })
+    }
 }
 
 /// The daemon's state between plans: its endpoints, the mission and obstacles in force, the

@@ -1,14 +1,15 @@
 //! The daemon's iceoryx2 endpoints: the node, the state and obstacle subscribers, the plan
 //! publisher, the control server, the wake listener, the plan-ready notifier and the WaitSet,
 //! opened once through the schema's service functions; the removal of what dead nodes left
-//! behind; and one typed error per kind of operation, with iceoryx2's error as the source.
+//! behind; the daemon's node, named by its prefix, and the other daemons serving that prefix;
+//! and one typed error per kind of operation, with iceoryx2's error as the source.
 
 use std::time::Duration;
 
 use cldnav_schema::services::{self, Service};
 use cldnav_schema::{now_ns, ControlRequest, ControlResponse, ObstacleSample, PlanSample, StateSample};
 use iceoryx2::active_request::ActiveRequest;
-use iceoryx2::node::NodeCreationFailure;
+use iceoryx2::node::{NodeCreationFailure, NodeView};
 use iceoryx2::port::listener::{Listener, ListenerCreateError, ListenerWaitError};
 use iceoryx2::port::notifier::{Notifier, NotifierCreateError, NotifierNotifyError};
 use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
@@ -19,6 +20,8 @@ use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
 use iceoryx2::service::port_factory::server::ServerCreateError;
 use iceoryx2::waitset::{WaitSetAttachmentError, WaitSetCreateError, WaitSetGuard, WaitSetRunError, WaitSetRunResult};
+use iceoryx2_bb_posix::process::{Process, ProcessId};
+use iceoryx2_bb_posix::signal::Signal;
 
 /// Why the daemon's endpoints could not be opened.
 #[derive(Debug, thiserror::Error)]
@@ -26,6 +29,9 @@ pub enum OpenError {
     /// The iceoryx2 node could not be created.
     #[error("cannot create the iceoryx2 node")]
     Node(#[source] NodeCreationFailure),
+    /// The prefix does not give a valid node name.
+    #[error("cannot name the daemon's node \"{0}\"")]
+    NodeName(String),
     /// A service could not be opened.
     #[error(transparent)]
     Service(#[from] services::OpenServiceError),
@@ -113,6 +119,83 @@ pub(crate) struct Ports {
     _node: Node<ipc::Service>,
 }
 
+/// Another daemon serving the same prefix, found through its node's name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Instance {
+    /// Its process id, when iceoryx2 recorded it (always on Linux).
+    pub pid: Option<i32>,
+    /// Its iceoryx2 node id (as `iox2 node list` shows it).
+    pub node: u128,
+}
+
+impl std::fmt::Display for Instance {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.pid {
+            Some(pid) => write!(f, "process {pid}, iceoryx2 node {:x}", self.node),
+            None => write!(f, "process unknown, iceoryx2 node {:x}", self.node),
+        }
+    }
+}
+
+/// The name of the daemon's iceoryx2 node under `prefix`: `cldnav daemon <prefix>` (a prefix
+/// too long for a node name is replaced by its FNV-1a hash). Other daemons find it by this name.
+pub(crate) fn node_name(prefix: &str) -> String {
+    let name = format!("cldnav daemon {prefix}");
+    if name.len() <= NodeName::max_len() {
+        return name;
+    }
+    let hash = prefix.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3));
+    format!("cldnav daemon #{hash:016x}")
+}
+
+/// Creates the daemon's node, named by `prefix` ([`node_name`]).
+pub(crate) fn create_node(prefix: &str) -> Result<Node<ipc::Service>, OpenError> {
+    let name = node_name(prefix);
+    let node_name = NodeName::new(&name).map_err(|_| OpenError::NodeName(name.clone()))?;
+    NodeBuilder::new().name(&node_name).create::<ipc::Service>().map_err(OpenError::Node)
+}
+
+/// The other live daemons of `node`'s prefix that came first: nodes of the same name created
+/// earlier (ties broken by node id). Every daemon runs this check after creating its own node,
+/// so of two started at once exactly the later one sees the other.
+pub(crate) fn earlier_instances(node: &Node<ipc::Service>) -> Vec<Instance> {
+    let own = *node.id();
+    let rank = |id: &iceoryx2::identifiers::UniqueNodeId| {
+        (id.creation_time::<ipc::Service>().ok().map(|t| t.as_duration()), *id)
+    };
+    let own_rank = rank(&own);
+    let mut found = Vec::new();
+    let _ = Node::<ipc::Service>::list(node.config(), |state| {
+        if let NodeState::<ipc::Service>::Alive(view) = state {
+            let same_name = view.details().as_ref().is_some_and(|d| d.name() == node.name());
+            if same_name && *view.id() != own && rank(view.id()) < own_rank {
+                let pid = view.details().as_ref().map(|d| d.process_id().value());
+                found.push(Instance { pid, node: view.id().value() });
+            }
+        }
+        CallbackProgression::Continue
+    });
+    found
+}
+
+/// Whether the node of `instance` is still alive.
+pub(crate) fn alive(instance: &Instance) -> bool {
+    let mut alive = false;
+    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::<ipc::Service>::Alive(view) = &state {
+            alive |= view.id().value() == instance.node;
+        }
+        CallbackProgression::Continue
+    });
+    alive
+}
+
+/// Sends `signal` to the process of `instance`; false when it has no known process or the
+/// signal could not be sent.
+pub(crate) fn signal(instance: &Instance, signal: Signal) -> bool {
+    instance.pid.is_some_and(|pid| Process::from_pid(ProcessId::new(pid)).send_signal(signal).is_ok())
+}
+
 /// Removes the shared-memory resources of dead iceoryx2 nodes (for example a daemon killed with
 /// SIGKILL); returns how many nodes were cleaned.
 pub(crate) fn clean_dead_nodes() -> usize {
@@ -129,9 +212,8 @@ pub(crate) fn clean_dead_nodes() -> usize {
 }
 
 impl Ports {
-    /// Opens every endpoint of the daemon under `prefix`.
-    pub(crate) fn open(prefix: &str) -> Result<Self, OpenError> {
-        let node = NodeBuilder::new().create::<ipc::Service>().map_err(OpenError::Node)?;
+    /// Opens every endpoint of the daemon under `prefix` on `node`.
+    pub(crate) fn open(node: Node<ipc::Service>, prefix: &str) -> Result<Self, OpenError> {
         let states = services::state(&node, prefix)?
             .subscriber_builder()
             .create()

@@ -170,6 +170,10 @@ struct DaemonArgs {
     /// Record every solve into this MCAP file (flushed and indexed at shutdown).
     #[arg(long)]
     trace: Option<PathBuf>,
+    /// If another daemon serves the prefix, stop it (SIGTERM; SIGKILL after 10 s) and serve in
+    /// its place; without it the daemon refuses to start and names the running one.
+    #[arg(long)]
+    takeover: bool,
 }
 
 #[derive(Args)]

@@ -28,8 +28,14 @@ pub fn daemon(args: DaemonArgs) -> Result<bool> {
     let settings = cldnav::service::DaemonSettings {
         prefix: args.prefix.clone(),
         program_dump: edge::program_dump_dir(),
+        takeover: args.takeover,
+        // systemd's readiness protocol (docs/supervision.md): set by a `Type=notify` unit.
+        notify_socket: std::env::var("NOTIFY_SOCKET").ok().filter(|s| !s.is_empty()),
         ..Default::default()
     };
+    // Claim the prefix before the trace file is created: a refused second daemon must not
+    // truncate the running one's trace.
+    let claimed = cldnav::service::claim(&settings)?;
     let mut tracer = match &args.trace {
         Some(path) => Some(cldnav::trace::DaemonTracer::new(cldnav::trace::TraceWriter::create(
             path,
@@ -37,7 +43,7 @@ pub fn daemon(args: DaemonArgs) -> Result<bool> {
         )?)),
         None => None,
     };
-    let served = cldnav::service::run(sc.mission, sc.obstacles, &settings, |e| {
+    let served = cldnav::service::serve(claimed, sc.mission, sc.obstacles, &settings, |e| {
         if let Some(t) = tracer.as_mut() {
             t.observe(e);
         }

@@ -96,3 +96,54 @@ impl Drop for Daemon {
         }
     }
 }
+
+/// A small seeded random generator (SplitMix64) for the hostile-input tests: reproducible from
+/// its seed, no dependency.
+#[derive(Debug, Clone)]
+pub struct Rng(u64);
+
+impl Rng {
+    /// A generator started from `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// A uniform number in `[lo, hi)`.
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+
+    /// A uniform integer in `0..n` (`n > 0`).
+    pub fn below(&mut self, n: u64) -> u64 {
+        self.next_u64() % n.max(1)
+    }
+
+    /// Fills `bytes` with random bytes.
+    pub fn fill(&mut self, bytes: &mut [u8]) {
+        for chunk in bytes.chunks_mut(8) {
+            let v = self.next_u64().to_le_bytes();
+            chunk.copy_from_slice(&v[..chunk.len()]);
+        }
+    }
+
+    /// Overwrites every byte of `value` with random bytes.
+    ///
+    /// # Safety
+    /// Every bit pattern must be a valid `T` (plain integers and floats, as the `#[repr(C)]`
+    /// wire types are).
+    pub unsafe fn scramble<T: Copy>(&mut self, value: &mut T) {
+        // SAFETY: `value` is a valid, exclusive reference to `size_of::<T>()` bytes, and the
+        // caller guarantees any bit pattern is a valid `T`.
+        let bytes = unsafe { std::slice::from_raw_parts_mut((value as *mut T).cast::<u8>(), std::mem::size_of::<T>()) };
+        self.fill(bytes);
+    }
+}

@@ -184,15 +184,21 @@ pub fn serve(
             break;
         }
         daemon.serve_control()?;
+        // The state first, then the obstacles: an obstacle sample published before the state
+        // is then always in force (or refused) when the state is answered.
+        let state = daemon.take_state()?;
         let fresh_refusal = daemon.take_obstacles()?;
-        match daemon.take_state()? {
-            Some(taken) => match daemon.obstacle_refusal.clone() {
+        match state {
+            StateIntake::Accepted(taken) => match daemon.obstacle_refusal.clone() {
                 None => daemon.plan_and_publish(taken)?,
                 Some(refusal) => daemon.refuse_for_obstacles(refusal, taken)?,
             },
-            None => {
+            StateIntake::Refused(taken, refusal) => daemon.refuse(refusal, taken.sample, Some(taken.received_ns))?,
+            StateIntake::Nothing => {
+                // No state to answer: the refusal answers the newest state answered so far, so
+                // that a robot reading its latest plan sees it at once.
                 if let Some(refusal) = daemon.obstacle_refusal.clone().filter(|_| fresh_refusal) {
-                    let answered = daemon.last_state.unwrap_or_default();
+                    let answered = daemon.last_answered.unwrap_or_default();
                     daemon.refuse(refusal, answered, None)?;
                 }
             }
@@ -252,6 +258,8 @@ struct Daemon<'a, O> {
     warm: WarmStart,
     ledger: DataLedger,
     last_state: Option<StateSample>,
+    /// The newest state answered (planned or refused).
+    last_answered: Option<StateSample>,
     /// The refusal of the newest obstacle sample, while no usable one has followed it: every
     /// state is answered with it.
     obstacle_refusal: Option<Refusal>,
@@ -282,6 +290,7 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
             warm: WarmStart::default(),
             ledger,
             last_state: None,
+            last_answered: None,
             obstacle_refusal: None,
             pacer: Pacer::default(),
         }
@@ -341,17 +350,10 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
         self.refuse(refusal, taken.sample, Some(taken.received_ns))
     }
 
-    /// Takes the newest state: the state to plan from, or `None` when there is none or it was
-    /// refused (the refusal is answered here).
-    fn take_state(&mut self) -> Result<Option<Taken>, DaemonError> {
-        match intake::take_state(self.ports, &mut self.pacer, self.stale_after)? {
-            StateIntake::Nothing => Ok(None),
-            StateIntake::Accepted(taken) => Ok(Some(taken)),
-            StateIntake::Refused(taken, refusal) => {
-                self.refuse(refusal, taken.sample, Some(taken.received_ns))?;
-                Ok(None)
-            }
-        }
+    /// Takes the newest state: nothing, a state to plan from, or a state to answer with its
+    /// refusal.
+    fn take_state(&mut self) -> Result<StateIntake, DaemonError> {
+        Ok(intake::take_state(self.ports, &mut self.pacer, self.stale_after)?)
     }
 
     /// Credits the ledger with the data collected since the last state, plans from `taken`,
@@ -422,6 +424,7 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
         received_ns: u64,
     ) -> Result<u64, DaemonError> {
         self.plan_sequence += 1;
+        self.last_answered = Some(*answered);
         let header = PlanHeader {
             received_ns,
             epoch: self.epoch,

@@ -1,5 +1,6 @@
 //! The daemon as a separate process, robots as clients over iceoryx2 shared memory.
 
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use cldnav_client::schema::{ControlKind, PlanStatusCode};
@@ -412,4 +413,60 @@ fn a_second_daemon_on_a_prefix_refuses_to_start_and_names_the_running_one() {
         let (_, plan) = plan_for(&mut client, START, Duration::from_secs(10));
         assert_eq!(plan.epoch, second_epoch, "one instance answers");
     }
+}
+
+/// Starts the daemon on `prefix` with `NOTIFY_SOCKET` set, as a `Type=notify` unit would.
+fn start_notifying(prefix: &str, socket: &std::path::Path) -> std::process::Child {
+    std::process::Command::new(cldnav_tests::cldnav_bin())
+        .args(["daemon", "--scenario", "factory", "--prefix", prefix, "--log-level", "error"])
+        .env("NOTIFY_SOCKET", socket)
+        .spawn()
+        .unwrap()
+}
+
+#[test]
+fn a_supervised_daemon_reports_ready_and_plans_again_soon_after_a_crash() {
+    // What systemd does with docs/systemd/cldnav.service (Type=notify, Restart=always), done
+    // here by hand (no systemd in the test environment): read READY=1 from the notification
+    // socket, SIGKILL the daemon, start it again at once, time the first plan of the new one.
+    let prefix = unique_prefix("supervised");
+    let dir = std::env::temp_dir().join(&prefix);
+    std::fs::create_dir_all(&dir).unwrap();
+    let socket_path = dir.join("notify.sock");
+    let socket = std::os::unix::net::UnixDatagram::bind(&socket_path).unwrap();
+    socket.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    let mut client = Client::connect(&prefix).unwrap();
+    let mut buf = [0u8; 256];
+    let mut child = start_notifying(&prefix, &socket_path);
+    let n = socket.recv(&mut buf).expect("READY=1 within 20 s");
+    let message = String::from_utf8_lossy(&buf[..n]).to_string();
+    assert!(message.starts_with("READY=1\n"), "{message}");
+    assert!(message.contains(&format!("MAINPID={}", child.id())), "{message}");
+    let (_, plan) = plan_for(&mut client, START, Duration::from_secs(20));
+    let mut epoch = plan.epoch;
+    drop(plan);
+    let mut recoveries = Vec::new();
+    for _ in 0..3 {
+        let crashed = Instant::now();
+        child.kill().unwrap();
+        child.wait().unwrap();
+        child = start_notifying(&prefix, &socket_path);
+        let n = socket.recv(&mut buf).expect("READY=1 after the restart");
+        assert!(buf[..n].starts_with(b"READY=1"));
+        let ready = crashed.elapsed();
+        let (_, plan) = plan_for(&mut client, START, Duration::from_secs(20));
+        let planned = crashed.elapsed();
+        assert_ne!(plan.epoch, epoch, "the plan comes from the restarted daemon");
+        epoch = plan.epoch;
+        recoveries.push((ready, planned));
+    }
+    eprintln!("kill -9 to READY=1 / to the first plan: {recoveries:?}");
+    for (_, planned) in &recoveries {
+        assert!(*planned < Duration::from_secs(5), "{recoveries:?}");
+    }
+    let _ = Command::new("kill").args(["-INT", &child.id().to_string()]).status();
+    let n = socket.recv(&mut buf).expect("STOPPING=1 at shutdown");
+    assert_eq!(&buf[..n], b"STOPPING=1");
+    assert!(child.wait().unwrap().success());
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -89,7 +89,7 @@ pub fn check_convex(vertices: &[[f64; 2]]) -> Result<(), PolygonIssue> {
         [v[0] - origin[0], v[1] - origin[1]]
     };
     let area2: f64 = (0..n).map(|i| cross(local(i), local(i + 1))).sum();
-    if !(area2.abs() > 1e-12 * size * size + 4.0 * n as f64 * noise * size) {
+    if area2.is_nan() || area2.abs() <= 1e-12 * size * size + 4.0 * n as f64 * noise * size {
         return Err(PolygonIssue::Degenerate(0));
     }
     let sign = area2.signum();

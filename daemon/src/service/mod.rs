@@ -47,8 +47,9 @@ pub const DEFAULT_PREFIX: &str = cldnav_schema::DEFAULT_PREFIX;
 pub struct DaemonSettings {
     /// Service prefix (default "cldnav").
     pub prefix: String,
-    /// A state older than this when the daemon takes it is answered with `StaleInput`
-    /// (default 1 s).
+    /// A state older than this when the daemon takes it is answered with `StaleInput`, and an
+    /// obstacle sample older than this is refused with `StaleInput` (default 1 s; perception
+    /// publishes at least this often).
     pub stale_after: Duration,
     /// Where every conic program the planner solves is written (Clarabel's JSON), if anywhere
     /// (default none; the binary sets it from `CLDNAV_DUMP_PROGRAMS`).

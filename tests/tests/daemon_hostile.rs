@@ -200,3 +200,67 @@ fn the_daemon_answers_every_hostile_sample_and_still_plans() {
     assert!(planned > 0 && refused > 0 && requests > 0, "every kind of input was exercised");
     assert!(daemon.stop(), "a clean shutdown after the hostile run");
 }
+
+/// The two inputs of issue 13 that killed the daemon through the planner (findings 1 and 2:
+/// the planner's fixes are another helper's; un-ignore once they are merged): an obstacle whose
+/// edge touches the robot, and PMM+Commu with an obstacle of circumradius 0.4 mm. Each must be
+/// answered (not `Ok` for the touching one) and the daemon must keep serving.
+#[test]
+#[ignore = "needs the planner's fixes of issue 13 findings 1 and 2 (touching obstacles, tiny obstacles under PMM+Commu)"]
+fn the_planner_inputs_that_killed_the_daemon_are_answered() {
+    let prefix = unique_prefix("hostile-planner");
+    let mut daemon = Daemon::start(&prefix);
+    let mut client = Client::connect(&prefix).unwrap();
+    let epoch = client.epoch();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        let seq = client.publish_state(START, [0.0, 0.0]).unwrap();
+        if answer(&mut client, epoch, seq, Duration::from_millis(500)).is_some() {
+            break;
+        }
+        assert!(Instant::now() < deadline, "the daemon did not start");
+    }
+    // Finding 1: a 1 m box whose edge lies on the robot's front edge (the factory footprint,
+    // 0.6 m x 0.4 m about the centre; vertices transformed as the planner transforms them), or
+    // 1e-12 m ahead of it, at random poses and headings.
+    let mut rng = Rng::new(0x70c4);
+    for round in 0..40 {
+        let pose = [rng.uniform(2.0, 20.0), rng.uniform(1.0, 9.0), rng.uniform(-3.2, 3.2)];
+        let gap = if round % 2 == 0 { 0.0 } else { 1e-12 };
+        let (sin, cos) = pose[2].sin_cos();
+        let world = |x: f64, y: f64| [pose[0] + (cos * x - sin * y), pose[1] + (sin * x + cos * y)];
+        let front = 0.3 + gap;
+        let touching = vec![world(front, -0.2), world(front + 1.0, -0.2), world(front + 1.0, 0.2), world(front, 0.2)];
+        client.publish_obstacles(&[touching]).unwrap();
+        let seq = client.publish_state(pose, [0.0, 0.0]).unwrap();
+        let (code, _, reason) = answer(&mut client, epoch, seq, Duration::from_secs(10))
+            .unwrap_or_else(|| panic!("no answer to the touching pose {pose:?} (round {round}): the daemon died?"));
+        assert_ne!(code, PlanStatusCode::Ok, "touching is distance 0, round {round}: {reason}");
+        assert!(matches!(daemon.child.try_wait(), Ok(None)), "the daemon exited (finding 1, round {round})");
+    }
+
+    // Finding 2: PMM+Commu and a triangle of circumradius 0.4 mm ahead of the robot.
+    client.publish_obstacles(&factory_obstacles()).unwrap();
+    let response = client
+        .control(
+            &cldnav_client::set_scheme_request(cldnav_client::schema::SchemeCode::PmmCommu),
+            Duration::from_secs(5),
+        )
+        .unwrap();
+    assert_eq!(response.accepted, 1, "{}", response.message());
+    let r = 4e-4;
+    let tiny: Vec<[f64; 2]> = (0..3)
+        .map(|k| {
+            let t = k as f64 * std::f64::consts::TAU / 3.0;
+            [2.0 + r * t.cos(), 5.0 + r * t.sin()]
+        })
+        .collect();
+    let mut obstacles = factory_obstacles();
+    obstacles.push(tiny);
+    client.publish_obstacles(&obstacles).unwrap();
+    let seq = client.publish_state(START, [0.0, 0.0]).unwrap();
+    let (code, _, reason) = answer(&mut client, epoch, seq, Duration::from_secs(10)).expect("an answer (finding 2)");
+    eprintln!("finding 2 answer: {code:?} {reason}");
+    assert!(matches!(daemon.child.try_wait(), Ok(None)), "the daemon exited (finding 2)");
+    assert!(daemon.stop());
+}

@@ -437,20 +437,20 @@ fn a_supervised_daemon_reports_ready_and_plans_again_soon_after_a_crash() {
     socket.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
     let mut client = Client::connect(&prefix).unwrap();
     let mut buf = [0u8; 256];
-    let mut child = start_notifying(&prefix, &socket_path);
+    // Stopped (SIGINT, then SIGKILL) if the test fails half-way.
+    let mut daemon = Daemon { child: start_notifying(&prefix, &socket_path), prefix: prefix.clone() };
     let n = socket.recv(&mut buf).expect("READY=1 within 20 s");
     let message = String::from_utf8_lossy(&buf[..n]).to_string();
     assert!(message.starts_with("READY=1\n"), "{message}");
-    assert!(message.contains(&format!("MAINPID={}", child.id())), "{message}");
+    assert!(message.contains(&format!("MAINPID={}", daemon.child.id())), "{message}");
     let (_, plan) = plan_for(&mut client, START, Duration::from_secs(20));
     let mut epoch = plan.epoch;
     drop(plan);
     let mut recoveries = Vec::new();
     for _ in 0..3 {
         let crashed = Instant::now();
-        child.kill().unwrap();
-        child.wait().unwrap();
-        child = start_notifying(&prefix, &socket_path);
+        daemon.kill_hard();
+        daemon.child = start_notifying(&prefix, &socket_path);
         let n = socket.recv(&mut buf).expect("READY=1 after the restart");
         assert!(buf[..n].starts_with(b"READY=1"));
         let ready = crashed.elapsed();
@@ -464,9 +464,9 @@ fn a_supervised_daemon_reports_ready_and_plans_again_soon_after_a_crash() {
     for (_, planned) in &recoveries {
         assert!(*planned < Duration::from_secs(5), "{recoveries:?}");
     }
-    let _ = Command::new("kill").args(["-INT", &child.id().to_string()]).status();
+    let _ = Command::new("kill").args(["-INT", &daemon.child.id().to_string()]).status();
     let n = socket.recv(&mut buf).expect("STOPPING=1 at shutdown");
     assert_eq!(&buf[..n], b"STOPPING=1");
-    assert!(child.wait().unwrap().success());
+    assert!(daemon.child.wait().unwrap().success());
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,5 +1,6 @@
 //! The daemon as a separate process, robots as clients over iceoryx2 shared memory.
 
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use cldnav_client::schema::{ControlKind, PlanStatusCode};
@@ -128,9 +129,71 @@ fn bad_samples_get_bad_input_and_the_daemon_keeps_serving() {
         assert_eq!(plan.status_code(), Some(PlanStatusCode::BadInput));
         assert!(plan.reason().contains(needle), "expected `{needle}` in: {}", plan.reason());
     }
-    // The daemon serves the next good sample, with the last good obstacles.
+    // The daemon serves the next good sample once perception publishes a usable set again.
+    client.publish_obstacles(&[vec![[3.4, 4.7], [4.6, 4.7], [4.6, 5.7], [3.4, 5.7]]]).unwrap();
     let (_, plan) = plan_for(&mut client, START, Duration::from_secs(10));
     assert!(matches!(plan.status_code(), Some(PlanStatusCode::Ok | PlanStatusCode::Degraded)));
+}
+
+/// Publishes a state and returns the plan that answers it (other plans are skipped).
+fn answer_to(client: &mut Client, pose: [f64; 3]) -> PlanView {
+    let seq = client.publish_state(pose, [0.0, 0.0]).unwrap();
+    let deadline = Instant::now() + Duration::from_secs(5);
+    loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        let plan = client.next_plan(left).unwrap().unwrap_or_else(|| panic!("no answer to state {seq}"));
+        if plan.state_epoch == client.epoch() && plan.state_sequence == seq {
+            return plan;
+        }
+    }
+}
+
+#[test]
+fn a_refused_obstacle_set_answers_the_robots_next_states_until_a_usable_set_arrives() {
+    // Issue 13, finding 7: the refusal answered only the daemon's previous state, and the next
+    // state was planned `Ok` against the old obstacles.
+    let prefix = unique_prefix("obst-refused");
+    let _daemon = Daemon::start(&prefix);
+    let mut client = Client::connect(&prefix).unwrap();
+    plan_for(&mut client, START, Duration::from_secs(20));
+    let crate_box = vec![[3.4, 4.7], [4.6, 4.7], [4.6, 5.7], [3.4, 5.7]];
+
+    // Non-convex: every state is answered with the refusal, not planned.
+    client
+        .publish_obstacles_raw(|o| {
+            o.count = 1;
+            o.polygons[0].vertex_count = 5;
+            o.polygons[0].vertices[..5].copy_from_slice(&[[0., 0.], [2., 0.], [1., 0.5], [2., 2.], [0., 2.]]);
+        })
+        .unwrap();
+    for _ in 0..3 {
+        let plan = answer_to(&mut client, START);
+        assert_eq!(plan.status_code(), Some(PlanStatusCode::BadInput));
+        assert!(plan.reason().contains("obstacle sample") && plan.reason().contains("not convex"), "{}", plan.reason());
+        assert_eq!(plan.horizon, 0, "no plan to follow");
+    }
+    client.publish_obstacles(std::slice::from_ref(&crate_box)).unwrap();
+    let plan = answer_to(&mut client, START);
+    assert!(matches!(plan.status_code(), Some(PlanStatusCode::Ok | PlanStatusCode::Degraded)), "{}", plan.reason());
+    drop(plan);
+
+    // Stamped an hour ago: stale, like a state.
+    let hour = 3_600_000_000_000;
+    let now = cldnav_client::schema::now_ns();
+    client.publish_obstacles_at(std::slice::from_ref(&crate_box), now - hour).unwrap();
+    let plan = answer_to(&mut client, START);
+    assert_eq!(plan.status_code(), Some(PlanStatusCode::StaleInput));
+    assert!(plan.reason().contains("obstacle sample") && plan.reason().ends_with(" s old"), "{}", plan.reason());
+    drop(plan);
+    // Stamped two hours ahead: bad input.
+    client.publish_obstacles_at(std::slice::from_ref(&crate_box), now + 2 * hour).unwrap();
+    let plan = answer_to(&mut client, START);
+    assert_eq!(plan.status_code(), Some(PlanStatusCode::BadInput));
+    assert!(plan.reason().ends_with(" s in the future"), "{}", plan.reason());
+    drop(plan);
+    client.publish_obstacles(&[crate_box]).unwrap();
+    let plan = answer_to(&mut client, START);
+    assert!(matches!(plan.status_code(), Some(PlanStatusCode::Ok | PlanStatusCode::Degraded)), "{}", plan.reason());
 }
 
 #[test]
@@ -294,4 +357,116 @@ fn a_periodic_client_gets_a_plan_for_every_state_promptly() {
         assert!(taken_ms < 25.0, "state at {at} ms taken by the daemon after {taken_ms:.1} ms");
     }
     assert!(daemon.stop(), "the daemon shuts down cleanly on SIGINT");
+}
+
+#[test]
+fn a_second_daemon_on_a_prefix_refuses_to_start_and_names_the_running_one() {
+    // Issue 13, finding 5: two daemons on one prefix both served, from two planners.
+    let prefix = unique_prefix("one-per-prefix");
+    let mut first = Daemon::start(&prefix);
+    let mut client = Client::connect(&prefix).unwrap();
+    let (_, plan) = plan_for(&mut client, START, Duration::from_secs(20));
+    let first_epoch = plan.epoch;
+    drop(plan);
+    let mut second = std::process::Command::new(cldnav_tests::cldnav_bin())
+        .args(["daemon", "--scenario", "factory", "--prefix", &prefix, "--log-level", "warn"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while matches!(second.try_wait(), Ok(None)) {
+        if Instant::now() >= deadline {
+            let _ = second.kill();
+            panic!("the second daemon is still running: it serves the prefix too");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let second = second.wait_with_output().unwrap();
+    assert!(!second.status.success(), "the second daemon must not serve");
+    let stderr = String::from_utf8_lossy(&second.stderr);
+    assert!(stderr.contains("another cldnav daemon already serves prefix"), "{stderr}");
+    assert!(stderr.contains(&format!("process {}", first.child.id())), "names the running one: {stderr}");
+    assert!(stderr.contains("--takeover"), "{stderr}");
+    // The first one still serves, alone: every plan comes from its instance.
+    for _ in 0..5 {
+        let (_, plan) = plan_for(&mut client, START, Duration::from_secs(10));
+        assert_eq!(plan.epoch, first_epoch);
+    }
+    assert!(matches!(first.child.try_wait(), Ok(None)), "the first daemon is untouched");
+
+    // --takeover: the first shuts down cleanly (SIGTERM), the second serves alone.
+    let _second = Daemon::start_with(&prefix, &["--takeover"]);
+    let deadline = Instant::now() + Duration::from_secs(15);
+    let status = loop {
+        if let Ok(Some(status)) = first.child.try_wait() {
+            break status;
+        }
+        assert!(Instant::now() < deadline, "the first daemon did not stop");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(status.success(), "SIGTERM is a clean shutdown: {status:?}");
+    let (_, plan) = plan_for(&mut client, START, Duration::from_secs(20));
+    let second_epoch = plan.epoch;
+    assert_ne!(second_epoch, first_epoch);
+    drop(plan);
+    for _ in 0..5 {
+        let (_, plan) = plan_for(&mut client, START, Duration::from_secs(10));
+        assert_eq!(plan.epoch, second_epoch, "one instance answers");
+    }
+}
+
+/// Starts the daemon on `prefix` with `NOTIFY_SOCKET` set, as a `Type=notify` unit would.
+fn start_notifying(prefix: &str, socket: &std::path::Path) -> std::process::Child {
+    std::process::Command::new(cldnav_tests::cldnav_bin())
+        .args(["daemon", "--scenario", "factory", "--prefix", prefix, "--log-level", "error"])
+        .env("NOTIFY_SOCKET", socket)
+        .spawn()
+        .unwrap()
+}
+
+#[test]
+fn a_supervised_daemon_reports_ready_and_plans_again_soon_after_a_crash() {
+    // What systemd does with docs/systemd/cldnav.service (Type=notify, Restart=always), done
+    // here by hand (no systemd in the test environment): read READY=1 from the notification
+    // socket, SIGKILL the daemon, start it again at once, time the first plan of the new one.
+    let prefix = unique_prefix("supervised");
+    let dir = std::env::temp_dir().join(&prefix);
+    std::fs::create_dir_all(&dir).unwrap();
+    let socket_path = dir.join("notify.sock");
+    let socket = std::os::unix::net::UnixDatagram::bind(&socket_path).unwrap();
+    socket.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    let mut client = Client::connect(&prefix).unwrap();
+    let mut buf = [0u8; 256];
+    // Stopped (SIGINT, then SIGKILL) if the test fails half-way.
+    let mut daemon = Daemon { child: start_notifying(&prefix, &socket_path), prefix: prefix.clone() };
+    let n = socket.recv(&mut buf).expect("READY=1 within 20 s");
+    let message = String::from_utf8_lossy(&buf[..n]).to_string();
+    assert!(message.starts_with("READY=1\n"), "{message}");
+    assert!(message.contains(&format!("MAINPID={}", daemon.child.id())), "{message}");
+    let (_, plan) = plan_for(&mut client, START, Duration::from_secs(20));
+    let mut epoch = plan.epoch;
+    drop(plan);
+    let mut recoveries = Vec::new();
+    for _ in 0..3 {
+        let crashed = Instant::now();
+        daemon.kill_hard();
+        daemon.child = start_notifying(&prefix, &socket_path);
+        let n = socket.recv(&mut buf).expect("READY=1 after the restart");
+        assert!(buf[..n].starts_with(b"READY=1"));
+        let ready = crashed.elapsed();
+        let (_, plan) = plan_for(&mut client, START, Duration::from_secs(20));
+        let planned = crashed.elapsed();
+        assert_ne!(plan.epoch, epoch, "the plan comes from the restarted daemon");
+        epoch = plan.epoch;
+        recoveries.push((ready, planned));
+    }
+    eprintln!("kill -9 to READY=1 / to the first plan: {recoveries:?}");
+    for (_, planned) in &recoveries {
+        assert!(*planned < Duration::from_secs(5), "{recoveries:?}");
+    }
+    let _ = Command::new("kill").args(["-INT", &daemon.child.id().to_string()]).status();
+    let n = socket.recv(&mut buf).expect("STOPPING=1 at shutdown");
+    assert_eq!(&buf[..n], b"STOPPING=1");
+    assert!(daemon.child.wait().unwrap().success());
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -29,18 +29,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let prefix = args.next().unwrap_or_else(|| "cldnav".to_string());
     let steps: usize = args.next().map(|s| s.parse()).transpose()?.unwrap_or(usize::MAX);
     let mut client = Client::connect(&prefix)?;
-    // Perception: the obstacles around the robot (convex polygons, world frame).
-    client.publish_obstacles(&[vec![[3.4, 4.7], [4.6, 4.7], [4.6, 5.7], [3.4, 5.7]]])?;
+    // Perception: the obstacles around the robot (convex polygons, world frame). The daemon
+    // refuses an obstacle set stamped more than 1 s ago, so perception publishes at least once
+    // a second; here, with every state.
+    let obstacles = [vec![[3.4, 4.7], [4.6, 4.7], [4.6, 5.7], [3.4, 5.7]]];
     let mut pose = [1.0, 5.0, 0.0];
     let mut control = [0.0, 0.0];
     for step in 0..steps {
         if client.node().wait(Duration::ZERO).is_err() {
             break; // SIGINT or SIGTERM
         }
+        client.publish_obstacles(&obstacles)?;
         let sequence = client.publish_state(pose, control)?;
         // Blocks on the plan-ready event. With a core to spare, `next_plan_spin(timeout, timeout)`
         // polls instead and saves the process's wake-up (~100 us on a virtual machine).
-        match client.next_plan(Duration::from_secs(1))? {
+        let answer = match client.next_plan(Duration::from_secs(1)) {
+            Err(cldnav_client::ReceiveError::Interrupted) => break, // SIGINT or SIGTERM
+            answer => answer?,
+        };
+        match answer {
             Some(plan) if plan.state_sequence == sequence => {
                 match plan.status_code() {
                     Some(PlanStatusCode::Ok | PlanStatusCode::Degraded) => control = plan.controls()[0],

@@ -206,7 +206,6 @@ fn the_daemon_answers_every_hostile_sample_and_still_plans() {
 /// edge touches the robot, and PMM+Commu with an obstacle of circumradius 0.4 mm. Each must be
 /// answered (not `Ok` for the touching one) and the daemon must keep serving.
 #[test]
-#[ignore = "needs the planner's fixes of issue 13 findings 1 and 2 (touching obstacles, tiny obstacles under PMM+Commu)"]
 fn the_planner_inputs_that_killed_the_daemon_are_answered() {
     let prefix = unique_prefix("hostile-planner");
     let mut daemon = Daemon::start(&prefix);

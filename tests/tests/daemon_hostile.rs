@@ -201,8 +201,8 @@ fn the_daemon_answers_every_hostile_sample_and_still_plans() {
     assert!(daemon.stop(), "a clean shutdown after the hostile run");
 }
 
-/// The two inputs of issue 13 that killed the daemon through the planner (findings 1 and 2:
-/// the planner's fixes are another helper's; un-ignore once they are merged): an obstacle whose
+/// The two inputs of issue 13 that killed the daemon through the planner (findings 1 and 2):
+/// an obstacle whose
 /// edge touches the robot, and PMM+Commu with an obstacle of circumradius 0.4 mm. Each must be
 /// answered (not `Ok` for the touching one) and the daemon must keep serving.
 #[test]

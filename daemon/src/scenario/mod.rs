@@ -17,6 +17,7 @@ mod file;
 mod validate;
 
 use file::ScenarioFile;
+pub use validate::ranges;
 
 /// The built-in scenarios: name and TOML text.
 pub const BUILT_IN: &[(&str, &str)] = &[

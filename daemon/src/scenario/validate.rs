@@ -1,19 +1,96 @@
 //! Validation of a [`ScenarioFile`] into a [`Scenario`], one function per section of the file.
 //! Every error names the field it is about (`ScenarioError::Invalid`); the sections are checked
 //! in file order, so the first broken field of the file is the one reported.
+//!
+//! "Valid" means "the planner can use it": every number has a range ([`ranges`]) that the conic
+//! programs and the exact models take without losing precision or tripping an assertion (a
+//! power-cone exponent of exactly 1, a bound of zero width, an infinite scale). The ranges are
+//! wide (several orders of magnitude beyond any real robot or radio) and documented in
+//! `docs/scenario-format.md`; each end is refused with the field named.
 
 use super::file::{
     ChannelSpec, MissionSpec, ModelSpec, ObstacleSpec, PathLossSpec, RegionSpec, RobotSpec, ScenarioFile, SensorSpec,
     TruthSpec,
 };
 use super::{invalid, Scenario, ScenarioError};
-use crate::model::channel::{db_to_linear, dbm_to_watts, LinkBudget, PathLoss, Region, Sensor};
+use crate::model::channel::{
+    db_to_linear, dbm_to_watts, power_in_range, LinkBudget, PathLoss, Region, Sensor, POWER_RANGE_W,
+};
 use crate::model::geometry::{separation, ConvexPolygon2, Pose2, Vec2};
 use crate::model::kinematics::{ControlLimits, Kinematics};
 use crate::model::learning::LearningModel;
 use crate::planner::mission::{Mission, Robot};
 use crate::planner::scheme::Scheme;
 use crate::planner::settings::{PlannerSettings, WeightError, Weights};
+
+/// The range of every number a scenario gives, as `(lowest, highest)`, both ends included. One
+/// table, so the documentation and the checks cannot drift apart.
+pub mod ranges {
+    /// Any coordinate, length or heading of the file, metres or radians: the wire's bound
+    /// (`cldnav_schema::capacity::MAX_COORDINATE`), so a scene the daemon loads can be sent back.
+    pub const COORDINATE: f64 = cldnav_schema::capacity::MAX_COORDINATE;
+    /// Speeds and turn controls (m/s, rad/s or rad), in magnitude.
+    pub const CONTROL: f64 = 100.0;
+    /// Acceleration and turn-rate limits, per second.
+    pub const RATE: (f64, f64) = (1e-3, 1e3);
+    /// Cruising speed, m/s (at most the maximum speed as well).
+    pub const NOMINAL_SPEED: (f64, f64) = (1e-3, CONTROL);
+    /// Ackermann wheelbase, m.
+    pub const WHEELBASE: (f64, f64) = (1e-2, 100.0);
+    /// Step T0, s.
+    pub const STEP_S: (f64, f64) = (1e-3, 10.0);
+    /// Distances of the planner (d_min, d_max, fixed distance, margins), m.
+    pub const DISTANCE: f64 = 1e3;
+    /// MM iteration cap.
+    pub const MM_ITERATIONS: usize = 1000;
+    /// Relative tolerances of MM (gap, objective).
+    pub const TOLERANCE: (f64, f64) = (1e-12, 1e3);
+    /// Trust region in position, m.
+    pub const TRUST_POSITION_M: (f64, f64) = (1e-6, 1e3);
+    /// Trust region in heading, rad.
+    pub const TRUST_HEADING_RAD: (f64, f64) = (1e-6, 10.0);
+    /// Penalty on clearance slack.
+    pub const SLACK_PENALTY: (f64, f64) = (1e-3, 1e9);
+    /// Goal tolerance, m.
+    pub const GOAL_TOLERANCE: (f64, f64) = (1e-6, DISTANCE);
+    /// Noise power, dBm.
+    pub const NOISE_DBM: (f64, f64) = (-200.0, 30.0);
+    /// Bandwidth, Hz.
+    pub const BANDWIDTH_HZ: (f64, f64) = (1.0, 1e10);
+    /// Server antennas (array gain).
+    pub const ANTENNAS: (f64, f64) = (1.0, 1e4);
+    /// Gain at 1 m, dB.
+    pub const BETA_DB: (f64, f64) = (-200.0, 30.0);
+    /// Path-loss exponent.
+    pub const ALPHA: (f64, f64) = (1.0, 10.0);
+    /// Learning-curve scale a.
+    pub const CURVE_SCALE: (f64, f64) = (1e-6, 1e3);
+    /// Learning-curve exponent b: the learning term's power cone has the exponent `1 / (1 + b)`,
+    /// which must stay clear of 1 (b rounding away) and of 0.
+    pub const CURVE_EXPONENT: (f64, f64) = (1e-3, 10.0);
+    /// Historical samples A (at least one: the curve is `a n^-b` from `n = A` on).
+    pub const HISTORICAL_SAMPLES: (f64, f64) = (1.0, 1e12);
+    /// Bits per sample D.
+    pub const BITS_PER_SAMPLE: (f64, f64) = (1.0, 1e12);
+}
+
+fn check_range(field: &str, v: f64, (lo, hi): (f64, f64)) -> Result<(), ScenarioError> {
+    check_finite(field, &[v])?;
+    if (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(invalid(field, format!("must be in [{lo:e}, {hi:e}], got {v:e}")))
+    }
+}
+
+/// Finite and within `limit` in magnitude (each value).
+fn check_magnitude(field: &str, values: &[f64], limit: f64) -> Result<(), ScenarioError> {
+    check_finite(field, values)?;
+    match values.iter().find(|v| v.abs() > limit) {
+        None => Ok(()),
+        Some(v) => Err(invalid(field, format!("must be within {limit:e} in magnitude, got {v:e}"))),
+    }
+}
 
 fn check_finite(field: &str, values: &[f64]) -> Result<(), ScenarioError> {
     if values.iter().all(|v| v.is_finite()) {
@@ -23,18 +100,9 @@ fn check_finite(field: &str, values: &[f64]) -> Result<(), ScenarioError> {
     }
 }
 
-fn check_positive(field: &str, v: f64) -> Result<(), ScenarioError> {
-    check_finite(field, &[v])?;
-    if v > 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(field, format!("must be positive, got {v}")))
-    }
-}
-
 fn vec2s(field: &str, pts: &[[f64; 2]]) -> Result<Vec<Vec2>, ScenarioError> {
     for (i, p) in pts.iter().enumerate() {
-        check_finite(&format!("{field}[{i}]"), p)?;
+        check_magnitude(&format!("{field}[{i}]"), p, ranges::COORDINATE)?;
     }
     Ok(pts.iter().map(|p| Vec2::new(p[0], p[1])).collect())
 }
@@ -45,9 +113,9 @@ fn polygon(field: &str, pts: &[[f64; 2]]) -> Result<ConvexPolygon2, ScenarioErro
 }
 
 fn path_loss(field: &str, spec: &PathLossSpec) -> Result<PathLoss, ScenarioError> {
-    check_finite(&format!("{field}.beta_db"), &[spec.beta_db])?;
+    check_range(&format!("{field}.beta_db"), spec.beta_db, ranges::BETA_DB)?;
     check_finite(&format!("{field}.alpha"), &[spec.alpha])?;
-    if !(1.0..=10.0).contains(&spec.alpha) {
+    if !(ranges::ALPHA.0..=ranges::ALPHA.1).contains(&spec.alpha) {
         return Err(invalid(
             format!("{field}.alpha"),
             format!("path-loss exponent must be in [1, 10], got {}", spec.alpha),
@@ -62,7 +130,7 @@ fn robot(r: &RobotSpec) -> Result<Robot, ScenarioError> {
         "unicycle" => Kinematics::Unicycle,
         "ackermann" => {
             let l = r.wheelbase.ok_or_else(|| invalid("robot.wheelbase", "required for ackermann kinematics"))?;
-            check_positive("robot.wheelbase", l)?;
+            check_range("robot.wheelbase", l, ranges::WHEELBASE)?;
             Kinematics::Ackermann { wheelbase: l }
         }
         other => {
@@ -73,8 +141,8 @@ fn robot(r: &RobotSpec) -> Result<Robot, ScenarioError> {
     if !footprint.contains(Vec2::zeros()) {
         return Err(invalid("robot.footprint", "must contain the body origin (0, 0)"));
     }
-    check_finite("robot.speed", &r.speed)?;
-    check_finite("robot.turn", &r.turn)?;
+    check_magnitude("robot.speed", &r.speed, ranges::CONTROL)?;
+    check_magnitude("robot.turn", &r.turn, ranges::CONTROL)?;
     if r.speed[0] > r.speed[1] {
         return Err(invalid("robot.speed", "minimum above maximum"));
     }
@@ -87,9 +155,9 @@ fn robot(r: &RobotSpec) -> Result<Robot, ScenarioError> {
     if matches!(kinematics, Kinematics::Ackermann { .. }) && r.turn.iter().any(|t| t.abs() >= 1.5) {
         return Err(invalid("robot.turn", "steering angles must be within (-1.5, 1.5) rad"));
     }
-    check_positive("robot.acceleration", r.acceleration)?;
-    check_positive("robot.turn_rate", r.turn_rate)?;
-    check_positive("robot.nominal_speed", r.nominal_speed)?;
+    check_range("robot.acceleration", r.acceleration, ranges::RATE)?;
+    check_range("robot.turn_rate", r.turn_rate, ranges::RATE)?;
+    check_range("robot.nominal_speed", r.nominal_speed, ranges::NOMINAL_SPEED)?;
     if r.nominal_speed > r.speed[1] {
         return Err(invalid("robot.nominal_speed", format!("above the maximum speed {}", r.speed[1])));
     }
@@ -113,40 +181,39 @@ fn planner(p: &PlannerSettings) -> Result<(), ScenarioError> {
     if p.horizon > 200 {
         return Err(invalid("planner.horizon", format!("must be at most 200, got {}", p.horizon)));
     }
-    check_positive("planner.step_s", p.step_s)?;
-    check_finite("planner.d_min", &[p.d_min])?;
-    if p.d_min < 0.0 {
-        return Err(invalid("planner.d_min", "must be >= 0"));
-    }
+    check_range("planner.step_s", p.step_s, ranges::STEP_S)?;
+    check_range("planner.d_min", p.d_min, (0.0, ranges::DISTANCE))?;
     check_finite("planner.d_max", &[p.d_max])?;
     if p.d_max < p.d_min {
         return Err(invalid("planner.d_max", format!("must be >= d_min ({})", p.d_min)));
     }
+    check_range("planner.d_max", p.d_max, (0.0, ranges::DISTANCE))?;
     check_finite("planner.fixed_distance", &[p.fixed_distance])?;
     if p.fixed_distance < p.d_min {
         return Err(invalid("planner.fixed_distance", format!("must be >= d_min ({})", p.d_min)));
     }
-    check_finite("planner.pmm_margin", &[p.pmm_margin])?;
-    if p.pmm_margin < 0.0 {
-        return Err(invalid("planner.pmm_margin", "must be >= 0"));
-    }
+    check_range("planner.fixed_distance", p.fixed_distance, (0.0, ranges::DISTANCE))?;
+    check_range("planner.pmm_margin", p.pmm_margin, (0.0, ranges::DISTANCE))?;
     if p.max_mm_iterations == 0 {
         return Err(invalid("planner.max_mm_iterations", "must be at least 1"));
     }
-    for (f, v) in [
-        ("planner.gap_tolerance", p.gap_tolerance),
-        ("planner.objective_tolerance", p.objective_tolerance),
-        ("planner.trust_position_m", p.trust_position_m),
-        ("planner.trust_heading_rad", p.trust_heading_rad),
-        ("planner.slack_penalty", p.slack_penalty),
+    if p.max_mm_iterations > ranges::MM_ITERATIONS {
+        return Err(invalid(
+            "planner.max_mm_iterations",
+            format!("must be at most {}, got {}", ranges::MM_ITERATIONS, p.max_mm_iterations),
+        ));
+    }
+    for (f, v, range) in [
+        ("planner.gap_tolerance", p.gap_tolerance, ranges::TOLERANCE),
+        ("planner.objective_tolerance", p.objective_tolerance, ranges::TOLERANCE),
+        ("planner.trust_position_m", p.trust_position_m, ranges::TRUST_POSITION_M),
+        ("planner.trust_heading_rad", p.trust_heading_rad, ranges::TRUST_HEADING_RAD),
+        ("planner.slack_penalty", p.slack_penalty, ranges::SLACK_PENALTY),
     ] {
-        check_positive(f, v)?;
+        check_range(f, v, range)?;
     }
     for (f, v) in [("planner.guide_margin", p.guide_margin), ("planner.prune_margin", p.prune_margin)] {
-        check_finite(f, &[v])?;
-        if v < 0.0 {
-            return Err(invalid(f, "must be >= 0"));
-        }
+        check_range(f, v, (0.0, ranges::DISTANCE))?;
     }
     Ok(())
 }
@@ -162,9 +229,9 @@ fn weights(w: &Weights) -> Result<(), ScenarioError> {
 /// `[mission]`: start, goal, tolerance and scheme; returns the scheme and the reference (start,
 /// waypoints, goal).
 fn mission(mi: &MissionSpec) -> Result<(Scheme, Vec<Vec2>), ScenarioError> {
-    check_finite("mission.start", &mi.start)?;
-    check_finite("mission.goal", &mi.goal)?;
-    check_positive("mission.goal_tolerance", mi.goal_tolerance)?;
+    check_magnitude("mission.start", &mi.start, ranges::COORDINATE)?;
+    check_magnitude("mission.goal", &mi.goal, ranges::COORDINATE)?;
+    check_range("mission.goal_tolerance", mi.goal_tolerance, ranges::GOAL_TOLERANCE)?;
     let scheme = Scheme::parse(&mi.scheme).ok_or_else(|| {
         invalid("mission.scheme", format!("unknown scheme \"{}\" (pmm-commu, obca, rda, rda-commu, cld)", mi.scheme))
     })?;
@@ -179,9 +246,9 @@ fn mission(mi: &MissionSpec) -> Result<(Scheme, Vec<Vec2>), ScenarioError> {
 
 /// `[channel]`: the link budget.
 fn channel(c: &ChannelSpec) -> Result<LinkBudget, ScenarioError> {
-    check_finite("channel.noise_dbm", &[c.noise_dbm])?;
-    check_positive("channel.bandwidth_hz", c.bandwidth_hz)?;
-    check_positive("channel.antennas", c.antennas)?;
+    check_range("channel.noise_dbm", c.noise_dbm, ranges::NOISE_DBM)?;
+    check_range("channel.bandwidth_hz", c.bandwidth_hz, ranges::BANDWIDTH_HZ)?;
+    check_range("channel.antennas", c.antennas, ranges::ANTENNAS)?;
     Ok(LinkBudget { noise_w: dbm_to_watts(c.noise_dbm), bandwidth_hz: c.bandwidth_hz, array_gain: c.antennas })
 }
 
@@ -196,8 +263,8 @@ fn obstacles(specs: &[ObstacleSpec]) -> Result<(Vec<ConvexPolygon2>, Vec<String>
     Ok((obstacles, names))
 }
 
-/// The mission against the obstacles: the footprint at the start is clear of every obstacle and
-/// the goal is inside none.
+/// The mission against the obstacles: the footprint at the start is clear of every obstacle, and
+/// the goal and every waypoint are inside none (the reference would lead into an obstacle).
 fn placement(
     robot: &Robot,
     mi: &MissionSpec,
@@ -220,10 +287,18 @@ fn placement(
     {
         return Err(invalid("mission.goal", format!("inside obstacles[{i}] ({name})")));
     }
+    for (w, p) in mi.waypoints.iter().enumerate() {
+        let p = Vec2::new(p[0], p[1]);
+        if let Some((i, name)) =
+            obstacles.iter().zip(names).enumerate().find_map(|(i, (o, n))| o.contains(p).then_some((i, n)))
+        {
+            return Err(invalid(format!("mission.waypoints[{w}]"), format!("inside obstacles[{i}] ({name})")));
+        }
+    }
     Ok(())
 }
 
-/// `[[models]]`: unique names, positive curve parameters and sample sizes.
+/// `[[models]]`: unique names, curve parameters and sample sizes in their ranges.
 fn models(specs: &[ModelSpec]) -> Result<Vec<LearningModel>, ScenarioError> {
     let mut models = Vec::with_capacity(specs.len());
     for (i, m) in specs.iter().enumerate() {
@@ -231,10 +306,10 @@ fn models(specs: &[ModelSpec]) -> Result<Vec<LearningModel>, ScenarioError> {
         if specs[..i].iter().any(|p| p.name == m.name) {
             return Err(invalid(format!("{f}.name"), format!("duplicate model name \"{}\"", m.name)));
         }
-        check_positive(&format!("{f}.a"), m.a)?;
-        check_positive(&format!("{f}.b"), m.b)?;
-        check_positive(&format!("{f}.historical_samples"), m.historical_samples)?;
-        check_positive(&format!("{f}.bits_per_sample"), m.bits_per_sample)?;
+        check_range(&format!("{f}.a"), m.a, ranges::CURVE_SCALE)?;
+        check_range(&format!("{f}.b"), m.b, ranges::CURVE_EXPONENT)?;
+        check_range(&format!("{f}.historical_samples"), m.historical_samples, ranges::HISTORICAL_SAMPLES)?;
+        check_range(&format!("{f}.bits_per_sample"), m.bits_per_sample, ranges::BITS_PER_SAMPLE)?;
         models.push(LearningModel {
             name: m.name.clone(),
             a: m.a,
@@ -257,14 +332,17 @@ fn sensors(
     let mut sensors = Vec::with_capacity(specs.len());
     for (i, s) in specs.iter().enumerate() {
         let f = format!("sensors[{i}]");
-        check_finite(&format!("{f}.position"), &s.position)?;
+        check_magnitude(&format!("{f}.position"), &s.position, ranges::COORDINATE)?;
         let position = Vec2::new(s.position[0], s.position[1]);
         if let Some((j, name)) =
             obstacles.iter().zip(names).enumerate().find_map(|(j, (o, n))| o.contains(position).then_some((j, n)))
         {
             return Err(invalid(format!("{f}.position"), format!("inside obstacles[{j}] ({name})")));
         }
-        check_positive(&format!("{f}.power_w"), s.power_w)?;
+        if !power_in_range(s.power_w) {
+            let (lo, hi) = POWER_RANGE_W;
+            return Err(invalid(format!("{f}.power_w"), format!("must be in [{lo:e}, {hi}] W, got {:e}", s.power_w)));
+        }
         let model = models
             .iter()
             .position(|m| m.name == s.model)
@@ -487,5 +565,125 @@ mod tests {
         let (field, message) = refused(&f);
         assert_eq!(field, "truth.sensors[0].name");
         assert!(message.contains("s7"), "{message}");
+    }
+
+    /// Finding 3 (issue 13): `b = 5e-324` passed "positive" and panicked in the program builder
+    /// (the power cone's exponent `1 / (1 + b)` rounds to 1). Every number the planner uses has a
+    /// range it can take; each end is refused with the field named.
+    #[test]
+    fn models_within_what_the_solver_takes() {
+        for (set, field) in [
+            (&(|m: &mut ModelSpec| m.b = 5e-324) as &dyn Fn(&mut ModelSpec), "models[0].b"),
+            (&|m: &mut ModelSpec| m.b = 1e-17, "models[0].b"),
+            (&|m: &mut ModelSpec| m.b = 1e300, "models[0].b"),
+            (&|m: &mut ModelSpec| m.a = 5e-324, "models[0].a"),
+            (&|m: &mut ModelSpec| m.a = 1e300, "models[0].a"),
+            (&|m: &mut ModelSpec| m.historical_samples = 1e-300, "models[0].historical_samples"),
+            (&|m: &mut ModelSpec| m.historical_samples = 1e300, "models[0].historical_samples"),
+            (&|m: &mut ModelSpec| m.bits_per_sample = 5e-324, "models[0].bits_per_sample"),
+            (&|m: &mut ModelSpec| m.bits_per_sample = 1e300, "models[0].bits_per_sample"),
+        ] {
+            let mut f = factory();
+            set(&mut f.models[0]);
+            let (got, message) = refused(&f);
+            assert_eq!(got, field, "{message}");
+            assert!(message.contains("must be in"), "{message}");
+        }
+    }
+
+    #[test]
+    fn sensors_within_what_the_solver_takes() {
+        let mut f = factory();
+        f.sensors[0].power_w = 5e-324;
+        let (field, message) = refused(&f);
+        assert_eq!(field, "sensors[0].power_w");
+        assert!(message.contains("1e-6"), "{message}");
+        let mut f = factory();
+        f.sensors[1].power_w = 1e3;
+        assert_eq!(refused(&f).0, "sensors[1].power_w");
+        let mut f = factory();
+        f.sensors[0].loss.beta_db = 1e300;
+        assert_eq!(refused(&f).0, "sensors[0].loss.beta_db");
+        let mut f = factory();
+        f.sensors[1].regions[0].loss.beta_db = -1e300;
+        assert_eq!(refused(&f).0, "sensors[1].regions[0].loss.beta_db");
+        let mut f = factory();
+        f.sensors[0].position = [1e7, 0.0];
+        assert_eq!(refused(&f).0, "sensors[0].position");
+    }
+
+    #[test]
+    fn channel_within_what_the_solver_takes() {
+        for (set, field) in [
+            (&(|c: &mut ChannelSpec| c.bandwidth_hz = 5e-324) as &dyn Fn(&mut ChannelSpec), "channel.bandwidth_hz"),
+            (&|c: &mut ChannelSpec| c.bandwidth_hz = 1e300, "channel.bandwidth_hz"),
+            (&|c: &mut ChannelSpec| c.antennas = 1e-300, "channel.antennas"),
+            (&|c: &mut ChannelSpec| c.antennas = 1e300, "channel.antennas"),
+            (&|c: &mut ChannelSpec| c.noise_dbm = -1e300, "channel.noise_dbm"),
+            (&|c: &mut ChannelSpec| c.noise_dbm = 1e300, "channel.noise_dbm"),
+        ] {
+            let mut f = factory();
+            set(&mut f.channel);
+            assert_eq!(refused(&f).0, field);
+        }
+    }
+
+    #[test]
+    fn robot_and_planner_within_what_the_solver_takes() {
+        let mut f = factory();
+        f.robot.acceleration = 5e-324;
+        assert_eq!(refused(&f).0, "robot.acceleration");
+        let mut f = factory();
+        f.robot.turn_rate = 1e300;
+        assert_eq!(refused(&f).0, "robot.turn_rate");
+        let mut f = factory();
+        f.robot.speed = [-1e300, 1.0];
+        assert_eq!(refused(&f).0, "robot.speed");
+        let mut f = factory();
+        f.robot.turn = [-1e300, 1e300];
+        assert_eq!(refused(&f).0, "robot.turn");
+        let mut f = factory();
+        f.robot.nominal_speed = 5e-324;
+        assert_eq!(refused(&f).0, "robot.nominal_speed");
+        let mut f = factory();
+        f.robot.footprint = vec![[-1e300, -1.0], [1e300, -1.0], [1e300, 1.0], [-1e300, 1.0]];
+        assert_eq!(refused(&f).0, "robot.footprint[0]");
+        let mut f = factory();
+        f.planner.step_s = 5e-324;
+        assert_eq!(refused(&f).0, "planner.step_s");
+        let mut f = factory();
+        f.planner.step_s = 1e300;
+        assert_eq!(refused(&f).0, "planner.step_s");
+        let mut f = factory();
+        f.planner.max_mm_iterations = usize::MAX;
+        assert_eq!(refused(&f).0, "planner.max_mm_iterations");
+        let mut f = factory();
+        f.planner.slack_penalty = 1e300;
+        assert_eq!(refused(&f).0, "planner.slack_penalty");
+        let mut f = factory();
+        f.planner.trust_position_m = 5e-324;
+        assert_eq!(refused(&f).0, "planner.trust_position_m");
+        let mut f = factory();
+        f.planner.d_max = 1e300;
+        assert_eq!(refused(&f).0, "planner.d_max");
+        let mut f = factory();
+        f.mission.goal_tolerance = 1e300;
+        assert_eq!(refused(&f).0, "mission.goal_tolerance");
+        let mut f = factory();
+        f.mission.start = [1.0, 5.0, 1e300];
+        assert_eq!(refused(&f).0, "mission.start");
+        let mut f = factory();
+        f.obstacles[0].vertices[0] = [-1e300, 4.7];
+        assert_eq!(refused(&f).0, "obstacles[0].vertices[0]");
+    }
+
+    /// Finding 9 (issue 13): a waypoint inside an obstacle was accepted.
+    #[test]
+    fn a_waypoint_inside_an_obstacle_is_refused() {
+        let mut f = factory();
+        f.mission.waypoints = vec![[2.0, 5.0], [4.0, 5.2]];
+        let (field, message) = refused(&f);
+        assert_eq!(field, "mission.waypoints[1]");
+        assert!(message.contains("crate"), "{message}");
     }
 }

@@ -31,6 +31,10 @@ pub struct TraceSummary {
     pub cut_short: bool,
     /// Why, if it does.
     pub cut_reason: Option<String>,
+    /// Whether the file is damaged (not merely cut short); `cut_reason` says where.
+    pub damaged: bool,
+    /// Byte offset of the record where reading stopped, if it stopped early.
+    pub stopped_at_byte: Option<u64>,
 }
 
 /// Summarises a trace.
@@ -74,6 +78,8 @@ pub fn summarize(t: &Trace) -> TraceSummary {
         dropped: t.stats.map(|s| s.solves_dropped),
         cut_short: t.cut_short,
         cut_reason: t.cut_reason.clone(),
+        damaged: t.damaged(),
+        stopped_at_byte: t.damage.as_ref().map(|d| d.offset),
     }
 }
 

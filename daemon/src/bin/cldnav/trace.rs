@@ -5,12 +5,14 @@ use std::path::Path;
 
 use anyhow::{anyhow, Context, Result};
 use cldnav::planner::scheme::Scheme;
+use cldnav::trace::Trace;
 
 use crate::TraceCommand;
 
-/// Runs one trace subcommand.
+/// Runs one trace subcommand; `Ok(false)` (exit code 2) for a damaged file, after reporting
+/// what reads before the damage (a file merely cut short is not a failure).
 pub fn trace(what: TraceCommand, out: &mut dyn Write) -> Result<bool> {
-    match what {
+    let t = match what {
         TraceCommand::Summary { file, json } => summary(&file, json, out)?,
         TraceCommand::Replay { file, scheme, set, json } => replay(&file, scheme.map(Into::into), &set, json, out)?,
         TraceCommand::Export { file, out: dir } => {
@@ -24,17 +26,21 @@ pub fn trace(what: TraceCommand, out: &mut dyn Write) -> Result<bool> {
                 b.display(),
                 if t.cut_short { " (the trace was cut short)" } else { "" }
             )?;
+            t
         }
+    };
+    if let Some(d) = t.damage.as_ref().filter(|_| t.damaged()) {
+        eprintln!("warning: the trace is damaged {d}; only the records before it were used");
     }
-    Ok(true)
+    Ok(!t.damaged())
 }
 
-fn summary(file: &Path, json: bool, out: &mut dyn Write) -> Result<()> {
+fn summary(file: &Path, json: bool, out: &mut dyn Write) -> Result<Trace> {
     let t = cldnav::trace::read(file)?;
     let s = cldnav::trace::summary::summarize(&t);
     if json {
         writeln!(out, "{}", serde_json::to_string_pretty(&s)?)?;
-        return Ok(());
+        return Ok(t);
     }
     writeln!(
         out,
@@ -59,7 +65,7 @@ fn summary(file: &Path, json: bool, out: &mut dyn Write) -> Result<()> {
         Some(d) => writeln!(out, "  dropped records: {d}")?,
         None => writeln!(out, "  dropped records: unknown (no statistics record)")?,
     }
-    Ok(())
+    Ok(t)
 }
 
 /// `--set NAME=VALUE` arguments, each checked against the weights' names and bounds.
@@ -75,7 +81,7 @@ fn weight_changes(set: &[String]) -> Result<Vec<(String, f64)>> {
     Ok(changes)
 }
 
-fn replay(file: &Path, scheme: Option<Scheme>, set: &[String], json: bool, out: &mut dyn Write) -> Result<()> {
+fn replay(file: &Path, scheme: Option<Scheme>, set: &[String], json: bool, out: &mut dyn Write) -> Result<Trace> {
     let t = cldnav::trace::read(file)?;
     let changes = weight_changes(set)?;
     let report = cldnav::trace::replay::replay(&t, |m| {
@@ -83,12 +89,13 @@ fn replay(file: &Path, scheme: Option<Scheme>, set: &[String], json: bool, out: 
             m.scheme = s;
         }
         for (k, v) in &changes {
-            m.weights.set(k, *v).expect("checked above");
+            // Checked by `weight_changes`: `set` refuses only names and values refused there.
+            let _ = m.weights.set(k, *v);
         }
     });
     if json {
         writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
-        return Ok(());
+        return Ok(t);
     }
     writeln!(
         out,
@@ -102,5 +109,5 @@ fn replay(file: &Path, scheme: Option<Scheme>, set: &[String], json: bool, out: 
             r.plan_sequence, r.max_abs_diff, r.status.0, r.status.1
         )?;
     }
-    Ok(())
+    Ok(t)
 }

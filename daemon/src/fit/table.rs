@@ -108,10 +108,11 @@ pub struct Record {
 
 impl Record {
     /// The field of column `index` (as given to [`Table::parse`]) as text, refused when empty.
+    /// (An index past the columns reads as an empty field.)
     pub fn text(&self, index: usize, columns: &[&str]) -> Result<&str, TableError> {
-        let t = self.fields[index].as_str();
+        let t = self.fields.get(index).map_or("", String::as_str);
         if t.is_empty() {
-            return Err(TableError::EmptyField { line: self.line, column: columns[index].to_string() });
+            return Err(TableError::EmptyField { line: self.line, column: column_name(columns, index) });
         }
         Ok(t)
     }
@@ -121,13 +122,13 @@ impl Record {
         let t = self.text(index, columns)?;
         let v: f64 = t.parse().map_err(|_| TableError::NotANumber {
             line: self.line,
-            column: columns[index].to_string(),
+            column: column_name(columns, index),
             text: t.to_string(),
         })?;
         if !v.is_finite() {
             return Err(TableError::NotFinite {
                 line: self.line,
-                column: columns[index].to_string(),
+                column: column_name(columns, index),
                 text: t.to_string(),
             });
         }
@@ -140,6 +141,10 @@ impl Record {
 pub struct Table {
     /// The records, in file order.
     pub records: Vec<Record>,
+}
+
+fn column_name(columns: &[&str], index: usize) -> String {
+    columns.get(index).map_or_else(|| format!("column {index}"), |c| c.to_string())
 }
 
 fn is_skipped(line: &str) -> bool {
@@ -183,7 +188,8 @@ impl Table {
             if fields.len() != names.len() {
                 return Err(TableError::FieldCount { line, expected: names.len(), found: fields.len() });
             }
-            records.push(Record { line, fields: order.iter().map(|&i| fields[i].to_string()).collect() });
+            let fields = order.iter().map(|&i| fields.get(i).map_or_else(String::new, |f| f.to_string())).collect();
+            records.push(Record { line, fields });
         }
         if records.is_empty() {
             return Err(TableError::NoRows { line: header_line });

@@ -6,7 +6,8 @@ use cldnav::model::learning::DataLedger;
 use cldnav::planner::{Planner, RobotState, Snapshot, WarmStart};
 use cldnav::scenario::Scenario;
 use cldnav::trace::reader::read_bytes;
-use cldnav::trace::{read, ConfigRecord, SolveRecord, TraceReadError, TraceWriter};
+use cldnav::trace::writer::{parse_mode, DEFAULT_MODE};
+use cldnav::trace::{read, ConfigRecord, SolveRecord, TraceOptions, TraceReadError, TraceWriter};
 
 /// Drives `steps` closed-loop replans on factory and returns their records.
 fn records(steps: usize) -> (Scenario, Vec<SolveRecord>) {
@@ -132,4 +133,38 @@ fn foreign_files_get_clear_errors() {
     }
     assert!(matches!(read(&foreign), Err(TraceReadError::NotCldnav(_))));
     assert!(matches!(read(std::path::Path::new("/nonexistent/t.mcap")), Err(TraceReadError::Io { .. })));
+}
+
+/// Finding 10 (issue 13): traces were written 0644 (the umask's default), readable by every local
+/// user, though one holds the site's map and sensor positions. Now 0600 unless asked otherwise,
+/// set exactly (the umask does not add or remove bits; an existing file is changed too).
+#[cfg(unix)]
+#[test]
+fn traces_are_owner_only_unless_a_mode_is_given() {
+    use std::os::unix::fs::PermissionsExt;
+    let mode = |p: &std::path::Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+    let (sc, recs) = records(1);
+    let path = tmp("mode-default.mcap");
+    std::fs::write(&path, b"old").unwrap();
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o644)).unwrap();
+    write(&path, &sc, &recs);
+    assert_eq!(mode(&path), 0o600, "the default, also over an existing 0644 file");
+    assert_eq!(DEFAULT_MODE, 0o600);
+
+    let shared = tmp("mode-640.mcap");
+    let w = TraceWriter::create_with(&shared, &TraceOptions { mode: 0o640, ..TraceOptions::default() }).unwrap();
+    w.config(ConfigRecord { version: 1, mission: sc.mission.clone() });
+    w.finish().unwrap();
+    assert_eq!(mode(&shared), 0o640);
+    assert!(read(&shared).is_ok());
+
+    assert!(
+        TraceWriter::create_with(&tmp("mode-bad.mcap"), &TraceOptions { mode: 0o4755, ..Default::default() }).is_err()
+    );
+    assert_eq!(parse_mode("600"), Ok(0o600));
+    assert_eq!(parse_mode("0o640"), Ok(0o640));
+    assert_eq!(parse_mode("0644"), Ok(0o644));
+    for bad in ["", "8", "1777", "rw-r--r--", "-1"] {
+        assert!(parse_mode(bad).is_err(), "{bad:?}");
+    }
 }

@@ -23,7 +23,7 @@ pub use reader::{read, Trace, TraceReadError};
 pub use record::{
     ConfigRecord, SolveEvent, SolveRecord, TraceStats, TOPIC_CONFIG, TOPIC_SCENE, TOPIC_SOLVE, TOPIC_STATS,
 };
-pub use writer::{TraceError, TraceWriter};
+pub use writer::{TraceError, TraceOptions, TraceWriter};
 
 /// Feeds a [`TraceWriter`] from the daemon's solve events: a configuration record whenever the
 /// version changes, a solve record per published plan.

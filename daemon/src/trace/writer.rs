@@ -6,6 +6,12 @@
 //! The file is chunked and LZ4-compressed; the writer closes a chunk at least every
 //! `FLUSH_EVERY + POLL_EVERY` so that a process killed with SIGKILL loses at most that much, and writes the
 //! index and summary at clean shutdown ([`TraceWriter::finish`]).
+//!
+//! The file is created owner-only ([`DEFAULT_MODE`], 0600): a trace holds the site's map (every
+//! obstacle), the sensors' positions and powers and the robot's whole path, which is the
+//! site's business, not every local user's. The mode is set explicitly after opening (not left to
+//! the umask, and also on a file that existed), and is a setting ([`TraceOptions::mode`],
+//! `--trace-mode` on `cldnav daemon`, `sim` and `demo`) for a site that wants a group to read it.
 
 use std::collections::BTreeMap;
 use std::io::BufWriter;
@@ -24,6 +30,33 @@ use crate::planner::mission::Mission;
 pub(crate) const FLUSH_EVERY: Duration = Duration::from_secs(1);
 /// Default capacity of the solve queue.
 pub const QUEUE: usize = 256;
+/// Default permissions of a trace file: read and write for its owner only.
+pub const DEFAULT_MODE: u32 = 0o600;
+
+/// How a trace file is written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TraceOptions {
+    /// Capacity of the solve queue.
+    pub queue: usize,
+    /// Unix permission bits of the file (at most 0o777).
+    pub mode: u32,
+}
+
+impl Default for TraceOptions {
+    fn default() -> Self {
+        Self { queue: QUEUE, mode: DEFAULT_MODE }
+    }
+}
+
+/// Parses permission bits written in octal (`600`, `0640`, `0o640`), at most `777`.
+pub fn parse_mode(text: &str) -> Result<u32, String> {
+    let t = text.trim();
+    let digits = t.strip_prefix("0o").unwrap_or(t);
+    match u32::from_str_radix(digits, 8) {
+        Ok(m) if m <= 0o777 && !digits.is_empty() => Ok(m),
+        _ => Err(format!("\"{text}\" is not a file mode (octal permission bits, at most 777, e.g. 600 or 640)")),
+    }
+}
 /// How often the writer thread looks at its queues. It polls rather than blocks: a blocked
 /// thread has to be woken by the solve thread, which cost the daemon ~20 us per record on these
 /// machines (an inter-processor interrupt), right when the robot's next state may be arriving.
@@ -41,6 +74,9 @@ pub enum TraceError {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// A file mode beyond the permission bits.
+    #[error("trace file mode {0:#o} is not permission bits (at most 0o777)")]
+    Mode(u32),
     /// The MCAP writer failed (disk full, ...).
     #[error("writing the trace failed: {0}")]
     Mcap(String),
@@ -70,8 +106,29 @@ struct Channels {
     stats: u16,
 }
 
-fn open(path: &Path) -> Result<(mcap::Writer<BufWriter<std::fs::File>>, Channels), TraceError> {
-    let file = std::fs::File::create(path).map_err(|source| TraceError::Create { path: path.to_path_buf(), source })?;
+/// Creates (or truncates) the file with exactly `mode` as its permissions.
+fn create_file(path: &Path, mode: u32) -> Result<std::fs::File, TraceError> {
+    let err = |source| TraceError::Create { path: path.to_path_buf(), source };
+    let mut options = std::fs::OpenOptions::new();
+    options.write(true).create(true).truncate(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::{OpenOptionsExt, PermissionsExt};
+        // Created with the mode (so it is never readable by others, not even for a moment),
+        // then set exactly: the umask may have removed bits, and an existing file keeps its own.
+        let file = options.mode(mode).open(path).map_err(err)?;
+        file.set_permissions(std::fs::Permissions::from_mode(mode)).map_err(err)?;
+        Ok(file)
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = mode;
+        options.open(path).map_err(err)
+    }
+}
+
+fn open(path: &Path, mode: u32) -> Result<(mcap::Writer<BufWriter<std::fs::File>>, Channels), TraceError> {
+    let file = create_file(path, mode)?;
     let mut w = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Lz4))
         .chunk_size(Some(256 * 1024))
@@ -109,11 +166,12 @@ fn write_json<W: std::io::Write + std::io::Seek>(
 
 fn run_thread(
     path: PathBuf,
+    mode: u32,
     solves: Receiver<Box<SolveRecord>>,
     configs: Receiver<Box<ConfigRecord>>,
     dropped: Arc<AtomicU64>,
 ) -> Result<TraceStats, TraceError> {
-    let (mut w, ch) = open(&path)?;
+    let (mut w, ch) = open(&path, mode)?;
     let mut stats = TraceStats::default();
     let mut missions: BTreeMap<u64, Mission> = BTreeMap::new();
     let mut last_flush = Instant::now();
@@ -176,21 +234,32 @@ fn run_thread(
 }
 
 impl TraceWriter {
-    /// Creates the file and starts the writer thread, with a solve queue of `capacity`.
+    /// Creates the file (mode [`DEFAULT_MODE`]) and starts the writer thread, with a solve queue
+    /// of `capacity`.
     pub fn create(path: &Path, capacity: usize) -> Result<Self, TraceError> {
+        Self::create_with(path, &TraceOptions { queue: capacity, ..TraceOptions::default() })
+    }
+
+    /// Creates the file with `options.mode` and starts the writer thread with a solve queue of
+    /// `options.queue`.
+    pub fn create_with(path: &Path, options: &TraceOptions) -> Result<Self, TraceError> {
+        let mode = options.mode;
+        if mode > 0o777 {
+            return Err(TraceError::Mode(mode));
+        }
         // Fail here, not in the thread, when the file cannot be created.
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|source| TraceError::Create { path: path.to_path_buf(), source })?;
         }
-        std::fs::File::create(path).map_err(|source| TraceError::Create { path: path.to_path_buf(), source })?;
-        let (solve_tx, solve_rx) = mpsc::sync_channel(capacity.max(1));
+        create_file(path, mode)?;
+        let (solve_tx, solve_rx) = mpsc::sync_channel(options.queue.max(1));
         let (config_tx, config_rx) = mpsc::channel();
         let dropped = Arc::new(AtomicU64::new(0));
         let d = dropped.clone();
         let p = path.to_path_buf();
         let handle = std::thread::Builder::new()
             .name("cldnav-trace".into())
-            .spawn(move || run_thread(p, solve_rx, config_rx, d))
+            .spawn(move || run_thread(p, mode, solve_rx, config_rx, d))
             .map_err(|e| TraceError::Mcap(format!("cannot start the writer thread: {e}")))?;
         Ok(Self { solves: Some(solve_tx), configs: Some(config_tx), dropped, handle: Some(handle) })
     }

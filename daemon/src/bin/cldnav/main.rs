@@ -170,6 +170,9 @@ struct DaemonArgs {
     /// Record every solve into this MCAP file (flushed and indexed at shutdown).
     #[arg(long)]
     trace: Option<PathBuf>,
+    /// Permissions of the trace file, octal (it holds the site's map and sensor positions).
+    #[arg(long, value_parser = cldnav::trace::writer::parse_mode, default_value = "600")]
+    trace_mode: u32,
 }
 
 #[derive(Args)]
@@ -193,6 +196,9 @@ struct DemoArgs {
     /// Do not record the MCAP trace (it is on by default: DIR/trace.mcap).
     #[arg(long)]
     no_trace: bool,
+    /// Permissions of the trace file, octal (it holds the site's map and sensor positions).
+    #[arg(long, value_parser = cldnav::trace::writer::parse_mode, default_value = "600")]
+    trace_mode: u32,
 }
 
 #[derive(Args)]
@@ -214,6 +220,9 @@ struct SimArgs {
     /// FILE-<scheme>.mcap (or FILE-<weight>=<value>.mcap for a sweep).
     #[arg(long)]
     trace: Option<PathBuf>,
+    /// Permissions of the trace files, octal (they hold the site's map and sensor positions).
+    #[arg(long, value_parser = cldnav::trace::writer::parse_mode, default_value = "600")]
+    trace_mode: u32,
 }
 
 #[derive(Args)]

@@ -31,9 +31,9 @@ pub fn daemon(args: DaemonArgs) -> Result<bool> {
         ..Default::default()
     };
     let mut tracer = match &args.trace {
-        Some(path) => Some(cldnav::trace::DaemonTracer::new(cldnav::trace::TraceWriter::create(
+        Some(path) => Some(cldnav::trace::DaemonTracer::new(cldnav::trace::TraceWriter::create_with(
             path,
-            cldnav::trace::writer::QUEUE,
+            &cldnav::trace::TraceOptions { mode: args.trace_mode, ..Default::default() },
         )?)),
         None => None,
     };
@@ -68,7 +68,7 @@ pub fn demo(args: DemoArgs, out: &mut dyn Write) -> Result<bool> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let prefix = format!("cldnav-demo-{}", std::process::id());
     let trace_path = (!args.no_trace).then(|| dir.join("trace.mcap"));
-    let mut child = spawn_daemon(&args.scenario, &prefix, dir, trace_path.as_deref())?;
+    let mut child = spawn_daemon(&args.scenario, &prefix, dir, trace_path.as_deref().map(|p| (p, args.trace_mode)))?;
     let result = drive(&sc, &prefix, rate_hz, &args);
     // SIGINT: the daemon's iceoryx2 signal handling stops its loop and it shuts down cleanly.
     let _ = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status();
@@ -90,17 +90,20 @@ pub fn demo(args: DemoArgs, out: &mut dyn Write) -> Result<bool> {
     Ok(summary.end == robot::DemoEnd::Goal)
 }
 
-/// `cldnav daemon --scenario S --prefix P [--trace FILE]`, this binary, logging into DIR/daemon.log.
-fn spawn_daemon(scenario: &str, prefix: &str, dir: &Path, trace: Option<&Path>) -> Result<Child> {
+/// `cldnav daemon --scenario S --prefix P [--trace FILE --trace-mode MODE]`, this binary, logging
+/// into DIR/daemon.log.
+fn spawn_daemon(scenario: &str, prefix: &str, dir: &Path, trace: Option<(&Path, u32)>) -> Result<Child> {
     let log_path = dir.join("daemon.log");
     let log = std::fs::File::create(&log_path).with_context(|| format!("creating {}", log_path.display()))?;
     let exe = std::env::current_exe().context("locating the cldnav binary")?;
     eprintln!("starting the daemon (prefix {prefix}, log {})", log_path.display());
     let mut args: Vec<std::ffi::OsString> =
         ["daemon", "--scenario", scenario, "--prefix", prefix].iter().map(Into::into).collect();
-    if let Some(path) = trace {
+    if let Some((path, mode)) = trace {
         args.push("--trace".into());
         args.push(PathBuf::from(path).into());
+        args.push("--trace-mode".into());
+        args.push(format!("{mode:o}").into());
     }
     std::process::Command::new(exe)
         .args(&args)

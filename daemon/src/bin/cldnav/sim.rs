@@ -29,7 +29,12 @@ pub fn sim(args: SimArgs, out: &mut dyn Write) -> Result<bool> {
             for s in schemes {
                 let mut sc = base.clone();
                 sc.mission.scheme = s;
-                runs.push(run_with_progress(&sc, s.name(), trace_path(trace, s.name(), several).as_deref())?);
+                runs.push(run_with_progress(
+                    &sc,
+                    s.name(),
+                    trace_path(trace, s.name(), several).as_deref(),
+                    args.trace_mode,
+                )?);
             }
             let files = report::write_comparison(&args.out, &base, &runs)?;
             print_written(&files);
@@ -44,7 +49,7 @@ pub fn sim(args: SimArgs, out: &mut dyn Write) -> Result<bool> {
                 sc.mission.scheme = scheme;
                 sc.mission.weights = spec.apply(&base.mission.weights, value)?;
                 let label = format!("{}={value}", spec.name);
-                let run = run_with_progress(&sc, &label, trace_path(trace, &label, true).as_deref())?;
+                let run = run_with_progress(&sc, &label, trace_path(trace, &label, true).as_deref(), args.trace_mode)?;
                 runs.push(SweepRun { value, run });
             }
             let files = report::write_sweep(&args.out, &base, &spec, scheme, &runs)?;
@@ -57,7 +62,7 @@ pub fn sim(args: SimArgs, out: &mut dyn Write) -> Result<bool> {
 
 /// One closed-loop run of the scenario's scheme with a progress bar on stderr (hidden when
 /// stderr is not a terminal) and a line when it ends.
-fn run_with_progress(sc: &Scenario, label: &str, trace: Option<&Path>) -> Result<SchemeRun> {
+fn run_with_progress(sc: &Scenario, label: &str, trace: Option<&Path>, trace_mode: u32) -> Result<SchemeRun> {
     let m = &sc.mission;
     let start = cldnav::model::kinematics::position(&sc.start);
     let total = (start - m.goal()).norm().max(1e-9);
@@ -67,7 +72,8 @@ fn run_with_progress(sc: &Scenario, label: &str, trace: Option<&Path>) -> Result
             .progress_chars("=> "),
     );
     let mut step = 0usize;
-    let writer = trace.map(|p| cldnav::trace::TraceWriter::create(p, 1 << 16)).transpose()?;
+    let options = cldnav::trace::TraceOptions { queue: 1 << 16, mode: trace_mode };
+    let writer = trace.map(|p| cldnav::trace::TraceWriter::create_with(p, &options)).transpose()?;
     let run = closed_loop::run_traced(sc, &RunLimits::default(), writer.as_ref(), |rec, _, to_goal| {
         step += 1;
         bar.set_position(((1.0 - to_goal / total).clamp(0.0, 1.0) * 100.0) as u64);

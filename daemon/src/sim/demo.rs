@@ -7,6 +7,11 @@
 //! plan that answers it, apply its first control for T0. At a higher rate it publishes a state
 //! every `1 / rate_hz` seconds and applies the newest plan's control for the elapsed time; the
 //! daemon always plans from the newest state, so states it skipped are counted, not queued.
+//!
+//! Soak mode (`duration`): the mission is driven in laps (at the goal the robot is put back at
+//! the start) until the wall-clock duration has passed; the summary then reports the laps, the
+//! resident memory of both processes (VmRSS from `/proc/<pid>/status` at the start, at the end
+//! and the largest sample, once a second) and the largest gap between two plans.
 
 use std::time::{Duration, Instant};
 
@@ -35,6 +40,10 @@ pub struct RobotSettings {
     /// Poll shared memory for the plan instead of blocking on the plan-ready event (lockstep
     /// mode): no wake-up latency, one core busy while the daemon solves.
     pub spin: bool,
+    /// Soak mode: drive laps until this much wall time has passed (`max_steps` still caps).
+    pub duration: Option<Duration>,
+    /// The daemon's process id, for its memory figures.
+    pub daemon_pid: Option<u32>,
 }
 
 /// Why the demo robot could not drive.
@@ -87,6 +96,39 @@ pub enum DemoEnd {
     StepCap,
     /// The daemon stopped answering.
     NoPlans,
+    /// Soak mode: the duration has passed with the daemon answering and no collision.
+    Duration,
+}
+
+/// Resident memory of one process, kB (VmRSS): at the start, at the end, the largest sample.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct RssKb {
+    /// After connecting.
+    pub start: u64,
+    /// At the end.
+    pub end: u64,
+    /// Largest sample (once a second).
+    pub max: u64,
+}
+
+impl RssKb {
+    fn sample(&mut self, kb: Option<u64>) {
+        if let Some(kb) = kb {
+            if self.start == 0 {
+                self.start = kb;
+            }
+            self.end = kb;
+            self.max = self.max.max(kb);
+        }
+    }
+}
+
+/// VmRSS of a process in kB (`None` where /proc does not say: another OS, the process gone).
+pub fn rss_kb(pid: Option<u32>) -> Option<u64> {
+    let path = pid.map_or_else(|| "/proc/self/status".to_string(), |p| format!("/proc/{p}/status"));
+    let text = std::fs::read_to_string(path).ok()?;
+    let line = text.lines().find(|l| l.starts_with("VmRSS:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
 }
 
 /// The demo's summary.
@@ -130,6 +172,14 @@ pub struct DemoSummary {
     pub delivery_us: [f64; 4],
     /// Smallest exact clearance along the driven path, metres.
     pub min_clearance_m: f64,
+    /// Goals reached (soak mode drives laps; 1 for a normal run that reached its goal).
+    pub laps: u64,
+    /// Largest wall time between two consecutive new plans, ms (from the first plan on).
+    pub max_plan_gap_ms: f64,
+    /// The daemon's resident memory (zero where it could not be read).
+    pub daemon_rss_kb: RssKb,
+    /// The robot's (this process's) resident memory.
+    pub robot_rss_kb: RssKb,
 }
 
 impl DemoSummary {
@@ -154,7 +204,37 @@ impl DemoSummary {
             daemon_us: [f64::NAN; 4],
             delivery_us: [f64::NAN; 4],
             min_clearance_m: f64::INFINITY,
+            laps: 0,
+            max_plan_gap_ms: 0.0,
+            daemon_rss_kb: RssKb::default(),
+            robot_rss_kb: RssKb::default(),
         }
+    }
+
+    /// Whether the run did what it was asked: reached the goal, or soaked for its duration.
+    pub fn succeeded(&self) -> bool {
+        matches!(self.end, DemoEnd::Goal | DemoEnd::Duration)
+    }
+
+    /// The soak figures as report lines: laps, memory of both processes, skipped states, the
+    /// largest gap between plans.
+    pub fn soak_lines(&self) -> Vec<String> {
+        let rss = |r: &RssKb| format!("start {} kB, end {} kB, max {} kB", r.start, r.end, r.max);
+        vec![
+            format!(
+                "  laps {}; largest gap between plans {:.1} ms; {} states skipped by the daemon",
+                self.laps, self.max_plan_gap_ms, self.states_skipped_by_daemon
+            ),
+            format!("  daemon RSS: {}", rss(&self.daemon_rss_kb)),
+            format!("  robot RSS:  {}", rss(&self.robot_rss_kb)),
+        ]
+    }
+
+    fn sample_memory(&mut self, daemon_pid: Option<u32>) {
+        if daemon_pid.is_some() {
+            self.daemon_rss_kb.sample(rss_kb(daemon_pid));
+        }
+        self.robot_rss_kb.sample(rss_kb(None));
     }
 
     /// Fills in the data figures from the ledger and the latency percentiles.
@@ -244,6 +324,11 @@ struct PlanBook {
     first_sequence: Option<u64>,
     current: Option<CurrentPlan>,
     latencies: Latencies,
+    /// When the newest plan arrived.
+    last_plan_at: Option<Instant>,
+    /// The first state of the current lap (soak mode): a plan answering an earlier state is
+    /// counted but not driven with, it answers the previous lap's pose.
+    lap_start_sequence: u64,
 }
 
 impl PlanBook {
@@ -258,6 +343,8 @@ impl PlanBook {
             first_sequence: None,
             current: None,
             latencies: Latencies::default(),
+            last_plan_at: None,
+            lap_start_sequence: 0,
         }
     }
 
@@ -286,7 +373,11 @@ impl PlanBook {
     /// Counts a new plan (answering a state after `floor`) and keeps its controls.
     fn take(&mut self, plan: &PlanSample, sent: &Sent, floor: u64, s: &mut DemoSummary) {
         s.plans_received += 1;
-        s.states_skipped_by_daemon += plan.state_sequence - floor - 1;
+        s.states_skipped_by_daemon += plan.state_sequence.saturating_sub(floor + 1);
+        let now = Instant::now();
+        if let Some(prev) = self.last_plan_at.replace(now) {
+            s.max_plan_gap_ms = s.max_plan_gap_ms.max(now.duration_since(prev).as_secs_f64() * 1e3);
+        }
         self.last_answered = Some(plan.state_sequence);
         let name = plan.status_code().map_or("unknown", |c| c.name()).to_string();
         *s.statuses.entry(name).or_default() += 1;
@@ -302,9 +393,11 @@ impl PlanBook {
             l.daemon.push((plan.stamp_ns.saturating_sub(plan.received_ns) as f64 * 1e-3) - plan.solve_us as f64);
             l.delivery.push(got_ns.saturating_sub(plan.stamp_ns) as f64 * 1e-3);
         }
-        let answered_time = (plan.state_sequence - self.first_sequence.unwrap_or(1)) as f64 * self.dt;
+        let answered_time = plan.state_sequence.saturating_sub(self.first_sequence.unwrap_or(1)) as f64 * self.dt;
         let status = plan.status_code().map_or("unknown", |c| c.name());
-        self.current = Some(CurrentPlan { controls: plan.controls().to_vec(), answered_time, status });
+        if plan.state_sequence >= self.lap_start_sequence {
+            self.current = Some(CurrentPlan { controls: plan.controls().to_vec(), answered_time, status });
+        }
     }
 
     /// The control the newest plan prescribes at `sim_time` (zero without a plan).
@@ -347,15 +440,36 @@ pub fn drive(
     let mut s = DemoSummary::empty();
     let mut book = PlanBook::new(dt, lockstep, settings);
     let mut consecutive_misses = 0;
+    s.sample_memory(settings.daemon_pid);
+    let mut last_memory_sample = Instant::now();
     for step in 0..settings.max_steps {
-        if world.at_goal(&state) {
-            s.end = DemoEnd::Goal;
+        if settings.duration.is_some_and(|d| wall_start.elapsed() >= d) {
+            s.end = DemoEnd::Duration;
             break;
+        }
+        if last_memory_sample.elapsed() >= Duration::from_secs(1) {
+            s.sample_memory(settings.daemon_pid);
+            last_memory_sample = Instant::now();
+        }
+        if world.at_goal(&state) {
+            s.laps += 1;
+            if settings.duration.is_none() {
+                s.end = DemoEnd::Goal;
+                break;
+            }
+            // Soak: the next lap from the start; the plans in hand answer the old lap.
+            state = scenario.start;
+            control = [0.0, 0.0];
+            book.current = None;
+            book.lap_start_sequence = u64::MAX;
         }
         let sim_time = step as f64 * dt;
         let sent = Sent::publish(client, state, control, sim_epoch + (sim_time * 1e9) as u64)?;
         s.states_published += 1;
         book.first_sequence.get_or_insert(sent.seq);
+        if book.lap_start_sequence == u64::MAX {
+            book.lap_start_sequence = sent.seq;
+        }
         if book.receive(client, &sent, &mut s)? {
             consecutive_misses = 0;
         } else {
@@ -385,9 +499,29 @@ pub fn drive(
     }
     if s.end == DemoEnd::StepCap && world.at_goal(&state) {
         s.end = DemoEnd::Goal;
+        s.laps += 1;
     }
+    s.sample_memory(settings.daemon_pid);
     s.time_s = s.steps as f64 * dt;
     s.wall_s = wall_start.elapsed().as_secs_f64();
     s.finish(scenario, &ledger, &book.latencies);
     Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn memory_is_read_from_proc_and_sampled() {
+        let own = rss_kb(None).expect("VmRSS of this process");
+        assert!(own > 100, "{own} kB");
+        assert_eq!(rss_kb(Some(std::process::id())).map(|k| k > 100), Some(true));
+        assert_eq!(rss_kb(Some(u32::MAX)), None, "no such process");
+        let mut r = RssKb::default();
+        for kb in [Some(10), None, Some(30), Some(20)] {
+            r.sample(kb);
+        }
+        assert_eq!(r, RssKb { start: 10, end: 20, max: 30 });
+    }
 }

@@ -196,6 +196,11 @@ struct DemoArgs {
     /// Do not record the MCAP trace (it is on by default: DIR/trace.mcap).
     #[arg(long)]
     no_trace: bool,
+    /// Soak mode: drive laps of the mission (back to the start at the goal) for this many
+    /// seconds of wall time; the summary adds both processes' memory, skipped states and the
+    /// largest gap between plans (e.g. --rate-hz 50 --duration 600).
+    #[arg(long, value_name = "SECONDS")]
+    duration: Option<f64>,
     /// Permissions of the trace file, octal (it holds the site's map and sensor positions).
     #[arg(long, value_parser = cldnav::trace::writer::parse_mode, default_value = "600")]
     trace_mode: u32,

@@ -64,12 +64,15 @@ pub fn demo(args: DemoArgs, out: &mut dyn Write) -> Result<bool> {
     if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= 1000.0) {
         return Err(anyhow!("--rate-hz must be in (0, 1000], got {rate_hz}"));
     }
+    if let Some(d) = args.duration.filter(|d| !(d.is_finite() && *d > 0.0 && *d <= 7.0 * 86400.0)) {
+        return Err(anyhow!("--duration must be in (0, 604800] seconds, got {d}"));
+    }
     let dir = &args.out;
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let prefix = format!("cldnav-demo-{}", std::process::id());
     let trace_path = (!args.no_trace).then(|| dir.join("trace.mcap"));
     let mut child = spawn_daemon(&args.scenario, &prefix, dir, trace_path.as_deref().map(|p| (p, args.trace_mode)))?;
-    let result = drive(&sc, &prefix, rate_hz, &args);
+    let result = drive(&sc, &prefix, rate_hz, &args, child.id());
     // SIGINT: the daemon's iceoryx2 signal handling stops its loop and it shuts down cleanly.
     let _ = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status();
     let status = child.wait().context("waiting for the daemon")?;
@@ -87,7 +90,7 @@ pub fn demo(args: DemoArgs, out: &mut dyn Write) -> Result<bool> {
             None => String::new(),
         }
     )?;
-    Ok(summary.end == robot::DemoEnd::Goal)
+    Ok(summary.succeeded())
 }
 
 /// `cldnav daemon --scenario S --prefix P [--trace FILE --trace-mode MODE]`, this binary, logging
@@ -115,14 +118,16 @@ fn spawn_daemon(scenario: &str, prefix: &str, dir: &Path, trace: Option<(&Path, 
 
 /// Connects to the daemon under `prefix` and drives the robot until the demo ends, with a
 /// progress line on stderr about once a second.
-fn drive(sc: &Scenario, prefix: &str, rate_hz: f64, args: &DemoArgs) -> Result<robot::DemoSummary> {
+fn drive(sc: &Scenario, prefix: &str, rate_hz: f64, args: &DemoArgs, daemon_pid: u32) -> Result<robot::DemoSummary> {
     let mut client = robot::connect_when_ready(prefix, sc.start, Duration::from_secs(20)).map_err(|e| anyhow!(e))?;
     let settings = robot::RobotSettings {
         rate_hz,
         fast: args.fast,
-        max_steps: (120.0 / (1.0 / rate_hz)) as usize,
+        max_steps: (args.duration.unwrap_or(120.0) * rate_hz) as usize + 1,
         plan_timeout: Duration::from_secs(2),
         spin: args.spin,
+        duration: args.duration.map(Duration::from_secs_f64),
+        daemon_pid: Some(daemon_pid),
     };
     eprintln!(
         "driving {} at {rate_hz} Hz{}{} ...",
@@ -169,5 +174,8 @@ fn write_summary(out: &mut dyn Write, sc: &Scenario, summary: &robot::DemoSummar
         summary.statuses
     )?;
     writeln!(out, "  min clearance {:.3} m; daemon exited with {daemon}", summary.min_clearance_m)?;
+    for line in summary.soak_lines() {
+        writeln!(out, "{line}")?;
+    }
     Ok(())
 }

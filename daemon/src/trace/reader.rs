@@ -139,6 +139,7 @@ pub enum TraceReadError {
 
 const MAGIC: &[u8] = b"\x89MCAP0\r\n";
 const OP_FOOTER: u8 = 0x02;
+const OP_CHUNK: u8 = 0x06;
 const OP_CHANNEL: u8 = 0x04;
 const OP_MESSAGE: u8 = 0x05;
 /// Opcode and length in front of every record.
@@ -199,6 +200,12 @@ fn walk(bytes: &[u8]) -> Walk {
                 if ends_with_magic { DamageKind::LengthBeyondFile { len, available } } else { DamageKind::Truncated };
             return Walk { records, end: pos, complete: false, stop: stop(pos, opcode, kind) };
         }
+        if opcode == OP_CHUNK {
+            let body = bytes.get(pos + RECORD_HEADER..pos + RECORD_HEADER + len as usize).unwrap_or_default();
+            if let Err(kind) = check_chunk(body) {
+                return Walk { records, end: pos, complete: false, stop: stop(pos, opcode, kind) };
+            }
+        }
         records.push(TopRecord { offset: pos, opcode });
         // `len <= available` and `available < n`, so this neither overflows nor passes the end.
         pos += RECORD_HEADER + len as usize;
@@ -216,6 +223,38 @@ fn walk(bytes: &[u8]) -> Walk {
             return Walk { records, end: pos, complete: s.is_none(), stop: s };
         }
     }
+}
+
+/// A chunk's framing, before the mcap crate reads it: the header and the records section fit in
+/// the chunk, and in an uncompressed chunk every record fits in the records section. (mcap 0.26
+/// subtracts an uncompressed chunk's record lengths from what is left of it unchecked: a record
+/// longer than the rest overflowed, a panic found by the `trace_read` fuzz target.)
+fn check_chunk(body: &[u8]) -> Result<(), DamageKind> {
+    let bad = |reason: String| DamageKind::Malformed { what: "chunk", reason };
+    let uncompressed = le_u64(body.get(16..).unwrap_or_default()).ok_or_else(|| bad("header cut short".into()))?;
+    let name_len = le_u32(body.get(28..).unwrap_or_default()).ok_or_else(|| bad("header cut short".into()))?;
+    let name_end = 32usize.saturating_add(name_len as usize);
+    let compression = body.get(32..name_end).ok_or_else(|| bad(format!("compression name of {name_len} bytes")))?;
+    let records_len = le_u64(body.get(name_end..).unwrap_or_default()).ok_or_else(|| bad("header cut short".into()))?;
+    let records = body.get(name_end + 8..).unwrap_or_default();
+    if records_len > records.len() as u64 {
+        return Err(bad(format!("records section of {records_len} bytes in {} left", records.len())));
+    }
+    if uncompressed > MAX_RECORD_BYTES as u64 {
+        return Err(bad(format!("uncompressed size {uncompressed} over the limit {MAX_RECORD_BYTES}")));
+    }
+    if compression.is_empty() {
+        let mut rest = records.get(..records_len as usize).unwrap_or_default();
+        while !rest.is_empty() {
+            let len = le_u64(rest.get(1..).unwrap_or_default()).unwrap_or(u64::MAX);
+            let available = (rest.len() as u64).saturating_sub(RECORD_HEADER as u64);
+            if rest.len() < RECORD_HEADER || len > available {
+                return Err(bad(format!("a record of {len} bytes in the {available} left of the chunk")));
+            }
+            rest = rest.get(RECORD_HEADER + len as usize..).unwrap_or_default();
+        }
+    }
+    Ok(())
 }
 
 /// The top-level record holding byte `fed - 1`: where the framing reader was when it failed.
@@ -392,6 +431,33 @@ mod tests {
         let t = read_bytes(&whole, "whole").unwrap();
         assert!(t.damaged(), "{:?}", t.damage);
         assert!(t.cut_reason.unwrap_or_default().contains("at byte 8"));
+    }
+
+    /// The `trace_read` fuzz target's first find: an uncompressed chunk holding a record longer
+    /// than the chunk made mcap 0.26 overflow a subtraction (a panic in debug builds).
+    #[test]
+    fn an_uncompressed_chunk_whose_record_runs_past_it_is_damage() {
+        let mut chunk = Vec::new();
+        chunk.extend_from_slice(&[0; 16]); // message start and end time
+        chunk.extend_from_slice(&18u64.to_le_bytes()); // uncompressed size
+        chunk.extend_from_slice(&0u32.to_le_bytes()); // no CRC
+        chunk.extend_from_slice(&0u32.to_le_bytes()); // no compression
+        chunk.extend_from_slice(&18u64.to_le_bytes()); // records section
+        chunk.push(OP_MESSAGE);
+        chunk.extend_from_slice(&1000u64.to_le_bytes()); // longer than the chunk
+        chunk.extend_from_slice(&[0; 9]);
+        // The bytes the record claims are in the file, after the chunk.
+        let f = file(OP_CHUNK, chunk.len() as u64, &chunk, &[0; 1100]);
+        let t = read_bytes(&f, "chunk").unwrap();
+        assert!(
+            matches!(
+                &t.damage,
+                Some(TraceDamage { offset: 8, opcode: OP_CHUNK, kind: DamageKind::Malformed { what: "chunk", .. } })
+            ),
+            "{:?}",
+            t.damage
+        );
+        assert!(check_chunk(&chunk[..20]).is_err());
     }
 
     #[test]

@@ -168,3 +168,27 @@ fn traces_are_owner_only_unless_a_mode_is_given() {
         assert!(parse_mode(bad).is_err(), "{bad:?}");
     }
 }
+
+/// A trace is input too: a recorded mission the planner cannot take (here a learning exponent
+/// that made the program builder panic, issue 13 finding 3) is refused by replay with the field
+/// named, and the other records still replay.
+#[test]
+fn replay_refuses_a_recorded_mission_the_planner_cannot_take() {
+    let (sc, recs) = records(2);
+    let path = tmp("bad-mission.mcap");
+    let w = TraceWriter::create(&path, 64).unwrap();
+    w.config(ConfigRecord { version: 1, mission: sc.mission.clone() });
+    let mut bad = sc.mission.clone();
+    bad.models[0].b = 5e-324;
+    w.config(ConfigRecord { version: 2, mission: bad });
+    for (i, r) in recs.iter().enumerate() {
+        let mut r = r.clone();
+        r.config_version = 1 + i as u64;
+        assert!(w.solve(r));
+    }
+    w.finish().unwrap();
+    let t = read(&path).unwrap();
+    let report = cldnav::trace::replay::replay(&t, |_| {});
+    assert_eq!((report.replayed, report.refused), (1, 1));
+    assert!(report.refusals[0].contains("models[0].b"), "{:?}", report.refusals);
+}

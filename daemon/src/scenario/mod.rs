@@ -17,7 +17,7 @@ mod file;
 mod validate;
 
 use file::ScenarioFile;
-pub use validate::ranges;
+pub use validate::{check_mission, ranges};
 
 /// The built-in scenarios: name and TOML text.
 pub const BUILT_IN: &[(&str, &str)] = &[

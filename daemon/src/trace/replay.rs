@@ -6,6 +6,7 @@ use serde::Serialize;
 use super::reader::Trace;
 use crate::planner::mission::Mission;
 use crate::planner::{Planner, Snapshot, WarmStart};
+use crate::scenario::check_mission;
 
 /// How one record's re-solve compares.
 #[derive(Debug, Clone, Serialize)]
@@ -25,6 +26,12 @@ pub struct ReplayReport {
     pub replayed: usize,
     /// Records skipped (refused input, or no configuration for their version).
     pub skipped: usize,
+    /// Records not re-solved because what the file recorded is not something the planner can
+    /// take (a mission outside the scenario ranges, a non-finite state, a ledger of the wrong
+    /// shape): a crafted or foreign file, since a trace we wrote holds only accepted input.
+    pub refused: usize,
+    /// Why, for the first few of them.
+    pub refusals: Vec<String>,
     /// Largest difference over all records.
     pub max_abs_diff: f64,
     /// Records whose status changed.
@@ -39,6 +46,8 @@ pub fn replay(trace: &Trace, change: impl Fn(&mut Mission)) -> ReplayReport {
     let mut planner = Planner::new();
     let mut records = Vec::new();
     let mut skipped = 0;
+    let mut refusals = Vec::new();
+    let mut refused = 0;
     for rec in &trace.solves {
         let (Some(state), Some(mission)) = (rec.state, trace.configs.get(&rec.config_version)) else {
             skipped += 1;
@@ -46,6 +55,13 @@ pub fn replay(trace: &Trace, change: impl Fn(&mut Mission)) -> ReplayReport {
         };
         let mut mission = mission.clone();
         change(&mut mission);
+        if let Err(why) = usable(&mission, rec) {
+            refused += 1;
+            if refusals.len() < 10 {
+                refusals.push(format!("plan {}: {why}", rec.plan_sequence));
+            }
+            continue;
+        }
         let snapshot = Snapshot { state, obstacles: &rec.obstacles, mission: &mission, ledger: &rec.ledger };
         let mut warm = WarmStart::from_state(&rec.warm);
         let out = planner.plan(&snapshot, &mut warm);
@@ -71,8 +87,34 @@ pub fn replay(trace: &Trace, change: impl Fn(&mut Mission)) -> ReplayReport {
     ReplayReport {
         replayed: records.len(),
         skipped,
+        refused,
+        refusals,
         max_abs_diff: records.iter().map(|r| r.max_abs_diff).fold(0.0, f64::max),
         status_changes: records.iter().filter(|r| r.status.0 != r.status.1).count(),
         records,
     }
+}
+
+/// Whether a record (with its mission, changes applied) is input the planner takes.
+fn usable(mission: &Mission, rec: &super::record::SolveRecord) -> Result<(), String> {
+    check_mission(mission).map_err(|e| e.to_string())?;
+    let Some(state) = rec.state else { return Err("no state".into()) };
+    if !state.pose.iter().chain(&state.control).chain([&state.time_s]).all(|v| v.is_finite()) {
+        return Err("the recorded state is not finite".into());
+    }
+    let l = &rec.ledger;
+    if l.bits_per_sensor.len() != mission.sensors.len() || l.samples_per_model.len() != mission.models.len() {
+        return Err("the recorded ledger does not match the mission's sensors and models".into());
+    }
+    if !l.bits_per_sensor.iter().chain(&l.samples_per_model).all(|v| v.is_finite() && *v >= 0.0) {
+        return Err("the recorded ledger holds negative or non-finite counts".into());
+    }
+    let w = &rec.warm;
+    if !w.previous_time_s.is_none_or(f64::is_finite)
+        || !w.progress.is_finite()
+        || !w.previous_controls.iter().flatten().all(|v| v.is_finite())
+    {
+        return Err("the recorded warm start is not finite".into());
+    }
+    Ok(())
 }

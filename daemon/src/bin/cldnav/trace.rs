@@ -12,9 +12,14 @@ use crate::TraceCommand;
 /// Runs one trace subcommand; `Ok(false)` (exit code 2) for a damaged file, after reporting
 /// what reads before the damage (a file merely cut short is not a failure).
 pub fn trace(what: TraceCommand, out: &mut dyn Write) -> Result<bool> {
+    let mut all_usable = true;
     let t = match what {
         TraceCommand::Summary { file, json } => summary(&file, json, out)?,
-        TraceCommand::Replay { file, scheme, set, json } => replay(&file, scheme.map(Into::into), &set, json, out)?,
+        TraceCommand::Replay { file, scheme, set, json } => {
+            let (t, usable) = replay(&file, scheme.map(Into::into), &set, json, out)?;
+            all_usable = usable;
+            t
+        }
         TraceCommand::Export { file, out: dir } => {
             let t = cldnav::trace::read(&file)?;
             let (a, b) =
@@ -32,7 +37,7 @@ pub fn trace(what: TraceCommand, out: &mut dyn Write) -> Result<bool> {
     if let Some(d) = t.damage.as_ref().filter(|_| t.damaged()) {
         eprintln!("warning: the trace is damaged {d}; only the records before it were used");
     }
-    Ok(!t.damaged())
+    Ok(!t.damaged() && all_usable)
 }
 
 fn summary(file: &Path, json: bool, out: &mut dyn Write) -> Result<Trace> {
@@ -81,7 +86,14 @@ fn weight_changes(set: &[String]) -> Result<Vec<(String, f64)>> {
     Ok(changes)
 }
 
-fn replay(file: &Path, scheme: Option<Scheme>, set: &[String], json: bool, out: &mut dyn Write) -> Result<Trace> {
+/// Replays the trace; also returns whether every record was input the planner takes.
+fn replay(
+    file: &Path,
+    scheme: Option<Scheme>,
+    set: &[String],
+    json: bool,
+    out: &mut dyn Write,
+) -> Result<(Trace, bool)> {
     let t = cldnav::trace::read(file)?;
     let changes = weight_changes(set)?;
     let report = cldnav::trace::replay::replay(&t, |m| {
@@ -93,14 +105,18 @@ fn replay(file: &Path, scheme: Option<Scheme>, set: &[String], json: bool, out: 
             let _ = m.weights.set(k, *v);
         }
     });
+    for why in &report.refusals {
+        eprintln!("warning: record not replayed: {why}");
+    }
+    let usable = report.refused == 0;
     if json {
         writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
-        return Ok(t);
+        return Ok((t, usable));
     }
     writeln!(
         out,
-        "replayed {} records ({} skipped): largest difference {:.3e}, {} status changes",
-        report.replayed, report.skipped, report.max_abs_diff, report.status_changes
+        "replayed {} records ({} skipped, {} refused): largest difference {:.3e}, {} status changes",
+        report.replayed, report.skipped, report.refused, report.max_abs_diff, report.status_changes
     )?;
     for r in report.records.iter().filter(|r| r.max_abs_diff > 1e-9).take(20) {
         writeln!(
@@ -109,5 +125,5 @@ fn replay(file: &Path, scheme: Option<Scheme>, set: &[String], json: bool, out: 
             r.plan_sequence, r.max_abs_diff, r.status.0, r.status.1
         )?;
     }
-    Ok(t)
+    Ok((t, usable))
 }

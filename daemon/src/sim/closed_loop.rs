@@ -139,7 +139,8 @@ pub fn run_traced(
             end = EndReason::BadInput;
             break;
         }
-        control = outcome.plan.controls[0];
+        // Every plan has at least one control (the horizon is at least 1); none would stop.
+        control = outcome.plan.controls.first().copied().unwrap_or([0.0, 0.0]);
         let next = world.step(&mut ledger, &state, control, dt);
         let record = StepRecord {
             state,

@@ -174,6 +174,9 @@ struct DaemonArgs {
     /// its place; without it the daemon refuses to start and names the running one.
     #[arg(long)]
     takeover: bool,
+    /// Permissions of the trace file, octal (it holds the site's map and sensor positions).
+    #[arg(long, value_parser = cldnav::trace::writer::parse_mode, default_value = "600")]
+    trace_mode: u32,
 }
 
 #[derive(Args)]
@@ -197,6 +200,14 @@ struct DemoArgs {
     /// Do not record the MCAP trace (it is on by default: DIR/trace.mcap).
     #[arg(long)]
     no_trace: bool,
+    /// Soak mode: drive laps of the mission (back to the start at the goal) for this many
+    /// seconds of wall time; the summary adds both processes' memory, skipped states and the
+    /// largest gap between plans (e.g. --rate-hz 50 --duration 600).
+    #[arg(long, value_name = "SECONDS")]
+    duration: Option<f64>,
+    /// Permissions of the trace file, octal (it holds the site's map and sensor positions).
+    #[arg(long, value_parser = cldnav::trace::writer::parse_mode, default_value = "600")]
+    trace_mode: u32,
 }
 
 #[derive(Args)]
@@ -218,6 +229,9 @@ struct SimArgs {
     /// FILE-<scheme>.mcap (or FILE-<weight>=<value>.mcap for a sweep).
     #[arg(long)]
     trace: Option<PathBuf>,
+    /// Permissions of the trace files, octal (they hold the site's map and sensor positions).
+    #[arg(long, value_parser = cldnav::trace::writer::parse_mode, default_value = "600")]
+    trace_mode: u32,
 }
 
 #[derive(Args)]

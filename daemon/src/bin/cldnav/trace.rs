@@ -5,14 +5,21 @@ use std::path::Path;
 
 use anyhow::{anyhow, Context, Result};
 use cldnav::planner::scheme::Scheme;
+use cldnav::trace::Trace;
 
 use crate::TraceCommand;
 
-/// Runs one trace subcommand.
+/// Runs one trace subcommand; `Ok(false)` (exit code 2) for a damaged file, after reporting
+/// what reads before the damage (a file merely cut short is not a failure).
 pub fn trace(what: TraceCommand, out: &mut dyn Write) -> Result<bool> {
-    match what {
+    let mut all_usable = true;
+    let t = match what {
         TraceCommand::Summary { file, json } => summary(&file, json, out)?,
-        TraceCommand::Replay { file, scheme, set, json } => replay(&file, scheme.map(Into::into), &set, json, out)?,
+        TraceCommand::Replay { file, scheme, set, json } => {
+            let (t, usable) = replay(&file, scheme.map(Into::into), &set, json, out)?;
+            all_usable = usable;
+            t
+        }
         TraceCommand::Export { file, out: dir } => {
             let t = cldnav::trace::read(&file)?;
             let (a, b) =
@@ -24,17 +31,21 @@ pub fn trace(what: TraceCommand, out: &mut dyn Write) -> Result<bool> {
                 b.display(),
                 if t.cut_short { " (the trace was cut short)" } else { "" }
             )?;
+            t
         }
+    };
+    if let Some(d) = t.damage.as_ref().filter(|_| t.damaged()) {
+        eprintln!("warning: the trace is damaged {d}; only the records before it were used");
     }
-    Ok(true)
+    Ok(!t.damaged() && all_usable)
 }
 
-fn summary(file: &Path, json: bool, out: &mut dyn Write) -> Result<()> {
+fn summary(file: &Path, json: bool, out: &mut dyn Write) -> Result<Trace> {
     let t = cldnav::trace::read(file)?;
     let s = cldnav::trace::summary::summarize(&t);
     if json {
         writeln!(out, "{}", serde_json::to_string_pretty(&s)?)?;
-        return Ok(());
+        return Ok(t);
     }
     writeln!(
         out,
@@ -59,7 +70,7 @@ fn summary(file: &Path, json: bool, out: &mut dyn Write) -> Result<()> {
         Some(d) => writeln!(out, "  dropped records: {d}")?,
         None => writeln!(out, "  dropped records: unknown (no statistics record)")?,
     }
-    Ok(())
+    Ok(t)
 }
 
 /// `--set NAME=VALUE` arguments, each checked against the weights' names and bounds.
@@ -75,7 +86,14 @@ fn weight_changes(set: &[String]) -> Result<Vec<(String, f64)>> {
     Ok(changes)
 }
 
-fn replay(file: &Path, scheme: Option<Scheme>, set: &[String], json: bool, out: &mut dyn Write) -> Result<()> {
+/// Replays the trace; also returns whether every record was input the planner takes.
+fn replay(
+    file: &Path,
+    scheme: Option<Scheme>,
+    set: &[String],
+    json: bool,
+    out: &mut dyn Write,
+) -> Result<(Trace, bool)> {
     let t = cldnav::trace::read(file)?;
     let changes = weight_changes(set)?;
     let report = cldnav::trace::replay::replay(&t, |m| {
@@ -83,17 +101,22 @@ fn replay(file: &Path, scheme: Option<Scheme>, set: &[String], json: bool, out: 
             m.scheme = s;
         }
         for (k, v) in &changes {
-            m.weights.set(k, *v).expect("checked above");
+            // Checked by `weight_changes`: `set` refuses only names and values refused there.
+            let _ = m.weights.set(k, *v);
         }
     });
+    for why in &report.refusals {
+        eprintln!("warning: record not replayed: {why}");
+    }
+    let usable = report.refused == 0;
     if json {
         writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
-        return Ok(());
+        return Ok((t, usable));
     }
     writeln!(
         out,
-        "replayed {} records ({} skipped): largest difference {:.3e}, {} status changes",
-        report.replayed, report.skipped, report.max_abs_diff, report.status_changes
+        "replayed {} records ({} skipped, {} refused): largest difference {:.3e}, {} status changes",
+        report.replayed, report.skipped, report.refused, report.max_abs_diff, report.status_changes
     )?;
     for r in report.records.iter().filter(|r| r.max_abs_diff > 1e-9).take(20) {
         writeln!(
@@ -102,5 +125,5 @@ fn replay(file: &Path, scheme: Option<Scheme>, set: &[String], json: bool, out: 
             r.plan_sequence, r.max_abs_diff, r.status.0, r.status.1
         )?;
     }
-    Ok(())
+    Ok((t, usable))
 }

@@ -583,7 +583,10 @@ mod tests {
         let r = tiny.radius_about(tiny.centroid());
         let disc: Vec<Vec2> =
             (0..16).map(|i| c + v((i as f64 * 0.3927).cos(), (i as f64 * 0.3927).sin()) * r).collect();
-        assert!(ConvexPolygon2::new(&disc).is_err(), "the input check refuses the disc (the bug's cause)");
+        // The input check of the time refused this disc (the bug's cause); with tolerances
+        // relative to the polygon's size (schema::validate) it accepts it now, and the derived
+        // constructors below depend on neither.
+        let _ = ConvexPolygon2::new(&disc);
         let regular = ConvexPolygon2::regular(tiny.centroid(), r / (std::f64::consts::PI / 16.0).cos(), 16).unwrap();
         assert_eq!(regular.vertices().len(), 16);
         assert!(tiny.vertices().iter().all(|p| regular.contains(*p)));

@@ -7,9 +7,16 @@
 //! (`intake.rs`), plan, write the plan in place into a loaned sample (`wire.rs`), publish,
 //! notify (`ports.rs`), hand the solve to the observer (the trace writer). Bad input never
 //! crashes it: it answers with a `BadInput` plan and serves the next sample.
+//!
+//! A refused obstacle sample (bad polygons, stale or future stamp) is answered at once for the
+//! last state planned from, and then for every state until perception publishes a usable set:
+//! the obstacles in force are no longer what perception reports, so no state is planned
+//! against them (issue 13: a robot waiting with `next_plan` never saw the refusal, and its next
+//! state was planned `Ok` against the old set).
 
 mod control;
 mod intake;
+pub mod notify;
 mod pacing;
 mod ports;
 mod wire;
@@ -29,7 +36,7 @@ use ports::Ports;
 use wire::PlanHeader;
 
 pub use crate::trace::SolveEvent;
-pub use ports::{OpenError, PublishError, ReceiveError, WaitError};
+pub use ports::{Instance, OpenError, PublishError, ReceiveError, WaitError};
 pub use wire::CapacityError;
 
 /// The default service prefix.
@@ -40,13 +47,26 @@ pub const DEFAULT_PREFIX: &str = cldnav_schema::DEFAULT_PREFIX;
 pub struct DaemonSettings {
     /// Service prefix (default "cldnav").
     pub prefix: String,
-    /// A state older than this when the daemon takes it is answered with `StaleInput`
-    /// (default 1 s).
+    /// A state older than this when the daemon takes it is answered with `StaleInput`, and an
+    /// obstacle sample older than this is refused with `StaleInput` (default 1 s; perception
+    /// publishes at least this often).
     pub stale_after: Duration,
     /// Where every conic program the planner solves is written (Clarabel's JSON), if anywhere
     /// (default none; the binary sets it from `CLDNAV_DUMP_PROGRAMS`).
     pub program_dump: Option<std::path::PathBuf>,
+    /// When another daemon already serves the prefix: stop it (SIGTERM, wait up to
+    /// [`TAKEOVER_WAIT`], then SIGKILL) and serve in its place, instead of refusing to start
+    /// (default false).
+    pub takeover: bool,
+    /// The supervisor's notification socket (systemd's `$NOTIFY_SOCKET`: a path or `@name`), told
+    /// `READY=1` once every port is open and `STOPPING=1` at shutdown (default none).
+    pub notify_socket: Option<String>,
 }
+
+/// How long a takeover waits for the running daemon to shut down cleanly after SIGTERM before
+/// it is killed (a clean shutdown finishes its trace: a solve in progress, then the writer's
+/// queue).
+pub const TAKEOVER_WAIT: Duration = Duration::from_secs(10);
 
 impl Default for DaemonSettings {
     fn default() -> Self {
@@ -54,6 +74,8 @@ impl Default for DaemonSettings {
             prefix: cldnav_schema::DEFAULT_PREFIX.to_string(),
             stale_after: Duration::from_secs(1),
             program_dump: None,
+            takeover: false,
+            notify_socket: None,
         }
     }
 }
@@ -67,6 +89,27 @@ pub enum DaemonError {
     /// An endpoint could not be opened.
     #[error(transparent)]
     Open(#[from] OpenError),
+    /// Another daemon serves the prefix (two would both answer every state, from two planners
+    /// with separate warm starts, ledgers and configurations).
+    #[error(
+        "another cldnav daemon already serves prefix \"{prefix}\" ({instance}); stop it, or start this one with --takeover to replace it"
+    )]
+    AlreadyServing {
+        /// The prefix.
+        prefix: String,
+        /// The running instance.
+        instance: Instance,
+    },
+    /// A takeover could not stop the running daemon.
+    #[error(
+        "cannot take over prefix \"{prefix}\": the running daemon ({instance}) did not exit after SIGTERM and SIGKILL"
+    )]
+    Takeover {
+        /// The prefix.
+        prefix: String,
+        /// The running instance.
+        instance: Instance,
+    },
     /// Waiting for input failed.
     #[error(transparent)]
     Wait(#[from] WaitError),
@@ -78,8 +121,36 @@ pub enum DaemonError {
     Publish(#[from] PublishError),
 }
 
-/// Runs the daemon until SIGINT or SIGTERM: serves `mission` from `initial_obstacles` (used until
-/// a perception client publishes obstacles), calling `observe` after every published plan.
+/// The prefix, claimed: this process's daemon node exists under the prefix's name and no
+/// earlier daemon serves it (any that did was stopped by a takeover). Claim before creating
+/// anything a second instance must not touch (the trace file).
+pub struct Claim {
+    node: iceoryx2::prelude::Node<iceoryx2::prelude::ipc::Service>,
+    prefix: String,
+}
+
+/// Claims `settings.prefix` for this process: removes what dead nodes left behind, creates the
+/// daemon's node (named by the prefix, so that other daemons find it), and refuses with
+/// [`DaemonError::AlreadyServing`] when a live daemon came first, or stops it
+/// (`settings.takeover`: SIGTERM, then SIGKILL after [`TAKEOVER_WAIT`]).
+pub fn claim(settings: &DaemonSettings) -> Result<Claim, DaemonError> {
+    let cleaned = ports::clean_dead_nodes();
+    if cleaned > 0 {
+        info!(cleaned, "removed resources of dead iceoryx2 nodes");
+    }
+    let prefix = settings.prefix.as_str();
+    let node = ports::create_node(prefix)?;
+    for instance in ports::earlier_instances(&node) {
+        if !settings.takeover {
+            return Err(DaemonError::AlreadyServing { prefix: prefix.to_string(), instance });
+        }
+        take_over(prefix, instance)?;
+    }
+    Ok(Claim { node, prefix: prefix.to_string() })
+}
+
+/// Runs the daemon until SIGINT or SIGTERM: claims the prefix ([`claim`]) and serves it
+/// ([`serve`]).
 pub fn run(
     mission: Mission,
     initial_obstacles: Vec<ConvexPolygon2>,
@@ -87,26 +158,89 @@ pub fn run(
     observe: impl FnMut(&SolveEvent<'_>),
 ) -> Result<(), DaemonError> {
     wire::check_capacity(&mission)?;
-    let cleaned = ports::clean_dead_nodes();
-    if cleaned > 0 {
-        info!(cleaned, "removed resources of dead iceoryx2 nodes");
-    }
-    let prefix = settings.prefix.as_str();
-    let ports = Ports::open(prefix)?;
+    let claimed = claim(settings)?;
+    serve(claimed, mission, initial_obstacles, settings, observe)
+}
+
+/// Serves the claimed prefix until SIGINT or SIGTERM: `mission` from `initial_obstacles` (used
+/// until a perception client publishes obstacles), calling `observe` after every published plan.
+pub fn serve(
+    claimed: Claim,
+    mission: Mission,
+    initial_obstacles: Vec<ConvexPolygon2>,
+    settings: &DaemonSettings,
+    observe: impl FnMut(&SolveEvent<'_>),
+) -> Result<(), DaemonError> {
+    wire::check_capacity(&mission)?;
+    let Claim { node, prefix } = claimed;
+    let prefix = prefix.as_str();
+    let ports = Ports::open(node, prefix)?;
     let _guard = ports.attach()?;
     info!(prefix, horizon = mission.settings.horizon, scheme = %mission.scheme, "cldnav daemon serving");
+    let notify_socket = settings.notify_socket.as_deref();
+    notify::tell(notify_socket, &format!("READY=1\nMAINPID={}\nSTATUS=serving prefix {prefix}", std::process::id()));
     let mut daemon = Daemon::new(&ports, settings, mission, initial_obstacles, observe);
     loop {
         if daemon.pacer.wait(&ports)? == Woken::Stop {
             break;
         }
         daemon.serve_control()?;
-        daemon.take_obstacles()?;
-        let Some(taken) = daemon.take_state()? else { continue };
-        daemon.plan_and_publish(taken)?;
+        // The state first, then the obstacles: an obstacle sample published before the state
+        // is then always in force (or refused) when the state is answered.
+        let state = daemon.take_state()?;
+        let fresh_refusal = daemon.take_obstacles()?;
+        match state {
+            StateIntake::Accepted(taken) => match daemon.obstacle_refusal.clone() {
+                None => daemon.plan_and_publish(taken)?,
+                Some(refusal) => daemon.refuse_for_obstacles(refusal, taken)?,
+            },
+            StateIntake::Refused(taken, refusal) => daemon.refuse(refusal, taken.sample, Some(taken.received_ns))?,
+            StateIntake::Nothing => {
+                // No state to answer: the refusal answers the newest state answered so far, so
+                // that a robot reading its latest plan sees it at once.
+                if let Some(refusal) = daemon.obstacle_refusal.clone().filter(|_| fresh_refusal) {
+                    let answered = daemon.last_answered.unwrap_or_default();
+                    daemon.refuse(refusal, answered, None)?;
+                }
+            }
+        }
     }
     info!(plans = daemon.plan_sequence, "cldnav daemon stopping");
+    notify::tell(notify_socket, "STOPPING=1");
     Ok(())
+}
+
+/// Stops the daemon `instance` serving `prefix`: SIGTERM (it shuts down cleanly: trace
+/// finished, services removed), up to [`TAKEOVER_WAIT`] for its node to go, then SIGKILL and the
+/// removal of what it left. A clean stop first, because a killed daemon's trace loses its open
+/// chunk and its index; and the new daemon opens its ports only after the old one is gone, so
+/// that no state is ever answered by both.
+fn take_over(prefix: &str, instance: Instance) -> Result<(), DaemonError> {
+    let gone = |within: Duration| {
+        let deadline = std::time::Instant::now() + within;
+        while ports::alive(&instance) {
+            if std::time::Instant::now() >= deadline {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        true
+    };
+    warn!(prefix, %instance, "taking over: stopping the running daemon (SIGTERM)");
+    let sent = ports::signal(&instance, iceoryx2_bb_posix::signal::Signal::Terminate);
+    if sent && gone(TAKEOVER_WAIT) {
+        info!(%instance, "the running daemon has stopped");
+        return Ok(());
+    }
+    warn!(%instance, "the running daemon did not stop; SIGKILL");
+    ports::signal(&instance, iceoryx2_bb_posix::signal::Signal::Kill);
+    if gone(Duration::from_secs(2)) {
+        let cleaned = ports::clean_dead_nodes();
+        info!(cleaned, "removed resources of the killed daemon");
+        Ok(())
+    } else {
+        Err(DaemonError::Takeover { prefix: prefix.to_string(), instance })
+    }
 }
 
 /// The daemon's state between plans: its endpoints, the mission and obstacles in force, the
@@ -125,6 +259,11 @@ struct Daemon<'a, O> {
     warm: WarmStart,
     ledger: DataLedger,
     last_state: Option<StateSample>,
+    /// The newest state answered (planned or refused).
+    last_answered: Option<StateSample>,
+    /// The refusal of the newest obstacle sample, while no usable one has followed it: every
+    /// state is answered with it.
+    obstacle_refusal: Option<Refusal>,
     pacer: Pacer,
 }
 
@@ -152,6 +291,8 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
             warm: WarmStart::default(),
             ledger,
             last_state: None,
+            last_answered: None,
+            obstacle_refusal: None,
             pacer: Pacer::default(),
         }
     }
@@ -182,28 +323,38 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
         Ok(())
     }
 
-    /// Takes the newest obstacle sample: its polygons replace the obstacles in force, or it is
-    /// answered with a refusal (for the last state planned from).
-    fn take_obstacles(&mut self) -> Result<(), DaemonError> {
-        match intake::take_obstacles(self.ports)? {
-            ObstacleIntake::Nothing => {}
-            ObstacleIntake::Accepted(polygons) => self.obstacles = polygons,
-            ObstacleIntake::Refused(refusal) => self.refuse(refusal, self.last_state.unwrap_or_default(), None)?,
-        }
-        Ok(())
+    /// Takes the newest obstacle sample: its polygons replace the obstacles in force (and end a
+    /// refusal), or its refusal is kept to answer states with; true when a sample was refused
+    /// just now.
+    fn take_obstacles(&mut self) -> Result<bool, DaemonError> {
+        Ok(match intake::take_obstacles(self.ports, self.stale_after)? {
+            ObstacleIntake::Nothing => false,
+            ObstacleIntake::Accepted(polygons) => {
+                if self.obstacle_refusal.take().is_some() {
+                    info!("usable obstacles again: planning resumes");
+                }
+                self.obstacles = polygons;
+                false
+            }
+            ObstacleIntake::Refused(refusal) => {
+                self.obstacle_refusal = Some(refusal);
+                true
+            }
+        })
     }
 
-    /// Takes the newest state: the state to plan from, or `None` when there is none or it was
-    /// refused (the refusal is answered here).
-    fn take_state(&mut self) -> Result<Option<Taken>, DaemonError> {
-        match intake::take_state(self.ports, &mut self.pacer, self.stale_after)? {
-            StateIntake::Nothing => Ok(None),
-            StateIntake::Accepted(taken) => Ok(Some(taken)),
-            StateIntake::Refused(taken, refusal) => {
-                self.refuse(refusal, taken.sample, Some(taken.received_ns))?;
-                Ok(None)
-            }
-        }
+    /// Answers a valid state while the newest obstacle sample stands refused: the refusal, for
+    /// this state (the ledger is credited with the step: the robot did move).
+    fn refuse_for_obstacles(&mut self, refusal: Refusal, taken: Taken) -> Result<(), DaemonError> {
+        self.credit(&taken.sample);
+        self.last_state = Some(taken.sample);
+        self.refuse(refusal, taken.sample, Some(taken.received_ns))
+    }
+
+    /// Takes the newest state: nothing, a state to plan from, or a state to answer with its
+    /// refusal.
+    fn take_state(&mut self) -> Result<StateIntake, DaemonError> {
+        Ok(intake::take_state(self.ports, &mut self.pacer, self.stale_after)?)
     }
 
     /// Credits the ledger with the data collected since the last state, plans from `taken`,
@@ -274,6 +425,7 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
         received_ns: u64,
     ) -> Result<u64, DaemonError> {
         self.plan_sequence += 1;
+        self.last_answered = Some(*answered);
         let header = PlanHeader {
             received_ns,
             epoch: self.epoch,

@@ -170,6 +170,13 @@ struct DaemonArgs {
     /// Record every solve into this MCAP file (flushed and indexed at shutdown).
     #[arg(long)]
     trace: Option<PathBuf>,
+    /// If another daemon serves the prefix, stop it (SIGTERM; SIGKILL after 10 s) and serve in
+    /// its place; without it the daemon refuses to start and names the running one.
+    #[arg(long)]
+    takeover: bool,
+    /// Permissions of the trace file, octal (it holds the site's map and sensor positions).
+    #[arg(long, value_parser = cldnav::trace::writer::parse_mode, default_value = "600")]
+    trace_mode: u32,
 }
 
 #[derive(Args)]
@@ -193,6 +200,14 @@ struct DemoArgs {
     /// Do not record the MCAP trace (it is on by default: DIR/trace.mcap).
     #[arg(long)]
     no_trace: bool,
+    /// Soak mode: drive laps of the mission (back to the start at the goal) for this many
+    /// seconds of wall time; the summary adds both processes' memory, skipped states and the
+    /// largest gap between plans (e.g. --rate-hz 50 --duration 600).
+    #[arg(long, value_name = "SECONDS")]
+    duration: Option<f64>,
+    /// Permissions of the trace file, octal (it holds the site's map and sensor positions).
+    #[arg(long, value_parser = cldnav::trace::writer::parse_mode, default_value = "600")]
+    trace_mode: u32,
 }
 
 #[derive(Args)]
@@ -214,6 +229,9 @@ struct SimArgs {
     /// FILE-<scheme>.mcap (or FILE-<weight>=<value>.mcap for a sweep).
     #[arg(long)]
     trace: Option<PathBuf>,
+    /// Permissions of the trace files, octal (they hold the site's map and sensor positions).
+    #[arg(long, value_parser = cldnav::trace::writer::parse_mode, default_value = "600")]
+    trace_mode: u32,
 }
 
 #[derive(Args)]

@@ -8,6 +8,7 @@
 
 pub mod capacity;
 pub mod control;
+pub mod layout;
 pub mod obstacles;
 pub mod plan;
 pub mod services;

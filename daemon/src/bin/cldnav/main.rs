@@ -16,6 +16,7 @@ use cldnav::planner::scheme::Scheme;
 mod bench;
 mod edge;
 mod fit;
+mod schema;
 mod serve;
 mod sim;
 mod solve;
@@ -55,6 +56,11 @@ enum Command {
     Fit {
         #[command(subcommand)]
         what: FitCommand,
+    },
+    /// The wire layout for other languages: `layout --json`, the C header.
+    Schema {
+        #[command(subcommand)]
+        what: schema::SchemaCommand,
     },
 }
 
@@ -376,6 +382,7 @@ fn dispatch(command: Command, out: &mut dyn Write) -> anyhow::Result<bool> {
         Command::Bench(args) => bench::bench(args, out),
         Command::Trace { what } => trace::trace(what, out),
         Command::Fit { what } => fit::fit(what, out),
+        Command::Schema { what } => schema::schema(what, out),
     }
 }
 

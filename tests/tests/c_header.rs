@@ -53,9 +53,7 @@ fn c_compiler_agrees_with_the_layout() {
     for t in layout["types"].as_array().expect("types") {
         let c = t["c_name"].as_str().expect("c_name");
         let name = t["name"].as_str().expect("name");
-        program.push_str(&format!(
-            "    printf(\"{name} %zu %zu\\n\", sizeof({c}), (size_t)_Alignof({c}));\n"
-        ));
+        program.push_str(&format!("    printf(\"{name} %zu %zu\\n\", sizeof({c}), (size_t)_Alignof({c}));\n"));
         expected.push(format!("{name} {} {}", t["size"], t["align"]));
         for f in t["fields"].as_array().expect("fields") {
             let field = f["name"].as_str().expect("field name");
@@ -65,7 +63,8 @@ fn c_compiler_agrees_with_the_layout() {
             expected.push(format!("{name}.{field} {} {}", f["offset"], f["size"]));
         }
     }
-    for (group, prefix) in [("status_codes", "CLDNAV_STATUS"), ("control_kinds", "CLDNAV_CONTROL"), ("scheme_codes", "CLDNAV_SCHEME")]
+    for (group, prefix) in
+        [("status_codes", "CLDNAV_STATUS"), ("control_kinds", "CLDNAV_CONTROL"), ("scheme_codes", "CLDNAV_SCHEME")]
     {
         for code in layout[group].as_array().expect("codes") {
             let rust = code["name"].as_str().expect("code name");

@@ -92,6 +92,7 @@ typedef enum cldnav_PlanStatusCode {
     CLDNAV_STATUS_UNSAFE = 3,
     CLDNAV_STATUS_STALE_INPUT = 4,
     CLDNAV_STATUS_BAD_INPUT = 5,
+    CLDNAV_STATUS_IN_COLLISION = 6,
 } cldnav_PlanStatusCode;
 
 /** ControlRequest.kind (one byte on the wire). */

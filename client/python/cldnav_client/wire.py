@@ -56,6 +56,9 @@ class PlanStatus(enum.IntEnum):
     """The newest state was too old; no plan is attached."""
     BAD_INPUT = 5
     """The input was refused; ``reason`` says why; no plan is attached."""
+    IN_COLLISION = 6
+    """The robot already overlaps an obstacle; a recovery plan is attached (back out or
+    brake): report it as a fault, do not drive on as if all were well."""
 
 
 class ControlKind(enum.IntEnum):

@@ -82,6 +82,11 @@ def main() -> int:
             misses += 1
             print(f"step {step}: no plan within 1 s; stopping the robot", file=sys.stderr)
             control = np.zeros(2)
+        elif plan.status == PlanStatus.IN_COLLISION:
+            # The footprint touches or overlaps an obstacle: stop and hand over (a supervised
+            # recovery behaviour could follow the attached recovery plan instead).
+            print(f"step {step}: the robot at {pose.round(3)} overlaps an obstacle ({plan.reason}); stopped", file=sys.stderr)
+            return 1
         elif not plan.followable:
             print(f"step {step}: {plan.status.name}: {plan.reason}", file=sys.stderr)
             control = np.zeros(2)

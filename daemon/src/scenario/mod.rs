@@ -14,10 +14,12 @@ use crate::model::kinematics::State;
 use crate::planner::mission::Mission;
 
 mod file;
+mod mission_check;
+pub mod ranges;
 mod validate;
 
 use file::ScenarioFile;
-pub use validate::{check_mission, ranges};
+pub use mission_check::check_mission;
 
 /// The built-in scenarios: name and TOML text.
 pub const BUILT_IN: &[(&str, &str)] = &[

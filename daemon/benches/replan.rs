@@ -4,18 +4,13 @@
 use std::hint::black_box;
 
 use cldnav::bench::replan::{closed_loop_cases, obstacle_field};
-use cldnav::planner::{Planner, RobotState, Snapshot, WarmStart};
+use cldnav::planner::{Planner, Snapshot, WarmStart};
 use cldnav::scenario::Scenario;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 
 fn cold(sc: &Scenario, planner: &mut Planner) -> usize {
-    let ledger = cldnav::model::learning::DataLedger::new(sc.mission.sensors.len(), sc.mission.models.len());
-    let snap = Snapshot {
-        state: RobotState { pose: sc.start, control: [0.0, 0.0], time_s: 0.0 },
-        obstacles: &sc.obstacles,
-        mission: &sc.mission,
-        ledger: &ledger,
-    };
+    let ledger = sc.mission.empty_ledger();
+    let snap = Snapshot { state: sc.start_state(), obstacles: &sc.obstacles, mission: &sc.mission, ledger: &ledger };
     planner.plan(&snap, &mut WarmStart::default()).diagnostics.iterations.len()
 }
 

@@ -9,7 +9,6 @@
 
 use cldnav::fit::learning::fit_learning;
 use cldnav::fit::samples::{parse_channel_samples, parse_learning_results, CHANNEL_COLUMNS};
-use cldnav::model::learning::DataLedger;
 use cldnav::planner::{Planner, RobotState, Snapshot, WarmStart};
 use cldnav::scenario::{Scenario, ScenarioError, BUILT_IN};
 use cldnav::trace::reader::{read_bytes, DamageKind};
@@ -130,8 +129,8 @@ fn apply(text: &str, e: &Edit) -> String {
 /// One replan from the scenario's start: whatever validation accepts, the planner takes.
 fn one_replan(sc: &Scenario) {
     let m = &sc.mission;
-    let ledger = DataLedger::new(m.sensors.len(), m.models.len());
-    let state = RobotState { pose: sc.start, control: [0.0, 0.0], time_s: 0.0 };
+    let ledger = m.empty_ledger();
+    let state = sc.start_state();
     let snap = Snapshot { state, obstacles: &sc.obstacles, mission: m, ledger: &ledger };
     let out = Planner::new().plan(&snap, &mut WarmStart::default());
     assert!(out.plan.controls.iter().flatten().all(|u| u.is_finite()), "{:?}", out.status);
@@ -191,10 +190,10 @@ fn trace_bytes() -> &'static (Vec<u8>, usize) {
     TRACE.get_or_init(|| {
         let sc = Scenario::load("factory").expect("factory");
         let m = &sc.mission;
-        let ledger = DataLedger::new(m.sensors.len(), m.models.len());
+        let ledger = m.empty_ledger();
         let mut planner = Planner::new();
         let mut warm = WarmStart::default();
-        let mut state = RobotState { pose: sc.start, control: [0.0, 0.0], time_s: 0.0 };
+        let mut state = sc.start_state();
         let mut base = Vec::new();
         for i in 0..3 {
             let before = warm.state();

@@ -4,7 +4,6 @@
 //! makes is C2's doing, and its side must be the sensor whose model gains more per bit
 //! (`a b n^(-b-1)`); swapping the two models' curves must swap the side (docs/learning.md).
 
-use cldnav::model::learning::DataLedger;
 use cldnav::planner::{PlanStatus, Planner, RobotState, Snapshot, WarmStart};
 use cldnav::scenario::Scenario;
 
@@ -67,8 +66,8 @@ loss = {{ beta_db = -30.0, alpha = 2.2 }}
 fn lateral_pull(sc: &Scenario) -> f64 {
     let mut planner = Planner::new();
     let mut warm = WarmStart::default();
-    let ledger = DataLedger::new(sc.mission.sensors.len(), sc.mission.models.len());
-    let mut state = RobotState { pose: sc.start, control: [0.0, 0.0], time_s: 0.0 };
+    let ledger = sc.mission.empty_ledger();
+    let mut state = sc.start_state();
     let mut extreme: f64 = 0.0;
     for step in 0..6 {
         let snap = Snapshot { state, obstacles: &sc.obstacles, mission: &sc.mission, ledger: &ledger };

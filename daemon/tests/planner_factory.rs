@@ -2,7 +2,6 @@
 //! statuses of plans that cannot be made safe.
 
 use cldnav::model::geometry::{ConvexPolygon2, Vec2};
-use cldnav::model::learning::DataLedger;
 use cldnav::planner::scheme::Scheme;
 use cldnav::planner::verify::verify;
 use cldnav::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart};
@@ -13,13 +12,13 @@ fn factory() -> Scenario {
 }
 
 fn plan_from(sc: &Scenario, state: RobotState, obstacles: &[ConvexPolygon2]) -> PlanOutcome {
-    let ledger = DataLedger::new(sc.mission.sensors.len(), sc.mission.models.len());
+    let ledger = sc.mission.empty_ledger();
     let snap = Snapshot { state, obstacles, mission: &sc.mission, ledger: &ledger };
     Planner::new().plan(&snap, &mut WarmStart::default())
 }
 
 fn start(sc: &Scenario) -> RobotState {
-    RobotState { pose: sc.start, control: [0.0, 0.0], time_s: 0.0 }
+    sc.start_state()
 }
 
 #[test]
@@ -131,7 +130,7 @@ fn box_ahead(pose: [f64; 3], gap: f64, length: f64) -> ConvexPolygon2 {
 #[test]
 fn an_obstacle_flush_with_the_footprint_is_contact_not_a_panic() {
     let sc = factory();
-    let ledger = DataLedger::new(sc.mission.sensors.len(), sc.mission.models.len());
+    let ledger = sc.mission.empty_ledger();
     let mut planner = Planner::new();
     for k in 0..64 {
         for gap in [0.0, 1e-12] {
@@ -161,7 +160,7 @@ fn the_issue_example_is_in_collision() {
     .unwrap();
     let mut obstacles = sc.obstacles.clone();
     obstacles.push(touching);
-    let ledger = DataLedger::new(sc.mission.sensors.len(), sc.mission.models.len());
+    let ledger = sc.mission.empty_ledger();
     let mut planner = Planner::new();
     let mut warm = WarmStart::default();
     let warm_up = Snapshot { state: start(&sc), obstacles: &sc.obstacles, mission: &sc.mission, ledger: &ledger };

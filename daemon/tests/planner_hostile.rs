@@ -13,7 +13,6 @@
 
 use cldnav::model::channel::Region;
 use cldnav::model::geometry::{ConvexPolygon2, Vec2};
-use cldnav::model::learning::DataLedger;
 use cldnav::planner::scheme::Scheme;
 use cldnav::planner::verify::verify;
 use cldnav::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart, CONTACT_TOLERANCE};
@@ -70,7 +69,7 @@ fn plan_and_check(
     obstacles: &[ConvexPolygon2],
 ) -> Result<(PlanOutcome, f64), TestCaseError> {
     let m = &sc.mission;
-    let ledger = DataLedger::new(m.sensors.len(), m.models.len());
+    let ledger = m.empty_ledger();
     let snap = Snapshot { state, obstacles, mission: m, ledger: &ledger };
     let out = Planner::new().plan(&snap, &mut WarmStart::default());
     let h = m.settings.horizon;

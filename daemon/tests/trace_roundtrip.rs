@@ -2,7 +2,6 @@
 //! and a changed weight changes them; a file cut at any byte is read up to its last complete
 //! chunk without a panic; foreign files get clear errors.
 
-use cldnav::model::learning::DataLedger;
 use cldnav::planner::{Planner, RobotState, Snapshot, WarmStart};
 use cldnav::scenario::Scenario;
 use cldnav::trace::reader::read_bytes;
@@ -15,8 +14,8 @@ fn records(steps: usize) -> (Scenario, Vec<SolveRecord>) {
     let m = &sc.mission;
     let mut planner = Planner::new();
     let mut warm = WarmStart::default();
-    let ledger = DataLedger::new(m.sensors.len(), m.models.len());
-    let mut state = RobotState { pose: sc.start, control: [0.0, 0.0], time_s: 0.0 };
+    let ledger = m.empty_ledger();
+    let mut state = sc.start_state();
     let mut out = Vec::new();
     for i in 0..steps {
         let before = warm.state();

@@ -2,8 +2,7 @@
 //! plans one replan from its start without a panic (validation checks what the planner needs).
 #![no_main]
 
-use cldnav::model::learning::DataLedger;
-use cldnav::planner::{Planner, RobotState, Snapshot, WarmStart};
+use cldnav::planner::{Planner, Snapshot, WarmStart};
 use cldnav::scenario::{Scenario, ScenarioError};
 use libfuzzer_sys::fuzz_target;
 
@@ -12,8 +11,8 @@ fuzz_target!(|data: &[u8]| {
     match Scenario::from_toml(text) {
         Ok(sc) => {
             let m = &sc.mission;
-            let ledger = DataLedger::new(m.sensors.len(), m.models.len());
-            let state = RobotState { pose: sc.start, control: [0.0, 0.0], time_s: 0.0 };
+            let ledger = m.empty_ledger();
+            let state = sc.start_state();
             let snap = Snapshot { state, obstacles: &sc.obstacles, mission: m, ledger: &ledger };
             let _ = Planner::new().plan(&snap, &mut WarmStart::default());
         }

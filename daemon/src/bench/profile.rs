@@ -78,20 +78,15 @@ pub fn slowest_first(replans: &mut [ProfiledReplan]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::learning::DataLedger;
-    use crate::planner::{RobotState, WarmStart};
+    use crate::planner::WarmStart;
 
     /// A profile row names its replan, its status and one entry per MM iteration.
     #[test]
     fn a_row_has_one_entry_per_mm_iteration() {
         let sc = Scenario::load("factory").expect("built-in scenario");
-        let ledger = DataLedger::new(sc.mission.sensors.len(), sc.mission.models.len());
-        let snap = Snapshot {
-            state: RobotState { pose: sc.start, control: [0.0, 0.0], time_s: 0.0 },
-            obstacles: &sc.obstacles,
-            mission: &sc.mission,
-            ledger: &ledger,
-        };
+        let ledger = sc.mission.empty_ledger();
+        let snap =
+            Snapshot { state: sc.start_state(), obstacles: &sc.obstacles, mission: &sc.mission, ledger: &ledger };
         let outcome = Planner::new().plan(&snap, &mut WarmStart::default());
         let iterations = outcome.diagnostics.iterations.len();
         let row = ProfiledReplan { case: 7, outcome };

@@ -27,7 +27,7 @@ pub fn closed_loop_cases(scenario: &Scenario, max_steps: usize) -> Vec<ReplanCas
     let dt = m.settings.step_s;
     let mut planner = Planner::new();
     let mut warm = WarmStart::default();
-    let mut ledger = DataLedger::new(m.sensors.len(), m.models.len());
+    let mut ledger = m.empty_ledger();
     let mut state = RobotState { pose: scenario.start, control: [0.0, 0.0], time_s: 0.0 };
     let mut cases = Vec::new();
     for i in 0..max_steps {
@@ -118,13 +118,8 @@ fn timing(outcomes: &[crate::planner::PlanOutcome]) -> Timing {
 }
 
 fn cold_outcomes(sc: &Scenario, planner: &mut Planner, repeats: usize) -> Vec<crate::planner::PlanOutcome> {
-    let ledger = DataLedger::new(sc.mission.sensors.len(), sc.mission.models.len());
-    let snap = Snapshot {
-        state: RobotState { pose: sc.start, control: [0.0, 0.0], time_s: 0.0 },
-        obstacles: &sc.obstacles,
-        mission: &sc.mission,
-        ledger: &ledger,
-    };
+    let ledger = sc.mission.empty_ledger();
+    let snap = Snapshot { state: sc.start_state(), obstacles: &sc.obstacles, mission: &sc.mission, ledger: &ledger };
     (0..repeats).map(|_| planner.plan(&snap, &mut WarmStart::default())).collect()
 }
 

@@ -233,9 +233,7 @@ fn mission_learning_scale(snap: &Snapshot<'_>) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::learning::DataLedger;
     use crate::planner::scheme::term_table;
-    use crate::planner::RobotState;
     use crate::problem::builder::{Affine, ProgramBuilder};
     use crate::problem::{CostSlot, Layout};
     use crate::scenario::Scenario;
@@ -269,8 +267,8 @@ mod tests {
     fn a_new_cost_term_adds_its_weighted_value_and_nothing_else() {
         let sc = Scenario::load("factory").expect("the built-in scenario is valid");
         let m = &sc.mission;
-        let ledger = DataLedger::new(m.sensors.len(), m.models.len());
-        let state = RobotState { pose: sc.start, control: [0.0, 0.0], time_s: 0.0 };
+        let ledger = m.empty_ledger();
+        let state = sc.start_state();
         let snap = Snapshot { state, obstacles: &sc.obstacles, mission: m, ledger: &ledger };
 
         let base = Context::new(&snap, 0.0, term_table(m));

@@ -5,7 +5,7 @@ use super::settings::{PlannerSettings, Weights};
 use crate::model::channel::{LinkBudget, Sensor};
 use crate::model::geometry::{ConvexPolygon2, Vec2};
 use crate::model::kinematics::{ControlLimits, Kinematics};
-use crate::model::learning::LearningModel;
+use crate::model::learning::{DataLedger, LearningModel};
 
 /// The robot: kinematics, footprint and limits.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
@@ -53,6 +53,11 @@ pub struct Mission {
 }
 
 impl Mission {
+    /// A ledger with nothing collected yet, one entry per sensor and per model.
+    pub fn empty_ledger(&self) -> DataLedger {
+        DataLedger::new(self.sensors.len(), self.models.len())
+    }
+
     /// The goal: the reference's last point.
     pub fn goal(&self) -> Vec2 {
         *self.reference.last().expect("a validated mission has a reference")

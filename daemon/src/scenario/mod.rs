@@ -12,6 +12,7 @@ use crate::model::channel::Sensor;
 use crate::model::geometry::ConvexPolygon2;
 use crate::model::kinematics::State;
 use crate::planner::mission::Mission;
+use crate::planner::RobotState;
 
 mod file;
 mod mission_check;
@@ -82,6 +83,11 @@ pub fn load_text(name_or_path: &str) -> Result<String, ScenarioError> {
 }
 
 impl Scenario {
+    /// The robot at the mission's start, at rest, at time 0: where a cold replan starts.
+    pub fn start_state(&self) -> RobotState {
+        RobotState { pose: self.start, control: [0.0, 0.0], time_s: 0.0 }
+    }
+
     /// Loads a built-in scenario by name, or else a TOML file at that path.
     pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
         Self::from_toml(&load_text(name_or_path)?)

@@ -277,7 +277,7 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
     ) -> Self {
         let mut planner = Planner::new();
         planner.set_program_dump(settings.program_dump.clone());
-        let ledger = DataLedger::new(mission.sensors.len(), mission.models.len());
+        let ledger = mission.empty_ledger();
         Self {
             ports,
             stale_after: settings.stale_after,

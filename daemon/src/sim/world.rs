@@ -44,7 +44,7 @@ impl<'a> World<'a> {
     /// An empty ledger sized for the scenario's sensors and models.
     pub fn empty_ledger(&self) -> DataLedger {
         let m = &self.scenario.mission;
-        DataLedger::new(m.sensors.len(), m.models.len())
+        m.empty_ledger()
     }
 
     /// Distance from the state's position to the goal, metres.

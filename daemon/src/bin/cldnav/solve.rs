@@ -3,8 +3,7 @@
 use std::io::Write;
 
 use anyhow::Result;
-use cldnav::model::learning::DataLedger;
-use cldnav::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart};
+use cldnav::planner::{PlanOutcome, PlanStatus, Planner, Snapshot, WarmStart};
 use cldnav::scenario::Scenario;
 
 use crate::{edge, SolveArgs};
@@ -15,13 +14,9 @@ pub fn solve(args: SolveArgs, out: &mut dyn Write) -> Result<bool> {
     if let Some(s) = args.scheme {
         sc.mission.scheme = s.into();
     }
-    let ledger = DataLedger::new(sc.mission.sensors.len(), sc.mission.models.len());
-    let snapshot = Snapshot {
-        state: RobotState { pose: sc.start, control: [0.0, 0.0], time_s: 0.0 },
-        obstacles: &sc.obstacles,
-        mission: &sc.mission,
-        ledger: &ledger,
-    };
+    let ledger = sc.mission.empty_ledger();
+    let snapshot =
+        Snapshot { state: sc.start_state(), obstacles: &sc.obstacles, mission: &sc.mission, ledger: &ledger };
     let outcome = Planner::new().plan(&snapshot, &mut WarmStart::default());
     if args.json {
         writeln!(out, "{}", serde_json::to_string(&solve_json(&sc, &outcome))?)?;

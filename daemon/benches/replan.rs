@@ -10,7 +10,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 
 fn cold(sc: &Scenario, planner: &mut Planner) -> usize {
     let ledger = sc.mission.empty_ledger();
-    let snap = Snapshot { state: sc.start_state(), obstacles: &sc.obstacles, mission: &sc.mission, ledger: &ledger };
+    let snap = Snapshot::new(sc.start_state(), &sc.obstacles, &sc.mission, &ledger);
     planner.plan(&snap, &mut WarmStart::default()).diagnostics.iterations.len()
 }
 
@@ -27,8 +27,7 @@ fn replans(c: &mut Criterion) {
             let case = &cases[i % cases.len()];
             i += 1;
             let mut warm = case.warm.clone();
-            let snap =
-                Snapshot { state: case.state, obstacles: &sc.obstacles, mission: &sc.mission, ledger: &case.ledger };
+            let snap = Snapshot::new(case.state, &sc.obstacles, &sc.mission, &case.ledger);
             black_box(planner.plan(&snap, &mut warm).diagnostics.iterations.len())
         })
     });

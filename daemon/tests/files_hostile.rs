@@ -131,7 +131,7 @@ fn one_replan(sc: &Scenario) {
     let m = &sc.mission;
     let ledger = m.empty_ledger();
     let state = sc.start_state();
-    let snap = Snapshot { state, obstacles: &sc.obstacles, mission: m, ledger: &ledger };
+    let snap = Snapshot::new(state, &sc.obstacles, m, &ledger);
     let out = Planner::new().plan(&snap, &mut WarmStart::default());
     assert!(out.plan.controls.iter().flatten().all(|u| u.is_finite()), "{:?}", out.status);
 }
@@ -197,7 +197,7 @@ fn trace_bytes() -> &'static (Vec<u8>, usize) {
         let mut base = Vec::new();
         for i in 0..3 {
             let before = warm.state();
-            let snap = Snapshot { state, obstacles: &sc.obstacles, mission: m, ledger: &ledger };
+            let snap = Snapshot::new(state, &sc.obstacles, m, &ledger);
             let outcome = planner.plan(&snap, &mut warm);
             let u = outcome.plan.controls[0];
             base.push(SolveRecord {
@@ -207,6 +207,8 @@ fn trace_bytes() -> &'static (Vec<u8>, usize) {
                 config_version: 1,
                 state: Some(state),
                 obstacles: sc.obstacles.clone(),
+                motions: Vec::new(),
+                obstacles_time_s: None,
                 ledger: ledger.clone(),
                 warm: before,
                 outcome,

@@ -70,7 +70,7 @@ fn lateral_pull(sc: &Scenario) -> f64 {
     let mut state = sc.start_state();
     let mut extreme: f64 = 0.0;
     for step in 0..6 {
-        let snap = Snapshot { state, obstacles: &sc.obstacles, mission: &sc.mission, ledger: &ledger };
+        let snap = Snapshot::new(state, &sc.obstacles, &sc.mission, &ledger);
         let out = planner.plan(&snap, &mut warm);
         assert!(matches!(out.status, PlanStatus::Ok | PlanStatus::Degraded), "step {step}: {:?}", out.status);
         for s in &out.plan.states {

@@ -13,7 +13,7 @@ fn factory() -> Scenario {
 
 fn plan_from(sc: &Scenario, state: RobotState, obstacles: &[ConvexPolygon2]) -> PlanOutcome {
     let ledger = sc.mission.empty_ledger();
-    let snap = Snapshot { state, obstacles, mission: &sc.mission, ledger: &ledger };
+    let snap = Snapshot::new(state, obstacles, &sc.mission, &ledger);
     Planner::new().plan(&snap, &mut WarmStart::default())
 }
 
@@ -138,7 +138,7 @@ fn an_obstacle_flush_with_the_footprint_is_contact_not_a_panic() {
             let mut obstacles = sc.obstacles.clone();
             obstacles.push(box_ahead(pose, gap, 1.0));
             let state = RobotState { pose, control: [0.0, 0.0], time_s: 0.0 };
-            let snap = Snapshot { state, obstacles: &obstacles, mission: &sc.mission, ledger: &ledger };
+            let snap = Snapshot::new(state, &obstacles, &sc.mission, &ledger);
             let out = planner.plan(&snap, &mut WarmStart::default());
             assert_eq!(out.status, PlanStatus::InCollision, "heading {}, gap {gap}", pose[2]);
             assert!(out.plan.clearance.iter().all(|c| c.is_finite()), "{:?}", out.plan.clearance);
@@ -163,10 +163,10 @@ fn the_issue_example_is_in_collision() {
     let ledger = sc.mission.empty_ledger();
     let mut planner = Planner::new();
     let mut warm = WarmStart::default();
-    let warm_up = Snapshot { state: start(&sc), obstacles: &sc.obstacles, mission: &sc.mission, ledger: &ledger };
+    let warm_up = Snapshot::new(start(&sc), &sc.obstacles, &sc.mission, &ledger);
     planner.plan(&warm_up, &mut warm);
     let state = RobotState { pose: [6.62274, 8.27040, 2.79187], control: [0.0, 0.0], time_s: 0.2 };
-    let snap = Snapshot { state, obstacles: &obstacles, mission: &sc.mission, ledger: &ledger };
+    let snap = Snapshot::new(state, &obstacles, &sc.mission, &ledger);
     let out = planner.plan(&snap, &mut warm);
     assert_eq!(out.status, PlanStatus::InCollision);
 }

@@ -70,7 +70,7 @@ fn plan_and_check(
 ) -> Result<(PlanOutcome, f64), TestCaseError> {
     let m = &sc.mission;
     let ledger = m.empty_ledger();
-    let snap = Snapshot { state, obstacles, mission: m, ledger: &ledger };
+    let snap = Snapshot::new(state, obstacles, m, &ledger);
     let out = Planner::new().plan(&snap, &mut WarmStart::default());
     let h = m.settings.horizon;
     prop_assert!(!matches!(out.status, PlanStatus::BadInput(_)), "valid input refused: {:?}", out.status);

@@ -19,7 +19,7 @@ fn records(steps: usize) -> (Scenario, Vec<SolveRecord>) {
     let mut out = Vec::new();
     for i in 0..steps {
         let before = warm.state();
-        let snap = Snapshot { state, obstacles: &sc.obstacles, mission: m, ledger: &ledger };
+        let snap = Snapshot::new(state, &sc.obstacles, m, &ledger);
         let outcome = planner.plan(&snap, &mut warm);
         let u = outcome.plan.controls[0];
         out.push(SolveRecord {
@@ -29,6 +29,8 @@ fn records(steps: usize) -> (Scenario, Vec<SolveRecord>) {
             config_version: 1,
             state: Some(state),
             obstacles: sc.obstacles.clone(),
+            motions: Vec::new(),
+            obstacles_time_s: None,
             ledger: ledger.clone(),
             warm: before,
             outcome,

@@ -13,7 +13,7 @@ fuzz_target!(|data: &[u8]| {
             let m = &sc.mission;
             let ledger = m.empty_ledger();
             let state = sc.start_state();
-            let snap = Snapshot { state, obstacles: &sc.obstacles, mission: m, ledger: &ledger };
+            let snap = Snapshot::new(state, &sc.obstacles, m, &ledger);
             let _ = Planner::new().plan(&snap, &mut WarmStart::default());
         }
         Err(ScenarioError::Invalid { field, .. }) => assert!(!field.is_empty()),

@@ -58,12 +58,7 @@ pub fn profile(scenario: &Scenario, planner: &mut Planner) -> Vec<ProfiledReplan
         .iter()
         .enumerate()
         .map(|(case, c)| {
-            let snap = Snapshot {
-                state: c.state,
-                obstacles: &scenario.obstacles,
-                mission: &scenario.mission,
-                ledger: &c.ledger,
-            };
+            let snap = Snapshot::new(c.state, &scenario.obstacles, &scenario.mission, &c.ledger);
             let mut warm = c.warm.clone();
             ProfiledReplan { case, outcome: planner.plan(&snap, &mut warm) }
         })
@@ -85,8 +80,7 @@ mod tests {
     fn a_row_has_one_entry_per_mm_iteration() {
         let sc = Scenario::load("factory").expect("built-in scenario");
         let ledger = sc.mission.empty_ledger();
-        let snap =
-            Snapshot { state: sc.start_state(), obstacles: &sc.obstacles, mission: &sc.mission, ledger: &ledger };
+        let snap = Snapshot::new(sc.start_state(), &sc.obstacles, &sc.mission, &ledger);
         let outcome = Planner::new().plan(&snap, &mut WarmStart::default());
         let iterations = outcome.diagnostics.iterations.len();
         let row = ProfiledReplan { case: 7, outcome };

@@ -35,7 +35,7 @@ pub fn closed_loop_cases(scenario: &Scenario, max_steps: usize) -> Vec<ReplanCas
             break;
         }
         cases.push(ReplanCase { state, warm: warm.clone(), ledger: ledger.clone() });
-        let snap = Snapshot { state, obstacles: &scenario.obstacles, mission: m, ledger: &ledger };
+        let snap = Snapshot::new(state, &scenario.obstacles, m, &ledger);
         let out = planner.plan(&snap, &mut warm);
         let u = out.plan.controls[0];
         let next = m.robot.kinematics.step(state.pose, u, dt);
@@ -119,7 +119,7 @@ fn timing(outcomes: &[crate::planner::PlanOutcome]) -> Timing {
 
 fn cold_outcomes(sc: &Scenario, planner: &mut Planner, repeats: usize) -> Vec<crate::planner::PlanOutcome> {
     let ledger = sc.mission.empty_ledger();
-    let snap = Snapshot { state: sc.start_state(), obstacles: &sc.obstacles, mission: &sc.mission, ledger: &ledger };
+    let snap = Snapshot::new(sc.start_state(), &sc.obstacles, &sc.mission, &ledger);
     (0..repeats).map(|_| planner.plan(&snap, &mut WarmStart::default())).collect()
 }
 
@@ -136,7 +136,7 @@ pub fn report(repeats: usize) -> serde_json::Value {
         .iter()
         .map(|c| {
             let mut w = c.warm.clone();
-            let snap = Snapshot { state: c.state, obstacles: &sc.obstacles, mission: &sc.mission, ledger: &c.ledger };
+            let snap = Snapshot::new(c.state, &sc.obstacles, &sc.mission, &c.ledger);
             planner.plan(&snap, &mut w)
         })
         .collect();
@@ -183,14 +183,15 @@ pub fn trace_overhead(path: &std::path::Path, rounds: usize) -> Result<serde_jso
             for traced in [round % 2 == 0, round % 2 == 1] {
                 let mut warm = c.warm.clone();
                 let started = std::time::Instant::now();
-                let snap =
-                    Snapshot { state: c.state, obstacles: &sc.obstacles, mission: &sc.mission, ledger: &c.ledger };
+                let snap = Snapshot::new(c.state, &sc.obstacles, &sc.mission, &c.ledger);
                 let before = warm.state();
                 let outcome = planner.plan(&snap, &mut warm);
                 if traced {
                     let solve = crate::trace::SolveEvent {
                         state: Some(c.state),
                         obstacles: &sc.obstacles,
+                        motions: &[],
+                        obstacles_time_s: 0.0,
                         mission: &sc.mission,
                         config_version: 1,
                         ledger: &c.ledger,

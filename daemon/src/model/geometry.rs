@@ -203,6 +203,27 @@ impl ConvexPolygon2 {
         })
     }
 
+    /// The polygon turned by `angle` (radians, counter-clockwise) about `center`. Rotation keeps
+    /// the shape; should rounding collapse an edge, the result is the bounding box of the turned
+    /// vertices (it contains the turned polygon), and where even that cannot be represented, the
+    /// polygon itself.
+    pub fn rotated_about(&self, center: Vec2, angle: f64) -> Self {
+        let (c, s) = (angle.cos(), angle.sin());
+        let verts: Vec<Vec2> = self
+            .vertices
+            .iter()
+            .map(|v| {
+                let d = v - center;
+                center + Vec2::new(c * d.x - s * d.y, s * d.x + c * d.y)
+            })
+            .collect();
+        Self::assemble(&verts).ok().unwrap_or_else(|| {
+            let lo = verts.iter().fold(Vec2::repeat(f64::INFINITY), |a, v| a.inf(v));
+            let hi = verts.iter().fold(Vec2::repeat(f64::NEG_INFINITY), |a, v| a.sup(v));
+            Self::bounding_box(lo, hi, 0.0).unwrap_or_else(|| self.clone())
+        })
+    }
+
     /// The polygon with every edge pushed outwards by `r`: a polygon that contains the
     /// Minkowski sum with the disc of radius `r` (edges moved by r, vertices on the bisectors).
     pub fn inflated(&self, r: f64) -> Self {

@@ -4,3 +4,4 @@ pub mod channel;
 pub mod geometry;
 pub mod kinematics;
 pub mod learning;
+pub mod motion;

@@ -269,7 +269,7 @@ mod tests {
         let m = &sc.mission;
         let ledger = m.empty_ledger();
         let state = sc.start_state();
-        let snap = Snapshot { state, obstacles: &sc.obstacles, mission: m, ledger: &ledger };
+        let snap = Snapshot::new(state, &sc.obstacles, m, &ledger);
 
         let base = Context::new(&snap, 0.0, term_table(m));
         let mut terms = term_table(m);

@@ -33,6 +33,7 @@ pub use outcome::{
 use crate::model::geometry::ConvexPolygon2;
 use crate::model::kinematics::{Control, State};
 use crate::model::learning::DataLedger;
+use crate::model::motion::ObstacleMotion;
 use crate::problem::builder::ProgramBuilder;
 use mission::Mission;
 use serde::Serialize;
@@ -53,12 +54,37 @@ pub struct RobotState {
 pub struct Snapshot<'a> {
     /// The newest state.
     pub state: RobotState,
-    /// The newest obstacles, world frame.
+    /// The newest obstacles, world frame, as sampled at `obstacles_time_s`.
     pub obstacles: &'a [ConvexPolygon2],
+    /// The motion of each obstacle, in the order of `obstacles`, valid at `obstacles_time_s`.
+    /// Empty means every obstacle is static (see [`motion_of`](crate::model::motion::motion_of)).
+    pub motions: &'a [ObstacleMotion],
+    /// When the obstacles were sampled, seconds on the state's clock (`state.time_s`); the
+    /// planner predicts obstacle `i` at step `h` to `state.time_s + h T0 - obstacles_time_s`
+    /// after its sample.
+    pub obstacles_time_s: f64,
     /// The mission in force.
     pub mission: &'a Mission,
     /// Data collected so far on this mission.
     pub ledger: &'a DataLedger,
+}
+
+impl<'a> Snapshot<'a> {
+    /// A snapshot of a static world: no obstacle moves, and the obstacles hold at the state's
+    /// time.
+    pub fn new(
+        state: RobotState,
+        obstacles: &'a [ConvexPolygon2],
+        mission: &'a Mission,
+        ledger: &'a DataLedger,
+    ) -> Self {
+        Self { state, obstacles, motions: &[], obstacles_time_s: state.time_s, mission, ledger }
+    }
+
+    /// The same snapshot with obstacle motions sampled at `obstacles_time_s`.
+    pub fn with_motions(self, motions: &'a [ObstacleMotion], obstacles_time_s: f64) -> Self {
+        Self { motions, obstacles_time_s, ..self }
+    }
 }
 
 /// What one replan leaves for the next: the previous controls (to shift by one step), the

@@ -373,8 +373,7 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
             min_clearance_m = tracing::field::Empty
         );
         let _entered = span.enter();
-        let snapshot =
-            Snapshot { state: robot, obstacles: &self.obstacles, mission: &self.mission, ledger: &self.ledger };
+        let snapshot = Snapshot::new(robot, &self.obstacles, &self.mission, &self.ledger);
         let warm_before = self.warm.state();
         let outcome = self.planner.plan(&snapshot, &mut self.warm);
         let min_clearance = outcome.plan.clearance.iter().copied().fold(f64::INFINITY, f64::min);
@@ -450,6 +449,8 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
         (self.observe)(&SolveEvent {
             state,
             obstacles: &self.obstacles,
+            motions: &[],
+            obstacles_time_s: 0.0,
             mission: &self.mission,
             config_version: self.config_version,
             ledger: &self.ledger,

@@ -110,12 +110,8 @@ pub fn run_traced(
             end = EndReason::Goal;
             break;
         }
-        let snapshot = Snapshot {
-            state: RobotState { pose: state, control, time_s: i as f64 * dt },
-            obstacles: &scenario.obstacles,
-            mission: m,
-            ledger: &ledger,
-        };
+        let snapshot =
+            Snapshot::new(RobotState { pose: state, control, time_s: i as f64 * dt }, &scenario.obstacles, m, &ledger);
         let warm_before = trace.map(|_| warm.state());
         let outcome = planner.plan(&snapshot, &mut warm);
         if let (Some(t), Some(warm)) = (trace, warm_before) {
@@ -125,6 +121,8 @@ pub fn run_traced(
             let solve = SolveEvent {
                 state: Some(snapshot.state),
                 obstacles: &scenario.obstacles,
+                motions: snapshot.motions,
+                obstacles_time_s: snapshot.obstacles_time_s,
                 mission: m,
                 config_version: 1,
                 ledger: &ledger,

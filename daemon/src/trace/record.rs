@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::model::geometry::ConvexPolygon2;
 use crate::model::learning::DataLedger;
+use crate::model::motion::ObstacleMotion;
 use crate::planner::mission::Mission;
 use crate::planner::{PlanOutcome, RobotState, WarmState};
 
@@ -26,6 +27,10 @@ pub struct SolveEvent<'a> {
     pub state: Option<RobotState>,
     /// The obstacles in force.
     pub obstacles: &'a [ConvexPolygon2],
+    /// Their motions (empty: all static), as in [`Snapshot::motions`](crate::planner::Snapshot).
+    pub motions: &'a [ObstacleMotion],
+    /// When the obstacles were sampled, on the state's clock.
+    pub obstacles_time_s: f64,
     /// The mission in force.
     pub mission: &'a Mission,
     /// Its version.
@@ -66,6 +71,13 @@ pub struct SolveRecord {
     pub state: Option<RobotState>,
     /// The obstacles in force.
     pub obstacles: Vec<ConvexPolygon2>,
+    /// Their motions; absent (empty) when every obstacle is static.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub motions: Vec<ObstacleMotion>,
+    /// When the obstacles were sampled, on the state's clock; absent for a static world, where
+    /// it does not matter (replay then takes the state's time).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub obstacles_time_s: Option<f64>,
     /// The data ledger the planner saw.
     pub ledger: DataLedger,
     /// The warm start the planner saw.
@@ -85,6 +97,8 @@ impl SolveRecord {
             config_version: e.config_version,
             state: e.state,
             obstacles: e.obstacles.to_vec(),
+            motions: e.motions.to_vec(),
+            obstacles_time_s: (!e.motions.is_empty()).then_some(e.obstacles_time_s),
             ledger: e.ledger.clone(),
             warm: e.warm.clone(),
             outcome: e.outcome.clone(),

@@ -62,7 +62,8 @@ pub fn replay(trace: &Trace, change: impl Fn(&mut Mission)) -> ReplayReport {
             }
             continue;
         }
-        let snapshot = Snapshot { state, obstacles: &rec.obstacles, mission: &mission, ledger: &rec.ledger };
+        let snapshot = Snapshot::new(state, &rec.obstacles, &mission, &rec.ledger)
+            .with_motions(&rec.motions, rec.obstacles_time_s.unwrap_or(state.time_s));
         let mut warm = WarmStart::from_state(&rec.warm);
         let out = planner.plan(&snapshot, &mut warm);
         let old = &rec.outcome.plan;

@@ -15,8 +15,7 @@ pub fn solve(args: SolveArgs, out: &mut dyn Write) -> Result<bool> {
         sc.mission.scheme = s.into();
     }
     let ledger = sc.mission.empty_ledger();
-    let snapshot =
-        Snapshot { state: sc.start_state(), obstacles: &sc.obstacles, mission: &sc.mission, ledger: &ledger };
+    let snapshot = Snapshot::new(sc.start_state(), &sc.obstacles, &sc.mission, &ledger);
     let outcome = Planner::new().plan(&snapshot, &mut WarmStart::default());
     if args.json {
         writeln!(out, "{}", serde_json::to_string(&solve_json(&sc, &outcome))?)?;

@@ -1,0 +1,175 @@
+//! How an obstacle moves: a constant twist about its vertex centroid and a clearance that grows
+//! with look-ahead, and the obstacle predicted from that motion.
+//!
+//! The motion is valid at the obstacle sample's own time; a prediction `dt` seconds later turns
+//! the polygon by `yaw_rate * dt` about its vertex centroid (the mean of its vertices, the
+//! point perception reports a velocity for) and moves it by `velocity * dt`. The prediction is
+//! exact for a constant twist in the obstacle's own frame only up to how the centroid moves:
+//! here the centroid moves on a straight line, the motion model of the wire (linear velocity
+//! and yaw rate, both world frame, held constant).
+
+use crate::model::geometry::{ConvexPolygon2, Vec2};
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// Largest obstacle speed accepted, m/s (a forklift is about 3, a car in a yard 15).
+pub const MAX_OBSTACLE_SPEED: f64 = 30.0;
+/// Largest obstacle yaw rate accepted, rad/s.
+pub const MAX_OBSTACLE_YAW_RATE: f64 = 10.0;
+/// Largest uncertainty growth accepted, metres of clearance per second of look-ahead.
+pub const MAX_OBSTACLE_GROWTH: f64 = 10.0;
+
+/// Why a motion is refused; each variant names its field.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum MotionError {
+    /// A field is NaN or infinite.
+    #[error("motion field `{0}` is not a finite number")]
+    NotFinite(&'static str),
+    /// The speed exceeds [`MAX_OBSTACLE_SPEED`].
+    #[error("motion speed {0} m/s exceeds {MAX_OBSTACLE_SPEED} m/s")]
+    TooFast(f64),
+    /// The yaw rate exceeds [`MAX_OBSTACLE_YAW_RATE`] in magnitude.
+    #[error("motion `yaw_rate` {0} rad/s exceeds {MAX_OBSTACLE_YAW_RATE} rad/s in magnitude")]
+    YawRateTooLarge(f64),
+    /// The growth is negative or above [`MAX_OBSTACLE_GROWTH`].
+    #[error("motion `growth` {0} m/s must lie in [0, {MAX_OBSTACLE_GROWTH}]")]
+    GrowthOutOfRange(f64),
+}
+
+/// An obstacle's motion at its sample's time. All zero means static.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ObstacleMotion {
+    /// Velocity of the vertex centroid `(vx, vy)`, world frame, m/s.
+    pub velocity: Vec2,
+    /// Yaw rate about the vertex centroid, rad/s (counter-clockwise positive).
+    pub yaw_rate: f64,
+    /// Extra clearance required per second of look-ahead, m/s (for poorly known motion).
+    pub growth: f64,
+}
+
+impl ObstacleMotion {
+    /// A static obstacle.
+    pub const STATIC: Self = Self { velocity: Vec2::new(0.0, 0.0), yaw_rate: 0.0, growth: 0.0 };
+
+    /// Whether the obstacle stands still and its position is certain: predicting it costs
+    /// nothing and changes nothing.
+    pub fn is_static(&self) -> bool {
+        self.velocity.x == 0.0 && self.velocity.y == 0.0 && self.yaw_rate == 0.0 && self.growth == 0.0
+    }
+
+    /// Whether the obstacle moves (growth alone does not move it).
+    pub fn moves(&self) -> bool {
+        self.velocity.x != 0.0 || self.velocity.y != 0.0 || self.yaw_rate != 0.0
+    }
+
+    /// Refuses non-finite fields, speeds above [`MAX_OBSTACLE_SPEED`], yaw rates above
+    /// [`MAX_OBSTACLE_YAW_RATE`] and growth outside `[0, MAX_OBSTACLE_GROWTH]`.
+    pub fn validate(&self) -> Result<(), MotionError> {
+        for (name, v) in
+            [("vx", self.velocity.x), ("vy", self.velocity.y), ("yaw_rate", self.yaw_rate), ("growth", self.growth)]
+        {
+            if !v.is_finite() {
+                return Err(MotionError::NotFinite(name));
+            }
+        }
+        let speed = self.velocity.norm();
+        if speed > MAX_OBSTACLE_SPEED {
+            return Err(MotionError::TooFast(speed));
+        }
+        if self.yaw_rate.abs() > MAX_OBSTACLE_YAW_RATE {
+            return Err(MotionError::YawRateTooLarge(self.yaw_rate));
+        }
+        if !(0.0..=MAX_OBSTACLE_GROWTH).contains(&self.growth) {
+            return Err(MotionError::GrowthOutOfRange(self.growth));
+        }
+        Ok(())
+    }
+
+    /// The obstacle `shape` (as sampled) predicted `dt` seconds after its sample: turned by
+    /// `yaw_rate * dt` about its vertex centroid, then moved by `velocity * dt`. A static
+    /// motion returns the shape unchanged (bit for bit).
+    pub fn predict(&self, shape: &ConvexPolygon2, dt: f64) -> ConvexPolygon2 {
+        if !self.moves() {
+            return shape.clone();
+        }
+        let turned = if self.yaw_rate == 0.0 {
+            shape.clone()
+        } else {
+            shape.rotated_about(shape.centroid(), self.yaw_rate * dt)
+        };
+        turned.translated(self.velocity * dt)
+    }
+
+    /// The extra clearance the prediction `dt` seconds ahead requires: `growth * |dt|`.
+    pub fn margin(&self, dt: f64) -> f64 {
+        self.growth * dt.abs()
+    }
+}
+
+/// The motion of obstacle `i` of a set whose motions are `motions`: an empty list means every
+/// obstacle is static, and so does an index past its end.
+pub fn motion_of(motions: &[ObstacleMotion], i: usize) -> ObstacleMotion {
+    motions.get(i).copied().unwrap_or(ObstacleMotion::STATIC)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square() -> ConvexPolygon2 {
+        ConvexPolygon2::rectangle(Vec2::new(1.0, 2.0), Vec2::new(2.0, 1.0), 0.0).unwrap()
+    }
+
+    #[test]
+    fn static_motion_returns_the_shape_bit_for_bit() {
+        let s = square();
+        let p = ObstacleMotion::STATIC.predict(&s, 3.7);
+        assert_eq!(Vec::<Vec2>::from(p), Vec::<Vec2>::from(s));
+    }
+
+    #[test]
+    fn translation_matches_closed_form() {
+        let m = ObstacleMotion { velocity: Vec2::new(1.5, -0.5), ..ObstacleMotion::STATIC };
+        let p = m.predict(&square(), 2.0);
+        for (a, b) in p.vertices().iter().zip(square().vertices()) {
+            assert!((a - (b + Vec2::new(3.0, -1.0))).norm() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn rotation_is_about_the_vertex_centroid() {
+        let m = ObstacleMotion { yaw_rate: std::f64::consts::FRAC_PI_2, ..ObstacleMotion::STATIC };
+        let s = square();
+        let p = m.predict(&s, 1.0);
+        assert!((p.centroid() - s.centroid()).norm() < 1e-12);
+        // A 2 x 1 box turned a quarter turn is a 1 x 2 box about the same centre.
+        let (xs, ys): (Vec<f64>, Vec<f64>) = p.vertices().iter().map(|v| (v.x, v.y)).unzip();
+        let span = |v: &[f64]| v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min);
+        assert!((span(&xs) - 1.0).abs() < 1e-12 && (span(&ys) - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn margin_grows_linearly_with_look_ahead() {
+        let m = ObstacleMotion { growth: 0.2, ..ObstacleMotion::STATIC };
+        assert_eq!(m.margin(0.0), 0.0);
+        assert!((m.margin(1.5) - 0.3).abs() < 1e-15);
+        assert!(!m.moves() && !m.is_static());
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        let bad = |m: ObstacleMotion| m.validate().unwrap_err().to_string();
+        assert!(bad(ObstacleMotion { velocity: Vec2::new(f64::NAN, 0.0), ..ObstacleMotion::STATIC }).contains("vx"));
+        assert!(bad(ObstacleMotion { velocity: Vec2::new(30.0, 1.0), ..ObstacleMotion::STATIC }).contains("speed"));
+        assert!(bad(ObstacleMotion { yaw_rate: -10.5, ..ObstacleMotion::STATIC }).contains("yaw_rate"));
+        assert!(bad(ObstacleMotion { growth: -0.1, ..ObstacleMotion::STATIC }).contains("growth"));
+        assert!(ObstacleMotion { velocity: Vec2::new(29.0, 0.0), yaw_rate: 10.0, growth: 1.0 }.validate().is_ok());
+    }
+
+    #[test]
+    fn missing_motions_are_static() {
+        assert!(motion_of(&[], 3).is_static());
+        let m = ObstacleMotion { yaw_rate: 1.0, ..ObstacleMotion::STATIC };
+        assert_eq!(motion_of(&[m], 0), m);
+    }
+}

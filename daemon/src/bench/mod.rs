@@ -7,11 +7,13 @@
 //!   (`cldnav bench profile`);
 //! - [`solver_settings`]: dumped conic programs re-solved under Clarabel setting variants
 //!   (`cldnav bench solver-settings`);
-//! - [`ipc`]: the plan type's round trip between two processes (`cldnav bench ipc`).
+//! - [`ipc`]: the plan type's round trip between two processes (`cldnav bench ipc`);
+//! - [`machine`]: the CPU model, load and build profile every report names.
 //!
 //! Percentiles come from [`crate::stats`].
 
 pub mod ipc;
+pub mod machine;
 pub mod profile;
 pub mod replan;
 pub mod solver_settings;

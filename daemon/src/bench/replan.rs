@@ -94,6 +94,8 @@ pub struct Timing {
     pub mean_mm_iterations: f64,
     /// Median time of one MM iteration (build, solve, roll out, evaluate), ms.
     pub p50_ms_per_mm_iteration: f64,
+    /// Share of the replans' wall time spent inside Clarabel (setup and solve), 0 to 1.
+    pub clarabel_share: f64,
     /// Size of the last program solved.
     pub size: crate::problem::builder::ProgramSize,
 }
@@ -105,6 +107,8 @@ fn timing(outcomes: &[crate::planner::PlanOutcome]) -> Timing {
     let its =
         outcomes.iter().map(|o| o.diagnostics.iterations.len()).sum::<usize>() as f64 / outcomes.len().max(1) as f64;
     let size = outcomes.iter().rev().find_map(|o| o.diagnostics.iterations.last()).map(|i| i.size).unwrap_or_default();
+    let solver_ms: f64 = outcomes.iter().flat_map(|o| o.diagnostics.iterations.iter().map(|i| i.solver_ms)).sum();
+    let wall_ms: f64 = total.iter().sum();
     Timing {
         replans: outcomes.len(),
         p50_ms: quantile(&mut total, 0.5),
@@ -113,6 +117,7 @@ fn timing(outcomes: &[crate::planner::PlanOutcome]) -> Timing {
         max_ms: quantile(&mut total, 1.0),
         mean_mm_iterations: its,
         p50_ms_per_mm_iteration: quantile(&mut per_it, 0.5),
+        clarabel_share: if wall_ms > 0.0 { solver_ms / wall_ms } else { 0.0 },
         size,
     }
 }
@@ -123,24 +128,59 @@ fn cold_outcomes(sc: &Scenario, planner: &mut Planner, repeats: usize) -> Vec<cr
     (0..repeats).map(|_| planner.plan(&snap, &mut WarmStart::default())).collect()
 }
 
-/// The benchmark report of `cldnav bench`: the CLD replan on `factory` cold (from the start,
-/// `repeats` times) and warm (every replan of a closed-loop run to the goal, re-solved from its
-/// recorded warm start), and the cold replan's growth with the horizon (10, 20, 40) and with the
-/// number of obstacles near the path (4, 8, 16, 32).
-pub fn report(repeats: usize) -> serde_json::Value {
-    let sc = Scenario::load("factory").expect("built-in scenario");
-    let mut planner = Planner::new();
-    let cold = timing(&cold_outcomes(&sc, &mut planner, repeats));
-    let cases = closed_loop_cases(&sc, 600);
-    let warm: Vec<_> = cases
+/// The closed-loop workload of one scenario: every replan of a closed-loop run to the goal.
+struct ClosedLoop<'a> {
+    name: &'a str,
+    scenario: &'a Scenario,
+    cases: Vec<ReplanCase>,
+}
+
+/// Re-solves every closed-loop replan of each scenario from its recorded warm start, the
+/// scenarios alternating replan by replan (A1 B1 A2 B2 ...), so that a change of load during the
+/// run falls on all of them alike; returns one timing per scenario.
+fn closed_loop_timings(planner: &mut Planner, loops: &[ClosedLoop<'_>]) -> Vec<serde_json::Value> {
+    let mut outcomes: Vec<Vec<crate::planner::PlanOutcome>> = loops.iter().map(|_| Vec::new()).collect();
+    let longest = loops.iter().map(|l| l.cases.len()).max().unwrap_or(0);
+    for i in 0..longest {
+        for (l, out) in loops.iter().zip(outcomes.iter_mut()) {
+            if let Some(c) = l.cases.get(i) {
+                let mut w = c.warm.clone();
+                let snap = Snapshot::new(c.state, &l.scenario.obstacles, &l.scenario.mission, &c.ledger);
+                out.push(planner.plan(&snap, &mut w));
+            }
+        }
+    }
+    loops
         .iter()
-        .map(|c| {
-            let mut w = c.warm.clone();
-            let snap = Snapshot::new(c.state, &sc.obstacles, &sc.mission, &c.ledger);
-            planner.plan(&snap, &mut w)
+        .zip(&outcomes)
+        .map(|(l, o)| {
+            serde_json::json!({
+                "scenario": l.name,
+                "scheme": l.scenario.mission.scheme,
+                "horizon": l.scenario.mission.settings.horizon,
+                "timing": timing(o),
+            })
         })
+        .collect()
+}
+
+/// The benchmark report of `cldnav bench`: the machine it ran on; for each of `scenarios`
+/// (name and scenario; the first one is the reference), every replan of a closed-loop run to
+/// the goal re-solved from its recorded warm start, the scenarios alternating; and on the first
+/// scenario the cold replan (from the start, `repeats` times) and its growth with the horizon
+/// (10, 20, 40); and the cold replan on `factory` with 4, 8, 16, 32 boxes near the path.
+pub fn report(repeats: usize, scenarios: &[(String, Scenario)]) -> serde_json::Value {
+    let machine = super::machine::Machine::now();
+    let mut planner = Planner::new();
+    let loops: Vec<ClosedLoop<'_>> = scenarios
+        .iter()
+        .map(|(name, sc)| ClosedLoop { name, scenario: sc, cases: closed_loop_cases(sc, 600) })
         .collect();
-    let warm = timing(&warm);
+    let closed_loop = closed_loop_timings(&mut planner, &loops);
+    let Some((first_name, sc)) = scenarios.first() else {
+        return serde_json::json!({ "machine": machine, "closed_loop": closed_loop });
+    };
+    let cold = timing(&cold_outcomes(sc, &mut planner, repeats));
     let horizon: Vec<serde_json::Value> = [10, 20, 40]
         .into_iter()
         .map(|h| {
@@ -157,10 +197,9 @@ pub fn report(repeats: usize) -> serde_json::Value {
         })
         .collect();
     serde_json::json!({
-        "scenario": "factory",
-        "scheme": "cld",
-        "cold_replan_h20": cold,
-        "closed_loop_replans_h20": warm,
+        "machine": machine,
+        "closed_loop": closed_loop,
+        "cold_replan": { "scenario": first_name, "horizon": sc.mission.settings.horizon, "timing": cold },
         "horizon_scaling": horizon,
         "obstacle_scaling": obstacles,
     })

@@ -22,18 +22,80 @@ pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<bool> {
             profile_replans(&scenario, scheme, rows, case, out)
         }
         Some(BenchCommand::SolverSettings { files }) => compare_solver_settings(&files, out),
-        None => {
-            let report = match args.trace_overhead {
-                Some(path) => replan::trace_overhead(&path, args.repeats.clamp(2, 10))?,
-                None => {
-                    eprintln!("benchmarking (cold replans x{}, one closed-loop run, scaling) ...", args.repeats);
-                    replan::report(args.repeats.max(1))
-                }
-            };
-            writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
-            Ok(true)
-        }
+        None => match args.trace_overhead {
+            Some(path) => {
+                let report = replan::trace_overhead(&path, args.repeats.clamp(2, 10))?;
+                writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
+                Ok(true)
+            }
+            None => replan_report(&args.scenarios, args.repeats, args.json, out),
+        },
     }
+}
+
+fn replan_report(names: &[String], repeats: usize, json: bool, out: &mut dyn Write) -> Result<bool> {
+    let scenarios = names.iter().map(|n| Ok((n.clone(), edge::load(n)?))).collect::<Result<Vec<_>>>()?;
+    eprintln!("benchmarking (closed loop on {}, cold replans x{repeats}, scaling) ...", names.join(" and "));
+    let report = replan::report(repeats.max(1), &scenarios);
+    if json {
+        writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
+    } else {
+        write_table(&report, out)?;
+    }
+    Ok(true)
+}
+
+/// The report as a table: one row per workload.
+fn write_table(report: &serde_json::Value, out: &mut dyn Write) -> Result<()> {
+    let m = &report["machine"];
+    writeln!(
+        out,
+        "measured on {} (family/model/stepping {}), {} CPUs, {} MHz, load {} at start, {} build",
+        m["cpu_model"].as_str().unwrap_or("?"),
+        m["cpu_id"].as_str().unwrap_or("?"),
+        m["cpus"],
+        m["mhz"],
+        m["load_average_1m"],
+        m["profile"].as_str().unwrap_or("?")
+    )?;
+    writeln!(
+        out,
+        "{:<34} {:>7} {:>8} {:>8} {:>8} {:>8} {:>7} {:>9}",
+        "workload", "replans", "p50 ms", "p90 ms", "p99 ms", "max ms", "MM its", "Clarabel"
+    )?;
+    let mut rows: Vec<(String, &serde_json::Value)> = Vec::new();
+    for c in report["closed_loop"].as_array().into_iter().flatten() {
+        rows.push((format!("closed loop {} H={}", c["scenario"].as_str().unwrap_or("?"), c["horizon"]), &c["timing"]));
+    }
+    rows.push((
+        format!(
+            "cold {} H={}",
+            report["cold_replan"]["scenario"].as_str().unwrap_or("?"),
+            report["cold_replan"]["horizon"]
+        ),
+        &report["cold_replan"]["timing"],
+    ));
+    for h in report["horizon_scaling"].as_array().into_iter().flatten() {
+        rows.push((format!("cold, horizon {}", h["horizon"]), &h["timing"]));
+    }
+    for o in report["obstacle_scaling"].as_array().into_iter().flatten() {
+        rows.push((format!("cold, {} boxes near the path", o["obstacles"]), &o["timing"]));
+    }
+    for (name, t) in rows {
+        let f = |k: &str| t[k].as_f64().unwrap_or(f64::NAN);
+        writeln!(
+            out,
+            "{name:<34} {:>7} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>7.2} {:>8.0}%",
+            t["replans"],
+            f("p50_ms"),
+            f("p90_ms"),
+            f("p99_ms"),
+            f("max_ms"),
+            f("mean_mm_iterations"),
+            100.0 * f("clarabel_share")
+        )?;
+    }
+    Ok(())
 }
 
 fn ipc_round_trip(rounds: usize, echo: Option<&str>, busy: bool, out: &mut dyn Write) -> Result<bool> {

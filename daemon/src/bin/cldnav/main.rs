@@ -246,6 +246,14 @@ struct BenchArgs {
     /// Repetitions of each cold replan.
     #[arg(long, default_value_t = 30)]
     repeats: usize,
+    /// Scenario of the closed-loop workload (a file or a built-in name); repeat it to time
+    /// several side by side, their replans alternating. The first is also the cold replan's.
+    #[arg(long = "scenario", default_value = "factory")]
+    scenarios: Vec<String>,
+    /// Print the whole report as JSON (machine, percentiles, MM iterations, Clarabel's share)
+    /// instead of the table.
+    #[arg(long)]
+    json: bool,
     /// Instead: the solve loop with and without the trace writer, side by side, writing the
     /// trace to this file.
     #[arg(long)]

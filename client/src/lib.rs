@@ -426,6 +426,15 @@ pub fn set_scheme_request(scheme: schema::SchemeCode) -> ControlRequest {
     r
 }
 
+/// A request that sets the daemon's replan deadline (`SetDeadline`): `Some(d)` for `d` (0.1 ms
+/// to 60 s, refused otherwise; rounded down to whole microseconds), `None` for the default (half
+/// the step T0).
+pub fn set_deadline_request(deadline: Option<Duration>) -> ControlRequest {
+    let mut r = control_request(schema::ControlKind::SetDeadline);
+    r.deadline_us = deadline.map_or(0, |d| u32::try_from(d.as_micros()).unwrap_or(u32::MAX));
+    r
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -29,6 +29,8 @@ extern "C" {
 #define CLDNAV_TEXT_LEN 192u
 #define CLDNAV_MAX_CLIENTS 16u
 #define CLDNAV_MAX_COORDINATE 1e6
+#define CLDNAV_DEADLINE_CUT_SHORT 1u
+#define CLDNAV_DEADLINE_OVERRAN 2u
 
 /* Event ids a client notifies on the wake service after sending. */
 #define CLDNAV_WAKE_STATE 1u
@@ -101,6 +103,7 @@ typedef enum cldnav_ControlKind {
     CLDNAV_CONTROL_SET_SCHEME = 2,
     CLDNAV_CONTROL_SET_REFERENCE = 3,
     CLDNAV_CONTROL_SET_SENSOR = 4,
+    CLDNAV_CONTROL_SET_DEADLINE = 5,
 } cldnav_ControlKind;
 
 /** ControlRequest.scheme (one byte on the wire). */
@@ -165,7 +168,8 @@ typedef struct cldnav_PlanSample {
     uint64_t config_version; /* offset 48 */
     uint64_t solve_us; /* offset 56 */
     uint8_t status; /* offset 64 */
-    uint8_t reserved[3]; /* offset 65 */
+    uint8_t deadline; /* offset 65 */
+    uint8_t reserved[2]; /* offset 66 */
     uint32_t mm_iterations; /* offset 68 */
     uint32_t horizon; /* offset 72 */
     uint32_t sensors; /* offset 76 */
@@ -198,7 +202,7 @@ typedef struct cldnav_ControlRequest {
     uint8_t reserved[2]; /* offset 2 */
     uint32_t waypoint_count; /* offset 4 */
     uint32_t sensor_index; /* offset 8 */
-    uint32_t reserved2; /* offset 12 */
+    uint32_t deadline_us; /* offset 12 */
     double sensor_position[2]; /* offset 16 */
     double sensor_power_w; /* offset 32 */
     cldnav_WeightsWire weights; /* offset 40 */
@@ -256,7 +260,8 @@ CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, received_ns) == 40, "offset of 
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, config_version) == 48, "offset of cldnav_PlanSample.config_version");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, solve_us) == 56, "offset of cldnav_PlanSample.solve_us");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, status) == 64, "offset of cldnav_PlanSample.status");
-CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, reserved) == 65, "offset of cldnav_PlanSample.reserved");
+CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, deadline) == 65, "offset of cldnav_PlanSample.deadline");
+CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, reserved) == 66, "offset of cldnav_PlanSample.reserved");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, mm_iterations) == 68, "offset of cldnav_PlanSample.mm_iterations");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, horizon) == 72, "offset of cldnav_PlanSample.horizon");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, sensors) == 76, "offset of cldnav_PlanSample.sensors");
@@ -283,7 +288,7 @@ CLDNAV_STATIC_ASSERT(offsetof(cldnav_ControlRequest, scheme) == 1, "offset of cl
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_ControlRequest, reserved) == 2, "offset of cldnav_ControlRequest.reserved");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_ControlRequest, waypoint_count) == 4, "offset of cldnav_ControlRequest.waypoint_count");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_ControlRequest, sensor_index) == 8, "offset of cldnav_ControlRequest.sensor_index");
-CLDNAV_STATIC_ASSERT(offsetof(cldnav_ControlRequest, reserved2) == 12, "offset of cldnav_ControlRequest.reserved2");
+CLDNAV_STATIC_ASSERT(offsetof(cldnav_ControlRequest, deadline_us) == 12, "offset of cldnav_ControlRequest.deadline_us");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_ControlRequest, sensor_position) == 16, "offset of cldnav_ControlRequest.sensor_position");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_ControlRequest, sensor_power_w) == 32, "offset of cldnav_ControlRequest.sensor_power_w");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_ControlRequest, weights) == 40, "offset of cldnav_ControlRequest.weights");

@@ -17,6 +17,9 @@ pub enum ControlKind {
     SetReference = 3,
     /// Move sensor `sensor_index` to `sensor_position` and set its power `sensor_power_w`.
     SetSensor = 4,
+    /// Set the replan deadline to `deadline_us` microseconds (0: back to the default, half of
+    /// the step T0).
+    SetDeadline = 5,
 }
 
 impl ControlKind {
@@ -27,6 +30,7 @@ impl ControlKind {
             2 => Self::SetScheme,
             3 => Self::SetReference,
             4 => Self::SetSensor,
+            5 => Self::SetDeadline,
             _ => return None,
         })
     }
@@ -98,8 +102,8 @@ pub struct ControlRequest {
     pub waypoint_count: u32,
     /// Sensor for `SetSensor`.
     pub sensor_index: u32,
-    /// Zero.
-    pub reserved2: u32,
+    /// The deadline for `SetDeadline`, microseconds (0: the default).
+    pub deadline_us: u32,
     /// New sensor position for `SetSensor`.
     pub sensor_position: [f64; 2],
     /// New sensor power for `SetSensor`, watts.

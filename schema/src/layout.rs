@@ -211,6 +211,7 @@ pub fn wire_types() -> Vec<TypeLayout> {
             config_version,
             solve_us,
             status,
+            deadline,
             reserved,
             mm_iterations,
             horizon,
@@ -230,7 +231,7 @@ pub fn wire_types() -> Vec<TypeLayout> {
             reserved,
             waypoint_count,
             sensor_index,
-            reserved2,
+            deadline_us,
             sensor_position,
             sensor_power_w,
             weights,
@@ -277,7 +278,7 @@ pub enum Constant {
     Real(f64),
 }
 
-/// The capacities (`capacity.rs`) and [`MAX_CLIENTS`].
+/// The capacities (`capacity.rs`), [`MAX_CLIENTS`] and the bits of `PlanSample::deadline`.
 pub fn capacities() -> Vec<(&'static str, Constant)> {
     let n = |v: usize| Constant::Count(v as u64);
     vec![
@@ -289,6 +290,8 @@ pub fn capacities() -> Vec<(&'static str, Constant)> {
         ("TEXT_LEN", n(TEXT_LEN)),
         ("MAX_CLIENTS", n(MAX_CLIENTS)),
         ("MAX_COORDINATE", Constant::Real(MAX_COORDINATE)),
+        ("DEADLINE_CUT_SHORT", Constant::Count(u64::from(crate::plan::DEADLINE_CUT_SHORT))),
+        ("DEADLINE_OVERRAN", Constant::Count(u64::from(crate::plan::DEADLINE_OVERRAN))),
     ]
 }
 

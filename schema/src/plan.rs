@@ -53,6 +53,12 @@ impl PlanStatusCode {
     }
 }
 
+/// Bit of [`PlanSample::deadline`]: the deadline stopped MM early (the status is `Degraded` with
+/// reason `deadline` when the plan verified; `Unsafe` with a braking plan otherwise).
+pub const DEADLINE_CUT_SHORT: u8 = 1;
+/// Bit of [`PlanSample::deadline`]: the replan took longer than its deadline all the same.
+pub const DEADLINE_OVERRAN: u8 = 2;
+
 /// The objective's terms at the plan (see the planner's `ObjectiveBreakdown`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, PlacementDefault)]
 #[repr(C)]
@@ -99,8 +105,11 @@ pub struct PlanSample {
     pub solve_us: u64,
     /// A [`PlanStatusCode`].
     pub status: u8,
+    /// What the deadline did: [`DEADLINE_CUT_SHORT`] and/or [`DEADLINE_OVERRAN`] (0: the replan
+    /// finished within its deadline; `solve_us` says how long it took).
+    pub deadline: u8,
     /// Zero.
-    pub reserved: [u8; 3],
+    pub reserved: [u8; 2],
     /// MM iterations.
     pub mm_iterations: u32,
     /// Steps of the horizon in use (`states` holds `horizon + 1`).

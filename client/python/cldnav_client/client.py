@@ -107,6 +107,11 @@ class Plan:
     received_ns: int
     config_version: int
     solve_us: int
+    """Wall time of the replan, microseconds."""
+    deadline_cut_short: bool
+    """The deadline stopped MM early (``DEGRADED`` with reason ``deadline``, or ``UNSAFE``)."""
+    deadline_overran: bool
+    """The replan took longer than its deadline all the same."""
     status: PlanStatus
     mm_iterations: int
     horizon: int
@@ -151,6 +156,8 @@ class Plan:
             received_ns=p.received_ns,
             config_version=p.config_version,
             solve_us=p.solve_us,
+            deadline_cut_short=bool(p.deadline & wire.DEADLINE_CUT_SHORT),
+            deadline_overran=bool(p.deadline & wire.DEADLINE_OVERRAN),
             status=status,
             mm_iterations=p.mm_iterations,
             horizon=h,
@@ -525,6 +532,17 @@ def set_reference_request(waypoints: Sequence[Sequence[float]]) -> ControlReques
     r = control_request(ControlKind.SET_REFERENCE)
     r.waypoint_count = len(w)
     np.ctypeslib.as_array(r.waypoints)[: len(w)] = w
+    return r
+
+
+def set_deadline_request(ms: Optional[float]) -> ControlRequest:
+    """Set the daemon's replan deadline to ``ms`` milliseconds (0.1 to 60000; the daemon refuses
+    others), or back to its default (half the step T0) with ``None``."""
+    r = control_request(ControlKind.SET_DEADLINE)
+    if ms is not None:
+        if not math.isfinite(ms) or not 0.1 <= ms <= 60000.0:
+            raise InvalidSampleError("control.deadline_us", f"{ms} ms is outside 0.1 to 60000 ms")
+        r.deadline_us = int(ms * 1000.0)
     return r
 
 

@@ -20,6 +20,9 @@ MAX_WAYPOINTS = 64
 TEXT_LEN = 192
 MAX_CLIENTS = 16
 MAX_COORDINATE = 1e6
+# Bits of PlanSample.deadline (schema/src/plan.rs).
+DEADLINE_CUT_SHORT = 1
+DEADLINE_OVERRAN = 2
 
 CAPACITIES = {
     "MAX_OBSTACLES": MAX_OBSTACLES,
@@ -30,6 +33,8 @@ CAPACITIES = {
     "TEXT_LEN": TEXT_LEN,
     "MAX_CLIENTS": MAX_CLIENTS,
     "MAX_COORDINATE": MAX_COORDINATE,
+    "DEADLINE_CUT_SHORT": DEADLINE_CUT_SHORT,
+    "DEADLINE_OVERRAN": DEADLINE_OVERRAN,
 }
 
 # Event ids a client notifies on the wake service after sending (schema/src/services.rs).
@@ -68,6 +73,7 @@ class ControlKind(enum.IntEnum):
     SET_SCHEME = 2
     SET_REFERENCE = 3
     SET_SENSOR = 4
+    SET_DEADLINE = 5
 
 
 class SchemeCode(enum.IntEnum):
@@ -153,7 +159,8 @@ class PlanSample(_Wire):
         ("config_version", u64),
         ("solve_us", u64),
         ("status", u8),
-        ("reserved", u8 * 3),
+        ("deadline", u8),
+        ("reserved", u8 * 2),
         ("mm_iterations", u32),
         ("horizon", u32),
         ("sensors", u32),
@@ -186,7 +193,7 @@ class ControlRequest(_Wire):
         ("reserved", u8 * 2),
         ("waypoint_count", u32),
         ("sensor_index", u32),
-        ("reserved2", u32),
+        ("deadline_us", u32),
         ("sensor_position", f64 * 2),
         ("sensor_power_w", f64),
         ("weights", WeightsWire),

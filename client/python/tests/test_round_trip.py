@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from cldnav_client import ControlKind, PlanStatus, SchemeCode, control_request
+from cldnav_client import ControlKind, InvalidSampleError, PlanStatus, SchemeCode, control_request, set_deadline_request
 from cldnav_client import set_reference_request, set_scheme_request, set_sensor_request, set_weights_request
 from cldnav_client.geometry import clearance, unicycle_step
 
@@ -72,3 +72,18 @@ def test_every_scheme_plans(client, scheme):
     assert client.control(set_scheme_request(scheme)).accepted
     plan = wait_for_answer(client, client.publish_state((1.0, 5.0, 0.0)))
     assert plan.status in (PlanStatus.OK, PlanStatus.DEGRADED), f"{scheme.name}: {plan.status.name} {plan.reason}"
+
+
+def test_a_deadline_set_over_the_control_channel_reaches_the_plan(client):
+    client.publish_obstacles([CRATE])
+    wait_for_answer(client, client.publish_state((1.0, 5.0, 0.0)))
+    r = client.control(set_deadline_request(0.1))
+    assert r.accepted and "deadline set to 0.1 ms" in r.message, r.message
+    plan = wait_for_answer(client, client.publish_state((1.0, 5.0, 0.0)))
+    assert plan.deadline_cut_short, (plan.status, plan.reason)
+    assert plan.status in (PlanStatus.DEGRADED, PlanStatus.UNSAFE)
+    assert plan.reason.startswith("deadline"), plan.reason
+    r = client.control(set_deadline_request(None))
+    assert r.accepted and "deadline set to 100 ms" in r.message, r.message
+    with pytest.raises(InvalidSampleError, match="control.deadline_us"):
+        set_deadline_request(0.01)

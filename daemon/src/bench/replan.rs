@@ -96,6 +96,12 @@ pub struct Timing {
     pub p50_ms_per_mm_iteration: f64,
     /// Share of the replans' wall time spent inside Clarabel (setup and solve), 0 to 1.
     pub clarabel_share: f64,
+    /// Replans the deadline cut short (MM stopped early).
+    pub deadline_cut_short: usize,
+    /// Replans that took longer than the deadline.
+    pub deadline_overran: usize,
+    /// The deadline in force, ms.
+    pub deadline_ms: f64,
     /// Size of the last program solved.
     pub size: crate::problem::builder::ProgramSize,
 }
@@ -118,6 +124,9 @@ fn timing(outcomes: &[crate::planner::PlanOutcome]) -> Timing {
         mean_mm_iterations: its,
         p50_ms_per_mm_iteration: quantile(&mut per_it, 0.5),
         clarabel_share: if wall_ms > 0.0 { solver_ms / wall_ms } else { 0.0 },
+        deadline_cut_short: outcomes.iter().filter(|o| o.diagnostics.deadline.cut_short).count(),
+        deadline_overran: outcomes.iter().filter(|o| o.diagnostics.deadline.overran).count(),
+        deadline_ms: outcomes.first().map_or(f64::NAN, |o| o.diagnostics.deadline.deadline_ms),
         size,
     }
 }

@@ -11,7 +11,9 @@
 //!    monotone by construction, and each accepted iterate is an exact trajectory.
 //! 4. Stop when the relative merit change is below `objective_tolerance` and the surrogate gap
 //!    below `gap_tolerance`, when the trust region collapses (no improving step: stationary), or
-//!    at `max_mm_iterations` (then the plan is `Degraded`).
+//!    at `max_mm_iterations` (then the plan is `Degraded`), or when the deadline leaves no time
+//!    for another iteration ([`super::deadline`]; `Degraded`, reason `deadline`: the iterate so
+//!    far, the seed itself if no iteration ran, when it verifies).
 //! 5. Verify the final rollout against every obstacle of the snapshot with parry; a plan that
 //!    fails, or a replan without any solved program, publishes the braking plan.
 //!
@@ -23,6 +25,7 @@ use std::time::Instant;
 use clarabel::solver::SolverStatus;
 
 use super::context::Context;
+use super::deadline::Budget;
 use super::recovery;
 use super::scheme::term_table;
 use super::seeds;
@@ -37,8 +40,13 @@ use crate::problem::{Evaluation, Iterate, Layout, Stage, TrustRegion};
 /// The trust region is not shrunk below this (metres); reaching it means no improving step.
 const MIN_TRUST: f64 = 0.02;
 
-/// One replan (see the module documentation).
-pub(crate) fn replan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &mut WarmStart) -> PlanOutcome {
+/// One replan (see the module documentation) within `budget` ([`super::deadline`]).
+pub(crate) fn replan(
+    program: &mut ProgramBuilder,
+    snap: &Snapshot<'_>,
+    warm: &mut WarmStart,
+    budget: &mut Budget,
+) -> PlanOutcome {
     let admitted = match admit(snap) {
         Ok(admitted) => admitted,
         Err(reason) => return bad_input(reason),
@@ -60,13 +68,20 @@ pub(crate) fn replan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &m
     };
     let mut mm = Mm::start(&ctx, seed.controls);
     for _ in 0..ctx.settings().max_mm_iterations {
-        diag.iterations.push(mm.iteration(&ctx, program));
-        if mm.settle(&ctx) {
+        if !budget.affords_iteration() {
+            mm.cut_short = true;
+            break;
+        }
+        let record = mm.iteration(&ctx, program, budget);
+        budget.observe(record.solve_ms);
+        diag.iterations.push(record);
+        if mm.cut_short || mm.settle(&ctx) {
             break;
         }
     }
     diag.converged = mm.converged;
     diag.objective = mm.objective;
+    diag.deadline.cut_short = mm.cut_short;
     let (status, plan) = conclude(&ctx, mm);
     warm.previous = Some((snap.state.time_s, plan.controls.clone()));
     warm.progress = ctx.window.progress;
@@ -114,6 +129,8 @@ struct Mm {
     converged: bool,
     any_solved: bool,
     infeasible: bool,
+    /// The deadline stopped MM: an iteration was not started, or Clarabel hit its time limit.
+    cut_short: bool,
 }
 
 impl Mm {
@@ -124,15 +141,26 @@ impl Mm {
         let iterate = Iterate { states, controls };
         let stage = ctx.stage(&iterate, trust);
         let (eval, objective, merit) = ctx.evaluate(&stage, &iterate.controls);
-        Mm { trust, iterate, stage, eval, objective, merit, converged: false, any_solved: false, infeasible: false }
+        Mm {
+            trust,
+            iterate,
+            stage,
+            eval,
+            objective,
+            merit,
+            converged: false,
+            any_solved: false,
+            infeasible: false,
+            cut_short: false,
+        }
     }
 
     /// One MM iteration: stamps and solves the program at the stage, then accepts or rejects
     /// its step. Returns the iteration's record.
-    fn iteration(&mut self, ctx: &Context<'_>, program: &mut ProgramBuilder) -> MmIteration {
+    fn iteration(&mut self, ctx: &Context<'_>, program: &mut ProgramBuilder, budget: &Budget) -> MmIteration {
         let started = Instant::now();
         let (layout, size) = stamp(ctx, &self.stage, program);
-        let (sol, solver_ms) = solve(program);
+        let (sol, solver_ms) = solve(program, budget);
         let (solver_status, solver_iterations) = match &sol {
             Ok(s) => (SolverOutcome::Status(s.status), s.iterations),
             Err(SolveError::Setup(e)) => (SolverOutcome::Error(e.to_string()), 0),
@@ -155,6 +183,9 @@ impl Mm {
             Ok(s) => {
                 if matches!(s.status, SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible) {
                     self.infeasible = true;
+                }
+                if s.status == SolverStatus::MaxTime {
+                    self.cut_short = true;
                 }
                 self.shrink();
             }
@@ -234,14 +265,16 @@ fn stamp(ctx: &Context<'_>, stage: &Stage, program: &mut ProgramBuilder) -> (Lay
     (layout, program.size())
 }
 
-/// Solves the program; a solve that stalls or ends without a usable point is retried once at a
-/// shorter step fraction (Clarabel sometimes stalls on this family at the default one). Returns
-/// the last solve and Clarabel's time over both, milliseconds.
-fn solve(program: &ProgramBuilder) -> (Result<ConicSolution, SolveError>, f64) {
-    let mut sol = program.solve(&clarabel_settings(0.99));
+/// Solves the program within what is left of the budget; a solve that stalls or ends without a
+/// usable point is retried once at a shorter step fraction (Clarabel sometimes stalls on this
+/// family at the default one), unless the first was stopped by the time limit. Returns the last
+/// solve and Clarabel's time over both, milliseconds.
+fn solve(program: &ProgramBuilder, budget: &Budget) -> (Result<ConicSolution, SolveError>, f64) {
+    let mut sol = program.solve(&clarabel_settings(0.99, budget.solver_time_limit_s()));
     let mut solver_ms = sol.as_ref().map_or(0.0, |s| s.solver_ms);
-    if sol.as_ref().is_ok_and(|s| s.status == SolverStatus::InsufficientProgress || !s.usable()) {
-        sol = program.solve(&clarabel_settings(0.9));
+    let retry = |s: &ConicSolution| s.status == SolverStatus::InsufficientProgress || !s.usable();
+    if sol.as_ref().is_ok_and(|s| retry(s) && s.status != SolverStatus::MaxTime) {
+        sol = program.solve(&clarabel_settings(0.9, budget.solver_time_limit_s()));
         solver_ms += sol.as_ref().map_or(0.0, |s| s.solver_ms);
     }
     (sol, solver_ms)
@@ -260,12 +293,16 @@ fn conclude(ctx: &Context<'_>, mm: Mm) -> (PlanStatus, Plan) {
     let s0 = snap.state.pose;
     let now = recovery::clearance_at(robot, s0, snap.obstacles);
     let verification = verify(robot, &mm.eval.states, snap.obstacles, ctx.settings().d_min.min(now));
-    if verification.passed() && mm.any_solved {
-        let status = if mm.converged { PlanStatus::Ok } else { PlanStatus::Degraded };
+    // Under a deadline the seed itself (an exact rollout) is a plan when it verifies.
+    if verification.passed() && (mm.any_solved || mm.cut_short) {
+        let status = if mm.converged && !mm.cut_short { PlanStatus::Ok } else { PlanStatus::Degraded };
         let Evaluation { states, rates, .. } = mm.eval;
         (status, Plan { states, controls: mm.iterate.controls, clearance: verification.clearance, rates })
     } else {
-        let status = if !mm.any_solved || mm.infeasible { PlanStatus::Infeasible } else { PlanStatus::Unsafe };
+        // Without a solved program the verdict is `Infeasible`, unless the deadline stopped MM first:
+        // then it is the seed that failed verification (`Unsafe`).
+        let unsolved = !mm.any_solved && !mm.cut_short;
+        let status = if unsolved || mm.infeasible { PlanStatus::Infeasible } else { PlanStatus::Unsafe };
         (status, braking_plan(snap))
     }
 }

@@ -13,6 +13,7 @@
 
 mod collision;
 mod context;
+mod deadline;
 pub(crate) mod guide;
 pub mod mission;
 mod mm;
@@ -24,6 +25,7 @@ mod seeds;
 pub mod settings;
 pub mod verify;
 
+pub use deadline::DeadlineReport;
 pub use recovery::CONTACT_TOLERANCE;
 
 pub use outcome::{
@@ -133,10 +135,12 @@ pub struct WarmState {
     pub progress: f64,
 }
 
-/// Solves replans; keeps the program builder's allocations between them.
+/// Solves replans; keeps the program builder's allocations between them, and the estimate of
+/// an MM iteration's time that the deadline is planned with.
 #[derive(Debug, Default)]
 pub struct Planner {
     program: ProgramBuilder,
+    estimate: deadline::IterationEstimate,
 }
 
 impl Planner {
@@ -151,13 +155,22 @@ impl Planner {
         self.program.set_dump_dir(dir);
     }
 
-    /// One replan from `snapshot`, warm-started from (and updating) `warm`. Its
+    /// One replan from `snapshot`, warm-started from (and updating) `warm`, within the
+    /// mission's deadline ([`settings::PlannerSettings::deadline`]). Its
     /// `diagnostics.solve_ms` is the wall time of the whole call, releasing the replan's
-    /// working memory included.
+    /// working memory included; `diagnostics.deadline` says whether the deadline cut MM short
+    /// and whether the call overran it.
     pub fn plan(&mut self, snapshot: &Snapshot<'_>, warm: &mut WarmStart) -> PlanOutcome {
         let started = std::time::Instant::now();
-        let mut outcome = mm::replan(&mut self.program, snapshot, warm);
-        outcome.diagnostics.solve_ms = started.elapsed().as_secs_f64() * 1e3;
+        let mut budget = deadline::Budget::new(started, snapshot.mission.settings.deadline(), self.estimate);
+        let mut outcome = mm::replan(&mut self.program, snapshot, warm, &mut budget);
+        if let Some(first) = outcome.diagnostics.iterations.first() {
+            self.estimate.observe_first(first.solve_ms);
+        }
+        let d = &mut outcome.diagnostics;
+        d.solve_ms = started.elapsed().as_secs_f64() * 1e3;
+        d.deadline.deadline_ms = budget.deadline_ms();
+        d.deadline.overran = budget.overran();
         outcome
     }
 }

@@ -9,6 +9,8 @@ use crate::model::kinematics::{Control, State};
 use crate::problem::builder::ProgramSize;
 use crate::problem::CostSlot;
 
+use super::deadline::DeadlineReport;
+
 /// How a replan ended (mirrors the wire statuses; the service adds `StaleInput`).
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 #[serde(tag = "status", content = "reason")]
@@ -150,6 +152,9 @@ pub struct Diagnostics {
     pub obstacles_in_reach: usize,
     /// Total wall time of the replan, milliseconds.
     pub solve_ms: f64,
+    /// What the deadline did (absent from records made before deadlines existed).
+    #[serde(default)]
+    pub deadline: DeadlineReport,
 }
 
 /// The result of one replan.

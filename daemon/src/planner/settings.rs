@@ -160,6 +160,10 @@ fn check_weight(name: &'static str, value: f64) -> Result<(), WeightError> {
     }
 }
 
+/// The longest deadline a mission may set, milliseconds (one minute): what offline tools
+/// (the simulator, trace replay) set to plan as if there were no deadline.
+pub const MAX_DEADLINE_MS: f64 = 60_000.0;
+
 /// How the planner solves one replan. Defaults follow the paper's parameters where it has them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -195,6 +199,10 @@ pub struct PlannerSettings {
     /// Extra distance beyond the trust region within which (obstacle, step) pairs are kept,
     /// metres (default 0.3).
     pub prune_margin: f64,
+    /// Time one replan may take, milliseconds, counted from the call (default: half of T0,
+    /// see [`PlannerSettings::deadline`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub deadline_ms: Option<f64>,
 }
 
 impl Default for PlannerSettings {
@@ -214,11 +222,25 @@ impl Default for PlannerSettings {
             slack_penalty: 1000.0,
             guide_margin: 0.1,
             prune_margin: 0.3,
+            deadline_ms: None,
         }
     }
 }
 
 impl PlannerSettings {
+    /// The deadline of one replan: `deadline_ms`, or half of T0 when it is not set (100 ms at the
+    /// default T0 of 0.2 s).
+    ///
+    /// Why half of T0: a plan must be in force before the next replan begins, one period later;
+    /// half the period leaves the other half for the robot's own controller, the transport and
+    /// a late state, and absorbs one overrun without skipping a period. On this machine the
+    /// closed-loop replans on the built-in scenes stay well inside it, so the default changes no
+    /// plan there; it bites on pathological input (very many obstacles near the robot).
+    pub fn deadline(&self) -> std::time::Duration {
+        let ms = self.deadline_ms.unwrap_or(self.step_s * 1e3 / 2.0);
+        std::time::Duration::from_secs_f64((ms * 1e-3).clamp(0.0, 3600.0))
+    }
+
     /// The trust region every replan starts MM with.
     pub(crate) fn initial_trust(&self) -> TrustRegion {
         TrustRegion { position: self.trust_position_m, heading: self.trust_heading_rad }
@@ -226,17 +248,21 @@ impl PlannerSettings {
 }
 
 /// Clarabel's settings for the MM subproblems, at the given step fraction (0.99 first, 0.9 for
-/// the retry of a stalled solve).
+/// the retry of a stalled solve) and time limit.
 ///
 /// Ruiz equilibration and iterative refinement are off: on the programs of this family they
 /// cost solver time and retries without changing a status (docs/solver-settings.md has the
 /// measurements; `cldnav bench solver-settings` re-solves dumped programs under variants).
 /// Without equilibration the tolerances apply to the program as stamped, which the terms keep in
 /// metres, radians and normalised costs of order one.
-pub(crate) fn clarabel_settings(max_step_fraction: f64) -> DefaultSettings<f64> {
+///
+/// `time_limit_s` is Clarabel's own time limit (the replan's remaining budget): a solve it stops
+/// ends with `MaxTime` and is not used.
+pub(crate) fn clarabel_settings(max_step_fraction: f64, time_limit_s: f64) -> DefaultSettings<f64> {
     DefaultSettings {
         verbose: false,
         max_step_fraction,
+        time_limit: time_limit_s,
         max_iter: 100,
         tol_gap_abs: 1e-6,
         tol_gap_rel: 1e-6,

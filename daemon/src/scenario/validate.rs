@@ -165,6 +165,9 @@ pub(super) fn planner(p: &PlannerSettings) -> Result<(), ScenarioError> {
     for (f, v) in [("planner.guide_margin", p.guide_margin), ("planner.prune_margin", p.prune_margin)] {
         check_range(f, v, (0.0, ranges::DISTANCE))?;
     }
+    if let Some(ms) = p.deadline_ms {
+        check_range("planner.deadline_ms", ms, ranges::DEADLINE_MS)?;
+    }
     Ok(())
 }
 

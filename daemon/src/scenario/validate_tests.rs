@@ -230,6 +230,11 @@ fn robot_and_planner_within_what_the_solver_takes() {
     let mut f = factory();
     f.planner.slack_penalty = 1e300;
     assert_eq!(refused(&f).0, "planner.slack_penalty");
+    for ms in [0.0, -1.0, f64::NAN, 1e9] {
+        let mut g = factory();
+        g.planner.deadline_ms = Some(ms);
+        assert_eq!(refused(&g).0, "planner.deadline_ms", "{ms}");
+    }
     let mut f = factory();
     f.planner.trust_position_m = 5e-324;
     assert_eq!(refused(&f).0, "planner.trust_position_m");

@@ -381,7 +381,7 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
         span.record("solve_ms", outcome.diagnostics.solve_ms);
         span.record("mm_iterations", outcome.diagnostics.iterations.len());
         span.record("min_clearance_m", min_clearance);
-        let reason = wire::status_reason(&outcome.status);
+        let reason = wire::status_reason(&outcome.status, &outcome.diagnostics.deadline);
         let code = wire::status_code(&outcome.status);
         let seq = self.publish(&outcome, code, &reason, &state, taken.received_ns)?;
         tracing::debug!(plan = seq, "published");

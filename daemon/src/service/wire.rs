@@ -6,14 +6,14 @@
 use cldnav_schema::validate::{self, InputError, PolygonIssue};
 use cldnav_schema::{
     write_text, ControlResponse, ObjectiveWire, ObstacleSample, PlanSample, PlanStatusCode, SchemeCode, WeightsWire,
-    MAX_HORIZON, MAX_SENSORS, TEXT_LEN,
+    DEADLINE_CUT_SHORT, DEADLINE_OVERRAN, MAX_HORIZON, MAX_SENSORS, TEXT_LEN,
 };
 
 use crate::model::geometry::{ConvexPolygon2, Vec2};
 use crate::planner::mission::Mission;
 use crate::planner::scheme::Scheme;
 use crate::planner::settings::Weights;
-use crate::planner::{PlanOutcome, PlanStatus};
+use crate::planner::{DeadlineReport, PlanOutcome, PlanStatus};
 
 /// A mission the wire format cannot carry.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -65,6 +65,7 @@ pub(crate) fn fill_plan(p: &mut PlanSample, h: &PlanHeader, code: PlanStatusCode
     p.reason_len = write_text(&mut p.reason, reason);
     let d = &outcome.diagnostics;
     p.solve_us = (d.solve_ms * 1e3) as u64;
+    p.deadline = deadline_flags(&d.deadline);
     p.mm_iterations = d.iterations.len() as u32;
     let o = &d.objective;
     p.objective = ObjectiveWire {
@@ -108,15 +109,25 @@ pub(crate) fn status_code(s: &PlanStatus) -> PlanStatusCode {
     }
 }
 
-/// The reason text a plan with status `s` carries (empty for `Ok` and `Degraded`).
-pub(crate) fn status_reason(s: &PlanStatus) -> String {
+/// The reason text a plan with status `s` carries, given what the deadline did (`deadline` for a
+/// plan the deadline cut short; empty for `Ok` and for `Degraded` by the iteration cap).
+pub(crate) fn status_reason(s: &PlanStatus, deadline: &DeadlineReport) -> String {
+    let cut = if deadline.cut_short { "deadline" } else { "" };
     match s {
         PlanStatus::BadInput(r) => r.clone(),
+        PlanStatus::Unsafe if deadline.cut_short => "deadline: plan failed verification; braking plan".to_string(),
         PlanStatus::Unsafe => "plan failed verification; braking plan".to_string(),
         PlanStatus::Infeasible => "no convex program could be solved; braking plan".to_string(),
         PlanStatus::InCollision => "the robot overlaps an obstacle; recovery plan".to_string(),
-        _ => String::new(),
+        PlanStatus::Degraded => cut.to_string(),
+        PlanStatus::Ok => String::new(),
     }
+}
+
+/// The plan sample's `deadline` byte: [`DEADLINE_CUT_SHORT`] and [`DEADLINE_OVERRAN`] as they
+/// apply.
+fn deadline_flags(d: &DeadlineReport) -> u8 {
+    u8::from(d.cut_short) * DEADLINE_CUT_SHORT | u8::from(d.overran) * DEADLINE_OVERRAN
 }
 
 /// The planner's weights from their wire form (not yet validated).
@@ -190,7 +201,12 @@ mod tests {
     fn statuses_map_to_their_codes_and_reasons() {
         assert_eq!(status_code(&PlanStatus::Ok), PlanStatusCode::Ok);
         assert_eq!(status_code(&PlanStatus::BadInput("x".into())), PlanStatusCode::BadInput);
-        assert_eq!(status_reason(&PlanStatus::BadInput("x".into())), "x");
-        assert_eq!(status_reason(&PlanStatus::Degraded), "");
+        let none = DeadlineReport::default();
+        let cut = DeadlineReport { cut_short: true, ..none };
+        assert_eq!(status_reason(&PlanStatus::BadInput("x".into()), &none), "x");
+        assert_eq!(status_reason(&PlanStatus::Degraded, &none), "");
+        assert_eq!(status_reason(&PlanStatus::Degraded, &cut), "deadline");
+        assert!(status_reason(&PlanStatus::Unsafe, &cut).starts_with("deadline: "));
+        assert_eq!(deadline_flags(&DeadlineReport { overran: true, ..cut }), DEADLINE_CUT_SHORT | DEADLINE_OVERRAN);
     }
 }

@@ -13,6 +13,7 @@ use super::world::World;
 use crate::model::kinematics::{position, Control, State};
 use crate::model::learning::DataLedger;
 use crate::planner::reference::Polyline;
+use crate::planner::settings::MAX_DEADLINE_MS;
 use crate::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart};
 use crate::scenario::Scenario;
 use crate::trace::{ConfigRecord, SolveEvent, SolveRecord, TraceWriter};
@@ -26,11 +27,16 @@ pub struct RunLimits {
     pub deadlock_window_s: f64,
     /// Progress along the reference below which the window counts as a deadlock (default 0.1 m).
     pub deadlock_progress_m: f64,
+    /// Whether replans keep the mission's wall-clock deadline (default false). The simulator
+    /// runs in simulated time: without a deadline its runs are the same on every machine and
+    /// under any load, which the comparison needs; with it, a run shows what the deadline does
+    /// to the plans on this machine, as the daemon would.
+    pub wall_clock_deadline: bool,
 }
 
 impl Default for RunLimits {
     fn default() -> Self {
-        Self { max_steps: 600, deadlock_window_s: 6.0, deadlock_progress_m: 0.1 }
+        Self { max_steps: 600, deadlock_window_s: 6.0, deadlock_progress_m: 0.1, wall_clock_deadline: false }
     }
 }
 
@@ -94,7 +100,11 @@ pub fn run_traced(
     trace: Option<&TraceWriter>,
     mut observe: impl FnMut(&StepRecord, &PlanOutcome, f64),
 ) -> Run {
-    let m = &scenario.mission;
+    let mut mission = scenario.mission.clone();
+    if !limits.wall_clock_deadline {
+        mission.settings.deadline_ms = Some(MAX_DEADLINE_MS);
+    }
+    let m = &mission;
     let dt = m.settings.step_s;
     let mut planner = Planner::new();
     let mut warm = WarmStart::default();

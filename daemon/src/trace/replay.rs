@@ -5,6 +5,7 @@ use serde::Serialize;
 
 use super::reader::Trace;
 use crate::planner::mission::Mission;
+use crate::planner::settings::MAX_DEADLINE_MS;
 use crate::planner::{Planner, Snapshot, WarmStart};
 use crate::scenario::check_mission;
 
@@ -36,6 +37,10 @@ pub struct ReplayReport {
     pub max_abs_diff: f64,
     /// Records whose status changed.
     pub status_changes: usize,
+    /// Records whose MM the deadline had cut short: they are re-solved with the iterations they
+    /// had (the deadline itself lifted), which reproduces them unless Clarabel's own time limit
+    /// stopped a solve; the ones cut before their first iteration are skipped.
+    pub deadline_cut: usize,
     /// Per record.
     pub records: Vec<RecordDiff>,
 }
@@ -48,6 +53,7 @@ pub fn replay(trace: &Trace, change: impl Fn(&mut Mission)) -> ReplayReport {
     let mut skipped = 0;
     let mut refusals = Vec::new();
     let mut refused = 0;
+    let mut deadline_cut = 0;
     for rec in &trace.solves {
         let (Some(state), Some(mission)) = (rec.state, trace.configs.get(&rec.config_version)) else {
             skipped += 1;
@@ -55,6 +61,18 @@ pub fn replay(trace: &Trace, change: impl Fn(&mut Mission)) -> ReplayReport {
         };
         let mut mission = mission.clone();
         change(&mut mission);
+        let cut = rec.outcome.diagnostics.deadline.cut_short;
+        if cut {
+            deadline_cut += 1;
+            let ran = rec.outcome.diagnostics.iterations.len();
+            if ran == 0 {
+                skipped += 1;
+                continue;
+            }
+            mission.settings.max_mm_iterations = mission.settings.max_mm_iterations.min(ran);
+        }
+        // Replay reproduces plans, not timing: no deadline binds on a re-solve.
+        mission.settings.deadline_ms = Some(MAX_DEADLINE_MS);
         if let Err(why) = usable(&mission, rec) {
             refused += 1;
             if refusals.len() < 10 {
@@ -92,6 +110,7 @@ pub fn replay(trace: &Trace, change: impl Fn(&mut Mission)) -> ReplayReport {
         refusals,
         max_abs_diff: records.iter().map(|r| r.max_abs_diff).fold(0.0, f64::max),
         status_changes: records.iter().filter(|r| r.status.0 != r.status.1).count(),
+        deadline_cut,
         records,
     }
 }

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use anyhow::{anyhow, Context, Result};
 use cldnav::bench::{ipc, profile, replan, solver_settings};
 use cldnav::planner::Planner;
+use cldnav::scenario::ranges;
 
 use crate::{edge, BenchArgs, BenchCommand, SchemeArg};
 
@@ -28,16 +29,23 @@ pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<bool> {
                 writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
                 Ok(true)
             }
-            None => replan_report(&args.scenarios, args.repeats, args.json, out),
+            None => replan_report(&args, out),
         },
     }
 }
 
-fn replan_report(names: &[String], repeats: usize, json: bool, out: &mut dyn Write) -> Result<bool> {
-    let scenarios = names.iter().map(|n| Ok((n.clone(), edge::load(n)?))).collect::<Result<Vec<_>>>()?;
+fn replan_report(args: &BenchArgs, out: &mut dyn Write) -> Result<bool> {
+    let (names, repeats) = (&args.scenarios, args.repeats);
+    let mut scenarios = names.iter().map(|n| Ok((n.clone(), edge::load(n)?))).collect::<Result<Vec<_>>>()?;
+    if let Some(ms) = args.deadline_ms {
+        if !(ranges::DEADLINE_MS.0..=ranges::DEADLINE_MS.1).contains(&ms) {
+            return Err(anyhow!("--deadline-ms must lie in {:?} ms, got {ms}", ranges::DEADLINE_MS));
+        }
+        scenarios.iter_mut().for_each(|(_, sc)| sc.mission.settings.deadline_ms = Some(ms));
+    }
     eprintln!("benchmarking (closed loop on {}, cold replans x{repeats}, scaling) ...", names.join(" and "));
     let report = replan::report(repeats.max(1), &scenarios);
-    if json {
+    if args.json {
         writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
     } else {
         write_table(&report, out)?;
@@ -60,8 +68,8 @@ fn write_table(report: &serde_json::Value, out: &mut dyn Write) -> Result<()> {
     )?;
     writeln!(
         out,
-        "{:<34} {:>7} {:>8} {:>8} {:>8} {:>8} {:>7} {:>9}",
-        "workload", "replans", "p50 ms", "p90 ms", "p99 ms", "max ms", "MM its", "Clarabel"
+        "{:<34} {:>7} {:>8} {:>8} {:>8} {:>8} {:>7} {:>9} {:>9}",
+        "workload", "replans", "p50 ms", "p90 ms", "p99 ms", "max ms", "MM its", "Clarabel", "deadline"
     )?;
     let mut rows: Vec<(String, &serde_json::Value)> = Vec::new();
     for c in report["closed_loop"].as_array().into_iter().flatten() {
@@ -81,18 +89,21 @@ fn write_table(report: &serde_json::Value, out: &mut dyn Write) -> Result<()> {
     for o in report["obstacle_scaling"].as_array().into_iter().flatten() {
         rows.push((format!("cold, {} boxes near the path", o["obstacles"]), &o["timing"]));
     }
+    writeln!(out, "(deadline: replans cut short / overran, at {} ms)", report["cold_replan"]["timing"]["deadline_ms"])?;
     for (name, t) in rows {
         let f = |k: &str| t[k].as_f64().unwrap_or(f64::NAN);
         writeln!(
             out,
-            "{name:<34} {:>7} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>7.2} {:>8.0}%",
+            "{name:<34} {:>7} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>7.2} {:>8.0}% {:>4}/{:<4}",
             t["replans"],
             f("p50_ms"),
             f("p90_ms"),
             f("p99_ms"),
             f("max_ms"),
             f("mean_mm_iterations"),
-            100.0 * f("clarabel_share")
+            100.0 * f("clarabel_share"),
+            t["deadline_cut_short"].as_u64().unwrap_or(0),
+            t["deadline_overran"].as_u64().unwrap_or(0)
         )?;
     }
     Ok(())

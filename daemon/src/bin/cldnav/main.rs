@@ -250,10 +250,14 @@ struct BenchArgs {
     /// several side by side, their replans alternating. The first is also the cold replan's.
     #[arg(long = "scenario", default_value = "factory")]
     scenarios: Vec<String>,
-    /// Print the whole report as JSON (machine, percentiles, MM iterations, Clarabel's share)
-    /// instead of the table.
+    /// Print the whole report as JSON (machine, percentiles, MM iterations, Clarabel's share,
+    /// deadline hits) instead of the table.
     #[arg(long)]
     json: bool,
+    /// Replan deadline of every workload, ms (default: each scenario's own, half of T0 unless
+    /// it sets `planner.deadline_ms`).
+    #[arg(long)]
+    deadline_ms: Option<f64>,
     /// Instead: the solve loop with and without the trace writer, side by side, writing the
     /// trace to this file.
     #[arg(long)]

@@ -1,0 +1,140 @@
+//! The replan's time budget: a deadline counted from the moment [`Planner::plan`] was called,
+//! what is left of it, and whether one more MM iteration fits.
+//!
+//! The rule: MM does not start an iteration that its running estimate says will overrun, and
+//! Clarabel gets what remains (less the reserve for rolling out and verifying) as its time
+//! limit. The estimate of an iteration is the slowest one of this replan so far, and before the
+//! first one the slowest first iteration the planner has seen recently (kept in the
+//! [`Planner`], decaying so that one slow replan does not starve the following ones). Work
+//! before MM (pruning, the guide, the seeds) and after it (verification) counts against the same
+//! deadline.
+//!
+//! [`Planner::plan`]: super::Planner::plan
+//! [`Planner`]: super::Planner
+
+use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
+
+/// What the deadline did to one replan (recorded in its diagnostics and carried on the wire).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct DeadlineReport {
+    /// The deadline in force, milliseconds (0 in records from before deadlines existed).
+    pub deadline_ms: f64,
+    /// MM stopped early for the deadline: an iteration was not started, or Clarabel was stopped
+    /// by its time limit. The plan is then `Degraded` (reason `deadline`) when it verifies, the
+    /// braking plan otherwise.
+    pub cut_short: bool,
+    /// The replan took longer than the deadline all the same (work that cannot be cut: one
+    /// iteration's stamping, verification, a guide over very many obstacles).
+    pub overran: bool,
+}
+
+/// Estimates of an iteration's wall time carried from replan to replan.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct IterationEstimate {
+    first_ms: f64,
+}
+
+impl IterationEstimate {
+    /// Each replan's slowest first iteration is remembered; between replans the memory decays
+    /// by this factor, so that the estimate follows a scene that became easier.
+    const DECAY: f64 = 0.8;
+
+    /// Learns from a replan whose first MM iteration took `ms`.
+    pub(crate) fn observe_first(&mut self, ms: f64) {
+        self.first_ms = (self.first_ms * Self::DECAY).max(ms);
+    }
+}
+
+/// The budget of one replan.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Budget {
+    started: Instant,
+    deadline: Duration,
+    /// The slowest iteration of this replan so far, or the carried estimate before the first.
+    iteration_ms: f64,
+}
+
+impl Budget {
+    /// Time kept back at the end of the budget for rolling out and verifying the final iterate,
+    /// as a share of the deadline.
+    const RESERVE: f64 = 0.1;
+
+    /// The budget of a replan that started at `started`, given `deadline` in all.
+    pub(crate) fn new(started: Instant, deadline: Duration, estimate: IterationEstimate) -> Self {
+        Self { started, deadline, iteration_ms: estimate.first_ms }
+    }
+
+    /// Milliseconds left for MM, the verification reserve taken off (never negative).
+    pub(crate) fn remaining_ms(&self) -> f64 {
+        let total = self.deadline.as_secs_f64() * 1e3 * (1.0 - Self::RESERVE);
+        (total - self.started.elapsed().as_secs_f64() * 1e3).max(0.0)
+    }
+
+    /// Whether an iteration estimated from the slowest so far fits in what is left.
+    pub(crate) fn affords_iteration(&self) -> bool {
+        self.iteration_ms < self.remaining_ms()
+    }
+
+    /// Records an iteration that took `ms`.
+    pub(crate) fn observe(&mut self, ms: f64) {
+        self.iteration_ms = self.iteration_ms.max(ms);
+    }
+
+    /// Clarabel's time limit for the next solve, seconds: what is left for MM.
+    pub(crate) fn solver_time_limit_s(&self) -> f64 {
+        self.remaining_ms() * 1e-3
+    }
+
+    /// Whether the whole replan, as of now, took longer than the deadline.
+    pub(crate) fn overran(&self) -> bool {
+        self.started.elapsed() > self.deadline
+    }
+
+    /// The deadline, milliseconds.
+    pub(crate) fn deadline_ms(&self) -> f64 {
+        self.deadline.as_secs_f64() * 1e3
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_iteration_is_not_started_when_the_slowest_so_far_does_not_fit() {
+        let mut b = Budget::new(Instant::now(), Duration::from_millis(100), IterationEstimate::default());
+        assert!(b.affords_iteration(), "nothing known yet, 90 ms left");
+        b.observe(50.0);
+        assert!(b.affords_iteration(), "50 ms fits in about 90");
+        b.observe(95.0);
+        assert!(!b.affords_iteration(), "95 ms does not fit in 90");
+        assert!(b.solver_time_limit_s() <= 0.09 && b.solver_time_limit_s() > 0.0);
+    }
+
+    #[test]
+    fn an_expired_budget_leaves_nothing_and_has_overrun() {
+        let b = Budget::new(
+            Instant::now() - Duration::from_millis(20),
+            Duration::from_millis(10),
+            IterationEstimate::default(),
+        );
+        assert_eq!(b.remaining_ms(), 0.0);
+        assert!(!b.affords_iteration());
+        assert!(b.overran());
+    }
+
+    #[test]
+    fn the_carried_estimate_decays_but_keeps_the_slowest_recent() {
+        let mut e = IterationEstimate::default();
+        e.observe_first(10.0);
+        e.observe_first(2.0);
+        assert_eq!(e.first_ms, 8.0);
+        e.observe_first(20.0);
+        assert_eq!(e.first_ms, 20.0);
+        let b = Budget::new(Instant::now(), Duration::from_millis(15), e);
+        assert!(!b.affords_iteration(), "a 20 ms first iteration does not fit in 13.5 ms");
+    }
+}

@@ -1,0 +1,72 @@
+//! The replan deadline (issue 14): a replan that cannot finish MM in time returns what it has,
+//! verified, as `Degraded` (cut short by the deadline), or the braking plan when nothing it has
+//! verifies; a generous deadline changes nothing.
+
+use cldnav::model::geometry::{ConvexPolygon2, Vec2};
+use cldnav::planner::verify::verify;
+use cldnav::planner::{PlanOutcome, PlanStatus, Planner, Snapshot, WarmStart};
+use cldnav::scenario::Scenario;
+
+fn factory() -> Scenario {
+    Scenario::load("factory").expect("the built-in scenario is valid")
+}
+
+fn plan_cold(sc: &Scenario) -> PlanOutcome {
+    let ledger = sc.mission.empty_ledger();
+    let snap = Snapshot::new(sc.start_state(), &sc.obstacles, &sc.mission, &ledger);
+    Planner::new().plan(&snap, &mut WarmStart::default())
+}
+
+/// Whether every step of the outcome's plan keeps `d_min` from every obstacle (checked here, not
+/// taken from the plan's own clearances).
+fn verified(sc: &Scenario, out: &PlanOutcome) -> bool {
+    verify(&sc.mission.robot, &out.plan.states, &sc.obstacles, sc.mission.settings.d_min).passed()
+}
+
+#[test]
+fn a_deadline_too_short_for_mm_returns_a_verified_degraded_plan() {
+    let mut sc = factory();
+    sc.mission.settings.deadline_ms = Some(0.1);
+    let out = plan_cold(&sc);
+    assert_eq!(out.status, PlanStatus::Degraded, "{:?}", out.diagnostics);
+    let d = &out.diagnostics;
+    assert!(d.deadline.cut_short, "the deadline cut MM short");
+    assert_eq!(d.deadline.deadline_ms, 0.1);
+    assert!(d.iterations.len() <= 1, "no iteration started after the first overran: {}", d.iterations.len());
+    assert!(verified(&sc, &out), "the plan returned is verified against the true shapes");
+    let rolled = sc.mission.robot.kinematics.rollout(sc.start, &out.plan.controls, sc.mission.settings.step_s);
+    assert_eq!(rolled, out.plan.states, "the plan is an exact rollout of its controls");
+    assert!(out.plan.controls.iter().any(|u| u[0] > 0.0), "and it moves the robot");
+}
+
+#[test]
+fn a_generous_deadline_changes_no_plan() {
+    let sc = factory();
+    let free = plan_cold(&sc);
+    let mut generous = sc.clone();
+    generous.mission.settings.deadline_ms = Some(60_000.0);
+    let out = plan_cold(&generous);
+    assert!(!out.diagnostics.deadline.cut_short && !out.diagnostics.deadline.overran);
+    assert_eq!(out.plan, free.plan);
+    assert_eq!(out.status, free.status);
+}
+
+/// Four walls around the start: no way out, so the guide seed drives straight into one. MM
+/// would stop the robot; a deadline that leaves no time for MM must not publish the seed.
+#[test]
+fn with_nothing_verified_in_time_the_braking_plan_is_returned() {
+    let mut sc = factory();
+    let c = Vec2::new(sc.start[0], sc.start[1]);
+    let wall = |dx: f64, dy: f64, w: f64, h: f64| {
+        ConvexPolygon2::rectangle(c + Vec2::new(dx, dy), Vec2::new(w, h), 0.0).expect("a wall")
+    };
+    sc.obstacles =
+        vec![wall(1.0, 0.0, 0.2, 2.2), wall(-1.0, 0.0, 0.2, 2.2), wall(0.0, 1.0, 1.8, 0.2), wall(0.0, -1.0, 1.8, 0.2)];
+    sc.obstacle_names = (0..4).map(|i| format!("wall{i}")).collect();
+    sc.mission.settings.deadline_ms = Some(0.1);
+    let out = plan_cold(&sc);
+    assert!(out.diagnostics.deadline.cut_short);
+    assert_eq!(out.status, PlanStatus::Unsafe, "{:?}", out.diagnostics);
+    assert!(out.plan.controls.iter().all(|u| u[0] == 0.0), "a robot at rest brakes by standing still");
+    assert!(verified(&sc, &out));
+}

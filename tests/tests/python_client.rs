@@ -1,6 +1,6 @@
 //! The Python client's suite, run from `cargo test`: a virtual environment under
-//! `target/python-venv` (created once, reused), the package installed editable with pytest from
-//! the Python package index, then pytest on `client/python/tests/` (the layout check against
+//! `target/python-venv` (created once, reused), the package installed editable with its `test`
+//! extra (pytest, jsonschema, mcap, pandas, matplotlib) from the Python package index, then pytest on `client/python/tests/` (the layout check against
 //! `cldnav schema layout --json`, a round trip of every message type through a running daemon,
 //! bad input refused with the named reason, and `examples/robot_loop.py` reaching the goal on
 //! factory). Without python3 or its venv module the test fails and says what to install.
@@ -49,13 +49,12 @@ fn venv_python(target: &Path) -> PathBuf {
     let installed = output(
         Command::new(&python)
             .args(["-m", "pip", "install", "--disable-pip-version-check", "--quiet", "--editable"])
-            .arg(repo().join("client/python"))
-            .arg("pytest"),
+            .arg(format!("{}[test]", repo().join("client/python").display())),
         "pip",
     );
     assert!(
         installed.status.success(),
-        "pip could not install client/python and pytest from the Python package index:\n{}",
+        "pip could not install client/python[test] from the Python package index:\n{}",
         text(&installed)
     );
     std::fs::write(&stamp, wanted).expect("write the install stamp");

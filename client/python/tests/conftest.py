@@ -104,3 +104,45 @@ def wait_for_answer(client: Client, sequence: int, timeout: float = 5.0):
         if plan is not None and plan.state_sequence == sequence:
             return plan
     raise AssertionError(f"no plan answered state {sequence} within {timeout} s")
+
+
+SQUARE = [(3.0, 3.0), (4.0, 3.0), (4.0, 4.0), (3.0, 4.0)]
+
+
+def _daemon_trace(binary: pathlib.Path, path: pathlib.Path) -> None:
+    """A daemon trace with what the simulator never writes: refused input (a non-finite state,
+    a stale one), a robot inside an obstacle, a state with no obstacles at all (infinite
+    clearance, written as null), and a second configuration."""
+    from cldnav_client import set_scheme_request
+
+    d = Daemon(binary, "trace", extra=("--trace", str(path)))
+    try:
+        with Client.connect(d.prefix) as c:
+            c.publish_obstacles([SQUARE])
+            wait_for_answer(c, c.publish_state((1.0, 5.0, 0.0)))
+            wait_for_answer(c, c.publish_state((float("nan"), 5.0, 0.0), validate=False))
+            wait_for_answer(c, c.publish_state((1.0, 5.0, 0.0), stamp_ns=time.time_ns() - 5_000_000_000))
+            wait_for_answer(c, c.publish_state((3.5, 3.5, 0.0)))
+            assert c.control(set_scheme_request(2)).accepted
+            c.publish_obstacles([])
+            wait_for_answer(c, c.publish_state((1.0, 5.0, 0.0)))
+    finally:
+        code = d.stop()
+    assert code == 0, f"the tracing daemon exited with {code}"
+
+
+@pytest.fixture(scope="session")
+def traces(binary, tmp_path_factory) -> list[pathlib.Path]:
+    """Recorded traces: ``cldnav sim`` with every scheme on factory and CLD on warehouse, and a
+    daemon trace with refused input, a collision and no obstacles."""
+    out = tmp_path_factory.mktemp("traces")
+    for scenario, scheme in (("factory", "all"), ("warehouse", "cld")):
+        subprocess.run(
+            [str(binary), "sim", "--scenario", scenario, "--scheme", scheme, "--out", str(out / scenario),
+             "--trace", str(out / f"{scenario}.mcap")],
+            check=True, capture_output=True,
+        )
+    _daemon_trace(binary, out / "daemon.mcap")
+    paths = sorted(out.glob("*.mcap"))
+    assert len(paths) >= 7, paths
+    return paths

@@ -28,7 +28,7 @@ pub const SURROGATE_MIN_RANGE: f64 = 0.2;
 const TRUE_MIN_RANGE: f64 = 1e-6;
 
 /// Path-loss parameters of one region: gain at 1 m and exponent.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct PathLoss {
     /// Linear path gain at 1 m (`beta`).
     pub beta: f64,
@@ -38,7 +38,7 @@ pub struct PathLoss {
 
 /// One sub-region of the map with its own path loss (for example the NLoS shadow of a box).
 /// Serialized without its hull, which deserialization recomputes.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(try_from = "RegionData", into = "RegionData")]
 pub struct Region {
     /// A name for reports.
@@ -53,9 +53,10 @@ pub struct Region {
 }
 
 /// The serialized form of a [`Region`].
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 struct RegionData {
     name: String,
+    #[schemars(with = "Vec<[f64; 2]>")] // nalgebra writes a vector as [x, y]
     vertices: Vec<Vec2>,
     loss: PathLoss,
     los: bool,
@@ -122,11 +123,12 @@ pub fn power_in_range(power_w: f64) -> bool {
 }
 
 /// A wireless sensor and the regions of its map.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct Sensor {
     /// A name for reports.
     pub name: String,
     /// Position `(a_k, b_k)`, metres.
+    #[schemars(with = "[f64; 2]")] // nalgebra writes a vector as [x, y]
     pub position: Vec2,
     /// Transmit power `p_k`, watts.
     pub power_w: f64,
@@ -139,7 +141,7 @@ pub struct Sensor {
 }
 
 /// Link-budget constants shared by all sensors.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct LinkBudget {
     /// Noise power `sigma^2`, watts.
     pub noise_w: f64,

@@ -32,8 +32,9 @@ pub enum PolygonError {
 
 /// A convex polygon with counter-clockwise vertices and its unit-row H-representation.
 /// Serialized as its vertex list; deserialization validates and rebuilds the rest.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(try_from = "Vec<Vec2>", into = "Vec<Vec2>")]
+#[schemars(with = "Vec<[f64; 2]>", extend("minItems" = 3))] // nalgebra writes a vector as [x, y]
 pub struct ConvexPolygon2 {
     vertices: Vec<Vec2>,
     normals: Vec<Vec2>,

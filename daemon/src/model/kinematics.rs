@@ -19,7 +19,7 @@ pub type State = [f64; 3];
 pub type Control = [f64; 2];
 
 /// Which kinematic model the robot follows.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "lowercase")]
 pub enum Kinematics {
     /// Differential drive: `psi` is the turn rate in rad/s.
@@ -32,7 +32,7 @@ pub enum Kinematics {
 }
 
 /// Box and rate limits of the controls.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ControlLimits {
     /// Lowest control `(v, psi)`.
     pub min: Control,

@@ -8,7 +8,7 @@ use super::channel::{LinkBudget, Sensor};
 use super::geometry::Vec2;
 
 /// One edge model's empirical learning curve and data format.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct LearningModel {
     /// A name for reports (`cnn`, `svm`, ...).
     pub name: String,
@@ -35,7 +35,7 @@ impl LearningModel {
 }
 
 /// Data collected on this mission, per sensor and per model.
-#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct DataLedger {
     /// Bits received from each sensor.
     pub bits_per_sensor: Vec<f64>,

@@ -8,7 +8,7 @@ use crate::model::kinematics::{ControlLimits, Kinematics};
 use crate::model::learning::{DataLedger, LearningModel};
 
 /// The robot: kinematics, footprint and limits.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct Robot {
     /// Kinematic model.
     pub kinematics: Kinematics,
@@ -28,7 +28,7 @@ impl Robot {
 }
 
 /// Everything the planner needs besides the state and the obstacles.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct Mission {
     /// Name, for reports.
     pub name: String,
@@ -41,6 +41,7 @@ pub struct Mission {
     /// Weights of the cost terms.
     pub weights: Weights,
     /// The global reference path (waypoints); its last point is the goal.
+    #[schemars(with = "Vec<[f64; 2]>")] // nalgebra writes a vector as [x, y]
     pub reference: Vec<Vec2>,
     /// Distance to the goal at which the mission is done, metres.
     pub goal_tolerance: f64,

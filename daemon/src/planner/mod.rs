@@ -38,7 +38,7 @@ use mission::Mission;
 use serde::Serialize;
 
 /// The robot's measured state at a replan.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct RobotState {
     /// Pose `(x, y, theta)`, world frame.
     pub pose: State,
@@ -97,7 +97,7 @@ impl WarmStart {
 }
 
 /// The recordable part of a [`WarmStart`].
-#[derive(Debug, Clone, PartialEq, Default, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct WarmState {
     /// Time of the previous plan's state.
     pub previous_time_s: Option<f64>,

@@ -10,7 +10,7 @@ use crate::problem::builder::ProgramSize;
 use crate::problem::CostSlot;
 
 /// How a replan ended (mirrors the wire statuses; the service adds `StaleInput`).
-#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(tag = "status", content = "reason")]
 pub enum PlanStatus {
     /// Converged within the iteration cap and verified.
@@ -45,13 +45,14 @@ impl PlanStatus {
 }
 
 /// A plan: states, controls and what is predicted along them.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct Plan {
     /// `s_0 .. s_H`, exact rollout of the controls, world frame.
     pub states: Vec<State>,
     /// `u_0 .. u_{H-1}`.
     pub controls: Vec<Control>,
     /// Exact clearance of steps `1..=H` to the nearest obstacle (parry), metres.
+    #[schemars(with = "Vec<Option<f64>>")] // infinite without obstacles: serde_json writes null
     pub clearance: Vec<f64>,
     /// True spectral efficiency per sensor and step `1..=H`, bit/s/Hz.
     pub rates: Vec<Vec<f64>>,
@@ -64,7 +65,7 @@ pub struct Plan {
 /// a term without a named slot ([`CostSlot::Other`]) adds its weighted value to `other` and to
 /// `total`. `other` is left out of the serialized form while it is zero, so the breakdown of the
 /// built-in schemes reads as before.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct ObjectiveBreakdown {
     /// C0, tracking.
     pub c0: f64,
@@ -107,7 +108,7 @@ impl ObjectiveBreakdown {
 }
 
 /// One MM iteration's record.
-#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct MmIteration {
     /// How the iteration's (last) solve ended.
     pub solver_status: SolverOutcome,
@@ -120,8 +121,10 @@ pub struct MmIteration {
     /// True objective of the iterate after this iteration.
     pub objective: f64,
     /// The convex program's optimal value: the surrogate merit it predicts for its solution.
+    #[schemars(with = "Option<f64>")] // NaN (written as null) when the solve failed
     pub predicted_merit: f64,
     /// Largest `|Gamma - Gamma~|` at the candidate, bit/s/Hz.
+    #[schemars(with = "Option<f64>")] // NaN (written as null) when the solve failed
     pub surrogate_gap: f64,
     /// Trust-region half-width on positions used, metres.
     pub trust_position: f64,
@@ -134,7 +137,7 @@ pub struct MmIteration {
 }
 
 /// Why and how the plan came out as it did.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct Diagnostics {
     /// Which seed started MM: `"warm"`, `"warm-brake"` or `"guide"`.
     pub seed: String,
@@ -153,7 +156,7 @@ pub struct Diagnostics {
 }
 
 /// The result of one replan.
-#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct PlanOutcome {
     /// How it ended.
     pub status: PlanStatus,
@@ -242,6 +245,22 @@ impl<'de> serde::Deserialize<'de> for SolverOutcome {
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
         let s = String::deserialize(deserializer)?;
         s.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+/// The schema of the string `Display` prints: a status name, or `"error: "` and a message.
+impl schemars::JsonSchema for SolverOutcome {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "SolverOutcome".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        let names: Vec<String> = STATUSES.iter().map(|s| format!("{s:?}")).collect();
+        schemars::json_schema!({
+            "description": "Clarabel's status, or \"error: \" and the message of its refusal to set the program up",
+            "type": "string",
+            "anyOf": [{ "enum": names }, { "pattern": format!("^{ERROR_PREFIX}") }]
+        })
     }
 }
 

@@ -12,7 +12,7 @@ use crate::problem::terms::{
 use crate::problem::Term;
 
 /// A navigation scheme: which collision model and which cost terms are active.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum Scheme {
     /// Robot and obstacles as discs with a large margin, tracking + communication (C0 + C1).

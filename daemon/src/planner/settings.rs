@@ -8,7 +8,7 @@ use crate::problem::TrustRegion;
 
 /// Weights of the objective's terms. Each term is normalised (see `problem::terms`) so that a
 /// weight of 1 is a comparable pull for each.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct Weights {
     /// alpha0: path tracking, mean squared position error (m^2) per step.
@@ -161,7 +161,7 @@ fn check_weight(name: &'static str, value: f64) -> Result<(), WeightError> {
 }
 
 /// How the planner solves one replan. Defaults follow the paper's parameters where it has them.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlannerSettings {
     /// Steps in the horizon, H (default 20).

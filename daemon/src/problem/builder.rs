@@ -77,7 +77,7 @@ pub(crate) enum ConeKind {
 }
 
 /// Counts of each cone kind, for reports and benchmarks.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct ProgramSize {
     /// Columns.
     pub variables: usize,

@@ -7,43 +7,67 @@ use serde_json::{json, Value};
 use super::record::SolveRecord;
 use crate::planner::mission::Mission;
 
-/// The JSON schema of the subset of `foxglove.SceneUpdate` written here.
-pub(crate) const SCENE_UPDATE_SCHEMA: &str = r##"{
-  "title": "foxglove.SceneUpdate",
-  "type": "object",
-  "properties": {
-    "deletions": { "type": "array", "items": { "type": "object" } },
-    "entities": {
-      "type": "array",
-      "items": {
-        "type": "object",
-        "properties": {
-          "timestamp": { "$ref": "#/$defs/time" },
-          "frame_id": { "type": "string" },
-          "id": { "type": "string" },
-          "lifetime": { "$ref": "#/$defs/time" },
-          "frame_locked": { "type": "boolean" },
-          "metadata": { "type": "array", "items": { "type": "object" } },
-          "arrows": { "type": "array" }, "cubes": { "type": "array" }, "cylinders": { "type": "array" },
-          "triangles": { "type": "array" }, "texts": { "type": "array" }, "models": { "type": "array" },
-          "spheres": { "type": "array", "items": { "type": "object", "properties": {
-            "pose": { "$ref": "#/$defs/pose" }, "size": { "$ref": "#/$defs/vec3" }, "color": { "$ref": "#/$defs/color" } } } },
-          "lines": { "type": "array", "items": { "type": "object", "properties": {
-            "type": { "type": "integer" }, "pose": { "$ref": "#/$defs/pose" }, "thickness": { "type": "number" },
-            "scale_invariant": { "type": "boolean" }, "points": { "type": "array", "items": { "$ref": "#/$defs/vec3" } },
-            "color": { "$ref": "#/$defs/color" }, "colors": { "type": "array" }, "indices": { "type": "array" } } } }
-        }
-      }
+/// The JSON schema of `foxglove.SceneUpdate` as this file writes it, built here (inlined, no
+/// `$ref`, which Foxglove does not resolve in every version) and written into every trace.
+///
+/// It is Foxglove's published schema (foxglove-sdk `schemas/jsonschema/SceneUpdate.json`)
+/// narrowed to what `scene_update` writes: the same required fields, types and ranges for the
+/// entity, line and sphere primitives we use, the primitive kinds we never write (arrows, cubes,
+/// cylinders, triangles, texts, models) and deletions held to empty arrays, and every object
+/// closed. A message valid against this schema is therefore valid against the published one
+/// (checked against the published file, docs/traces.md).
+pub(crate) fn scene_update_schema() -> Value {
+    let number = json!({ "type": "number" });
+    let object = |props: Value, required: &[&str]| json!({ "type": "object", "properties": props, "required": required, "additionalProperties": false });
+    let xyz = object(json!({ "x": number, "y": number, "z": number }), &["x", "y", "z"]);
+    let quaternion = object(json!({ "x": number, "y": number, "z": number, "w": number }), &["x", "y", "z", "w"]);
+    let color = object(json!({ "r": number, "g": number, "b": number, "a": number }), &["r", "g", "b", "a"]);
+    let pose = object(json!({ "position": xyz, "orientation": quaternion }), &["position", "orientation"]);
+    let nsec = json!({ "type": "integer", "minimum": 0, "maximum": 999_999_999 });
+    let time = object(json!({ "sec": { "type": "integer", "minimum": 0 }, "nsec": nsec }), &["sec", "nsec"]);
+    let duration = object(json!({ "sec": { "type": "integer" }, "nsec": nsec }), &["sec", "nsec"]);
+    let array = |items: Value| json!({ "type": "array", "items": items });
+    let none = json!({ "type": "array", "maxItems": 0 });
+    let line_type = json!({ "oneOf": [
+        { "title": "LINE_STRIP", "const": LINE_STRIP }, { "title": "LINE_LOOP", "const": LINE_LOOP },
+        { "title": "LINE_LIST", "const": 2 } ] });
+    let line = object(
+        json!({ "type": line_type, "pose": pose, "thickness": number, "scale_invariant": { "type": "boolean" },
+                "points": array(xyz.clone()), "color": color, "colors": array(color.clone()),
+                "indices": array(json!({ "type": "integer", "minimum": 0 })) }),
+        &["type", "pose", "thickness", "scale_invariant", "points", "color", "colors", "indices"],
+    );
+    let sphere = object(json!({ "pose": pose, "size": xyz, "color": color }), &["pose", "size", "color"]);
+    let key_value = object(json!({ "key": { "type": "string" }, "value": { "type": "string" } }), &["key", "value"]);
+    let entity = object(
+        json!({ "timestamp": time, "frame_id": { "type": "string" }, "id": { "type": "string" },
+                "lifetime": duration, "frame_locked": { "type": "boolean" }, "metadata": array(key_value),
+                "arrows": none, "cubes": none, "spheres": array(sphere), "cylinders": none, "lines": array(line),
+                "triangles": none, "texts": none, "models": none }),
+        &[
+            "timestamp",
+            "frame_id",
+            "id",
+            "lifetime",
+            "frame_locked",
+            "metadata",
+            "arrows",
+            "cubes",
+            "spheres",
+            "cylinders",
+            "lines",
+            "triangles",
+            "texts",
+            "models",
+        ],
+    );
+    let mut schema = object(json!({ "deletions": none, "entities": array(entity) }), &["deletions", "entities"]);
+    if let Value::Object(map) = &mut schema {
+        map.insert("$schema".into(), json!("http://json-schema.org/draft-07/schema#"));
+        map.insert("title".into(), json!("foxglove.SceneUpdate"));
     }
-  },
-  "$defs": {
-    "time": { "type": "object", "properties": { "sec": { "type": "integer" }, "nsec": { "type": "integer" } } },
-    "vec3": { "type": "object", "properties": { "x": { "type": "number" }, "y": { "type": "number" }, "z": { "type": "number" } } },
-    "pose": { "type": "object", "properties": { "position": { "$ref": "#/$defs/vec3" },
-      "orientation": { "type": "object", "properties": { "x": { "type": "number" }, "y": { "type": "number" }, "z": { "type": "number" }, "w": { "type": "number" } } } } },
-    "color": { "type": "object", "properties": { "r": { "type": "number" }, "g": { "type": "number" }, "b": { "type": "number" }, "a": { "type": "number" } } }
-  }
-}"##;
+    schema
+}
 
 const LINE_STRIP: u8 = 0;
 const LINE_LOOP: u8 = 1;

@@ -1,7 +1,7 @@
 //! The MCAP trace of every solve, and the offline tools that read it.
 //!
 //! Topics (all JSON-encoded, each with a JSON schema, so Foxglove opens the file without
-//! plug-ins):
+//! plug-ins; the three `cldnav.*` schemas are derived from the record types, `schema.rs`):
 //! - `/cldnav/config` (`cldnav.Config`): the mission in force, written once per change, with its
 //!   version;
 //! - `/cldnav/solve` (`cldnav.Solve`): one record per published plan: inputs (state, obstacles,
@@ -16,6 +16,7 @@ pub(crate) mod foxglove;
 pub mod reader;
 pub mod record;
 pub mod replay;
+mod schema;
 pub mod summary;
 pub mod writer;
 

@@ -2,6 +2,7 @@
 //! is made from a solve (the daemon's tracer, the simulator and the bench all go through
 //! [`SolveRecord::new`]).
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::model::geometry::ConvexPolygon2;
@@ -43,7 +44,7 @@ pub struct SolveEvent<'a> {
 }
 
 /// The mission in force from `version` on.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct ConfigRecord {
     /// Configuration version (the daemon increments it per applied control request).
     pub version: u64,
@@ -52,7 +53,7 @@ pub struct ConfigRecord {
 }
 
 /// One published plan with everything needed to re-run its solve.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct SolveRecord {
     /// The plan's sequence number.
     pub plan_sequence: u64,
@@ -93,7 +94,7 @@ impl SolveRecord {
 }
 
 /// The writer's counts, written at shutdown.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 pub struct TraceStats {
     /// Solve records written.
     pub solves_written: u64,

@@ -22,8 +22,9 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use super::foxglove::{scene_update, SCENE_UPDATE_SCHEMA};
+use super::foxglove::{scene_update, scene_update_schema};
 use super::record::{ConfigRecord, SolveRecord, TraceStats, TOPIC_CONFIG, TOPIC_SCENE, TOPIC_SOLVE, TOPIC_STATS};
+use super::schema;
 use crate::planner::mission::Mission;
 
 /// Longest time between two chunk flushes.
@@ -97,8 +98,6 @@ fn mcap_err(e: impl std::fmt::Display) -> TraceError {
     TraceError::Mcap(e.to_string())
 }
 
-const OBJECT_SCHEMA: &[u8] = br#"{"type":"object"}"#;
-
 struct Channels {
     config: u16,
     solve: u16,
@@ -142,10 +141,15 @@ fn open(path: &Path, mode: u32) -> Result<(mcap::Writer<BufWriter<std::fs::File>
         w.add_channel(id, topic, "json", &none).map_err(mcap_err)
     };
     let channels = Channels {
-        config: channel(&mut w, "cldnav.Config", OBJECT_SCHEMA, TOPIC_CONFIG)?,
-        solve: channel(&mut w, "cldnav.Solve", OBJECT_SCHEMA, TOPIC_SOLVE)?,
-        scene: channel(&mut w, "foxglove.SceneUpdate", SCENE_UPDATE_SCHEMA.as_bytes(), TOPIC_SCENE)?,
-        stats: channel(&mut w, "cldnav.TraceStats", OBJECT_SCHEMA, TOPIC_STATS)?,
+        config: channel(&mut w, "cldnav.Config", &schema::config().map_err(mcap_err)?, TOPIC_CONFIG)?,
+        solve: channel(&mut w, "cldnav.Solve", &schema::solve().map_err(mcap_err)?, TOPIC_SOLVE)?,
+        scene: channel(
+            &mut w,
+            "foxglove.SceneUpdate",
+            &serde_json::to_vec(&scene_update_schema()).map_err(mcap_err)?,
+            TOPIC_SCENE,
+        )?,
+        stats: channel(&mut w, "cldnav.TraceStats", &schema::stats().map_err(mcap_err)?, TOPIC_STATS)?,
     };
     Ok((w, channels))
 }

@@ -1,9 +1,10 @@
 //! The Python client's suite, run from `cargo test`: a virtual environment under
 //! `target/python-venv` (created once, reused), the package installed editable with its `test`
-//! extra (pytest, jsonschema, mcap, pandas, matplotlib) from the Python package index, then pytest on `client/python/tests/` (the layout check against
-//! `cldnav schema layout --json`, a round trip of every message type through a running daemon,
-//! bad input refused with the named reason, and `examples/robot_loop.py` reaching the goal on
-//! factory). Without python3 or its venv module the test fails and says what to install.
+//! extra (pytest, jsonschema, mcap, pandas, matplotlib) from the Python package index, then
+//! pytest on `client/python/tests/` (the layout check against `cldnav schema layout --json`, a
+//! round trip of every message type through a running daemon, bad input refused with the named
+//! reason, `examples/robot_loop.py` reaching the goal on factory, every message of recorded
+//! traces validated against its channel's schema, and `examples/trace_to_pandas.py`). Without python3 or its venv module the test fails and says what to install.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

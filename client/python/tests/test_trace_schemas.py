@@ -16,6 +16,7 @@ from __future__ import annotations
 import collections
 import copy
 import json
+import subprocess
 
 import jsonschema
 import pytest
@@ -167,3 +168,37 @@ def test_config_and_stats_schemas_refuse_a_wrong_field(daemon_trace):
     assert v.is_valid(stats)
     del stats["bytes"]
     assert not v.is_valid(stats)
+
+
+def test_a_trace_with_the_old_schema_records_reads_the_same(binary, traces, tmp_path):
+    """Before the schemas, the three cldnav channels had ``{"type": "object"}``: the messages
+    were the same bytes. A trace rewritten that way (same messages, old schema records) reads
+    and replays exactly like the new one."""
+    from mcap.writer import CompressionType, Writer
+
+    new = next(p for p in traces if p.name == "factory-cld.mcap")
+    old = tmp_path / "old.mcap"
+    with open(new, "rb") as f, open(old, "wb") as out:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        w = Writer(out, compression=CompressionType.LZ4)
+        w.start(profile="", library="cldnav 0.1.0")
+        channel_ids = {}
+        for ch in summary.channels.values():
+            name = summary.schemas[ch.schema_id].name
+            data = summary.schemas[ch.schema_id].data if name.startswith("foxglove.") else b'{"type":"object"}'
+            schema_id = w.register_schema(name=name, encoding="jsonschema", data=data)
+            channel_ids[ch.id] = w.register_channel(topic=ch.topic, message_encoding="json", schema_id=schema_id)
+        for _, ch, m in reader.iter_messages(log_time_order=False):
+            w.add_message(channel_ids[ch.id], log_time=m.log_time, data=m.data, publish_time=m.publish_time, sequence=m.sequence)
+        w.finish()
+
+    def run(*args):
+        r = subprocess.run([str(binary), "trace", *args], capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stdout + r.stderr
+        return r.stdout
+
+    assert json.loads(run("summary", str(old), "--json")) == json.loads(run("summary", str(new), "--json"))
+    replay = json.loads(run("replay", str(old), "--json"))
+    assert replay["replayed"] > 0 and replay["max_abs_diff"] == 0.0 and replay["refused"] == 0, replay
+    assert replay == json.loads(run("replay", str(new), "--json"))

@@ -42,9 +42,11 @@ enum Command {
     /// statements checked (DIR/summary.json, summary.md, trajectories.svg/.png, data.png,
     /// errors.png); with --sweep, one scheme's run repeated per value of a weight (DIR/sweep.*).
     Sim(SimArgs),
-    /// Replan timing on the built-in factory scene, printed as JSON (percentiles, MM iterations,
-    /// program sizes, growth with the horizon and with the obstacles); subcommands for the IPC
-    /// round trip, a per-replan profile and solver settings. Build with --release.
+    /// Replan timing with the machine it ran on: closed loop on factory (or the scenarios given,
+    /// side by side), the cold replan and its growth with the horizon and the obstacles; a table,
+    /// or with --json the whole report (percentiles, MM iterations, Clarabel's share, deadline
+    /// hits, program sizes); subcommands for the IPC round trip, a per-replan profile and solver
+    /// settings. Build with --release.
     Bench(BenchArgs),
     /// Read an MCAP trace back: summary, replay, CSV export.
     Trace {

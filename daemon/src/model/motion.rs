@@ -37,9 +37,10 @@ pub enum MotionError {
 }
 
 /// An obstacle's motion at its sample's time. All zero means static.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ObstacleMotion {
     /// Velocity of the vertex centroid `(vx, vy)`, world frame, m/s.
+    #[schemars(with = "[f64; 2]")] // nalgebra writes a vector as [x, y]
     pub velocity: Vec2,
     /// Yaw rate about the vertex centroid, rad/s (counter-clockwise positive).
     pub yaw_rate: f64,

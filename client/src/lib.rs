@@ -449,17 +449,21 @@ mod tests {
     fn a_termination_request_while_waiting_for_a_plan_is_interrupted_not_an_error() {
         use std::os::unix::thread::JoinHandleExt;
         let prefix = format!("cldnav-client-test-{}-interrupt", std::process::id());
+        let (ready_tx, ready) = std::sync::mpsc::channel();
         let waiter = std::thread::spawn(move || {
             let mut client = Client::connect(&prefix).expect("connect");
             // As a robot loop does: let iceoryx2 handle SIGINT and SIGTERM.
             assert!(client.node().wait(Duration::ZERO).is_ok());
             let started = Instant::now();
+            ready_tx.send(()).expect("the test thread listens");
             let result = client.next_plan(Duration::from_secs(20));
             (result.map(|p| p.is_some()), started.elapsed())
         });
-        // Another signal first (it must only restart the wait), then SIGINT, both to the
-        // waiting thread.
-        std::thread::sleep(Duration::from_millis(500));
+        // Timed from the moment the thread starts waiting (connecting takes long on a loaded
+        // machine): another signal first (it must only restart the wait), then SIGINT, both to
+        // the waiting thread.
+        ready.recv_timeout(Duration::from_secs(30)).expect("the thread connects and starts waiting");
+        std::thread::sleep(Duration::from_millis(300));
         let thread = waiter.as_pthread_t();
         // SAFETY: the thread is alive (it waits up to 20 s) and both signals have handlers or
         // are ignored by default (SIGWINCH).
@@ -469,6 +473,6 @@ mod tests {
         assert_eq!(unsafe { pthread_kill(thread, SIGINT) }, 0);
         let (result, waited) = waiter.join().expect("the waiting thread");
         assert!(matches!(result, Err(ReceiveError::Interrupted)), "{result:?}");
-        assert!(waited >= Duration::from_millis(600) && waited < Duration::from_secs(10), "{waited:?}");
+        assert!(waited >= Duration::from_millis(500) && waited < Duration::from_secs(10), "{waited:?}");
     }
 }

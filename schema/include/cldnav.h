@@ -93,7 +93,17 @@ typedef enum cldnav_PlanStatusCode {
     CLDNAV_STATUS_STALE_INPUT = 4,
     CLDNAV_STATUS_BAD_INPUT = 5,
     CLDNAV_STATUS_IN_COLLISION = 6,
+    CLDNAV_STATUS_STALLED = 7,
 } cldnav_PlanStatusCode;
+
+/** PlanSample.progress (one byte on the wire). */
+typedef enum cldnav_ProgressCode {
+    CLDNAV_PROGRESS_UNKNOWN = 0,
+    CLDNAV_PROGRESS_ADVANCING = 1,
+    CLDNAV_PROGRESS_WAITING = 2,
+    CLDNAV_PROGRESS_STALLED = 3,
+    CLDNAV_PROGRESS_AT_GOAL = 4,
+} cldnav_ProgressCode;
 
 /** ControlRequest.kind (one byte on the wire). */
 typedef enum cldnav_ControlKind {
@@ -165,7 +175,8 @@ typedef struct cldnav_PlanSample {
     uint64_t config_version; /* offset 48 */
     uint64_t solve_us; /* offset 56 */
     uint8_t status; /* offset 64 */
-    uint8_t reserved[3]; /* offset 65 */
+    uint8_t progress; /* offset 65 */
+    uint8_t reserved[2]; /* offset 66 */
     uint32_t mm_iterations; /* offset 68 */
     uint32_t horizon; /* offset 72 */
     uint32_t sensors; /* offset 76 */
@@ -256,7 +267,8 @@ CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, received_ns) == 40, "offset of 
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, config_version) == 48, "offset of cldnav_PlanSample.config_version");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, solve_us) == 56, "offset of cldnav_PlanSample.solve_us");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, status) == 64, "offset of cldnav_PlanSample.status");
-CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, reserved) == 65, "offset of cldnav_PlanSample.reserved");
+CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, progress) == 65, "offset of cldnav_PlanSample.progress");
+CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, reserved) == 66, "offset of cldnav_PlanSample.reserved");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, mm_iterations) == 68, "offset of cldnav_PlanSample.mm_iterations");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, horizon) == 72, "offset of cldnav_PlanSample.horizon");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_PlanSample, sensors) == 76, "offset of cldnav_PlanSample.sensors");

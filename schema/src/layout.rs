@@ -18,7 +18,7 @@ use crate::capacity::{MAX_COORDINATE, MAX_HORIZON, MAX_OBSTACLES, MAX_SENSORS, M
 use crate::services::{self, Service, MAX_CLIENTS, WAKE_CONTROL, WAKE_OBSTACLES, WAKE_STATE};
 use crate::{
     ControlKind, ControlRequest, ControlResponse, ObjectiveWire, ObstacleSample, PlanSample, PlanStatusCode,
-    PolygonWire, SchemeCode, StateSample, WeightsWire,
+    PolygonWire, ProgressCode, SchemeCode, StateSample, WeightsWire,
 };
 
 /// A scalar element of a wire field.
@@ -211,6 +211,7 @@ pub fn wire_types() -> Vec<TypeLayout> {
             config_version,
             solve_us,
             status,
+            progress,
             reserved,
             mm_iterations,
             horizon,
@@ -256,6 +257,11 @@ fn codes<T: std::fmt::Debug + Copy>(decode: fn(u8) -> Option<T>, byte: fn(T) -> 
 /// Every plan status code (`PlanSample::status`), found by decoding every byte.
 pub fn status_codes() -> Vec<Code> {
     codes(PlanStatusCode::from_u8, |c| c as u8)
+}
+
+/// Every progress code (`PlanSample::progress`).
+pub fn progress_codes() -> Vec<Code> {
+    codes(ProgressCode::from_u8, |c| c as u8)
 }
 
 /// Every control kind (`ControlRequest::kind`).
@@ -432,6 +438,8 @@ pub struct Layout {
     pub types: Vec<TypeLayout>,
     /// Plan status codes.
     pub status_codes: Vec<Code>,
+    /// Progress codes.
+    pub progress_codes: Vec<Code>,
     /// Control kinds.
     pub control_kinds: Vec<Code>,
     /// Scheme codes.
@@ -449,6 +457,7 @@ pub fn layout() -> Result<Layout, LayoutError> {
     Ok(Layout {
         types: wire_types(),
         status_codes: status_codes(),
+        progress_codes: progress_codes(),
         control_kinds: control_kinds(),
         scheme_codes: scheme_codes(),
         capacities: capacities(),
@@ -547,6 +556,7 @@ pub fn c_header(layout: &Layout) -> String {
     }
     out.push('\n');
     c_enum(&mut out, "cldnav_PlanStatusCode", "CLDNAV_STATUS", "PlanSample.status", &layout.status_codes);
+    c_enum(&mut out, "cldnav_ProgressCode", "CLDNAV_PROGRESS", "PlanSample.progress", &layout.progress_codes);
     c_enum(&mut out, "cldnav_ControlKind", "CLDNAV_CONTROL", "ControlRequest.kind", &layout.control_kinds);
     c_enum(&mut out, "cldnav_SchemeCode", "CLDNAV_SCHEME", "ControlRequest.scheme", &layout.scheme_codes);
     for t in &layout.types {
@@ -609,6 +619,8 @@ mod tests {
     fn codes_and_services_are_complete() {
         assert_eq!(status_codes().first().map(|c| c.name.as_str()), Some("Ok"));
         assert_eq!(scheme_codes().len(), 5);
+        assert_eq!(status_codes().last().map(|c| (c.name.as_str(), c.value)), Some(("Stalled", 7)));
+        assert_eq!(progress_codes().len(), 5);
         let services = service_layouts().unwrap();
         assert_eq!(services.len(), 6);
         let state = &services[0];

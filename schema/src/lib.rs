@@ -18,7 +18,7 @@ pub mod validate;
 pub use capacity::*;
 pub use control::{ControlKind, ControlRequest, ControlResponse, SchemeCode, WeightsWire};
 pub use obstacles::{ObstacleSample, PolygonWire};
-pub use plan::{ObjectiveWire, PlanSample, PlanStatusCode};
+pub use plan::{ObjectiveWire, PlanSample, PlanStatusCode, ProgressCode};
 pub use services::{Service, DEFAULT_PREFIX};
 pub use state::StateSample;
 

@@ -22,6 +22,10 @@ pub enum PlanStatusCode {
     /// The robot already overlaps an obstacle; a recovery plan is attached (back out or brake):
     /// a robot stack should treat this as a fault to report, not as a plan to follow blindly.
     InCollision = 6,
+    /// The robot has not progressed towards its goal over the planner's stall window and nothing
+    /// it waits for moves: `reason` names the cause; the plan attached is the one the planner
+    /// still recommends. A robot stack should report it and intervene (a person, a new goal).
+    Stalled = 7,
 }
 
 impl PlanStatusCode {
@@ -35,6 +39,7 @@ impl PlanStatusCode {
             4 => Self::StaleInput,
             5 => Self::BadInput,
             6 => Self::InCollision,
+            7 => Self::Stalled,
             _ => return None,
         })
     }
@@ -49,6 +54,50 @@ impl PlanStatusCode {
             Self::StaleInput => "stale_input",
             Self::BadInput => "bad_input",
             Self::InCollision => "in_collision",
+            Self::Stalled => "stalled",
+        }
+    }
+}
+
+/// Whether the robot is getting anywhere, as the planner's progress monitor judges it over its
+/// stall window (`PlanSample::progress`, one byte).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum ProgressCode {
+    /// Not judged yet (the window is not covered) or not judged at all (refused input).
+    Unknown = 0,
+    /// Progress towards the goal over the window.
+    Advancing = 1,
+    /// Stopped while a moving obstacle is near: waiting for it (the status is not `Stalled`).
+    Waiting = 2,
+    /// Stopped short of the goal with nothing to wait for (the status is `Stalled` unless the
+    /// plan has a worse status of its own).
+    Stalled = 3,
+    /// Within the goal tolerance.
+    AtGoal = 4,
+}
+
+impl ProgressCode {
+    /// Decodes a byte, refusing unknown codes.
+    pub fn from_u8(v: u8) -> Option<Self> {
+        Some(match v {
+            0 => Self::Unknown,
+            1 => Self::Advancing,
+            2 => Self::Waiting,
+            3 => Self::Stalled,
+            4 => Self::AtGoal,
+            _ => return None,
+        })
+    }
+
+    /// Lowercase name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Unknown => "unknown",
+            Self::Advancing => "advancing",
+            Self::Waiting => "waiting",
+            Self::Stalled => "stalled",
+            Self::AtGoal => "at_goal",
         }
     }
 }
@@ -99,8 +148,10 @@ pub struct PlanSample {
     pub solve_us: u64,
     /// A [`PlanStatusCode`].
     pub status: u8,
+    /// A [`ProgressCode`].
+    pub progress: u8,
     /// Zero.
-    pub reserved: [u8; 3],
+    pub reserved: [u8; 2],
     /// MM iterations.
     pub mm_iterations: u32,
     /// Steps of the horizon in use (`states` holds `horizon + 1`).
@@ -109,7 +160,8 @@ pub struct PlanSample {
     pub sensors: u32,
     /// Bytes of `reason` in use.
     pub reason_len: u32,
-    /// Why (for `BadInput`, `StaleInput`, `Unsafe`, `Infeasible`), UTF-8.
+    /// Why (for `BadInput`, `StaleInput`, `Unsafe`, `Infeasible`, `InCollision`, `Stalled`),
+    /// UTF-8.
     pub reason: [u8; TEXT_LEN],
     /// The objective's terms.
     pub objective: ObjectiveWire,
@@ -127,6 +179,11 @@ impl PlanSample {
     /// The status, if the byte is a known code.
     pub fn status_code(&self) -> Option<PlanStatusCode> {
         PlanStatusCode::from_u8(self.status)
+    }
+
+    /// The progress state, if the byte is a known code.
+    pub fn progress_code(&self) -> Option<ProgressCode> {
+        ProgressCode::from_u8(self.progress)
     }
 
     /// The reason text.

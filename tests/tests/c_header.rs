@@ -63,9 +63,12 @@ fn c_compiler_agrees_with_the_layout() {
             expected.push(format!("{name}.{field} {} {}", f["offset"], f["size"]));
         }
     }
-    for (group, prefix) in
-        [("status_codes", "CLDNAV_STATUS"), ("control_kinds", "CLDNAV_CONTROL"), ("scheme_codes", "CLDNAV_SCHEME")]
-    {
+    for (group, prefix) in [
+        ("status_codes", "CLDNAV_STATUS"),
+        ("progress_codes", "CLDNAV_PROGRESS"),
+        ("control_kinds", "CLDNAV_CONTROL"),
+        ("scheme_codes", "CLDNAV_SCHEME"),
+    ] {
         for code in layout[group].as_array().expect("codes") {
             let rust = code["name"].as_str().expect("code name");
             let c = format!("{prefix}_{}", cldnav_client::schema::layout::upper_snake(rust));

@@ -29,7 +29,7 @@ from .client import (
     validate_obstacles,
     validate_state,
 )
-from .wire import ControlKind, PlanStatus, SchemeCode
+from .wire import ControlKind, PlanStatus, Progress, SchemeCode
 
 __all__ = [
     "CldnavError",
@@ -43,6 +43,7 @@ __all__ = [
     "Plan",
     "PlanRefusedError",
     "PlanStatus",
+    "Progress",
     "ProtocolError",
     "SchemeCode",
     "TransportError",

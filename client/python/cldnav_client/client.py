@@ -31,6 +31,7 @@ from .wire import (
     ObstacleSample,
     PlanSample,
     PlanStatus,
+    Progress,
     SchemeCode,
     StateSample,
 )
@@ -108,6 +109,10 @@ class Plan:
     config_version: int
     solve_us: int
     status: PlanStatus
+    progress: Progress
+    """The planner's progress monitor: ``STALLED`` comes with status ``STALLED`` (unless the plan
+    has a worse status of its own), ``WAITING`` with the plan's own status (a mover to let pass).
+    A byte this client does not know reads as ``UNKNOWN``."""
     mm_iterations: int
     horizon: int
     reason: str
@@ -152,6 +157,7 @@ class Plan:
             config_version=p.config_version,
             solve_us=p.solve_us,
             status=status,
+            progress=Progress(p.progress) if p.progress in Progress._value2member_map_ else Progress.UNKNOWN,
             mm_iterations=p.mm_iterations,
             horizon=h,
             reason=wire.read_text(p.reason, p.reason_len),

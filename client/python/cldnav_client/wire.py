@@ -59,6 +59,25 @@ class PlanStatus(enum.IntEnum):
     IN_COLLISION = 6
     """The robot already overlaps an obstacle; a recovery plan is attached (back out or
     brake): report it as a fault, do not drive on as if all were well."""
+    STALLED = 7
+    """No progress towards the goal over the planner's stall window and nothing to wait for:
+    ``reason`` names the cause; the plan attached is the one the planner still recommends.
+    Report it and intervene."""
+
+
+class Progress(enum.IntEnum):
+    """Whether the robot is getting anywhere (``PlanSample.progress``)."""
+
+    UNKNOWN = 0
+    """Not judged yet (the stall window is not covered) or not at all (refused input)."""
+    ADVANCING = 1
+    """Progress towards the goal over the window."""
+    WAITING = 2
+    """Stopped while a moving obstacle is near: waiting for it, not stalled."""
+    STALLED = 3
+    """Stopped short of the goal with nothing to wait for."""
+    AT_GOAL = 4
+    """Within the goal tolerance."""
 
 
 class ControlKind(enum.IntEnum):
@@ -153,7 +172,8 @@ class PlanSample(_Wire):
         ("config_version", u64),
         ("solve_us", u64),
         ("status", u8),
-        ("reserved", u8 * 3),
+        ("progress", u8),
+        ("reserved", u8 * 2),
         ("mm_iterations", u32),
         ("horizon", u32),
         ("sensors", u32),

@@ -46,7 +46,12 @@ def test_every_wire_type_matches(layout):
 
 
 def test_codes_match(layout):
-    for enum, key in ((wire.PlanStatus, "status_codes"), (wire.ControlKind, "control_kinds"), (wire.SchemeCode, "scheme_codes")):
+    for enum, key in (
+        (wire.PlanStatus, "status_codes"),
+        (wire.Progress, "progress_codes"),
+        (wire.ControlKind, "control_kinds"),
+        (wire.SchemeCode, "scheme_codes"),
+    ):
         rust = {upper_snake(c["name"]): c["value"] for c in layout[key]}
         python = {m.name: m.value for m in enum}
         assert python == rust, f"{enum.__name__} differs from the Rust {key}"

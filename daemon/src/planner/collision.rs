@@ -18,6 +18,13 @@ const VERIFY_MARGIN: f64 = 0.01;
 /// plans out of the band when the gain is small, far below the slack penalty below `required`.
 const BAND_PENALTY: f64 = 10.0;
 
+/// The footprint's extent across its heading (robot frame `y`), metres.
+pub(crate) fn robot_width(robot: &Robot) -> f64 {
+    let ys = robot.footprint.vertices().iter().map(|v| v.y);
+    let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), y| (lo.min(y), hi.max(y)));
+    (hi - lo).max(0.0)
+}
+
 impl CollisionModel {
     /// The clearance required and the largest safety distance: PMM's disc margin (both),
     /// OBCA's fixed distance (both, at least `d_min`), or `[d_min, max(d_max, d_min)]`.
@@ -42,8 +49,13 @@ impl CollisionModel {
     }
 
     /// How far the guide keeps from the obstacles: the robot's radius plus PMM's margin for the
-    /// disc model, the footprint's smallest offset plus `d_min` for the exact shapes; plus the
-    /// guide margin.
+    /// disc model, the footprint's smallest offset plus `d_min` for the exact shapes, and never
+    /// less than half the robot's width plus `d_min`; plus the guide margin.
+    ///
+    /// The floor is the gap rule: two obstacles closer than the robot's width plus `2 d_min`
+    /// overlap once inflated by it (the inflation is mitred, so it contains the disc's Minkowski
+    /// sum), and the guide never routes between them. The smallest offset alone breaks the rule
+    /// for a footprint whose origin lies near an edge (a car's rear bumper).
     pub(crate) fn guide_inflation(self, robot: &Robot, st: &PlannerSettings) -> f64 {
         let clearance = match self {
             CollisionModel::PointMass => robot.radius() + st.pmm_margin,
@@ -51,7 +63,7 @@ impl CollisionModel {
                 robot.footprint.offsets().iter().copied().fold(f64::INFINITY, f64::min) + st.d_min
             }
         };
-        clearance + st.guide_margin
+        clearance.max(0.5 * robot_width(robot) + st.d_min) + st.guide_margin
     }
 
     /// The obstacles the guide goes around: each obstacle's disc (as a circumscribing 16-gon)

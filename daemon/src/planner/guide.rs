@@ -15,6 +15,8 @@ use crate::model::kinematics::{angle_diff, Control, ControlLimits, Kinematics, S
 pub struct Guide {
     blocked: Vec<ConvexPolygon2>,
     nodes: Vec<Vec2>,
+    /// The obstacle each node is a vertex of.
+    owners: Vec<usize>,
     visible: Vec<Vec<(usize, f64)>>,
     fingerprint: u64,
 }
@@ -39,11 +41,14 @@ impl Guide {
     /// inflated 5 % further, are the nodes (a node inside another blocked polygon is dropped).
     pub fn build(obstacles: &[ConvexPolygon2], inflation: f64) -> Self {
         let blocked: Vec<ConvexPolygon2> = obstacles.iter().map(|o| o.inflated(inflation)).collect();
-        let nodes: Vec<Vec2> = obstacles
+        let (nodes, owners): (Vec<Vec2>, Vec<usize>) = obstacles
             .iter()
-            .flat_map(|o| o.inflated(inflation * 1.05 + 1e-3).vertices().to_vec())
-            .filter(|p| !blocked.iter().any(|b| b.contains(*p)))
-            .collect();
+            .enumerate()
+            .flat_map(|(i, o)| {
+                o.inflated(inflation * 1.05 + 1e-3).vertices().iter().map(|v| (*v, i)).collect::<Vec<_>>()
+            })
+            .filter(|(p, _)| !blocked.iter().any(|b| b.contains(*p)))
+            .unzip();
         let mut visible = vec![Vec::new(); nodes.len()];
         for i in 0..nodes.len() {
             for j in i + 1..nodes.len() {
@@ -54,7 +59,7 @@ impl Guide {
                 }
             }
         }
-        Self { blocked, nodes, visible, fingerprint: fingerprint(obstacles, inflation) }
+        Self { blocked, nodes, owners, visible, fingerprint: fingerprint(obstacles, inflation) }
     }
 
     /// The fingerprint of the obstacles and inflation this graph was built for.
@@ -66,15 +71,42 @@ impl Guide {
         self.blocked.iter().enumerate().all(|(i, poly)| skip.contains(&i) || !segment_crosses(poly, a, b))
     }
 
-    /// Shortest collision-free polyline from `start` to `goal`. Polygons that contain the start
-    /// (or the goal) do not block its own edges, so a robot already inside an inflated margin can
-    /// leave it. Returns the straight segment when no path exists.
+    /// Shortest collision-free polyline from `start` to `goal`, or the straight segment when no
+    /// path exists ([`Self::route`]).
     pub fn path(&self, start: Vec2, goal: Vec2) -> Vec<Vec2> {
+        self.route(start, goal).unwrap_or_else(|| vec![start, goal])
+    }
+
+    /// Shortest collision-free polyline from `start` to `goal`, `None` when there is none.
+    /// Polygons that contain the start (or the goal) do not block its own edges, so a robot
+    /// already inside an inflated margin can leave it.
+    pub fn route(&self, start: Vec2, goal: Vec2) -> Option<Vec<Vec2>> {
+        self.route_without(start, goal, &vec![false; self.nodes.len()])
+    }
+
+    /// The shortest route that passes the first obstacle `primary` bends around on its other
+    /// side: the nodes of that obstacle on the primary's side of the line from `start` to `goal`
+    /// are banned. `None` when the primary is straight or no such route exists.
+    pub fn alternative(&self, start: Vec2, goal: Vec2, primary: &[Vec2]) -> Option<Vec<Vec2>> {
+        let bend = *primary.get(1).filter(|_| primary.len() > 2)?;
+        let k = self.nodes.iter().position(|n| (n - bend).norm() < 1e-12)?;
+        let owner = self.owners[k];
+        let side = |p: Vec2| {
+            let (d, e) = (goal - start, p - start);
+            d.x * e.y - d.y * e.x
+        };
+        let s_bend = side(bend);
+        let banned: Vec<bool> =
+            self.nodes.iter().zip(&self.owners).map(|(n, o)| *o == owner && side(*n) * s_bend > 0.0).collect();
+        self.route_without(start, goal, &banned)
+    }
+
+    fn route_without(&self, start: Vec2, goal: Vec2, banned: &[bool]) -> Option<Vec<Vec2>> {
         let in_start: Vec<usize> = (0..self.blocked.len()).filter(|&i| self.blocked[i].contains(start)).collect();
         let in_goal: Vec<usize> = (0..self.blocked.len()).filter(|&i| self.blocked[i].contains(goal)).collect();
         let both: Vec<usize> = in_start.iter().chain(&in_goal).copied().collect();
         if self.clear(start, goal, &both) {
-            return vec![start, goal];
+            return Some(vec![start, goal]);
         }
         // Dijkstra over nodes 0..n (obstacle vertices), n = start, n + 1 = goal.
         let n = self.nodes.len();
@@ -110,10 +142,12 @@ impl Guide {
             };
             if u < n {
                 for &(v, w) in &self.visible[u] {
-                    relax(v, w);
+                    if !banned[v] {
+                        relax(v, w);
+                    }
                 }
             } else {
-                for v in 0..n {
+                for v in (0..n).filter(|&v| !banned[v]) {
                     if self.clear(start, self.nodes[v], &in_start) {
                         relax(v, (start - self.nodes[v]).norm());
                     }
@@ -124,7 +158,7 @@ impl Guide {
             }
         }
         if !dist[g].is_finite() {
-            return vec![start, goal];
+            return None;
         }
         let mut out = vec![goal];
         let mut k = g;
@@ -133,7 +167,7 @@ impl Guide {
             out.push(point(k));
         }
         out.reverse();
-        out
+        Some(out)
     }
 }
 

@@ -23,14 +23,16 @@ use std::time::Instant;
 use clarabel::solver::SolverStatus;
 
 use super::context::Context;
+use super::progress::{Judged, Progress};
 use super::recovery;
+use super::reference::Polyline;
 use super::scheme::term_table;
 use super::seeds;
 use super::settings::clarabel_settings;
 use super::verify::{braking_plan, verify};
 use super::{Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, Snapshot, SolverOutcome};
 use super::{RobotState, WarmStart};
-use crate::model::kinematics::Control;
+use crate::model::kinematics::{position, Control};
 use crate::problem::builder::{ConicSolution, ProgramBuilder, ProgramSize, SolveError};
 use crate::problem::{Evaluation, Iterate, Layout, Stage, TrustRegion};
 
@@ -47,11 +49,14 @@ pub(crate) fn replan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &m
     if recovery::in_collision(&snap.mission.robot, snap.state.pose, snap.obstacles) {
         let (name, plan) = recovery::recovery_plan(snap);
         warm.previous = Some((snap.state.time_s, plan.controls.clone()));
-        let diagnostics = Diagnostics { seed: name.to_string(), ..Default::default() };
+        let along_m = Polyline::new(&snap.mission.reference).project(position(&snap.state.pose), warm.progress - 0.5);
+        let progress = warm.monitor.judge(snap, &Judged { along_m, routed: true });
+        let diagnostics = Diagnostics { seed: name.to_string(), progress, ..Default::default() };
         return PlanOutcome { status: PlanStatus::InCollision, plan, diagnostics };
     }
     let ctx = Context::new(snap, warm.progress, term_table(snap.mission));
     let seed = seeds::choose(&ctx, warm);
+    let routed = seed.routed;
     let mut diag = Diagnostics {
         seed: seed.name.to_string(),
         seeds: seed.merits,
@@ -70,7 +75,20 @@ pub(crate) fn replan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &m
     let (status, plan) = conclude(&ctx, mm);
     warm.previous = Some((snap.state.time_s, plan.controls.clone()));
     warm.progress = ctx.window.progress;
+    diag.progress = warm.monitor.judge(snap, &Judged { along_m: ctx.window.progress, routed });
+    let status = stalled(status, &diag.progress);
     PlanOutcome { status, plan, diagnostics: diag }
+}
+
+/// A verified plan (`Ok` or `Degraded`) of a robot the monitor finds stalled is `Stalled`, with
+/// the cause; every other status already says the plan is not one to follow as if all were well.
+fn stalled(status: PlanStatus, progress: &Progress) -> PlanStatus {
+    match (status, progress) {
+        (PlanStatus::Ok | PlanStatus::Degraded, Progress::Stalled { cause }) => {
+            PlanStatus::Stalled(format!("no progress towards the goal: {cause}"))
+        }
+        (status, _) => status,
+    }
 }
 
 /// The snapshot to plan from, or why it cannot be planned from. A measured control outside the

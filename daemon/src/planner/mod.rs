@@ -17,6 +17,7 @@ pub(crate) mod guide;
 pub mod mission;
 mod mm;
 mod outcome;
+pub mod progress;
 mod recovery;
 pub mod reference;
 pub mod scheme;
@@ -88,11 +89,13 @@ impl<'a> Snapshot<'a> {
 }
 
 /// What one replan leaves for the next: the previous controls (to shift by one step), the
-/// progress along the reference, and the guide graph (kept until the obstacles change).
+/// progress along the reference, the progress monitor's samples over its window, and the guide
+/// graph (kept until the obstacles change).
 #[derive(Debug, Clone, Default)]
 pub struct WarmStart {
     previous: Option<(f64, Vec<Control>)>,
     progress: f64,
+    monitor: progress::Monitor,
     guide: Option<guide::Guide>,
 }
 
@@ -109,6 +112,7 @@ impl WarmStart {
             previous_time_s: self.previous.as_ref().map(|p| p.0),
             previous_controls: self.previous.as_ref().map(|p| p.1.clone()).unwrap_or_default(),
             progress: self.progress,
+            progress_log: self.monitor.samples().to_vec(),
         }
     }
 
@@ -117,6 +121,7 @@ impl WarmStart {
         Self {
             previous: s.previous_time_s.map(|t| (t, s.previous_controls.clone())),
             progress: s.progress,
+            monitor: progress::Monitor::from_samples(&s.progress_log),
             guide: None,
         }
     }
@@ -131,6 +136,9 @@ pub struct WarmState {
     pub previous_controls: Vec<Control>,
     /// Progress along the reference, metres.
     pub progress: f64,
+    /// The progress monitor's samples, oldest first (empty in traces written before it).
+    #[serde(default)]
+    pub progress_log: Vec<progress::ProgressSample>,
 }
 
 /// Solves replans; keeps the program builder's allocations between them.

@@ -9,6 +9,8 @@ use crate::model::kinematics::{Control, State};
 use crate::problem::builder::ProgramSize;
 use crate::problem::CostSlot;
 
+pub use super::progress::Progress;
+
 /// How a replan ended (mirrors the wire statuses; the service adds `StaleInput`).
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 #[serde(tag = "status", content = "reason")]
@@ -28,6 +30,11 @@ pub enum PlanStatus {
     InCollision,
     /// The input cannot be planned from.
     BadInput(String),
+    /// The robot has not progressed towards its goal over the stall window, short of the goal,
+    /// with no moving obstacle near to wait for (the progress monitor, `planner::progress`);
+    /// the reason names the cause. The plan attached is the one the planner still recommends
+    /// (it verified; MM converged or not).
+    Stalled(String),
 }
 
 impl PlanStatus {
@@ -40,6 +47,7 @@ impl PlanStatus {
             PlanStatus::Unsafe => "unsafe",
             PlanStatus::InCollision => "in_collision",
             PlanStatus::BadInput(_) => "bad_input",
+            PlanStatus::Stalled(_) => "stalled",
         }
     }
 }
@@ -150,6 +158,9 @@ pub struct Diagnostics {
     pub obstacles_in_reach: usize,
     /// Total wall time of the replan, milliseconds.
     pub solve_ms: f64,
+    /// The progress monitor's judgement at this replan (`Unknown` in traces written before it).
+    #[serde(default)]
+    pub progress: Progress,
 }
 
 /// The result of one replan.

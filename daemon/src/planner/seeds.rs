@@ -1,10 +1,23 @@
-//! The seeds MM may start from, and the choice among them: a pure-pursuit rollout of the guide
-//! path (always), and, when the previous plan still covers the present, that plan shifted by the
-//! elapsed steps with its tail continued along the guide (`warm`) or braking (`warm-brake`). The
-//! seed with the lowest true merit wins; on a tie the earlier one.
+//! The seeds MM may start from, and the choice among them.
+//!
+//! Seeds, rebuilt every replan: a pure-pursuit rollout of the guide path (`guide`, always); a
+//! rollout of the guide's way round the other side of the first obstacle it bends around
+//! (`guide-alt`), when the first is blocked (the guide seed makes no progress, or the robot has
+//! stood still for half the stall window); and, when the previous plan still covers the
+//! present, that plan shifted by the elapsed steps with its tail continued along the guide
+//! (`warm`) or braking (`warm-brake`).
+//!
+//! The comparison: each seed's *progress* is how much it shortens the guide's collision-free
+//! distance to the next waypoint (plus the reference beyond it), from the robot to the seed's
+//! last state. A seed that makes no progress (less than [`min_progress`]) is left out when a
+//! seed without a safety violation makes progress; among the rest the lowest true merit wins,
+//! on a tie the earlier seed. So a shifted previous plan standing still, which costs nothing
+//! when the speed term's weight is 0, no longer beats a guide seed that drives round the
+//! obstacle; where every seed progresses (or none does), the merit decides as before.
 
 use super::context::Context;
 use super::guide::{fingerprint, follow, Follower, Guide};
+use super::progress::{stall_threshold_m, ProgressSample};
 use super::reference::Polyline;
 use super::verify::braking_controls;
 use super::WarmStart;
@@ -20,20 +33,76 @@ pub(crate) struct Choice {
     pub(crate) controls: Vec<Control>,
     /// Every seed considered, in order, with its true merit.
     pub(crate) merits: Vec<(String, f64)>,
+    /// Whether the guide found a route for every leg it routes.
+    pub(crate) routed: bool,
 }
 
-/// Builds the seeds and picks the one with the lowest true merit. Keeps the guide graph in
+/// The guide's path for this replan, its alternative, and how far the guide measures from a
+/// point to where the seeds head.
+struct Route {
+    path: Polyline,
+    alternative: Option<Polyline>,
+    routed: bool,
+    /// The first waypoint ahead, and the reference's length beyond it.
+    target: (Vec2, f64),
+}
+
+/// Builds the seeds and picks one (see the module documentation). Keeps the guide graph in
 /// `warm` (rebuilt when the obstacles within reach or the inflation change).
 pub(crate) fn choose(ctx: &Context<'_>, warm: &mut WarmStart) -> Choice {
-    let guide_path = guide_path(ctx, warm);
+    let route = guide_route(ctx, warm);
     let follower = follower(ctx);
     let snap = ctx.snap;
-    let guide = follow(&follower, &guide_path, snap.state.pose, snap.state.control, ctx.horizon());
-    let others = match &warm.previous {
-        Some((t_prev, prev)) => warm_seeds(ctx, &follower, &guide_path, *t_prev, prev),
-        None => Vec::new(),
+    let (s0, u0, horizon) = (snap.state.pose, snap.state.control, ctx.horizon());
+    let mut seeds = vec![("guide", follow(&follower, &route.path, s0, u0, horizon))];
+    let guide = warm.guide.as_ref();
+    let to_go = |p: Vec2| guide.map_or(f64::INFINITY, |g| distance_to_go(g, p, route.target));
+    let progress_of = |controls: &[Control]| {
+        let states = snap.mission.robot.kinematics.rollout(s0, controls, ctx.dt());
+        let end = states.last().map_or(position(&s0), position);
+        to_go(position(&s0)) - to_go(end)
     };
-    pick(ctx, ("guide", guide), others)
+    let needed = min_progress(ctx, to_go(position(&s0)));
+    if let Some(alt) = &route.alternative {
+        if progress_of(&seeds[0].1) < needed || stood_still(ctx, warm) {
+            seeds.push(("guide-alt", follow(&follower, alt, s0, u0, horizon)));
+        }
+    }
+    if let Some((t_prev, prev)) = &warm.previous {
+        seeds.extend(warm_seeds(ctx, &follower, &route.path, *t_prev, prev));
+    }
+    let progress: Vec<f64> = seeds.iter().map(|(_, c)| progress_of(c)).collect();
+    let mut choice = pick(ctx, seeds, &progress, needed);
+    choice.routed = route.routed;
+    choice
+}
+
+/// The progress below which a seed makes none: a tenth of what the nominal speed covers over
+/// the horizon or of the distance left to go beyond the goal tolerance, whichever is less, and
+/// at least [`super::progress::MIN_STALL_PROGRESS_M`].
+fn min_progress(ctx: &Context<'_>, to_go: f64) -> f64 {
+    let m = ctx.snap.mission;
+    let drive = m.robot.nominal_speed.abs() * ctx.horizon() as f64 * ctx.dt();
+    (0.1 * drive.min(to_go - m.goal_tolerance)).max(super::progress::MIN_STALL_PROGRESS_M)
+}
+
+/// Whether the robot has gained less than the stall threshold for at least half the window.
+fn stood_still(ctx: &Context<'_>, warm: &WarmStart) -> bool {
+    let m = ctx.snap.mission;
+    let here = position(&ctx.snap.state.pose);
+    let now = ProgressSample {
+        time_s: ctx.snap.state.time_s,
+        along_m: ctx.window.progress,
+        to_goal_m: (here - m.goal()).norm(),
+    };
+    warm.monitor.still_for(&now, stall_threshold_m(m)) >= 0.5 * m.settings.stall_window_s
+}
+
+/// The guide's collision-free distance from `p` to the target waypoint, plus the reference
+/// beyond it (the straight distance when the guide has no route).
+fn distance_to_go(guide: &Guide, p: Vec2, (target, beyond): (Vec2, f64)) -> f64 {
+    let path = guide.path(p, target);
+    path.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<f64>() + beyond
 }
 
 /// The path follower of the seeds, with the robot's limits.
@@ -44,12 +113,14 @@ fn follower(ctx: &Context<'_>) -> Follower {
 
 /// The collision-free path the guide seed follows: from the robot through the reference's
 /// waypoints ahead of the window's progress (the goal when none is), each leg routed around the
-/// guide obstacles.
+/// guide obstacles; and the way round the other side of the first obstacle the first leg bends
+/// around.
 ///
 /// The guide only seeds the horizon: it is built from the obstacles within reach, and legs that
 /// start beyond reach are drawn straight (this bounds the work per replan whatever the map or
-/// the reference holds).
-fn guide_path(ctx: &Context<'_>, warm: &mut WarmStart) -> Polyline {
+/// the reference holds). A leg without a route (every way blocked by gaps narrower than the
+/// robot's width plus `2 d_min`) is drawn straight, and the route is marked unrouted.
+fn guide_route(ctx: &Context<'_>, warm: &mut WarmStart) -> Route {
     let m = ctx.snap.mission;
     let inflation = ctx.collision.guide_inflation(&m.robot, &m.settings);
     let guide_obstacles = ctx.collision.guide_obstacles(&ctx.obstacles);
@@ -59,15 +130,30 @@ fn guide_path(ctx: &Context<'_>, warm: &mut WarmStart) -> Polyline {
     }
     let guide = warm.guide.get_or_insert_with(|| Guide::build(&guide_obstacles, inflation));
     let here = position(&ctx.snap.state.pose);
-    let mut guide_points = vec![here];
-    for leg in waypoints(ctx).windows(2) {
-        if (leg[0] - here).norm() <= ctx.reach {
-            guide_points.extend(guide.path(leg[0], leg[1]).into_iter().skip(1));
-        } else {
-            guide_points.push(leg[1]);
+    let waypoints = waypoints(ctx);
+    let mut points = vec![here];
+    let mut alt_points: Option<Vec<Vec2>> = None;
+    let mut routed = true;
+    for (k, leg) in waypoints.windows(2).enumerate() {
+        if (leg[0] - here).norm() > ctx.reach {
+            points.push(leg[1]);
+            alt_points.iter_mut().for_each(|a| a.push(leg[1]));
+            continue;
         }
+        let leg_path = guide.route(leg[0], leg[1]).unwrap_or_else(|| {
+            routed = false;
+            vec![leg[0], leg[1]]
+        });
+        if k == 0 {
+            alt_points = guide.alternative(leg[0], leg[1], &leg_path);
+        } else if let Some(a) = alt_points.as_mut() {
+            a.extend(leg_path.iter().skip(1));
+        }
+        points.extend(leg_path.into_iter().skip(1));
     }
-    Polyline::new(&guide_points)
+    let beyond: f64 = waypoints.get(1..).map_or(0.0, |w| w.windows(2).map(|p| (p[1] - p[0]).norm()).sum());
+    let target = (waypoints.get(1).copied().unwrap_or(here), beyond);
+    Route { path: Polyline::new(&points), alternative: alt_points.map(|a| Polyline::new(&a)), routed, target }
 }
 
 /// The robot's position, then the reference's points that end a segment beyond the window's
@@ -117,26 +203,37 @@ fn warm_seeds(
     vec![("warm", c), ("warm-brake", braking)]
 }
 
-/// Scores every seed, `first` and then `others`, by its true merit (at the stage of the robot
-/// standing still with the initial trust region) and keeps the first with the lowest.
-fn pick(ctx: &Context<'_>, first: (&'static str, Vec<Control>), others: Vec<(&'static str, Vec<Control>)>) -> Choice {
+/// Scores every seed by its true merit (at the stage of the robot standing still with the
+/// initial trust region) and keeps the first with the lowest among those that count: every
+/// seed, or, when a seed without a safety violation makes at least `needed` progress, only the
+/// seeds that do.
+fn pick(ctx: &Context<'_>, seeds: Vec<(&'static str, Vec<Control>)>, progress: &[f64], needed: f64) -> Choice {
     let s0 = ctx.snap.state.pose;
     let horizon = ctx.horizon();
     let standing = Iterate { states: vec![s0; horizon + 1], controls: vec![[0.0; 2]; horizon] };
     let probe = ctx.stage(&standing, ctx.settings().initial_trust());
-    let score = |(name, controls): (&'static str, Vec<Control>)| {
-        let merit = ctx.evaluate(&probe, &controls).2;
-        (name, controls, merit)
-    };
-    let mut best = score(first);
-    let mut merits = vec![(best.0.to_string(), best.2)];
-    for seed in others {
-        let candidate = score(seed);
-        merits.push((candidate.0.to_string(), candidate.2));
-        if candidate.2.total_cmp(&best.2).is_lt() {
-            best = candidate;
+    let scored: Vec<(&'static str, Vec<Control>, f64, bool)> = seeds
+        .into_iter()
+        .map(|(name, controls)| {
+            let (eval, _, merit) = ctx.evaluate(&probe, &controls);
+            let safe = eval.guarded.iter().all(|c| *c >= ctx.safety.required);
+            (name, controls, merit, safe)
+        })
+        .collect();
+    let merits = scored.iter().map(|(name, _, merit, _)| (name.to_string(), *merit)).collect();
+    let progresses = |k: usize| progress.get(k).is_some_and(|p| *p >= needed);
+    let any_progress = scored.iter().enumerate().any(|(k, seed)| seed.3 && progresses(k));
+    let mut best: Option<(usize, f64)> = None;
+    for (k, seed) in scored.iter().enumerate() {
+        if any_progress && !progresses(k) {
+            continue;
+        }
+        if best.is_none_or(|(_, m)| seed.2.total_cmp(&m).is_lt()) {
+            best = Some((k, seed.2));
         }
     }
-    let (name, controls, _) = best;
-    Choice { name, controls, merits }
+    let k = best.map_or(0, |(k, _)| k);
+    let mut scored = scored;
+    let (name, controls, _, _) = scored.swap_remove(k.min(scored.len().saturating_sub(1)));
+    Choice { name, controls, merits, routed: true }
 }

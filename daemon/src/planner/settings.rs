@@ -195,6 +195,10 @@ pub struct PlannerSettings {
     /// Extra distance beyond the trust region within which (obstacle, step) pairs are kept,
     /// metres (default 0.3).
     pub prune_margin: f64,
+    /// Window of the progress monitor, seconds (default 3): a robot that gains less than
+    /// `planner::progress::stall_threshold_m` over it, short of the goal and with no mover near,
+    /// gets `Stalled` plans.
+    pub stall_window_s: f64,
 }
 
 impl Default for PlannerSettings {
@@ -214,6 +218,7 @@ impl Default for PlannerSettings {
             slack_penalty: 1000.0,
             guide_margin: 0.1,
             prune_margin: 0.3,
+            stall_window_s: 3.0,
         }
     }
 }

@@ -14,6 +14,8 @@ pub const NOMINAL_SPEED: (f64, f64) = (1e-3, CONTROL);
 pub const WHEELBASE: (f64, f64) = (1e-2, 100.0);
 /// Step T0, s.
 pub const STEP_S: (f64, f64) = (1e-3, 10.0);
+/// Window of the progress monitor, s (and at least one step).
+pub const STALL_WINDOW_S: (f64, f64) = (1e-2, 1e4);
 /// Distances of the planner (d_min, d_max, fixed distance, margins), m.
 pub const DISTANCE: f64 = 1e3;
 /// MM iteration cap.

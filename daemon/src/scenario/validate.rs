@@ -165,6 +165,10 @@ pub(super) fn planner(p: &PlannerSettings) -> Result<(), ScenarioError> {
     for (f, v) in [("planner.guide_margin", p.guide_margin), ("planner.prune_margin", p.prune_margin)] {
         check_range(f, v, (0.0, ranges::DISTANCE))?;
     }
+    check_range("planner.stall_window_s", p.stall_window_s, ranges::STALL_WINDOW_S)?;
+    if p.stall_window_s < p.step_s {
+        return Err(invalid("planner.stall_window_s", format!("must be >= step_s ({})", p.step_s)));
+    }
     Ok(())
 }
 

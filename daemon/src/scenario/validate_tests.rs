@@ -51,6 +51,12 @@ fn planner_section() {
     let mut f = factory();
     f.planner.trust_heading_rad = f64::NAN;
     assert_eq!(refused(&f).0, "planner.trust_heading_rad");
+    for bad in [0.0, -1.0, f64::NAN, 1e5, 0.1] {
+        let mut f = factory();
+        f.planner.stall_window_s = bad;
+        let (field, message) = refused(&f);
+        assert_eq!(field, "planner.stall_window_s", "{bad}: {message}");
+    }
 }
 
 #[test]

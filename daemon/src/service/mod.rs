@@ -29,7 +29,7 @@ use tracing::{debug_span, info, warn};
 use crate::model::geometry::{ConvexPolygon2, Vec2};
 use crate::model::learning::{credit_step, DataLedger};
 use crate::planner::mission::Mission;
-use crate::planner::{PlanOutcome, Planner, RobotState, Snapshot, WarmStart, WarmState};
+use crate::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart, WarmState};
 use intake::{ObstacleIntake, Refusal, StateIntake, Taken};
 use pacing::{Pacer, Woken};
 use ports::Ports;
@@ -264,6 +264,9 @@ struct Daemon<'a, O> {
     /// The refusal of the newest obstacle sample, while no usable one has followed it: every
     /// state is answered with it.
     obstacle_refusal: Option<Refusal>,
+    /// Whether the current stall episode (from the first `Stalled` plan until the robot
+    /// advances or arrives) has been logged.
+    stall_logged: bool,
     pacer: Pacer,
 }
 
@@ -293,6 +296,7 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
             last_state: None,
             last_answered: None,
             obstacle_refusal: None,
+            stall_logged: false,
             pacer: Pacer::default(),
         }
     }
@@ -307,6 +311,7 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
                     self.config_version += 1;
                     if request.payload().kind == ControlKind::SetReference as u8 {
                         self.warm.reset();
+                        self.stall_logged = false;
                     }
                     info!(config_version = self.config_version, %message, "control request applied");
                     wire::control_response(true, self.config_version, &message)
@@ -385,8 +390,26 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
         let code = wire::status_code(&outcome.status);
         let seq = self.publish(&outcome, code, &reason, &state, taken.received_ns)?;
         tracing::debug!(plan = seq, "published");
+        self.log_stall(&outcome, seq);
         self.observe(Some(robot), warm_before, &outcome, seq, state.sequence);
         Ok(())
+    }
+
+    /// Logs a stall once per episode: at its first `Stalled` plan, with the reason; the episode
+    /// ends when the robot advances or arrives.
+    fn log_stall(&mut self, outcome: &PlanOutcome, plan: u64) {
+        use crate::planner::progress::Progress;
+        match (&outcome.status, &outcome.diagnostics.progress) {
+            (PlanStatus::Stalled(reason), _) if !self.stall_logged => {
+                warn!(plan, %reason, "stalled: the robot makes no progress towards its goal");
+                self.stall_logged = true;
+            }
+            (_, Progress::Advancing | Progress::AtGoal) if self.stall_logged => {
+                info!(plan, "progress again after a stall");
+                self.stall_logged = false;
+            }
+            _ => {}
+        }
     }
 
     /// Credits the ledger with the step from the last state to `state` (same publisher epoch

@@ -62,6 +62,7 @@ pub(crate) fn fill_plan(p: &mut PlanSample, h: &PlanHeader, code: PlanStatusCode
     p.config_version = h.config_version;
     p.received_ns = h.received_ns;
     p.status = code as u8;
+    p.progress = outcome.diagnostics.progress.code() as u8;
     p.reason_len = write_text(&mut p.reason, reason);
     let d = &outcome.diagnostics;
     p.solve_us = (d.solve_ms * 1e3) as u64;
@@ -105,13 +106,14 @@ pub(crate) fn status_code(s: &PlanStatus) -> PlanStatusCode {
         PlanStatus::Unsafe => PlanStatusCode::Unsafe,
         PlanStatus::InCollision => PlanStatusCode::InCollision,
         PlanStatus::BadInput(_) => PlanStatusCode::BadInput,
+        PlanStatus::Stalled(_) => PlanStatusCode::Stalled,
     }
 }
 
 /// The reason text a plan with status `s` carries (empty for `Ok` and `Degraded`).
 pub(crate) fn status_reason(s: &PlanStatus) -> String {
     match s {
-        PlanStatus::BadInput(r) => r.clone(),
+        PlanStatus::BadInput(r) | PlanStatus::Stalled(r) => r.clone(),
         PlanStatus::Unsafe => "plan failed verification; braking plan".to_string(),
         PlanStatus::Infeasible => "no convex program could be solved; braking plan".to_string(),
         PlanStatus::InCollision => "the robot overlaps an obstacle; recovery plan".to_string(),

@@ -4,14 +4,18 @@
 //! integrated into the data ledger, and collisions are checked exactly with parry.
 //!
 //! The run ends at the goal (within the scenario's tolerance), at a collision (exact clearance
-//! <= 0), at a deadlock (less than `deadlock_progress_m` of progress along the reference in
-//! `deadlock_window_s`), at the step cap, or when the planner refuses its input.
+//! <= 0), when the simulator's own deadlock test fires (less than `deadlock_progress_m` of
+//! progress along the reference in `deadlock_window_s`), at the step cap, or when the planner
+//! refuses its input. A deadlock the planner reported (a `Stalled` plan within the deadlock
+//! window) ends the run as `stalled`; one only the simulator noticed as `deadlock`: the planner
+//! stood still in silence.
 
 use serde::Serialize;
 
 use super::world::World;
 use crate::model::kinematics::{position, Control, State};
 use crate::model::learning::DataLedger;
+use crate::planner::progress::Progress;
 use crate::planner::reference::Polyline;
 use crate::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart};
 use crate::scenario::Scenario;
@@ -42,8 +46,12 @@ pub enum EndReason {
     Goal,
     /// The exact footprint touched an obstacle.
     Collision,
-    /// No progress along the reference for the deadlock window.
+    /// No progress along the reference for the deadlock window, and the planner said nothing
+    /// (no `Stalled` plan in that window).
     Deadlock,
+    /// No progress along the reference for the deadlock window, reported by the planner: a
+    /// `Stalled` plan within that window.
+    Stalled,
     /// The step cap was reached.
     StepCap,
     /// The planner refused the input (`PlanStatus::BadInput`).
@@ -65,6 +73,8 @@ pub struct StepRecord {
     pub mm_iterations: usize,
     /// Exact clearance of the state after the step to the nearest obstacle, metres.
     pub clearance: f64,
+    /// The progress monitor's state at the replan (`advancing`, `waiting`, `stalled`, ...).
+    pub progress: String,
 }
 
 /// A finished run.
@@ -147,6 +157,7 @@ pub fn run_traced(
             solve_ms: outcome.diagnostics.solve_ms,
             mm_iterations: outcome.diagnostics.iterations.len(),
             clearance: next.clearance,
+            progress: progress_name(&outcome.diagnostics.progress).to_string(),
         };
         observe(&record, &outcome, world.distance_to_goal(&next.state));
         steps.push(record);
@@ -156,7 +167,9 @@ pub fn run_traced(
             break;
         }
         if deadlock.stalled(&state) {
-            end = EndReason::Deadlock;
+            let recent = steps.len().saturating_sub(deadlock.window);
+            let reported = steps[recent..].iter().any(|s| s.status == STALLED);
+            end = if reported { EndReason::Stalled } else { EndReason::Deadlock };
             break;
         }
     }
@@ -164,6 +177,14 @@ pub fn run_traced(
         end = EndReason::Goal;
     }
     Run { steps, final_state: state, ledger, end }
+}
+
+/// The name of [`PlanStatus::Stalled`].
+const STALLED: &str = "stalled";
+
+/// The progress state's name.
+fn progress_name(p: &Progress) -> &'static str {
+    p.code().name()
 }
 
 /// Progress along the reference over the run, for the deadlock end: the robot's projection onto

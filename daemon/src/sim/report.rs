@@ -236,6 +236,7 @@ fn table(scenario: &Scenario, first: (&str, Vec<String>), runs: &[&RunSummary]) 
     let mut head = vec![
         first.0.to_string(),
         "end".into(),
+        "stalled plans (first after s)".into(),
         "time (s)".into(),
         "collisions".into(),
         "min clearance (m)".into(),
@@ -253,6 +254,10 @@ fn table(scenario: &Scenario, first: (&str, Vec<String>), runs: &[&RunSummary]) 
         let mut row = vec![
             label.clone(),
             format!("{:?}", r.end_reason),
+            match r.stall_report_delay_s {
+                Some(delay) => format!("{} ({delay:.1})", r.stalled_plans),
+                None => r.stalled_plans.to_string(),
+            },
             format!("{:.1}", r.time_s),
             r.collisions.to_string(),
             format!("{:.3}", r.min_clearance_m),
@@ -528,6 +533,8 @@ mod tests {
             classification_error: [("cnn".to_string(), cnn_error)].into(),
             solve_ms: Percentiles::of(&[1.0]),
             statuses: BTreeMap::new(),
+            stalled_plans: 0,
+            stall_report_delay_s: None,
         }
     }
 

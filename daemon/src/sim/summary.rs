@@ -7,7 +7,10 @@
 //!   step, `dist` the distance to the reference polyline (not to a time-indexed point: a scheme
 //!   that drives slowly on the line is not charged for it);
 //! - classification error of model e: `Psi_e(A_e + collected_e) = a_e (A_e + collected_e)^(-b_e)`;
-//! - solve time percentiles by nearest rank over the run's replans.
+//! - solve time percentiles by nearest rank over the run's replans;
+//! - the time from standstill to the first `Stalled` plan: from the first step after which the
+//!   robot never again got [`stall_threshold_m`] further along the reference or closer to the
+//!   goal than it was at that first report, to the report.
 
 use std::collections::BTreeMap;
 
@@ -15,6 +18,7 @@ use serde::Serialize;
 
 use super::closed_loop::{EndReason, Run};
 use crate::model::kinematics::{position, State};
+use crate::planner::progress::stall_threshold_m;
 use crate::planner::reference::Polyline;
 use crate::planner::scheme::Scheme;
 use crate::scenario::Scenario;
@@ -56,6 +60,10 @@ pub struct RunSummary {
     pub solve_ms: Percentiles,
     /// How many replans ended with each plan status.
     pub statuses: BTreeMap<String, usize>,
+    /// Replans that reported `Stalled`.
+    pub stalled_plans: usize,
+    /// Seconds from the standstill to the first `Stalled` plan (none without one).
+    pub stall_report_delay_s: Option<f64>,
 }
 
 /// The driven positions' states: the start, then the state after every step.
@@ -117,6 +125,26 @@ impl RunSummary {
             classification_error,
             solve_ms: Percentiles::of(&solve),
             statuses,
+            stalled_plans: run.steps.iter().filter(|s| s.status == "stalled").count(),
+            stall_report_delay_s: stall_report_delay(scenario, run),
         }
     }
+}
+
+/// Seconds from the standstill that ended in the first `Stalled` plan to that plan (see the
+/// module documentation); `None` without a `Stalled` plan.
+pub fn stall_report_delay(scenario: &Scenario, run: &Run) -> Option<f64> {
+    let m = &scenario.mission;
+    let first = run.steps.iter().position(|s| s.status == "stalled")?;
+    let reference = Polyline::new(&m.reference);
+    let mut along = Vec::with_capacity(first + 1);
+    for s in &run.steps[..=first] {
+        let before = along.last().copied().unwrap_or(0.0) - 0.5;
+        along.push(reference.project(position(&s.state), before));
+    }
+    let to_goal: Vec<f64> = run.steps[..=first].iter().map(|s| (position(&s.state) - m.goal()).norm()).collect();
+    let threshold = stall_threshold_m(m);
+    let moved = |j: usize| along[first] - along[j] >= threshold || to_goal[j] - to_goal[first] >= threshold;
+    let still_from = (0..first).rev().find(|&j| moved(j)).map_or(0, |j| j + 1);
+    Some((first - still_from) as f64 * m.settings.step_s)
 }

@@ -101,6 +101,7 @@ pub fn to_json(l: &Layout) -> Value {
         "user_header": "()",
         "types": types,
         "status_codes": codes(&l.status_codes),
+        "progress_codes": codes(&l.progress_codes),
         "control_kinds": codes(&l.control_kinds),
         "scheme_codes": codes(&l.scheme_codes),
         "capacities": capacities,

@@ -1,0 +1,365 @@
+//! The progress monitor: whether the robot is getting anywhere, judged from its measured states
+//! over a sliding window (`stall_window_s`), and why not when it is not.
+//!
+//! Each replan records one sample of the measured state: its progress along the reference (the
+//! reference window's projection) and its distance to the goal. Over the window, the robot
+//! *advances* when either grew by at least [`stall_threshold_m`] (progress along the reference
+//! up, or distance to the goal down): a robot going around an obstacle away from a straight
+//! reference still closes on the goal, a robot following a winding reference still moves along
+//! it. Otherwise, and short of the goal tolerance, it has stopped, and the monitor names why:
+//!
+//! - **waiting** for a moving obstacle near it (within `d_max`, the robot's radius and what the
+//!   nominal speed covers in one window): a robot that lets a mover pass is not stuck, the
+//!   plan's status is left as it is;
+//! - **stalled, goal unreachable**: a car whose speed range has no reverse, with the goal inside
+//!   one of its two smallest turning circles, cannot reach it by driving forward from here;
+//! - **stalled, blocked** by the nearest obstacle when it is within `d_max` (where the safety
+//!   rows and the safety term act), named by its index in the snapshot, with the clearance;
+//! - **stalled, no descent** otherwise: free space ahead, and MM stationary where it stands.
+//!
+//! Until the samples cover a whole window the monitor says nothing (`Unknown`). Samples are
+//! kept at least half a step apart, so a robot publishing at 50 Hz keeps as few as one at
+//! 5 Hz; a clock that runs backwards or jumps by more than the window starts the log afresh.
+//! The log is part of the warm start and of its recorded state, so replay re-judges exactly.
+
+use serde::{Deserialize, Serialize};
+
+use super::mission::Mission;
+use super::Snapshot;
+use crate::model::geometry::{separation, Pose2, Vec2};
+use crate::model::kinematics::{position, Kinematics};
+use crate::model::motion::motion_of;
+
+/// Share of the distance the nominal speed covers in one window that counts as progress.
+pub const STALL_PROGRESS_FRACTION: f64 = 0.05;
+/// Smallest progress over the window that counts, metres (the resolution of a robot's
+/// localisation, above it).
+pub const MIN_STALL_PROGRESS_M: f64 = 0.05;
+
+/// The progress over one window below which a robot has stopped, metres:
+/// `max(MIN_STALL_PROGRESS_M, STALL_PROGRESS_FRACTION v_nom window)` (0.12 m for the built-in
+/// robot and the default window of 3 s).
+pub fn stall_threshold_m(mission: &Mission) -> f64 {
+    let window = mission.settings.stall_window_s;
+    MIN_STALL_PROGRESS_M.max(STALL_PROGRESS_FRACTION * mission.robot.nominal_speed.abs() * window)
+}
+
+/// One recorded sample of the measured state.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ProgressSample {
+    /// The state's time, seconds.
+    pub time_s: f64,
+    /// Progress along the reference, metres.
+    pub along_m: f64,
+    /// Distance to the goal, metres.
+    pub to_goal_m: f64,
+}
+
+/// Whether the robot is getting anywhere (see the module documentation). Carried in the plan's
+/// diagnostics and, as a [`cldnav_schema::ProgressCode`], on the wire.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(tag = "state", rename_all = "snake_case")]
+pub enum Progress {
+    /// Not judged: the samples do not cover a window yet, or the replan refused its input.
+    #[default]
+    Unknown,
+    /// Progress over the window.
+    Advancing,
+    /// Stopped while a moving obstacle is near: waiting for it, not stuck.
+    Waiting {
+        /// The moving obstacle's index in the snapshot.
+        obstacle: usize,
+    },
+    /// Stopped short of the goal, with no mover to wait for.
+    Stalled {
+        /// Why.
+        cause: StallCause,
+    },
+    /// Within the goal tolerance.
+    AtGoal,
+}
+
+/// Why a robot has stopped short of its goal.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum StallCause {
+    /// The nearest obstacle is within `d_max`.
+    Blocked {
+        /// Its index in the snapshot.
+        obstacle: usize,
+        /// The footprint's exact clearance to it, metres.
+        clearance_m: f64,
+    },
+    /// The guide found no route to the next waypoint through gaps of at least the robot's width
+    /// plus `2 d_min`.
+    NoRoute,
+    /// Free space ahead and the cost stationary where the robot stands.
+    NoDescent,
+    /// The goal lies inside a turning circle of a robot that cannot reverse.
+    GoalUnreachable {
+        /// Distance to the goal, metres.
+        distance_m: f64,
+        /// The smallest turning radius, metres.
+        turning_radius_m: f64,
+    },
+}
+
+impl std::fmt::Display for StallCause {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StallCause::Blocked { obstacle, clearance_m } => {
+                write!(f, "blocked by obstacle {obstacle} at clearance {clearance_m:.2} m")
+            }
+            StallCause::NoRoute => f.write_str("no route through gaps of robot width + 2 d_min to the next waypoint"),
+            StallCause::NoDescent => f.write_str("no descent: cost stationary with free space ahead"),
+            StallCause::GoalUnreachable { distance_m, turning_radius_m } => write!(
+                f,
+                "goal not reachable with these kinematics from here: {distance_m:.2} m away, inside the \
+                 {turning_radius_m:.2} m turning circle, no reverse"
+            ),
+        }
+    }
+}
+
+impl Progress {
+    /// The wire code.
+    pub fn code(&self) -> cldnav_schema::ProgressCode {
+        use cldnav_schema::ProgressCode;
+        match self {
+            Progress::Unknown => ProgressCode::Unknown,
+            Progress::Advancing => ProgressCode::Advancing,
+            Progress::Waiting { .. } => ProgressCode::Waiting,
+            Progress::Stalled { .. } => ProgressCode::Stalled,
+            Progress::AtGoal => ProgressCode::AtGoal,
+        }
+    }
+
+    /// Whether the robot stood still short of the goal with nothing to wait for.
+    pub fn is_stalled(&self) -> bool {
+        matches!(self, Progress::Stalled { .. })
+    }
+}
+
+/// What the monitor judges from besides the samples: the measured state's progress along the
+/// reference, and whether the guide found a route.
+pub(crate) struct Judged {
+    /// Progress along the reference now, metres.
+    pub(crate) along_m: f64,
+    /// Whether the guide found a route to its next waypoint.
+    pub(crate) routed: bool,
+}
+
+/// The samples over the last window (and the newest one before it, the window's anchor).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub(crate) struct Monitor {
+    samples: Vec<ProgressSample>,
+}
+
+impl Monitor {
+    /// A monitor with recorded samples.
+    pub(crate) fn from_samples(samples: &[ProgressSample]) -> Self {
+        Self { samples: samples.to_vec() }
+    }
+
+    /// The recorded samples, oldest first.
+    pub(crate) fn samples(&self) -> &[ProgressSample] {
+        &self.samples
+    }
+
+    /// How long the robot has gained less than `threshold` (along the reference and towards the
+    /// goal) up to `now`, by the recorded samples: zero when the newest sample is already that
+    /// far behind, the whole log's span when no sample is.
+    pub(crate) fn still_for(&self, now: &ProgressSample, threshold: f64) -> f64 {
+        let moved =
+            |s: &&ProgressSample| now.along_m - s.along_m >= threshold || s.to_goal_m - now.to_goal_m >= threshold;
+        let since = self.samples.iter().rev().find(moved).or(self.samples.first());
+        since.map_or(0.0, |s| (now.time_s - s.time_s).max(0.0))
+    }
+
+    /// Records the snapshot's state and judges its progress.
+    pub(crate) fn judge(&mut self, snap: &Snapshot<'_>, judged: &Judged) -> Progress {
+        let m = snap.mission;
+        let here = position(&snap.state.pose);
+        let now =
+            ProgressSample { time_s: snap.state.time_s, along_m: judged.along_m, to_goal_m: (here - m.goal()).norm() };
+        let anchor = self.record(now, m.settings.stall_window_s, m.settings.step_s);
+        if now.to_goal_m <= m.goal_tolerance {
+            return Progress::AtGoal;
+        }
+        let Some(anchor) = anchor else {
+            return Progress::Unknown;
+        };
+        let gained = (now.along_m - anchor.along_m).max(anchor.to_goal_m - now.to_goal_m);
+        if gained >= stall_threshold_m(m) {
+            return Progress::Advancing;
+        }
+        if let Some(obstacle) = nearby_mover(snap) {
+            return Progress::Waiting { obstacle };
+        }
+        Progress::Stalled { cause: cause(snap, judged, now.to_goal_m) }
+    }
+
+    /// Adds `now` (unless the newest sample is less than half a step old), drops what lies
+    /// before the window's anchor, and returns the anchor: the newest sample at least a window
+    /// old.
+    fn record(&mut self, now: ProgressSample, window: f64, step: f64) -> Option<ProgressSample> {
+        if let Some(last) = self.samples.last() {
+            let dt = now.time_s - last.time_s;
+            if !(0.0..=window + step).contains(&dt) || !dt.is_finite() {
+                self.samples.clear();
+            }
+        }
+        let spaced = self.samples.last().is_none_or(|last| now.time_s - last.time_s >= 0.5 * step);
+        let cutoff = now.time_s - window + 1e-9;
+        let anchor = self.samples.iter().rposition(|s| s.time_s <= cutoff);
+        if let Some(k) = anchor {
+            self.samples.drain(..k);
+        }
+        let anchor = anchor.and_then(|_| self.samples.first().copied());
+        if spaced {
+            self.samples.push(now);
+        }
+        anchor
+    }
+}
+
+/// The nearest moving obstacle within `d_max + radius + v_nom window` of the footprint, if any.
+fn nearby_mover(snap: &Snapshot<'_>) -> Option<usize> {
+    let m = snap.mission;
+    let near = m.settings.d_max + m.robot.radius() + m.robot.nominal_speed.abs() * m.settings.stall_window_s;
+    nearest(snap, |i| motion_of(snap.motions, i).moves()).filter(|(_, c)| *c <= near).map(|(i, _)| i)
+}
+
+/// The obstacle nearest to the footprint among those `keep` admits, with its clearance.
+fn nearest(snap: &Snapshot<'_>, keep: impl Fn(usize) -> bool) -> Option<(usize, f64)> {
+    let s = snap.state.pose;
+    let pose = Pose2::new(s[0], s[1], s[2]);
+    snap.obstacles
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| keep(*i))
+        .map(|(i, o)| (i, separation(&snap.mission.robot.footprint, pose, o).distance))
+        .filter(|(_, c)| c.is_finite())
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+}
+
+/// Why a robot that stopped short of the goal (with no mover near) is stalled.
+fn cause(snap: &Snapshot<'_>, judged: &Judged, to_goal_m: f64) -> StallCause {
+    let m = snap.mission;
+    if let Some(turning_radius_m) = goal_in_turning_circle(snap) {
+        return StallCause::GoalUnreachable { distance_m: to_goal_m, turning_radius_m };
+    }
+    if let Some((obstacle, clearance_m)) = nearest(snap, |_| true).filter(|(_, c)| *c <= m.settings.d_max) {
+        return StallCause::Blocked { obstacle, clearance_m };
+    }
+    if !judged.routed {
+        return StallCause::NoRoute;
+    }
+    StallCause::NoDescent
+}
+
+/// For a car that cannot reverse: its smallest turning radius when the goal lies inside one of
+/// the two circles of that radius tangent to its heading at its position (no forward path of
+/// bounded curvature reaches a point inside them without leaving and coming back).
+fn goal_in_turning_circle(snap: &Snapshot<'_>) -> Option<f64> {
+    let m = snap.mission;
+    let Kinematics::Ackermann { wheelbase } = m.robot.kinematics else {
+        return None;
+    };
+    if m.robot.limits.min[0] < 0.0 {
+        return None;
+    }
+    let steer = m.robot.limits.max[1].abs().min(m.robot.limits.min[1].abs());
+    if steer <= 1e-6 {
+        return None;
+    }
+    let radius = wheelbase / steer.tan();
+    let s = snap.state.pose;
+    let (p, normal) = (position(&s), Vec2::new(-s[2].sin(), s[2].cos()));
+    let goal = m.goal();
+    // The goal tolerance lets a path end that far from the goal.
+    let inside =
+        [1.0, -1.0].iter().any(|side| (goal - (p + normal * (side * radius))).norm() < radius - m.goal_tolerance);
+    inside.then_some(radius)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    fn judge_at(monitor: &mut Monitor, sc: &Scenario, x: f64, t: f64) -> Progress {
+        let ledger = sc.mission.empty_ledger();
+        let mut state = sc.start_state();
+        state.pose[0] = x;
+        state.time_s = t;
+        let snap = Snapshot::new(state, &sc.obstacles, &sc.mission, &ledger);
+        monitor.judge(&snap, &Judged { along_m: x - sc.start[0], routed: true })
+    }
+
+    #[test]
+    fn a_robot_that_stops_in_front_of_a_box_is_stalled_after_one_window() {
+        let sc = Scenario::load("factory").expect("built in");
+        let mut monitor = Monitor::default();
+        // Drives at 0.5 m/s for 4 s, then stands 0.11 m in front of the crate (x = 3.4 - 0.3 - 0.11).
+        let stop = 2.99;
+        let mut first_stalled = None;
+        for k in 0..60 {
+            let t = k as f64 * 0.2;
+            let x = (1.0 + 0.5 * t).min(stop);
+            let p = judge_at(&mut monitor, &sc, x, t);
+            if k < 15 {
+                assert_eq!(p, Progress::Unknown, "step {k}: window not covered yet");
+            }
+            if (15..20).contains(&k) {
+                assert_eq!(p, Progress::Advancing, "step {k}");
+            }
+            if p.is_stalled() && first_stalled.is_none() {
+                first_stalled = Some(t);
+                match p {
+                    Progress::Stalled { cause: StallCause::Blocked { obstacle: 0, clearance_m } } => {
+                        assert!((clearance_m - 0.11).abs() < 1e-6, "{clearance_m}")
+                    }
+                    other => panic!("blocked by the crate expected: {other:?}"),
+                }
+            }
+        }
+        // The robot stopped at t = 3.98 s; the window is 3 s; the threshold 0.12 m is covered
+        // at 0.5 m/s in 0.24 s: stalled from about 3.98 + 3 - 0.24.
+        let t = first_stalled.expect("stalled");
+        assert!((6.4..=7.0).contains(&t), "first stalled at {t}");
+        assert!(monitor.samples().len() <= 17, "bounded: {}", monitor.samples().len());
+    }
+
+    #[test]
+    fn a_stop_far_from_obstacles_is_no_descent_and_a_moving_neighbour_is_waiting() {
+        let mut sc = Scenario::load("factory").expect("built in");
+        sc.obstacles.truncate(1);
+        let mut monitor = Monitor::default();
+        let mut last = Progress::Unknown;
+        for k in 0..20 {
+            last = judge_at(&mut monitor, &sc, 2.0, k as f64 * 0.2);
+        }
+        assert_eq!(last, Progress::Stalled { cause: StallCause::NoDescent });
+        let motions = [crate::model::motion::ObstacleMotion { velocity: Vec2::new(0.0, 0.5), ..Default::default() }];
+        let ledger = sc.mission.empty_ledger();
+        let mut state = sc.start_state();
+        state.pose[0] = 2.0;
+        state.time_s = 4.0;
+        let snap = Snapshot::new(state, &sc.obstacles, &sc.mission, &ledger).with_motions(&motions, 4.0);
+        let p = monitor.judge(&snap, &Judged { along_m: 1.0, routed: true });
+        assert_eq!(p, Progress::Waiting { obstacle: 0 });
+    }
+
+    #[test]
+    fn a_clock_jump_restarts_the_window_and_the_goal_ends_it() {
+        let sc = Scenario::load("factory").expect("built in");
+        let mut monitor = Monitor::default();
+        for k in 0..20 {
+            judge_at(&mut monitor, &sc, 2.0, k as f64 * 0.2);
+        }
+        assert_eq!(judge_at(&mut monitor, &sc, 2.0, 100.0), Progress::Unknown);
+        assert_eq!(judge_at(&mut monitor, &sc, 1.0, 50.0), Progress::Unknown, "backwards");
+        assert_eq!(judge_at(&mut monitor, &sc, 18.9, 50.2), Progress::AtGoal);
+    }
+}

@@ -69,6 +69,19 @@ impl<'a> Context<'a> {
         }
     }
 
+    /// Tracks `path` (the guide's) instead of the reference in this replan: the window's poses
+    /// and speeds are sampled along it from the robot; its `progress` stays the reference's.
+    pub(crate) fn detour(&mut self, path: &Polyline) {
+        let m = self.snap.mission;
+        let robot = &m.robot;
+        let (horizon, dt) = (m.settings.horizon, m.settings.step_s);
+        let decel = 0.5 * robot.limits.rate[0];
+        let here = position(&self.snap.state.pose);
+        let progress = self.window.progress;
+        self.window = ReferenceWindow::sample(path, here, 0.0, horizon, dt, robot.nominal_speed, decel);
+        self.window.progress = progress;
+    }
+
     /// The planner's settings.
     pub(crate) fn settings(&self) -> &PlannerSettings {
         &self.snap.mission.settings

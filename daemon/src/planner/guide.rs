@@ -13,6 +13,7 @@ use crate::model::kinematics::{angle_diff, Control, ControlLimits, Kinematics, S
 /// A visibility graph around a set of inflated obstacles.
 #[derive(Debug, Clone)]
 pub struct Guide {
+    obstacles: Vec<ConvexPolygon2>,
     blocked: Vec<ConvexPolygon2>,
     nodes: Vec<Vec2>,
     /// The obstacle each node is a vertex of.
@@ -59,7 +60,14 @@ impl Guide {
                 }
             }
         }
-        Self { blocked, nodes, owners, visible, fingerprint: fingerprint(obstacles, inflation) }
+        Self {
+            obstacles: obstacles.to_vec(),
+            blocked,
+            nodes,
+            owners,
+            visible,
+            fingerprint: fingerprint(obstacles, inflation),
+        }
     }
 
     /// The fingerprint of the obstacles and inflation this graph was built for.
@@ -67,8 +75,34 @@ impl Guide {
         self.fingerprint
     }
 
-    fn clear(&self, a: Vec2, b: Vec2, skip: &[usize]) -> bool {
-        self.blocked.iter().enumerate().all(|(i, poly)| skip.contains(&i) || !segment_crosses(poly, a, b))
+    fn clear(blockers: &[ConvexPolygon2], a: Vec2, b: Vec2) -> bool {
+        blockers.iter().all(|poly| !segment_crosses(poly, a, b))
+    }
+
+    /// How far outside obstacle `i` the point `p` lies, measured like the mitred inflation (the
+    /// largest signed distance to an edge line): `p` is in `blocked[i]` when it is at most the
+    /// inflation.
+    fn depth(&self, i: usize, p: Vec2) -> f64 {
+        let o = &self.obstacles[i];
+        o.normals().iter().zip(o.offsets()).map(|(n, h)| n.dot(&p) - h).fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The blockers of edges that start (or end) at the points `ends`: each inflated obstacle,
+    /// except that one containing an end is shrunk to 90 % of that end's distance to the
+    /// obstacle (dropped when the end is inside the obstacle itself). A robot inside an inflated
+    /// margin can leave it, but not through the obstacle's side that it is close to, nor between
+    /// two obstacles whose margins it is in: the gap rule holds for the first edge too.
+    fn blockers(&self, ends: &[Vec2]) -> Vec<ConvexPolygon2> {
+        let mut out = Vec::with_capacity(self.blocked.len());
+        for (i, b) in self.blocked.iter().enumerate() {
+            let inside: Vec<f64> = ends.iter().filter(|p| b.contains(**p)).map(|p| self.depth(i, *p)).collect();
+            match inside.iter().copied().reduce(f64::min) {
+                None => out.push(b.clone()),
+                Some(d) if d > 1e-6 => out.push(self.obstacles[i].inflated(0.9 * d)),
+                Some(_) => {}
+            }
+        }
+        out
     }
 
     /// Shortest collision-free polyline from `start` to `goal`, or the straight segment when no
@@ -78,8 +112,8 @@ impl Guide {
     }
 
     /// Shortest collision-free polyline from `start` to `goal`, `None` when there is none.
-    /// Polygons that contain the start (or the goal) do not block its own edges, so a robot
-    /// already inside an inflated margin can leave it.
+    /// Polygons that contain the start (or the goal) block its own edges only shrunk to the
+    /// start's distance (`blockers`), so a robot already inside an inflated margin can leave it.
     pub fn route(&self, start: Vec2, goal: Vec2) -> Option<Vec<Vec2>> {
         self.route_without(start, goal, &vec![false; self.nodes.len()])
     }
@@ -102,10 +136,8 @@ impl Guide {
     }
 
     fn route_without(&self, start: Vec2, goal: Vec2, banned: &[bool]) -> Option<Vec<Vec2>> {
-        let in_start: Vec<usize> = (0..self.blocked.len()).filter(|&i| self.blocked[i].contains(start)).collect();
-        let in_goal: Vec<usize> = (0..self.blocked.len()).filter(|&i| self.blocked[i].contains(goal)).collect();
-        let both: Vec<usize> = in_start.iter().chain(&in_goal).copied().collect();
-        if self.clear(start, goal, &both) {
+        let (from_start, to_goal) = (self.blockers(&[start]), self.blockers(&[goal]));
+        if Self::clear(&self.blockers(&[start, goal]), start, goal) {
             return Some(vec![start, goal]);
         }
         // Dijkstra over nodes 0..n (obstacle vertices), n = start, n + 1 = goal.
@@ -148,12 +180,12 @@ impl Guide {
                 }
             } else {
                 for v in (0..n).filter(|&v| !banned[v]) {
-                    if self.clear(start, self.nodes[v], &in_start) {
+                    if Self::clear(&from_start, start, self.nodes[v]) {
                         relax(v, (start - self.nodes[v]).norm());
                     }
                 }
             }
-            if u != s && self.clear(point(u), goal, &in_goal) {
+            if u != s && Self::clear(&to_goal, point(u), goal) {
                 relax(g, (point(u) - goal).norm());
             }
         }
@@ -250,6 +282,30 @@ mod tests {
         assert!(len < 16.0, "shortest path is short: {len}");
         assert_eq!(g.fingerprint(), fingerprint(&obs, 0.4));
         assert_ne!(g.fingerprint(), fingerprint(&obs, 0.5));
+    }
+
+    #[test]
+    fn the_guide_never_routes_through_a_gap_narrower_than_the_inflation_allows() {
+        // A 0.36 m gap at y = 5 between two blocks; inflation 0.3 (half of 0.4 m + 2 x 0.1 m).
+        let north = ConvexPolygon2::rectangle(Vec2::new(6.5, 6.34), Vec2::new(1.0, 2.32), 0.0).unwrap();
+        let south = ConvexPolygon2::rectangle(Vec2::new(6.5, 3.66), Vec2::new(1.0, 2.32), 0.0).unwrap();
+        let gap = ConvexPolygon2::rectangle(Vec2::new(6.5, 5.0), Vec2::new(1.0, 0.35), 0.0).unwrap();
+        let g = Guide::build(&[north, south], 0.3);
+        // From far away, and from a start inside both margins right in front of the gap.
+        for start in [Vec2::new(1.0, 5.0), Vec2::new(5.75, 4.95)] {
+            let path = g.route(start, Vec2::new(12.0, 5.0)).expect("a way round the blocks");
+            assert!(path.len() > 2, "{path:?}");
+            for w in path.windows(2) {
+                assert!(!segment_crosses(&gap, w[0], w[1]), "through the gap from {start:?}: {path:?}");
+            }
+            let alt = g.alternative(start, Vec2::new(12.0, 5.0), &path).expect("the other side");
+            assert!((alt[1].y - 5.0) * (path[1].y - 5.0) < 0.0, "other side: {alt:?} vs {path:?}");
+        }
+        // Gap wide enough: 0.8 m > 2 x 0.3 m, the straight segment is the route.
+        let north = ConvexPolygon2::rectangle(Vec2::new(6.5, 6.56), Vec2::new(1.0, 2.32), 0.0).unwrap();
+        let south = ConvexPolygon2::rectangle(Vec2::new(6.5, 3.44), Vec2::new(1.0, 2.32), 0.0).unwrap();
+        let g = Guide::build(&[north, south], 0.3);
+        assert_eq!(g.route(Vec2::new(1.0, 5.0), Vec2::new(12.0, 5.0)).map(|p| p.len()), Some(2));
     }
 
     #[test]

@@ -54,13 +54,15 @@ pub(crate) fn replan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &m
         let diagnostics = Diagnostics { seed: name.to_string(), progress, ..Default::default() };
         return PlanOutcome { status: PlanStatus::InCollision, plan, diagnostics };
     }
-    let ctx = Context::new(snap, warm.progress, term_table(snap.mission));
-    let seed = seeds::choose(&ctx, warm);
+    let mut ctx = Context::new(snap, warm.progress, term_table(snap.mission));
+    let seed = seeds::choose(&mut ctx, warm);
+    let ctx = ctx;
     let routed = seed.routed;
     let mut diag = Diagnostics {
         seed: seed.name.to_string(),
         seeds: seed.merits,
         obstacles_in_reach: ctx.obstacles.len(),
+        detour: seed.detour,
         ..Default::default()
     };
     let mut mm = Mm::start(&ctx, seed.controls);

@@ -89,13 +89,14 @@ impl<'a> Snapshot<'a> {
 }
 
 /// What one replan leaves for the next: the previous controls (to shift by one step), the
-/// progress along the reference, the progress monitor's samples over its window, and the guide
-/// graph (kept until the obstacles change).
+/// progress along the reference, the progress monitor's samples over its window, whether a
+/// detour along the guide is under way, and the guide graph (kept until the obstacles change).
 #[derive(Debug, Clone, Default)]
 pub struct WarmStart {
     previous: Option<(f64, Vec<Control>)>,
     progress: f64,
     monitor: progress::Monitor,
+    detour: bool,
     guide: Option<guide::Guide>,
 }
 
@@ -113,6 +114,7 @@ impl WarmStart {
             previous_controls: self.previous.as_ref().map(|p| p.1.clone()).unwrap_or_default(),
             progress: self.progress,
             progress_log: self.monitor.samples().to_vec(),
+            detour: self.detour,
         }
     }
 
@@ -122,6 +124,7 @@ impl WarmStart {
             previous: s.previous_time_s.map(|t| (t, s.previous_controls.clone())),
             progress: s.progress,
             monitor: progress::Monitor::from_samples(&s.progress_log),
+            detour: s.detour,
             guide: None,
         }
     }
@@ -139,6 +142,10 @@ pub struct WarmState {
     /// The progress monitor's samples, oldest first (empty in traces written before it).
     #[serde(default)]
     pub progress_log: Vec<progress::ProgressSample>,
+    /// Whether the replans track the guide's path instead of the reference (a detour after a
+    /// standstill; false in traces written before it).
+    #[serde(default)]
+    pub detour: bool,
 }
 
 /// Solves replans; keeps the program builder's allocations between them.

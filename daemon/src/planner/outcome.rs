@@ -93,6 +93,10 @@ pub struct ObjectiveBreakdown {
     pub other: f64,
 }
 
+fn is_false(v: &bool) -> bool {
+    !*v
+}
+
 fn is_zero(v: &f64) -> bool {
     *v == 0.0
 }
@@ -158,6 +162,10 @@ pub struct Diagnostics {
     pub obstacles_in_reach: usize,
     /// Total wall time of the replan, milliseconds.
     pub solve_ms: f64,
+    /// Whether the replan tracked the guide's path instead of the reference (a detour after a
+    /// standstill, `planner::seeds`).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub detour: bool,
     /// The progress monitor's judgement at this replan (`Unknown` in traces written before it).
     #[serde(default)]
     pub progress: Progress,

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::mission::Mission;
 use crate::problem::terms::{
     dynamics::Dynamics, input_bounds::InputBounds, learning::Learning, link_rate::LinkRate, rate::Rate,
-    safety_distance::SafetyDistance, smoothness::Smoothness, speed::Speed, tracking::Tracking,
+    safety_distance::SafetyDistance, smoothness::Smoothness, speed::Speed, terminal::Terminal, tracking::Tracking,
     trust_region::TrustRegionBox,
 };
 use crate::problem::Term;
@@ -103,6 +103,7 @@ pub(crate) fn term_table(m: &Mission) -> Vec<Box<dyn Term>> {
         Box::new(SafetyDistance { reward: scheme.uses_safety_reward(), weight: w.safety }),
         scheme.collision().term(),
         Box::new(Tracking { weight: w.tracking, heading: w.heading }),
+        Box::new(Terminal { weight: w.tracking, tolerance: m.goal_tolerance }),
         Box::new(Speed { weight: w.speed }),
         Box::new(Smoothness { weight: w.smoothness }),
     ];
@@ -135,7 +136,7 @@ mod tests {
     fn term_tables_keep_their_stamping_order() {
         let mut m = Scenario::load("factory").expect("the built-in scenario is valid").mission;
         let base = ["dynamics", "input_bounds", "trust_region", "safety"];
-        let tail = ["tracking", "speed", "smoothness"];
+        let tail = ["tracking", "terminal", "speed", "smoothness"];
         for (scheme, collision, extra) in [
             (Scheme::PmmCommu, "point_mass", &["link_rate", "rate"][..]),
             (Scheme::Obca, "collision_dual", &[][..]),

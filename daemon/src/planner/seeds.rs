@@ -7,6 +7,15 @@
 //! present, that plan shifted by the elapsed steps with its tail continued along the guide
 //! (`warm`) or braking (`warm-brake`).
 //!
+//! Detour: once the robot has stood still (gained less than the stall threshold) for half the
+//! stall window, the replan tracks the guide's path instead of the reference, and goes on doing
+//! so, replan after replan, until the guide's path to the next waypoint is straight again
+//! (nothing left between the robot and it). The reference's tracking term is what pulls a plan
+//! back towards a reference that runs through an obstacle or a gap the robot cannot pass; the
+//! guide's path is collision-free and keeps the robot's width plus `2 d_min` through gaps.
+//! Where the robot never stops (the built-in scenes, for every scheme that reaches the goal)
+//! no detour starts, and the plans are those of before.
+//!
 //! The comparison: each seed's *progress* is how much it shortens the guide's collision-free
 //! distance to the next waypoint (plus the reference beyond it), from the robot to the seed's
 //! last state. A seed that makes no progress (less than [`min_progress`]) is left out when a
@@ -35,6 +44,8 @@ pub(crate) struct Choice {
     pub(crate) merits: Vec<(String, f64)>,
     /// Whether the guide found a route for every leg it routes.
     pub(crate) routed: bool,
+    /// Whether the replan tracks the guide's path (a detour) instead of the reference.
+    pub(crate) detour: bool,
 }
 
 /// The guide's path for this replan, its alternative, and how far the guide measures from a
@@ -43,14 +54,22 @@ struct Route {
     path: Polyline,
     alternative: Option<Polyline>,
     routed: bool,
+    /// Whether the first leg bends round an obstacle.
+    bends: bool,
     /// The first waypoint ahead, and the reference's length beyond it.
     target: (Vec2, f64),
 }
 
 /// Builds the seeds and picks one (see the module documentation). Keeps the guide graph in
 /// `warm` (rebuilt when the obstacles within reach or the inflation change).
-pub(crate) fn choose(ctx: &Context<'_>, warm: &mut WarmStart) -> Choice {
+pub(crate) fn choose(ctx: &mut Context<'_>, warm: &mut WarmStart) -> Choice {
     let route = guide_route(ctx, warm);
+    let stood_still = stood_still(ctx, warm);
+    warm.detour = (warm.detour || stood_still) && route.bends;
+    if warm.detour {
+        ctx.detour(&route.path);
+    }
+    let ctx = &*ctx;
     let follower = follower(ctx);
     let snap = ctx.snap;
     let (s0, u0, horizon) = (snap.state.pose, snap.state.control, ctx.horizon());
@@ -64,7 +83,7 @@ pub(crate) fn choose(ctx: &Context<'_>, warm: &mut WarmStart) -> Choice {
     };
     let needed = min_progress(ctx, to_go(position(&s0)));
     if let Some(alt) = &route.alternative {
-        if progress_of(&seeds[0].1) < needed || stood_still(ctx, warm) {
+        if progress_of(&seeds[0].1) < needed || stood_still {
             seeds.push(("guide-alt", follow(&follower, alt, s0, u0, horizon)));
         }
     }
@@ -74,6 +93,7 @@ pub(crate) fn choose(ctx: &Context<'_>, warm: &mut WarmStart) -> Choice {
     let progress: Vec<f64> = seeds.iter().map(|(_, c)| progress_of(c)).collect();
     let mut choice = pick(ctx, seeds, &progress, needed);
     choice.routed = route.routed;
+    choice.detour = warm.detour;
     choice
 }
 
@@ -134,6 +154,7 @@ fn guide_route(ctx: &Context<'_>, warm: &mut WarmStart) -> Route {
     let mut points = vec![here];
     let mut alt_points: Option<Vec<Vec2>> = None;
     let mut routed = true;
+    let mut bends = false;
     for (k, leg) in waypoints.windows(2).enumerate() {
         if (leg[0] - here).norm() > ctx.reach {
             points.push(leg[1]);
@@ -145,6 +166,7 @@ fn guide_route(ctx: &Context<'_>, warm: &mut WarmStart) -> Route {
             vec![leg[0], leg[1]]
         });
         if k == 0 {
+            bends = leg_path.len() > 2;
             alt_points = guide.alternative(leg[0], leg[1], &leg_path);
         } else if let Some(a) = alt_points.as_mut() {
             a.extend(leg_path.iter().skip(1));
@@ -153,7 +175,7 @@ fn guide_route(ctx: &Context<'_>, warm: &mut WarmStart) -> Route {
     }
     let beyond: f64 = waypoints.get(1..).map_or(0.0, |w| w.windows(2).map(|p| (p[1] - p[0]).norm()).sum());
     let target = (waypoints.get(1).copied().unwrap_or(here), beyond);
-    Route { path: Polyline::new(&points), alternative: alt_points.map(|a| Polyline::new(&a)), routed, target }
+    Route { path: Polyline::new(&points), alternative: alt_points.map(|a| Polyline::new(&a)), routed, bends, target }
 }
 
 /// The robot's position, then the reference's points that end a segment beyond the window's
@@ -235,5 +257,5 @@ fn pick(ctx: &Context<'_>, seeds: Vec<(&'static str, Vec<Control>)>, progress: &
     let k = best.map_or(0, |(k, _)| k);
     let mut scored = scored;
     let (name, controls, _, _) = scored.swap_remove(k.min(scored.len().saturating_sub(1)));
-    Choice { name, controls, merits, routed: true }
+    Choice { name, controls, merits, routed: true, detour: false }
 }

@@ -16,5 +16,6 @@ pub mod rate;
 pub mod safety_distance;
 pub mod smoothness;
 pub mod speed;
+pub mod terminal;
 pub mod tracking;
 pub mod trust_region;

@@ -1,0 +1,92 @@
+//! Issue 11's regression scenes (docs/experiments/stall-*.toml), one per class of silent
+//! standstill: the paper's cost with speed weight 0 (CLD), a gap narrower than the robot's
+//! width plus 2 d_min (RDA), a goal in a pocket PMM+Commu's discs cannot enter, a car that
+//! cannot turn in time. On each, the run either reaches the goal or reports `Stalled` within the
+//! stall window after the robot stops, and no run stands still for longer than the window
+//! without a `Stalled` (or `waiting`) plan.
+
+use cldnav::model::kinematics::position;
+use cldnav::planner::progress::stall_threshold_m;
+use cldnav::planner::reference::Polyline;
+use cldnav::planner::scheme::Scheme;
+use cldnav::scenario::Scenario;
+use cldnav::sim::closed_loop::{run, EndReason, Run, RunLimits};
+use cldnav::sim::summary::RunSummary;
+
+fn scene(file: &str) -> Scenario {
+    let path = format!("{}/../docs/experiments/{file}", env!("CARGO_MANIFEST_DIR"));
+    Scenario::load(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// The first step at which the robot had stood still (gained less than the monitor's threshold
+/// along the reference and towards the goal) for longer than the window plus one step, short of
+/// the goal, while the plan said neither `stalled` nor `waiting`.
+fn silent_standstill(sc: &Scenario, r: &Run) -> Option<(usize, f64)> {
+    let m = &sc.mission;
+    let reference = Polyline::new(&m.reference);
+    let mut along: Vec<f64> = Vec::new();
+    for s in &r.steps {
+        let before = along.last().copied().unwrap_or(0.0) - 0.5;
+        along.push(reference.project(position(&s.state), before));
+    }
+    let to_goal: Vec<f64> = r.steps.iter().map(|s| (position(&s.state) - m.goal()).norm()).collect();
+    let threshold = stall_threshold_m(m);
+    let dt = m.settings.step_s;
+    for k in 0..r.steps.len() {
+        let moved = |j: usize| along[k] - along[j] >= threshold || to_goal[j] - to_goal[k] >= threshold;
+        let since = (0..k).rev().find(|&j| moved(j)).map_or(0, |j| j + 1);
+        let still = (k - since) as f64 * dt;
+        let reported = r.steps[since..=k].iter().any(|s| s.status == "stalled" || s.progress == "waiting");
+        let arrived = to_goal[k] <= m.goal_tolerance;
+        if still > m.settings.stall_window_s + dt + 1e-9 && !reported && !arrived {
+            return Some((k, still));
+        }
+    }
+    None
+}
+
+fn check(file: &str, scheme: Scheme, max_steps: usize) -> (EndReason, RunSummary) {
+    let mut sc = scene(file);
+    sc.mission.scheme = scheme;
+    let limits = RunLimits { max_steps, ..RunLimits::default() };
+    let r = run(&sc, &limits, |_, _, _| {});
+    let summary = RunSummary::of(&sc, scheme, &r);
+    println!(
+        "{file} / {scheme}: {:?} after {} steps ({:.1} s); {} stalled plans, first {:?} s after the standstill",
+        r.end, summary.steps, summary.time_s, summary.stalled_plans, summary.stall_report_delay_s
+    );
+    assert_eq!(summary.collisions, 0, "{file}: collided");
+    assert_eq!(silent_standstill(&sc, &r), None, "{file}: stood still in silence (step, seconds)");
+    let window = sc.mission.settings.stall_window_s;
+    match r.end {
+        EndReason::Goal => {}
+        EndReason::Stalled | EndReason::Deadlock | EndReason::StepCap => {
+            let delay = summary.stall_report_delay_s.unwrap_or_else(|| panic!("{file}: {:?} without a report", r.end));
+            assert!(delay <= window + sc.mission.settings.step_s + 1e-9, "{file}: reported {delay} s after stopping");
+            assert_ne!(r.end, EndReason::Deadlock, "{file}: the simulator noticed the deadlock before the planner");
+        }
+        other => panic!("{file}: ended by {other:?}"),
+    }
+    (r.end, summary)
+}
+
+#[test]
+fn speed_weight_zero_cld_reaches_the_goal_or_reports() {
+    check("stall-speed0.toml", Scheme::Cld, 160);
+}
+
+#[test]
+fn a_gap_narrower_than_the_robot_is_gone_round_or_reported() {
+    check("stall-narrow-gap.toml", Scheme::Rda, 160);
+}
+
+#[test]
+fn pmm_commu_parked_short_of_the_goal_is_reported() {
+    let (end, summary) = check("stall-pocket.toml", Scheme::PmmCommu, 160);
+    assert_ne!(end, EndReason::Goal, "the discs cannot enter the pocket: {summary:?}");
+}
+
+#[test]
+fn a_car_that_cannot_turn_in_time_reaches_the_goal_or_reports() {
+    check("stall-car.toml", Scheme::Cld, 160);
+}

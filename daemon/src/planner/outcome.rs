@@ -287,6 +287,25 @@ mod tests {
     }
 
     #[test]
+    fn stalled_reads_and_writes_like_the_other_statuses_and_old_diagnostics_still_read() {
+        let s = PlanStatus::Stalled("no progress towards the goal: no descent".into());
+        let json = serde_json::to_string(&s).unwrap();
+        assert_eq!(json, r#"{"status":"Stalled","reason":"no progress towards the goal: no descent"}"#);
+        assert_eq!(serde_json::from_str::<PlanStatus>(&json).unwrap(), s);
+        assert_eq!(serde_json::from_str::<PlanStatus>(r#"{"status":"Ok"}"#).unwrap(), PlanStatus::Ok);
+        let old = r#"{"seed":"warm","seeds":[],"iterations":[],"converged":true,"objective":{"c0":0.0,"c1":0.0,"c2":0.0,"c3":0.0,"speed":0.0,"smoothness":0.0,"total":0.0},"obstacles_in_reach":0,"solve_ms":1.0}"#;
+        let d: Diagnostics = serde_json::from_str(old).unwrap();
+        assert_eq!((d.progress, d.detour), (Progress::Unknown, false));
+        let stalled = Progress::Stalled { cause: super::super::progress::StallCause::NoDescent };
+        let json = serde_json::to_string(&stalled).unwrap();
+        assert_eq!(json, r#"{"state":"stalled","cause":{"kind":"no_descent"}}"#);
+        assert_eq!(serde_json::from_str::<Progress>(&json).unwrap(), stalled);
+        let old_warm = r#"{"previous_time_s":0.2,"previous_controls":[[0.1,0.0]],"progress":1.5}"#;
+        let w: super::super::WarmState = serde_json::from_str(old_warm).unwrap();
+        assert!(w.progress_log.is_empty() && !w.detour);
+    }
+
+    #[test]
     fn breakdown_without_other_terms_serializes_as_before() {
         let old = r#"{"c0":1.0,"c1":-2.0,"c2":0.5,"c3":-0.25,"speed":0.125,"smoothness":0.0,"total":3.0}"#;
         let b: ObjectiveBreakdown = serde_json::from_str(old).unwrap();

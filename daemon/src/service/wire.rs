@@ -194,5 +194,42 @@ mod tests {
         assert_eq!(status_code(&PlanStatus::BadInput("x".into())), PlanStatusCode::BadInput);
         assert_eq!(status_reason(&PlanStatus::BadInput("x".into())), "x");
         assert_eq!(status_reason(&PlanStatus::Degraded), "");
+        let stalled = PlanStatus::Stalled("no progress towards the goal: blocked by obstacle 2".into());
+        assert_eq!(status_code(&stalled), PlanStatusCode::Stalled);
+        assert_eq!(PlanStatusCode::Stalled as u8, 7);
+        assert_eq!(status_reason(&stalled), "no progress towards the goal: blocked by obstacle 2");
+    }
+
+    #[test]
+    fn a_stalled_plan_carries_its_code_reason_progress_and_the_plan() {
+        use crate::planner::progress::{Progress, StallCause};
+        use crate::planner::{Diagnostics, Plan};
+        use cldnav_schema::ProgressCode;
+        use iceoryx2::prelude::PlacementDefault;
+        let cause = StallCause::Blocked { obstacle: 2, clearance_m: 0.11 };
+        let status = PlanStatus::Stalled(format!("no progress towards the goal: {cause}"));
+        let plan = Plan {
+            states: vec![[1.0, 2.0, 0.0], [1.0, 2.0, 0.0]],
+            controls: vec![[0.0, 0.0]],
+            clearance: vec![0.11],
+            rates: Vec::new(),
+        };
+        let diagnostics = Diagnostics { progress: Progress::Stalled { cause }, ..Default::default() };
+        let outcome = PlanOutcome { status, plan, diagnostics };
+        let mut sample = std::mem::MaybeUninit::<PlanSample>::uninit();
+        // SAFETY: `placement_default` writes every field of the sample it is given.
+        let sample = unsafe {
+            PlanSample::placement_default(sample.as_mut_ptr());
+            sample.assume_init_mut()
+        };
+        let header =
+            PlanHeader { received_ns: 1, epoch: 2, sequence: 3, state_epoch: 4, state_sequence: 5, config_version: 6 };
+        let reason = status_reason(&outcome.status);
+        fill_plan(sample, &header, status_code(&outcome.status), &reason, &outcome);
+        assert_eq!(sample.status_code(), Some(PlanStatusCode::Stalled));
+        assert_eq!(sample.progress_code(), Some(ProgressCode::Stalled));
+        assert_eq!(sample.reason(), "no progress towards the goal: blocked by obstacle 2 at clearance 0.11 m");
+        assert_eq!(sample.horizon, 1);
+        assert_eq!(sample.clearance(), &[0.11]);
     }
 }

@@ -352,6 +352,41 @@ mod tests {
     }
 
     #[test]
+    fn a_car_beside_its_goal_that_cannot_reverse_is_told_so() {
+        let path = format!("{}/../docs/experiments/stall-car.toml", env!("CARGO_MANIFEST_DIR"));
+        let mut sc = Scenario::load(&path).expect("the car scene");
+        sc.obstacles.clear();
+        // Standing at (20, 5) heading east; the goal 2 m ahead and 2 m to the left, inside the
+        // left turning circle (radius 3 / tan 0.5 = 5.49 m, centre (20, 10.49)).
+        let goal = Vec2::new(22.0, 7.0);
+        if let Some(last) = sc.mission.reference.last_mut() {
+            *last = goal;
+        }
+        let run = |sc: &Scenario| {
+            let mut monitor = Monitor::default();
+            let ledger = sc.mission.empty_ledger();
+            let mut last = Progress::Unknown;
+            for k in 0..20 {
+                let mut state = sc.start_state();
+                state.pose = [20.0, 5.0, 0.0];
+                state.time_s = k as f64 * 0.2;
+                let snap = Snapshot::new(state, &sc.obstacles, &sc.mission, &ledger);
+                last = monitor.judge(&snap, &Judged { along_m: 19.0, routed: true });
+            }
+            last
+        };
+        match run(&sc) {
+            Progress::Stalled { cause: StallCause::GoalUnreachable { distance_m, turning_radius_m } } => {
+                assert!((distance_m - 8f64.sqrt()).abs() < 1e-9, "{distance_m}");
+                assert!((turning_radius_m - 3.0 / 0.5f64.tan()).abs() < 1e-9, "{turning_radius_m}");
+            }
+            other => panic!("goal unreachable expected: {other:?}"),
+        }
+        sc.mission.robot.limits.min[0] = -1.0;
+        assert_eq!(run(&sc), Progress::Stalled { cause: StallCause::NoDescent }, "a car that can reverse");
+    }
+
+    #[test]
     fn a_clock_jump_restarts_the_window_and_the_goal_ends_it() {
         let sc = Scenario::load("factory").expect("built in");
         let mut monitor = Monitor::default();

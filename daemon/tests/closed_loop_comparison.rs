@@ -185,9 +185,11 @@ fn factory_comparison() {
     // data per second is CLD's within 0.5 %). The SVM's error is then higher under CLD than under
     // RDA, and so is the models' mean error, by a hair. See summary.md's "What we measured".
     //
-    // PMM+Commu's disc margins do not fit the dense passage: it must not reach the goal.
+    // PMM+Commu's disc margins do not fit the dense passage: it must not reach the goal, and it
+    // must say so (a `Stalled` plan before the simulator's deadlock test fires).
     let pmm = get(&runs, Scheme::PmmCommu);
     assert!(!pmm.reached_goal, "PMM+Commu reached the goal: {:?}", pmm.end_reason);
+    assert_eq!(pmm.end_reason, EndReason::Stalled, "PMM+Commu's deadlock is reported");
 }
 
 #[test]
@@ -200,9 +202,18 @@ fn warehouse_comparison() {
     }
     // PMM+Commu's discs close the lane north of the forklift, the side every other scheme takes:
     // bay_3's and the forklift's circumradii (1.08 m, 0.70 m) plus the robot's (0.36 m) and the
-    // 0.5 m margin, twice, need 3.49 m between centres 2.49 m apart. It deadlocks there.
+    // 0.5 m margin, twice, need 3.49 m between centres 2.49 m apart. It stalls there, reports
+    // it, and then detours along the guide (issue 11): it reaches the goal only the long way.
     let pmm = get(&runs, Scheme::PmmCommu);
-    assert!(!pmm.reached_goal, "PMM+Commu reached the goal: {:?}", pmm.end_reason);
+    let rda = get(&runs, Scheme::Rda);
+    assert!(
+        pmm.end_reason == EndReason::Stalled || pmm.path_length_m > 1.1 * rda.path_length_m,
+        "PMM+Commu neither stalled nor detoured: {:?} after {:.2} m (RDA {:.2} m)",
+        pmm.end_reason,
+        pmm.path_length_m,
+        rda.path_length_m
+    );
+    assert!(pmm.stalled_plans > 0, "PMM+Commu's standstill in the lane is reported");
     // The data and learning statements hold here, by 0.5-1.5 % (printed above): margins of the
     // size of 0.2 s of mission time, so they are reported, not asserted.
 }

@@ -70,23 +70,28 @@ fn check(file: &str, scheme: Scheme, max_steps: usize) -> (EndReason, RunSummary
     (r.end, summary)
 }
 
+/// Every scheme on the scene; the runs' ends, in `Scheme::ALL` order.
+fn check_all(file: &str) -> Vec<(Scheme, EndReason)> {
+    Scheme::ALL.into_iter().map(|s| (s, check(file, s, 160).0)).collect()
+}
+
 #[test]
-fn speed_weight_zero_cld_reaches_the_goal_or_reports() {
-    check("stall-speed0.toml", Scheme::Cld, 160);
+fn speed_weight_zero_reaches_the_goal_or_reports() {
+    check_all("stall-speed0.toml");
 }
 
 #[test]
 fn a_gap_narrower_than_the_robot_is_gone_round_or_reported() {
-    check("stall-narrow-gap.toml", Scheme::Rda, 160);
+    check_all("stall-narrow-gap.toml");
 }
 
 #[test]
 fn pmm_commu_parked_short_of_the_goal_is_reported() {
-    let (end, summary) = check("stall-pocket.toml", Scheme::PmmCommu, 160);
-    assert_ne!(end, EndReason::Goal, "the discs cannot enter the pocket: {summary:?}");
+    let ends = check_all("stall-pocket.toml");
+    assert!(ends.contains(&(Scheme::PmmCommu, EndReason::Stalled)), "the discs cannot enter the pocket: {ends:?}");
 }
 
 #[test]
 fn a_car_that_cannot_turn_in_time_reaches_the_goal_or_reports() {
-    check("stall-car.toml", Scheme::Cld, 160);
+    check_all("stall-car.toml");
 }

@@ -95,3 +95,41 @@ fn pmm_commu_parked_short_of_the_goal_is_reported() {
 fn a_car_that_cannot_turn_in_time_reaches_the_goal_or_reports() {
     check_all("stall-car.toml");
 }
+
+/// The car of `stall-car.toml` in the open, standing at (1, 5) heading east with its goal at
+/// (4, 7): inside its left turning circle (radius 5.49 m), so no forward path reaches it.
+fn car_beside_its_goal(reverse: bool) -> Scenario {
+    let mut sc = scene("stall-car.toml");
+    sc.obstacles.clear();
+    sc.start = [1.0, 5.0, 0.0];
+    sc.mission.reference =
+        vec![cldnav::model::geometry::Vec2::new(1.0, 5.0), cldnav::model::geometry::Vec2::new(4.0, 7.0)];
+    if reverse {
+        sc.mission.robot.limits.min[0] = -1.0;
+    }
+    sc
+}
+
+#[test]
+fn a_car_that_can_reverse_backs_up_to_reach_a_goal_beside_it() {
+    let limits = RunLimits { max_steps: 160, ..RunLimits::default() };
+    let sc = car_beside_its_goal(true);
+    let r = run(&sc, &limits, |_, _, _| {});
+    let reversed = r.steps.iter().any(|s| s.control[0] < -0.1);
+    println!("car beside its goal, reverse allowed: {:?} after {} steps, reversed {reversed}", r.end, r.steps.len());
+    assert_eq!(r.end, EndReason::Goal);
+    assert!(reversed, "reached the goal without reversing: the scene does not test the manoeuvre");
+    assert_eq!(silent_standstill(&sc, &r), None);
+    let sc = car_beside_its_goal(false);
+    let r = run(&sc, &limits, |_, _, _| {});
+    let summary = RunSummary::of(&sc, sc.mission.scheme, &r);
+    println!(
+        "car beside its goal, no reverse: {:?} after {} steps, {} stalled plans",
+        r.end,
+        r.steps.len(),
+        summary.stalled_plans
+    );
+    assert!(r.steps.iter().all(|s| s.control[0] >= 0.0));
+    assert_eq!(silent_standstill(&sc, &r), None);
+    assert_ne!(r.end, EndReason::Deadlock, "a deadlock without a report");
+}

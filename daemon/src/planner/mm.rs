@@ -65,6 +65,15 @@ pub(crate) fn replan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &m
         detour: seed.detour,
         ..Default::default()
     };
+    if seed.name == "reverse" {
+        if let Some(plan) = scripted(&ctx, &seed.controls) {
+            warm.previous = Some((snap.state.time_s, plan.controls.clone()));
+            warm.progress = ctx.window.progress;
+            diag.progress = warm.monitor.judge(snap, &Judged { along_m: ctx.window.progress, routed });
+            let status = stalled(PlanStatus::Degraded, &diag.progress);
+            return PlanOutcome { status, plan, diagnostics: diag };
+        }
+    }
     let mut mm = Mm::start(&ctx, seed.controls);
     for _ in 0..ctx.settings().max_mm_iterations {
         diag.iterations.push(mm.iteration(&ctx, program));
@@ -80,6 +89,24 @@ pub(crate) fn replan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &m
     diag.progress = warm.monitor.judge(snap, &Judged { along_m: ctx.window.progress, routed });
     let status = stalled(status, &diag.progress);
     PlanOutcome { status, plan, diagnostics: diag }
+}
+
+/// The plan of a scripted manoeuvre (the reverse manoeuvre, `super::reverse`), published as it
+/// is when it verifies (`Degraded`: no MM ran, so nothing was optimised); `None` when it does
+/// not, and MM starts from it instead. MM would undo it: every cost term pulls the horizon
+/// forward, towards a goal the car cannot reach forward.
+fn scripted(ctx: &Context<'_>, controls: &[Control]) -> Option<Plan> {
+    let snap = ctx.snap;
+    let m = snap.mission;
+    let states = m.robot.kinematics.rollout(snap.state.pose, controls, ctx.dt());
+    let now = recovery::clearance_at(&m.robot, snap.state.pose, snap.obstacles);
+    let verification = verify(&m.robot, &states, snap.obstacles, ctx.settings().d_min.min(now));
+    if !verification.passed() {
+        return None;
+    }
+    let rates =
+        m.sensors.iter().map(|s| states.iter().skip(1).map(|x| s.rate(position(x), &m.link)).collect()).collect();
+    Some(Plan { states, controls: controls.to_vec(), clearance: verification.clearance, rates })
 }
 
 /// A verified plan (`Ok` or `Degraded`) of a robot the monitor finds stalled is `Stalled`, with

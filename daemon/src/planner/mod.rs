@@ -20,6 +20,7 @@ mod outcome;
 pub mod progress;
 mod recovery;
 pub mod reference;
+mod reverse;
 pub mod scheme;
 mod seeds;
 pub mod settings;

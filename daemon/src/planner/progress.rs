@@ -27,7 +27,7 @@ use serde::{Deserialize, Serialize};
 use super::mission::Mission;
 use super::Snapshot;
 use crate::model::geometry::{separation, Pose2, Vec2};
-use crate::model::kinematics::{position, Kinematics};
+use crate::model::kinematics::{position, Kinematics, State};
 use crate::model::motion::motion_of;
 
 /// Share of the distance the nominal speed covers in one window that counts as progress.
@@ -262,25 +262,31 @@ fn cause(snap: &Snapshot<'_>, judged: &Judged, to_goal_m: f64) -> StallCause {
 /// the two circles of that radius tangent to its heading at its position (no forward path of
 /// bounded curvature reaches a point inside them without leaving and coming back).
 fn goal_in_turning_circle(snap: &Snapshot<'_>) -> Option<f64> {
-    let m = snap.mission;
+    if snap.mission.robot.limits.min[0] < 0.0 {
+        return None;
+    }
+    goal_inside_turning_circle(snap.mission, snap.state.pose).map(|(radius, _)| radius)
+}
+
+/// For a car (any speed range): its smallest turning radius and the side of the circle (`1`
+/// left, `-1` right) when the goal lies inside one of the two circles of that radius tangent to
+/// its heading at `s`, by more than the goal tolerance.
+pub(crate) fn goal_inside_turning_circle(m: &Mission, s: State) -> Option<(f64, f64)> {
     let Kinematics::Ackermann { wheelbase } = m.robot.kinematics else {
         return None;
     };
-    if m.robot.limits.min[0] < 0.0 {
-        return None;
-    }
     let steer = m.robot.limits.max[1].abs().min(m.robot.limits.min[1].abs());
     if steer <= 1e-6 {
         return None;
     }
     let radius = wheelbase / steer.tan();
-    let s = snap.state.pose;
     let (p, normal) = (position(&s), Vec2::new(-s[2].sin(), s[2].cos()));
     let goal = m.goal();
     // The goal tolerance lets a path end that far from the goal.
-    let inside =
-        [1.0, -1.0].iter().any(|side| (goal - (p + normal * (side * radius))).norm() < radius - m.goal_tolerance);
-    inside.then_some(radius)
+    [1.0, -1.0]
+        .into_iter()
+        .find(|side| (goal - (p + normal * (side * radius))).norm() < radius - m.goal_tolerance)
+        .map(|side| (radius, side))
 }
 
 #[cfg(test)]

@@ -5,7 +5,9 @@
 //! (`guide-alt`), when the first is blocked (the guide seed makes no progress, or the robot has
 //! stood still for half the stall window); and, when the previous plan still covers the
 //! present, that plan shifted by the elapsed steps with its tail continued along the guide
-//! (`warm`) or braking (`warm-brake`).
+//! (`warm`) or braking (`warm-brake`); and, for a car that can reverse with its goal inside a
+//! turning circle, the reverse manoeuvre (`reverse`, `super::reverse`), preferred while it is
+//! safe.
 //!
 //! Detour: once the robot has stood still (gained less than the stall threshold) for half the
 //! stall window, the replan tracks the guide's path instead of the reference, and goes on doing
@@ -90,8 +92,12 @@ pub(crate) fn choose(ctx: &mut Context<'_>, warm: &mut WarmStart) -> Choice {
     if let Some((t_prev, prev)) = &warm.previous {
         seeds.extend(warm_seeds(ctx, &follower, &route.path, *t_prev, prev));
     }
+    let forced = super::reverse::manoeuvre(ctx, &follower).map(|c| {
+        seeds.push(("reverse", c));
+        seeds.len() - 1
+    });
     let progress: Vec<f64> = seeds.iter().map(|(_, c)| progress_of(c)).collect();
-    let mut choice = pick(ctx, seeds, &progress, needed);
+    let mut choice = pick(ctx, seeds, &progress, needed, forced);
     choice.routed = route.routed;
     choice.detour = warm.detour;
     choice
@@ -228,8 +234,14 @@ fn warm_seeds(
 /// Scores every seed by its true merit (at the stage of the robot standing still with the
 /// initial trust region) and keeps the first with the lowest among those that count: every
 /// seed, or, when a seed without a safety violation makes at least `needed` progress, only the
-/// seeds that do.
-fn pick(ctx: &Context<'_>, seeds: Vec<(&'static str, Vec<Control>)>, progress: &[f64], needed: f64) -> Choice {
+/// seeds that do. A `forced` seed (the reverse manoeuvre) wins when it has no safety violation.
+fn pick(
+    ctx: &Context<'_>,
+    seeds: Vec<(&'static str, Vec<Control>)>,
+    progress: &[f64],
+    needed: f64,
+    forced: Option<usize>,
+) -> Choice {
     let s0 = ctx.snap.state.pose;
     let horizon = ctx.horizon();
     let standing = Iterate { states: vec![s0; horizon + 1], controls: vec![[0.0; 2]; horizon] };
@@ -254,7 +266,10 @@ fn pick(ctx: &Context<'_>, seeds: Vec<(&'static str, Vec<Control>)>, progress: &
             best = Some((k, seed.2));
         }
     }
-    let k = best.map_or(0, |(k, _)| k);
+    let k = match forced.filter(|&f| scored.get(f).is_some_and(|seed| seed.3)) {
+        Some(f) => f,
+        None => best.map_or(0, |(k, _)| k),
+    };
     let mut scored = scored;
     let (name, controls, _, _) = scored.swap_remove(k.min(scored.len().saturating_sub(1)));
     Choice { name, controls, merits, routed: true, detour: false }

@@ -12,7 +12,7 @@ use cldnav::planner::scheme::Scheme;
 use cldnav::scenario::Scenario;
 use cldnav::sim::closed_loop::{run, EndReason, Run, RunLimits};
 use cldnav::sim::report::{findings, write_comparison, SchemeRun};
-use cldnav::sim::summary::{trajectory, RunSummary};
+use cldnav::sim::summary::{silent_standstill, trajectory, RunSummary};
 
 struct Measured {
     scheme: Scheme,
@@ -83,6 +83,8 @@ fn common_checks(sc: &Scenario, runs: &[Measured]) {
         let name = r.scheme.name();
         assert!(!r.run.steps.is_empty(), "{name}: ran no step");
         assert_ne!(r.run.end, EndReason::BadInput, "{name}: the planner refused its input");
+        assert_ne!(r.run.end, EndReason::Deadlock, "{name}: a deadlock the planner did not report");
+        assert_eq!(silent_standstill(sc, &r.run), None, "{name}: stood still in silence (step, seconds)");
         let states = trajectory(&r.run);
         // The ledger against an independent recomputation from the logged trajectory.
         let bits = recomputed_bits(sc, &states);

@@ -5,44 +5,14 @@
 //! stall window after the robot stops, and no run stands still for longer than the window
 //! without a `Stalled` (or `waiting`) plan.
 
-use cldnav::model::kinematics::position;
-use cldnav::planner::progress::stall_threshold_m;
-use cldnav::planner::reference::Polyline;
 use cldnav::planner::scheme::Scheme;
 use cldnav::scenario::Scenario;
-use cldnav::sim::closed_loop::{run, EndReason, Run, RunLimits};
-use cldnav::sim::summary::RunSummary;
+use cldnav::sim::closed_loop::{run, EndReason, RunLimits};
+use cldnav::sim::summary::{silent_standstill, RunSummary};
 
 fn scene(file: &str) -> Scenario {
     let path = format!("{}/../docs/experiments/{file}", env!("CARGO_MANIFEST_DIR"));
     Scenario::load(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
-}
-
-/// The first step at which the robot had stood still (gained less than the monitor's threshold
-/// along the reference and towards the goal) for longer than the window plus one step, short of
-/// the goal, while the plan said neither `stalled` nor `waiting`.
-fn silent_standstill(sc: &Scenario, r: &Run) -> Option<(usize, f64)> {
-    let m = &sc.mission;
-    let reference = Polyline::new(&m.reference);
-    let mut along: Vec<f64> = Vec::new();
-    for s in &r.steps {
-        let before = along.last().copied().unwrap_or(0.0) - 0.5;
-        along.push(reference.project(position(&s.state), before));
-    }
-    let to_goal: Vec<f64> = r.steps.iter().map(|s| (position(&s.state) - m.goal()).norm()).collect();
-    let threshold = stall_threshold_m(m);
-    let dt = m.settings.step_s;
-    for k in 0..r.steps.len() {
-        let moved = |j: usize| along[k] - along[j] >= threshold || to_goal[j] - to_goal[k] >= threshold;
-        let since = (0..k).rev().find(|&j| moved(j)).map_or(0, |j| j + 1);
-        let still = (k - since) as f64 * dt;
-        let reported = r.steps[since..=k].iter().any(|s| s.status == "stalled" || s.progress == "waiting");
-        let arrived = to_goal[k] <= m.goal_tolerance;
-        if still > m.settings.stall_window_s + dt + 1e-9 && !reported && !arrived {
-            return Some((k, still));
-        }
-    }
-    None
 }
 
 fn check(file: &str, scheme: Scheme, max_steps: usize) -> (EndReason, RunSummary) {

@@ -3,7 +3,7 @@
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use cldnav_client::schema::{ControlKind, PlanStatusCode};
+use cldnav_client::schema::{ControlKind, PlanStatusCode, ProgressCode};
 use cldnav_client::{control_request, Client, PlanView};
 use cldnav_tests::{example_bin, unique_prefix, Daemon};
 
@@ -43,6 +43,32 @@ fn a_plan_answers_the_published_state() {
     assert!(plan.solve_us > 0 && plan.mm_iterations >= 1);
     drop(plan);
     assert!(daemon.stop(), "the daemon shuts down cleanly on SIGINT");
+}
+
+#[test]
+fn a_robot_that_stands_still_gets_stalled_plans_after_the_window() {
+    let prefix = unique_prefix("stalled");
+    let _daemon = Daemon::start(&prefix);
+    let mut client = Client::connect(&prefix).unwrap();
+    let (_, first) = plan_for(&mut client, START, Duration::from_secs(20));
+    assert_eq!(first.progress_code(), Some(ProgressCode::Unknown), "the window is not covered yet");
+    drop(first);
+    // The robot ignores its plans and stands at the start, 5 states a second (factory's window:
+    // 3 s; the crate is 2.1 m ahead, farther than d_max).
+    let started = Instant::now();
+    let mut stalled = None;
+    while started.elapsed() < Duration::from_secs(8) && stalled.is_none() {
+        std::thread::sleep(Duration::from_millis(200));
+        let (_, plan) = plan_for(&mut client, START, Duration::from_secs(5));
+        if plan.status_code() == Some(PlanStatusCode::Stalled) {
+            stalled = Some((started.elapsed(), plan.progress_code(), plan.reason(), plan.horizon));
+        }
+    }
+    let (after, progress, reason, horizon) = stalled.expect("a Stalled plan within 8 s");
+    assert!(after >= Duration::from_millis(2800), "stalled after {after:?}, before the 3 s window");
+    assert_eq!(progress, Some(ProgressCode::Stalled));
+    assert!(reason.contains("no descent"), "{reason}");
+    assert_eq!(horizon, 20, "the plan it still recommends is attached");
 }
 
 #[test]

@@ -148,3 +148,30 @@ pub fn stall_report_delay(scenario: &Scenario, run: &Run) -> Option<f64> {
     let still_from = (0..first).rev().find(|&j| moved(j)).map_or(0, |j| j + 1);
     Some((first - still_from) as f64 * m.settings.step_s)
 }
+
+/// The first step at which the robot had stood still (gained less than the monitor's threshold
+/// along the reference and towards the goal) for longer than the stall window plus one step,
+/// short of the goal, while no plan since the standstill began said `stalled` or `waiting`;
+/// with how long it had stood. `None` for a run that never stood still in silence.
+pub fn silent_standstill(scenario: &Scenario, run: &Run) -> Option<(usize, f64)> {
+    let m = &scenario.mission;
+    let reference = Polyline::new(&m.reference);
+    let mut along: Vec<f64> = Vec::with_capacity(run.steps.len());
+    for s in &run.steps {
+        let before = along.last().copied().unwrap_or(0.0) - 0.5;
+        along.push(reference.project(position(&s.state), before));
+    }
+    let to_goal: Vec<f64> = run.steps.iter().map(|s| (position(&s.state) - m.goal()).norm()).collect();
+    let threshold = stall_threshold_m(m);
+    let dt = m.settings.step_s;
+    for k in 0..run.steps.len() {
+        let moved = |j: usize| along[k] - along[j] >= threshold || to_goal[j] - to_goal[k] >= threshold;
+        let since = (0..k).rev().find(|&j| moved(j)).map_or(0, |j| j + 1);
+        let still = (k - since) as f64 * dt;
+        let reported = run.steps[since..=k].iter().any(|s| s.status == "stalled" || s.progress == "waiting");
+        if still > m.settings.stall_window_s + dt + 1e-9 && !reported && to_goal[k] > m.goal_tolerance {
+            return Some((k, still));
+        }
+    }
+    None
+}

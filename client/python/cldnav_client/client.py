@@ -31,6 +31,7 @@ from .wire import (
     ObstacleSample,
     PlanSample,
     PlanStatus,
+    Progress,
     SchemeCode,
     StateSample,
 )
@@ -113,6 +114,10 @@ class Plan:
     deadline_overran: bool
     """The replan took longer than its deadline all the same."""
     status: PlanStatus
+    progress: Progress
+    """The planner's progress monitor: ``STALLED`` comes with status ``STALLED`` (unless the plan
+    has a worse status of its own), ``WAITING`` with the plan's own status (a mover to let pass).
+    A byte this client does not know reads as ``UNKNOWN``."""
     mm_iterations: int
     horizon: int
     reason: str
@@ -159,6 +164,7 @@ class Plan:
             deadline_cut_short=bool(p.deadline & wire.DEADLINE_CUT_SHORT),
             deadline_overran=bool(p.deadline & wire.DEADLINE_OVERRAN),
             status=status,
+            progress=Progress(p.progress) if p.progress in Progress._value2member_map_ else Progress.UNKNOWN,
             mm_iterations=p.mm_iterations,
             horizon=h,
             reason=wire.read_text(p.reason, p.reason_len),

@@ -26,14 +26,16 @@ use clarabel::solver::SolverStatus;
 
 use super::context::Context;
 use super::deadline::Budget;
+use super::progress::{Judged, Progress};
 use super::recovery;
+use super::reference::Polyline;
 use super::scheme::term_table;
 use super::seeds;
 use super::settings::clarabel_settings;
 use super::verify::{braking_plan, verify};
 use super::{Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, Snapshot, SolverOutcome};
 use super::{RobotState, WarmStart};
-use crate::model::kinematics::Control;
+use crate::model::kinematics::{position, Control};
 use crate::problem::builder::{ConicSolution, ProgramBuilder, ProgramSize, SolveError};
 use crate::problem::{Evaluation, Iterate, Layout, Stage, TrustRegion};
 
@@ -55,17 +57,31 @@ pub(crate) fn replan(
     if recovery::in_collision(&snap.mission.robot, snap.state.pose, snap.obstacles) {
         let (name, plan) = recovery::recovery_plan(snap);
         warm.previous = Some((snap.state.time_s, plan.controls.clone()));
-        let diagnostics = Diagnostics { seed: name.to_string(), ..Default::default() };
+        let along_m = Polyline::new(&snap.mission.reference).project(position(&snap.state.pose), warm.progress - 0.5);
+        let progress = warm.monitor.judge(snap, &Judged { along_m, routed: true });
+        let diagnostics = Diagnostics { seed: name.to_string(), progress, ..Default::default() };
         return PlanOutcome { status: PlanStatus::InCollision, plan, diagnostics };
     }
-    let ctx = Context::new(snap, warm.progress, term_table(snap.mission));
-    let seed = seeds::choose(&ctx, warm);
+    let mut ctx = Context::new(snap, warm.progress, term_table(snap.mission));
+    let seed = seeds::choose(&mut ctx, warm);
+    let ctx = ctx;
+    let routed = seed.routed;
     let mut diag = Diagnostics {
         seed: seed.name.to_string(),
         seeds: seed.merits,
         obstacles_in_reach: ctx.obstacles.len(),
+        detour: seed.detour,
         ..Default::default()
     };
+    if seed.name == "reverse" {
+        if let Some(plan) = scripted(&ctx, &seed.controls) {
+            warm.previous = Some((snap.state.time_s, plan.controls.clone()));
+            warm.progress = ctx.window.progress;
+            diag.progress = warm.monitor.judge(snap, &Judged { along_m: ctx.window.progress, routed });
+            let status = stalled(PlanStatus::Degraded, &diag.progress);
+            return PlanOutcome { status, plan, diagnostics: diag };
+        }
+    }
     let mut mm = Mm::start(&ctx, seed.controls);
     for _ in 0..ctx.settings().max_mm_iterations {
         if !budget.affords_iteration() {
@@ -85,7 +101,38 @@ pub(crate) fn replan(
     let (status, plan) = conclude(&ctx, mm);
     warm.previous = Some((snap.state.time_s, plan.controls.clone()));
     warm.progress = ctx.window.progress;
+    diag.progress = warm.monitor.judge(snap, &Judged { along_m: ctx.window.progress, routed });
+    let status = stalled(status, &diag.progress);
     PlanOutcome { status, plan, diagnostics: diag }
+}
+
+/// The plan of a scripted manoeuvre (the reverse manoeuvre, `super::reverse`), published as it
+/// is when it verifies (`Degraded`: no MM ran, so nothing was optimised); `None` when it does
+/// not, and MM starts from it instead. MM would undo it: every cost term pulls the horizon
+/// forward, towards a goal the car cannot reach forward.
+fn scripted(ctx: &Context<'_>, controls: &[Control]) -> Option<Plan> {
+    let snap = ctx.snap;
+    let m = snap.mission;
+    let states = m.robot.kinematics.rollout(snap.state.pose, controls, ctx.dt());
+    let now = recovery::clearance_at(&m.robot, snap.state.pose, snap.obstacles);
+    let verification = verify(&m.robot, &states, snap.obstacles, ctx.settings().d_min.min(now));
+    if !verification.passed() {
+        return None;
+    }
+    let rates =
+        m.sensors.iter().map(|s| states.iter().skip(1).map(|x| s.rate(position(x), &m.link)).collect()).collect();
+    Some(Plan { states, controls: controls.to_vec(), clearance: verification.clearance, rates })
+}
+
+/// A verified plan (`Ok` or `Degraded`) of a robot the monitor finds stalled is `Stalled`, with
+/// the cause; every other status already says the plan is not one to follow as if all were well.
+fn stalled(status: PlanStatus, progress: &Progress) -> PlanStatus {
+    match (status, progress) {
+        (PlanStatus::Ok | PlanStatus::Degraded, Progress::Stalled { cause }) => {
+            PlanStatus::Stalled(format!("no progress towards the goal: {cause}"))
+        }
+        (status, _) => status,
+    }
 }
 
 /// The snapshot to plan from, or why it cannot be planned from. A measured control outside the

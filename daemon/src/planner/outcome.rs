@@ -10,6 +10,7 @@ use crate::problem::builder::ProgramSize;
 use crate::problem::CostSlot;
 
 use super::deadline::DeadlineReport;
+pub use super::progress::Progress;
 
 /// How a replan ended (mirrors the wire statuses; the service adds `StaleInput`).
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
@@ -30,6 +31,11 @@ pub enum PlanStatus {
     InCollision,
     /// The input cannot be planned from.
     BadInput(String),
+    /// The robot has not progressed towards its goal over the stall window, short of the goal,
+    /// with no moving obstacle near to wait for (the progress monitor, `planner::progress`);
+    /// the reason names the cause. The plan attached is the one the planner still recommends
+    /// (it verified; MM converged or not).
+    Stalled(String),
 }
 
 impl PlanStatus {
@@ -42,6 +48,7 @@ impl PlanStatus {
             PlanStatus::Unsafe => "unsafe",
             PlanStatus::InCollision => "in_collision",
             PlanStatus::BadInput(_) => "bad_input",
+            PlanStatus::Stalled(_) => "stalled",
         }
     }
 }
@@ -86,6 +93,10 @@ pub struct ObjectiveBreakdown {
     /// Weighted sum of the terms without a named slot (zero for the built-in schemes).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub other: f64,
+}
+
+fn is_false(v: &bool) -> bool {
+    !*v
 }
 
 fn is_zero(v: &f64) -> bool {
@@ -155,6 +166,13 @@ pub struct Diagnostics {
     pub obstacles_in_reach: usize,
     /// Total wall time of the replan, milliseconds.
     pub solve_ms: f64,
+    /// Whether the replan tracked the guide's path instead of the reference (a detour after a
+    /// standstill, `planner::seeds`).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub detour: bool,
+    /// The progress monitor's judgement at this replan (`Unknown` in traces written before it).
+    #[serde(default)]
+    pub progress: Progress,
     /// What the deadline did (absent from records made before deadlines existed).
     #[serde(default)]
     pub deadline: DeadlineReport,
@@ -289,6 +307,25 @@ mod tests {
         assert!(!SolverOutcome::Status(SolverStatus::AlmostSolved).is_solved());
         assert!(!error.is_solved());
         assert!("Sloved".parse::<SolverOutcome>().is_err());
+    }
+
+    #[test]
+    fn stalled_reads_and_writes_like_the_other_statuses_and_old_diagnostics_still_read() {
+        let s = PlanStatus::Stalled("no progress towards the goal: no descent".into());
+        let json = serde_json::to_string(&s).unwrap();
+        assert_eq!(json, r#"{"status":"Stalled","reason":"no progress towards the goal: no descent"}"#);
+        assert_eq!(serde_json::from_str::<PlanStatus>(&json).unwrap(), s);
+        assert_eq!(serde_json::from_str::<PlanStatus>(r#"{"status":"Ok"}"#).unwrap(), PlanStatus::Ok);
+        let old = r#"{"seed":"warm","seeds":[],"iterations":[],"converged":true,"objective":{"c0":0.0,"c1":0.0,"c2":0.0,"c3":0.0,"speed":0.0,"smoothness":0.0,"total":0.0},"obstacles_in_reach":0,"solve_ms":1.0}"#;
+        let d: Diagnostics = serde_json::from_str(old).unwrap();
+        assert_eq!((d.progress, d.detour), (Progress::Unknown, false));
+        let stalled = Progress::Stalled { cause: super::super::progress::StallCause::NoDescent };
+        let json = serde_json::to_string(&stalled).unwrap();
+        assert_eq!(json, r#"{"state":"stalled","cause":{"kind":"no_descent"}}"#);
+        assert_eq!(serde_json::from_str::<Progress>(&json).unwrap(), stalled);
+        let old_warm = r#"{"previous_time_s":0.2,"previous_controls":[[0.1,0.0]],"progress":1.5}"#;
+        let w: super::super::WarmState = serde_json::from_str(old_warm).unwrap();
+        assert!(w.progress_log.is_empty() && !w.detour);
     }
 
     #[test]

@@ -168,6 +168,10 @@ pub(super) fn planner(p: &PlannerSettings) -> Result<(), ScenarioError> {
     if let Some(ms) = p.deadline_ms {
         check_range("planner.deadline_ms", ms, ranges::DEADLINE_MS)?;
     }
+    check_range("planner.stall_window_s", p.stall_window_s, ranges::STALL_WINDOW_S)?;
+    if p.stall_window_s < p.step_s {
+        return Err(invalid("planner.stall_window_s", format!("must be >= step_s ({})", p.step_s)));
+    }
     Ok(())
 }
 

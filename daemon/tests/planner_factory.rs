@@ -2,6 +2,7 @@
 //! statuses of plans that cannot be made safe.
 
 use cldnav::model::geometry::{ConvexPolygon2, Vec2};
+use cldnav::model::motion::ObstacleTrack;
 use cldnav::planner::scheme::Scheme;
 use cldnav::planner::verify::verify;
 use cldnav::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart};
@@ -44,7 +45,14 @@ fn cld_merit_never_increases_and_the_plan_verifies() {
         assert!(*c >= sc.mission.settings.d_min, "step {}: clearance {c}", step + 1);
     }
     // The published clearance is the exact one, recomputed independently here.
-    let v = verify(&sc.mission.robot, &out.plan.states, &sc.obstacles, sc.mission.settings.d_min);
+    let v = verify(
+        &sc.mission.robot,
+        &out.plan.states,
+        &out.plan.controls,
+        0.2,
+        &ObstacleTrack::all_fixed(&sc.obstacles),
+        sc.mission.settings.d_min,
+    );
     assert!(v.passed());
     assert_eq!(v.clearance, out.plan.clearance);
     assert_eq!(out.plan.rates.len(), 2);
@@ -74,7 +82,14 @@ fn a_planted_collision_is_caught() {
     let sc = factory();
     let controls = vec![[1.0, 0.0]; 20];
     let states = sc.mission.robot.kinematics.rollout([2.0, 5.2, 0.0], &controls, 0.2);
-    let v = verify(&sc.mission.robot, &states, &sc.obstacles, sc.mission.settings.d_min);
+    let v = verify(
+        &sc.mission.robot,
+        &states,
+        &controls,
+        0.2,
+        &ObstacleTrack::all_fixed(&sc.obstacles),
+        sc.mission.settings.d_min,
+    );
     assert!(!v.passed());
     assert!(v.min_clearance() < 0.0, "penetration shows as negative clearance: {}", v.min_clearance());
     let first = v.failing_steps[0];
@@ -216,7 +231,9 @@ fn a_robot_in_collision_gets_a_recovery_plan() {
         let out = plan_from(&sc, state, &obstacles);
         assert_eq!(out.status, PlanStatus::InCollision, "{expected}");
         assert_eq!(out.diagnostics.seed, expected);
-        let now = verify(&sc.mission.robot, &[pose, pose], &obstacles, 0.0).clearance[0];
+        let now =
+            verify(&sc.mission.robot, &[pose, pose], &[[0.0, 0.0]], 0.2, &ObstacleTrack::all_fixed(&obstacles), 0.0)
+                .clearance[0];
         assert!((now + 0.05).abs() < 1e-9, "{now}");
         let clearance = &out.plan.clearance;
         assert!(clearance.iter().all(|c| *c >= now - 1e-9), "{expected}: never deeper: {clearance:?}");

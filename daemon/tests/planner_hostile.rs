@@ -13,6 +13,7 @@
 
 use cldnav::model::channel::Region;
 use cldnav::model::geometry::{ConvexPolygon2, Vec2};
+use cldnav::model::motion::ObstacleTrack;
 use cldnav::planner::scheme::Scheme;
 use cldnav::planner::verify::verify;
 use cldnav::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart, CONTACT_TOLERANCE};
@@ -85,8 +86,18 @@ fn plan_and_check(
         }
     }
     let pose = state.pose;
-    let now = verify(&m.robot, &[pose, pose], obstacles, 0.0).clearance[0];
-    let again = verify(&m.robot, &out.plan.states, obstacles, 0.0).clearance;
+    let now =
+        verify(&m.robot, &[pose, pose], &[[0.0, 0.0]], m.settings.step_s, &ObstacleTrack::all_fixed(obstacles), 0.0)
+            .clearance[0];
+    let again = verify(
+        &m.robot,
+        &out.plan.states,
+        &out.plan.controls,
+        m.settings.step_s,
+        &ObstacleTrack::all_fixed(obstacles),
+        0.0,
+    )
+    .clearance;
     prop_assert_eq!(&again, &out.plan.clearance, "the published clearance is the exact one");
     let colliding = now <= CONTACT_TOLERANCE;
     prop_assert_eq!(out.status == PlanStatus::InCollision, colliding, "status {:?}, clearance now {}", out.status, now);

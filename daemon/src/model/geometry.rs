@@ -203,6 +203,36 @@ impl ConvexPolygon2 {
         })
     }
 
+    /// The convex hull of `points` (Andrew's monotone chain; collinear points dropped); `None`
+    /// when the points span no area or are not finite.
+    pub fn hull(points: &[Vec2]) -> Option<Self> {
+        let mut pts: Vec<Vec2> = points.iter().copied().filter(|p| p.x.is_finite() && p.y.is_finite()).collect();
+        pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+        pts.dedup();
+        if pts.len() < 3 {
+            return None;
+        }
+        let turn = |o: Vec2, a: Vec2, b: Vec2| (a - o).perp(&(b - o));
+        let mut lower: Vec<Vec2> = Vec::with_capacity(pts.len());
+        for p in &pts {
+            while lower.len() >= 2 && turn(lower[lower.len() - 2], lower[lower.len() - 1], *p) <= 0.0 {
+                lower.pop();
+            }
+            lower.push(*p);
+        }
+        let mut upper: Vec<Vec2> = Vec::with_capacity(pts.len());
+        for p in pts.iter().rev() {
+            while upper.len() >= 2 && turn(upper[upper.len() - 2], upper[upper.len() - 1], *p) <= 0.0 {
+                upper.pop();
+            }
+            upper.push(*p);
+        }
+        lower.pop();
+        upper.pop();
+        lower.extend(upper);
+        Self::assemble(&lower).ok()
+    }
+
     /// The polygon turned by `angle` (radians, counter-clockwise) about `center`. Rotation keeps
     /// the shape; should rounding collapse an edge, the result is the bounding box of the turned
     /// vertices (it contains the turned polygon), and where even that cannot be represented, the

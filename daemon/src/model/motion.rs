@@ -10,6 +10,7 @@
 
 use crate::model::geometry::{ConvexPolygon2, Vec2};
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use thiserror::Error;
 
 /// Largest obstacle speed accepted, m/s (a forklift is about 3, a car in a yard 15).
@@ -103,6 +104,123 @@ impl ObstacleMotion {
     /// The extra clearance the prediction `dt` seconds ahead requires: `growth * |dt|`.
     pub fn margin(&self, dt: f64) -> f64 {
         self.growth * dt.abs()
+    }
+}
+
+/// One obstacle predicted along a horizon: its shape at each step `h = 0..=H` (the step's time
+/// is `lead + h * step` seconds after the obstacle's sample) and the clearance its uncertainty
+/// adds there. A static obstacle holds one shape and costs nothing extra.
+#[derive(Debug, Clone)]
+pub struct ObstacleTrack {
+    motion: ObstacleMotion,
+    /// Look-ahead of step 0 from the sample, seconds (state time minus obstacle time).
+    lead: f64,
+    /// Step length, seconds.
+    step: f64,
+    /// The shape at steps `0..=H`; a single shape when the obstacle does not move.
+    shapes: Vec<ConvexPolygon2>,
+    /// The shape as sampled, kept for predictions between the steps (movers only).
+    sampled: Option<ConvexPolygon2>,
+}
+
+impl ObstacleTrack {
+    /// A static, certain obstacle.
+    pub fn fixed(shape: ConvexPolygon2) -> Self {
+        Self { motion: ObstacleMotion::STATIC, lead: 0.0, step: 0.0, shapes: vec![shape], sampled: None }
+    }
+
+    /// Every obstacle of a static, certain set.
+    pub fn all_fixed(obstacles: &[ConvexPolygon2]) -> Vec<Self> {
+        obstacles.iter().cloned().map(Self::fixed).collect()
+    }
+
+    /// `shape` (as sampled) with `motion`, predicted to steps `0..=horizon`, step `h` being
+    /// `lead + h * step` seconds after the sample.
+    pub fn new(shape: &ConvexPolygon2, motion: ObstacleMotion, lead: f64, step: f64, horizon: usize) -> Self {
+        if !motion.moves() {
+            return Self { motion, lead, step, shapes: vec![shape.clone()], sampled: None };
+        }
+        let shapes = (0..=horizon).map(|h| motion.predict(shape, lead + h as f64 * step)).collect();
+        Self { motion, lead, step, shapes, sampled: Some(shape.clone()) }
+    }
+
+    /// The motion.
+    pub fn motion(&self) -> ObstacleMotion {
+        self.motion
+    }
+
+    /// Whether the obstacle moves.
+    pub fn moves(&self) -> bool {
+        self.motion.moves()
+    }
+
+    /// The shape at step `h` (the last predicted one past the horizon).
+    pub fn at(&self, h: usize) -> &ConvexPolygon2 {
+        let i = h.min(self.shapes.len().saturating_sub(1));
+        // `shapes` is never empty (both constructors put at least one shape in).
+        &self.shapes[i]
+    }
+
+    /// The shape `t` seconds after step 0 (between the steps too).
+    pub fn at_time(&self, t: f64) -> Cow<'_, ConvexPolygon2> {
+        match &self.sampled {
+            Some(s) => Cow::Owned(self.motion.predict(s, self.lead + t)),
+            None => Cow::Borrowed(self.at(0)),
+        }
+    }
+
+    /// The clearance the uncertainty adds at step `h`: `growth * |lead + h step|`.
+    pub fn margin(&self, h: usize) -> f64 {
+        self.margin_at_time(h as f64 * self.step)
+    }
+
+    /// The clearance the uncertainty adds `t` seconds after step 0.
+    pub fn margin_at_time(&self, t: f64) -> f64 {
+        if self.motion.growth == 0.0 {
+            0.0
+        } else {
+            self.motion.margin(self.lead + t)
+        }
+    }
+
+    /// The clearance the planner adds to the required one at step `h`: the uncertainty margin,
+    /// and for a mover half a step of its fastest point ([`Self::point_speed`] `* step / 2`),
+    /// the most its distance to the robot can dip between two steps on its own account (the
+    /// program constrains the steps only; see `planner::between_steps`).
+    pub fn planning_margin(&self, h: usize) -> f64 {
+        let m = self.margin(h);
+        if self.moves() {
+            m + 0.5 * self.point_speed() * self.step
+        } else {
+            m
+        }
+    }
+
+    /// An upper bound of the speed of any point of the obstacle: `|v| + |yaw_rate| r` with `r`
+    /// the radius about the vertex centroid.
+    pub fn point_speed(&self) -> f64 {
+        if !self.moves() {
+            return 0.0;
+        }
+        let shape = self.sampled.as_ref().unwrap_or(self.at(0));
+        self.motion.velocity.norm() + self.motion.yaw_rate.abs() * shape.radius_about(shape.centroid())
+    }
+
+    /// A polygon that contains the area the obstacle sweeps over the steps (grown by how far a
+    /// turning obstacle bulges out of the chord between two steps, `r (1 - cos(yaw_rate step
+    /// / 2))`), and the largest uncertainty margin over them. A static obstacle: itself and 0.
+    pub fn swept(&self) -> (Cow<'_, ConvexPolygon2>, f64) {
+        let last = self.shapes.len().saturating_sub(1);
+        let margin = self.margin(0).max(self.margin(last));
+        if !self.moves() {
+            return (Cow::Borrowed(self.at(0)), margin);
+        }
+        let points: Vec<Vec2> = self.shapes.iter().flat_map(|s| s.vertices().iter().copied()).collect();
+        let hull = ConvexPolygon2::hull(&points).unwrap_or_else(|| self.at(0).clone());
+        let shape = self.sampled.as_ref().unwrap_or(self.at(0));
+        let half_turn = (0.5 * self.motion.yaw_rate.abs() * self.step).min(std::f64::consts::PI);
+        let bulge = shape.radius_about(shape.centroid()) * (1.0 - half_turn.cos());
+        (Cow::Owned(hull), margin + bulge)
     }
 }
 

@@ -7,6 +7,7 @@ use super::scheme::CollisionModel;
 use super::settings::PlannerSettings;
 use crate::model::geometry::{separation, ConvexPolygon2, Pose2, Vec2};
 use crate::model::kinematics::{position, State};
+use crate::model::motion::ObstacleTrack;
 use crate::problem::terms::{collision_dual::CollisionDual, point_mass::PointMass};
 use crate::problem::{CollisionPair, SafetySpec, Term};
 
@@ -55,36 +56,41 @@ impl CollisionModel {
     }
 
     /// The obstacles the guide goes around: each obstacle's disc (as a circumscribing 16-gon)
-    /// for the disc model, the obstacles themselves for the exact shapes.
-    pub(crate) fn guide_obstacles(self, obstacles: &[ConvexPolygon2]) -> Vec<ConvexPolygon2> {
+    /// for the disc model, the obstacles themselves for the exact shapes. Only the obstacles
+    /// that do not move: the guide is a path in space, and no shape of a mover in space is right
+    /// for it (see `seeds`, where the timing is chosen).
+    pub(crate) fn guide_obstacles(self, obstacles: &[ObstacleTrack]) -> Vec<ConvexPolygon2> {
+        let still = obstacles.iter().filter(|t| !t.moves()).map(|t| t.at(0));
         match self {
-            CollisionModel::PointMass => obstacles.iter().map(disc_polygon).collect(),
-            CollisionModel::DualFixed | CollisionModel::DualTimeVarying => obstacles.to_vec(),
+            CollisionModel::PointMass => still.map(disc_polygon).collect(),
+            CollisionModel::DualFixed | CollisionModel::DualTimeVarying => still.cloned().collect(),
         }
     }
 
     /// The (obstacle, step) pairs kept at the iterate `states` (`s_0..s_H`), obstacle by obstacle
     /// and step by step: those whose guarded clearance is within `safety.d_max + margin + reach`
     /// (the disc model: within `required + margin + reach`), with the normal from the obstacle
-    /// towards the robot (the disc model: from the centroid; exact shapes: parry's).
+    /// towards the robot (the disc model: from the centroid; exact shapes: parry's). Each step
+    /// meets the obstacle predicted to that step, its planning margin added to the threshold.
     pub(crate) fn pairs(
         self,
         robot: &Robot,
-        obstacles: &[ConvexPolygon2],
+        obstacles: &[ObstacleTrack],
         states: &[State],
         safety: &SafetySpec,
         reach: f64,
     ) -> Vec<CollisionPair> {
         let r_max = robot.radius();
         let mut pairs = Vec::new();
-        for (i, o) in obstacles.iter().enumerate() {
-            let c = o.centroid();
-            let r_o = o.radius_about(c);
+        for (i, track) in obstacles.iter().enumerate() {
             for (h, s) in states.iter().enumerate().skip(1) {
+                let o = track.at(h);
+                let extra = track.planning_margin(h);
                 match self {
                     CollisionModel::PointMass => {
+                        let c = o.centroid();
                         let d = position(s) - c;
-                        let gap = d.norm() - r_max - r_o;
+                        let gap = d.norm() - r_max - o.radius_about(c) - extra;
                         if gap <= safety.required + safety.margin + reach {
                             let normal = if d.norm() > 1e-9 { d / d.norm() } else { Vec2::new(1.0, 0.0) };
                             pairs.push(CollisionPair { step: h, obstacle: i, normal });
@@ -92,7 +98,7 @@ impl CollisionModel {
                     }
                     CollisionModel::DualFixed | CollisionModel::DualTimeVarying => {
                         let sep = separation(&robot.footprint, Pose2::new(s[0], s[1], s[2]), o);
-                        if sep.distance <= safety.d_max + safety.margin + reach {
+                        if sep.distance - extra <= safety.d_max + safety.margin + reach {
                             pairs.push(CollisionPair { step: h, obstacle: i, normal: sep.normal });
                         }
                     }
@@ -102,33 +108,45 @@ impl CollisionModel {
         pairs
     }
 
-    /// The clearance the model guards at steps `1..=H` of `states`: the exact `clearance` for the
-    /// exact shapes, the smallest gap between the robot's disc and the obstacles' discs for the
-    /// disc model.
+    /// The clearance the model guards at steps `1..=H` of `states`: for the exact shapes the
+    /// exact `clearance` (the clearance to the predicted obstacles less their uncertainty
+    /// margin), less the between-step allowance of movers where there are any; for the disc
+    /// model the smallest gap between the robot's disc and the obstacles' discs at their
+    /// predicted centres, less their planning margin.
     pub(crate) fn guarded(
         self,
         robot: &Robot,
         states: &[State],
-        obstacles: &[ConvexPolygon2],
+        obstacles: &[ObstacleTrack],
         clearance: &[f64],
     ) -> Vec<f64> {
+        let nearest = |gap: &dyn Fn(&ObstacleTrack) -> f64| obstacles.iter().map(gap).fold(f64::INFINITY, f64::min);
         match self {
             CollisionModel::PointMass => {
                 let r_max = robot.radius();
-                states[1..]
-                    .iter()
-                    .map(|s| {
-                        obstacles
-                            .iter()
-                            .map(|o| {
-                                let c = o.centroid();
-                                (position(s) - c).norm() - r_max - o.radius_about(c)
-                            })
-                            .fold(f64::INFINITY, f64::min)
+                (1..states.len())
+                    .map(|h| {
+                        nearest(&|t| {
+                            let (o, c) = (t.at(h), t.at(h).centroid());
+                            (position(&states[h]) - c).norm() - r_max - o.radius_about(c) - t.planning_margin(h)
+                        })
                     })
                     .collect()
             }
-            CollisionModel::DualFixed | CollisionModel::DualTimeVarying => clearance.to_vec(),
+            CollisionModel::DualFixed | CollisionModel::DualTimeVarying => {
+                if !obstacles.iter().any(|t| t.moves()) {
+                    return clearance.to_vec();
+                }
+                (1..states.len())
+                    .map(|h| {
+                        let s = states[h];
+                        nearest(&|t| {
+                            separation(&robot.footprint, Pose2::new(s[0], s[1], s[2]), t.at(h)).distance
+                                - t.planning_margin(h)
+                        })
+                    })
+                    .collect()
+            }
         }
     }
 

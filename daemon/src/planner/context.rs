@@ -8,8 +8,9 @@ use super::scheme::CollisionModel;
 use super::settings::PlannerSettings;
 use super::verify;
 use super::{ObjectiveBreakdown, Snapshot};
-use crate::model::geometry::{distance, ConvexPolygon2, Pose2};
+use crate::model::geometry::{distance, Pose2};
 use crate::model::kinematics::{angle_diff, position, Control};
+use crate::model::motion::{motion_of, ObstacleTrack};
 use crate::problem::terms::learning::learning_scale;
 use crate::problem::{Evaluation, Iterate, LearningStage, SafetySpec, SensorStage, Stage, Term, TrustRegion};
 
@@ -17,8 +18,11 @@ use crate::problem::{Evaluation, Iterate, LearningStage, SafetySpec, SensorStage
 pub(crate) struct Context<'a> {
     /// The snapshot planned from (its control already inside the box).
     pub(crate) snap: &'a Snapshot<'a>,
+    /// Every obstacle of the snapshot, predicted along the horizon (what the plan is verified
+    /// against).
+    pub(crate) all: Vec<ObstacleTrack>,
     /// The obstacles that can matter within the horizon.
-    pub(crate) obstacles: Vec<ConvexPolygon2>,
+    pub(crate) obstacles: Vec<ObstacleTrack>,
     /// Distance from the robot within which obstacles are kept, metres.
     pub(crate) reach: f64,
     /// The part of the reference tracked in this replan.
@@ -37,7 +41,8 @@ impl<'a> Context<'a> {
     /// The context of a replan from `snap` with the given terms, the reference window starting
     /// half a metre behind the previous `progress`. Obstacles farther from the footprint than
     /// the horizon can drive (plus the largest safety distance, the robot's radius and the
-    /// pruning margin) are dropped.
+    /// pruning margin) are dropped; a moving obstacle is measured by the area it sweeps over
+    /// the horizon (plus its largest uncertainty margin), a static one by its shape.
     pub(crate) fn new(snap: &'a Snapshot<'a>, progress: f64, terms: Vec<Box<dyn Term>>) -> Self {
         let m = snap.mission;
         let st = &m.settings;
@@ -49,8 +54,15 @@ impl<'a> Context<'a> {
 
         let v_reach = robot.limits.max[0].abs().max(robot.limits.min[0].abs()) * horizon as f64 * dt;
         let reach = v_reach + st.d_max.max(st.pmm_margin) + robot.radius() + st.prune_margin;
-        let obstacles: Vec<ConvexPolygon2> =
-            snap.obstacles.iter().filter(|o| distance(&robot.footprint, pose0, o) <= reach).cloned().collect();
+        let all = predicted(snap);
+        let obstacles: Vec<ObstacleTrack> = all
+            .iter()
+            .filter(|t| {
+                let (swept, extra) = t.swept();
+                distance(&robot.footprint, pose0, &swept) <= reach + extra
+            })
+            .cloned()
+            .collect();
 
         let path = Polyline::new(&m.reference);
         let decel = 0.5 * robot.limits.rate[0];
@@ -58,6 +70,7 @@ impl<'a> Context<'a> {
             ReferenceWindow::sample(&path, position(&s0), progress - 0.5, horizon, dt, robot.nominal_speed, decel);
         Context {
             snap,
+            all,
             obstacles,
             reach,
             window,
@@ -199,6 +212,18 @@ impl<'a> Context<'a> {
         }
         worst
     }
+}
+
+/// Every obstacle of the snapshot with its motion, predicted to the steps `0..=H`: step `h` is
+/// `state.time_s + h T0 - obstacles_time_s` after the obstacles' sample.
+pub(crate) fn predicted(snap: &Snapshot<'_>) -> Vec<ObstacleTrack> {
+    let st = &snap.mission.settings;
+    let lead = snap.state.time_s - snap.obstacles_time_s;
+    snap.obstacles
+        .iter()
+        .enumerate()
+        .map(|(i, o)| ObstacleTrack::new(o, motion_of(snap.motions, i), lead, st.step_s, st.horizon))
+        .collect()
 }
 
 /// What the learning term needs of each model: its curve, the samples so far (historical plus

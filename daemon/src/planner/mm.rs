@@ -12,8 +12,9 @@
 //! 4. Stop when the relative merit change is below `objective_tolerance` and the surrogate gap
 //!    below `gap_tolerance`, when the trust region collapses (no improving step: stationary), or
 //!    at `max_mm_iterations` (then the plan is `Degraded`).
-//! 5. Verify the final rollout against every obstacle of the snapshot with parry; a plan that
-//!    fails, or a replan without any solved program, publishes the braking plan.
+//! 5. Verify the final rollout against every obstacle of the snapshot with parry, each as
+//!    predicted to each step's time, at the steps and between them ([`super::between_steps`]);
+//!    a plan that fails, or a replan without any solved program, publishes the braking plan.
 //!
 //! A robot that touches or overlaps an obstacle at the measured state skips 2 to 5: it gets
 //! `InCollision` and a recovery plan ([`super::recovery`]).
@@ -27,12 +28,15 @@ use super::recovery;
 use super::scheme::term_table;
 use super::seeds;
 use super::settings::clarabel_settings;
-use super::verify::{braking_plan, verify};
+use super::verify::{braking_plan, clearance_now, verify};
 use super::{Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, Snapshot, SolverOutcome};
 use super::{RobotState, WarmStart};
+use crate::model::geometry::ConvexPolygon2;
 use crate::model::kinematics::Control;
+use crate::model::motion::motion_of;
 use crate::problem::builder::{ConicSolution, ProgramBuilder, ProgramSize, SolveError};
 use crate::problem::{Evaluation, Iterate, Layout, Stage, TrustRegion};
+use std::borrow::Cow;
 
 /// The trust region is not shrunk below this (metres); reaching it means no improving step.
 const MIN_TRUST: f64 = 0.02;
@@ -41,11 +45,14 @@ const MIN_TRUST: f64 = 0.02;
 pub(crate) fn replan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &mut WarmStart) -> PlanOutcome {
     let admitted = match admit(snap) {
         Ok(admitted) => admitted,
-        Err(reason) => return bad_input(reason),
+        Err(reason) => return bad_input(&reason),
     };
     let snap = &admitted;
-    if recovery::in_collision(&snap.mission.robot, snap.state.pose, snap.obstacles) {
-        let (name, plan) = recovery::recovery_plan(snap);
+    let now = obstacles_now(snap);
+    if recovery::in_collision(&snap.mission.robot, snap.state.pose, &now) {
+        // Recovery plans against the obstacles where they are now.
+        let still = Snapshot { obstacles: &now, motions: &[], obstacles_time_s: snap.state.time_s, ..*snap };
+        let (name, plan) = recovery::recovery_plan(&still);
         warm.previous = Some((snap.state.time_s, plan.controls.clone()));
         let diagnostics = Diagnostics { seed: name.to_string(), ..Default::default() };
         return PlanOutcome { status: PlanStatus::InCollision, plan, diagnostics };
@@ -76,26 +83,53 @@ pub(crate) fn replan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &m
 /// The snapshot to plan from, or why it cannot be planned from. A measured control outside the
 /// box (odometry noise, a robot pushed) would make the rate limit on `u_0 - u_prev`
 /// unsatisfiable: the snapshot's control is replaced by the nearest control inside the box.
-fn admit<'a>(snap: &Snapshot<'a>) -> Result<Snapshot<'a>, &'static str> {
+/// Motions must be one per obstacle (or none), each valid, and the obstacles' time finite.
+fn admit<'a>(snap: &Snapshot<'a>) -> Result<Snapshot<'a>, String> {
     const NOT_FINITE: &str = "state has a NaN or infinite number";
     if !finite_state(&snap.state) {
-        return Err(NOT_FINITE);
+        return Err(NOT_FINITE.into());
     }
+    admit_motions(snap)?;
     let lim = &snap.mission.robot.limits;
     let mut state = snap.state;
     for i in 0..2 {
         state.control[i] = state.control[i].clamp(lim.min[i], lim.max[i]);
     }
     if !finite_state(&state) {
-        return Err(NOT_FINITE);
+        return Err(NOT_FINITE.into());
     }
     if snap.mission.settings.horizon == 0 {
-        return Err("horizon is 0");
+        return Err("horizon is 0".into());
     }
     if snap.mission.reference.is_empty() {
-        return Err("mission.reference is empty");
+        return Err("mission.reference is empty".into());
     }
     Ok(Snapshot { state, ..*snap })
+}
+
+/// The motions' part of admission: `motions` empty or one per obstacle, each valid (the error
+/// names its index and field), `obstacles_time_s` finite.
+fn admit_motions(snap: &Snapshot<'_>) -> Result<(), String> {
+    if !snap.obstacles_time_s.is_finite() {
+        return Err("obstacles_time_s is not a finite number".into());
+    }
+    if !snap.motions.is_empty() && snap.motions.len() != snap.obstacles.len() {
+        return Err(format!("motions has {} entries for {} obstacles", snap.motions.len(), snap.obstacles.len()));
+    }
+    for (i, m) in snap.motions.iter().enumerate() {
+        m.validate().map_err(|e| format!("motions[{i}]: {e}"))?;
+    }
+    Ok(())
+}
+
+/// The obstacles at the state's time: the snapshot's own when none moves, else each predicted
+/// to `state.time_s`.
+fn obstacles_now<'a>(snap: &Snapshot<'a>) -> Cow<'a, [ConvexPolygon2]> {
+    if snap.motions.iter().all(|m| !m.moves()) {
+        return Cow::Borrowed(snap.obstacles);
+    }
+    let lead = snap.state.time_s - snap.obstacles_time_s;
+    Cow::Owned(snap.obstacles.iter().enumerate().map(|(i, o)| motion_of(snap.motions, i).predict(o, lead)).collect())
 }
 
 fn finite_state(s: &RobotState) -> bool {
@@ -248,7 +282,8 @@ fn solve(program: &ProgramBuilder) -> (Result<ConicSolution, SolveError>, f64) {
 }
 
 /// The status and the plan: the final iterate when it verifies against every obstacle of the
-/// snapshot and some program was solved, the braking plan otherwise.
+/// snapshot (as predicted, at every step and between the steps) and some program was solved,
+/// the braking plan otherwise.
 ///
 /// A robot already closer than `d_min` (pushed, or an obstacle appeared) but not touching may
 /// still move if its plan never gets closer than it is now: the threshold is
@@ -257,16 +292,16 @@ fn solve(program: &ProgramBuilder) -> (Result<ConicSolution, SolveError>, f64) {
 fn conclude(ctx: &Context<'_>, mm: Mm) -> (PlanStatus, Plan) {
     let snap = ctx.snap;
     let robot = &snap.mission.robot;
-    let s0 = snap.state.pose;
-    let now = recovery::clearance_at(robot, s0, snap.obstacles);
-    let verification = verify(robot, &mm.eval.states, snap.obstacles, ctx.settings().d_min.min(now));
+    let now = clearance_now(robot, snap.state.pose, &ctx.all);
+    let threshold = ctx.settings().d_min.min(now);
+    let verification = verify(robot, &mm.eval.states, &mm.iterate.controls, ctx.dt(), &ctx.all, threshold);
     if verification.passed() && mm.any_solved {
         let status = if mm.converged { PlanStatus::Ok } else { PlanStatus::Degraded };
         let Evaluation { states, rates, .. } = mm.eval;
         (status, Plan { states, controls: mm.iterate.controls, clearance: verification.clearance, rates })
     } else {
         let status = if !mm.any_solved || mm.infeasible { PlanStatus::Infeasible } else { PlanStatus::Unsafe };
-        (status, braking_plan(snap))
+        (status, braking_plan(snap, &ctx.all))
     }
 }
 

@@ -11,6 +11,7 @@
 //! `outcome` holds what it returns, [`settings`] the knobs. A robot that already touches an
 //! obstacle skips MM: `recovery` plans its way out ([`PlanStatus::InCollision`]).
 
+pub mod between_steps;
 mod collision;
 mod context;
 pub(crate) mod guide;

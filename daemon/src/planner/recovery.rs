@@ -22,7 +22,7 @@
 //! [`PlanStatus::InCollision`]: super::PlanStatus::InCollision
 
 use super::mission::Robot;
-use super::verify::{braking_controls, clearances};
+use super::verify::braking_controls;
 use super::{Plan, Snapshot};
 use crate::model::geometry::{separation, ConvexPolygon2, Pose2};
 use crate::model::kinematics::{position, Control, State};
@@ -33,6 +33,12 @@ pub const CONTACT_TOLERANCE: f64 = 1e-6;
 
 /// Speed of the straight recovery drives, as a fraction of the nominal speed.
 const RECOVERY_SPEED_FRACTION: f64 = 0.5;
+
+/// Exact signed clearance of every state `s_1..s_H` to the nearest of `obstacles` (as they are
+/// now: recovery plans against the obstacles at the state's time), metres.
+fn clearances(robot: &Robot, states: &[State], obstacles: &[ConvexPolygon2]) -> Vec<f64> {
+    states[1..].iter().map(|s| obstacles.iter().map(|o| exact(robot, *s, o)).fold(f64::INFINITY, f64::min)).collect()
+}
 
 /// The exact clearance of the footprint at `pose` to the nearest obstacle (`f64::INFINITY` with
 /// none).

@@ -2,6 +2,19 @@
 //! path (always), and, when the previous plan still covers the present, that plan shifted by the
 //! elapsed steps with its tail continued along the guide (`warm`) or braking (`warm-brake`). The
 //! seed with the lowest true merit wins; on a tie the earlier one.
+//!
+//! Moving obstacles. The guide is a path in space and goes around the obstacles that stand
+//! still only: a mover has no shape in space that is right for a path. Its shape now would
+//! send the guide around where it is, which for a crossing mover is in front of it (racing it
+//! to the crossing); its swept area would wall off an aisle it only crosses for a second. The
+//! timing is the seeds' and MM's business instead, both of which see every mover at each
+//! step's predicted time: when a mover is within reach, two more seeds go in, the guide
+//! followed at half the nominal speed (`guide-slow`) and braking from the applied control
+//! (`brake`: waiting). Every seed is scored by its true merit against the predicted movers, so
+//! a guide rollout that would meet a mover loses to waiting, and MM, started from waiting,
+//! moves on behind the mover once the rows of later steps allow (passing behind is reachable
+//! because the guide's path through the crossing stays the reference of the follower). On a
+//! scene without movers nothing changes.
 
 use super::context::Context;
 use super::guide::{fingerprint, follow, Follower, Guide};
@@ -33,7 +46,20 @@ pub(crate) fn choose(ctx: &Context<'_>, warm: &mut WarmStart) -> Choice {
         Some((t_prev, prev)) => warm_seeds(ctx, &follower, &guide_path, *t_prev, prev),
         None => Vec::new(),
     };
+    let mut others = others;
+    if ctx.obstacles.iter().any(|t| t.moves()) {
+        others.extend(yielding_seeds(ctx, &follower, &guide_path));
+    }
     pick(ctx, ("guide", guide), others)
+}
+
+/// The seeds that yield to movers: the guide followed at half the nominal speed, and braking.
+fn yielding_seeds(ctx: &Context<'_>, follower: &Follower, guide_path: &Polyline) -> Vec<(&'static str, Vec<Control>)> {
+    let snap = ctx.snap;
+    let slow = Follower { nominal_speed: 0.5 * follower.nominal_speed, ..*follower };
+    let slow_controls = follow(&slow, guide_path, snap.state.pose, snap.state.control, ctx.horizon());
+    let brake = braking_controls(&snap.mission.robot, snap.state.control, ctx.horizon(), ctx.dt());
+    vec![("guide-slow", slow_controls), ("brake", brake)]
 }
 
 /// The path follower of the seeds, with the robot's limits.

@@ -1,48 +1,89 @@
 //! Verification against the true shapes, and the braking plan published when a plan fails it.
+//!
+//! Every obstacle is checked as predicted ([`ObstacleTrack`]): at each plan step against its
+//! shape at that step's time, and between consecutive steps against its own motion over the
+//! interval ([`between_steps`](super::between_steps)). The clearance of a step is the exact
+//! signed distance minus the obstacle's uncertainty margin there (for certain obstacles, the
+//! exact distance).
 
+use super::between_steps::{lower_bound, Interval};
 use super::mission::Robot;
 use super::{Plan, Snapshot};
-use crate::model::geometry::{separation, ConvexPolygon2, Pose2};
+use crate::model::geometry::{separation, Pose2};
 use crate::model::kinematics::{position, Control, State};
+use crate::model::motion::ObstacleTrack;
 
-/// Exact signed clearance of every state `s_1..s_H` to the nearest of `obstacles` (parry, true
-/// footprint, true polygons), metres; `f64::INFINITY` with no obstacles.
-pub fn clearances(robot: &Robot, states: &[State], obstacles: &[ConvexPolygon2]) -> Vec<f64> {
-    states[1..]
+/// The clearance of the footprint at `s` to `track` at step `h`: exact signed distance minus the
+/// uncertainty margin.
+fn clearance_to(robot: &Robot, s: &State, track: &ObstacleTrack, h: usize) -> f64 {
+    separation(&robot.footprint, Pose2::new(s[0], s[1], s[2]), track.at(h)).distance - track.margin(h)
+}
+
+/// Clearance of every state `s_1..s_H` to the nearest of `tracks` at that step, metres;
+/// `f64::INFINITY` with no obstacles.
+pub fn clearances(robot: &Robot, states: &[State], tracks: &[ObstacleTrack]) -> Vec<f64> {
+    states
         .iter()
-        .map(|s| {
-            let pose = Pose2::new(s[0], s[1], s[2]);
-            obstacles.iter().map(|o| separation(&robot.footprint, pose, o).distance).fold(f64::INFINITY, f64::min)
-        })
+        .enumerate()
+        .skip(1)
+        .map(|(h, s)| tracks.iter().map(|t| clearance_to(robot, s, t, h)).fold(f64::INFINITY, f64::min))
         .collect()
+}
+
+/// The clearance of the footprint at `pose` (step 0) to the nearest of `tracks`.
+pub fn clearance_now(robot: &Robot, pose: State, tracks: &[ObstacleTrack]) -> f64 {
+    tracks.iter().map(|t| clearance_to(robot, &pose, t, 0)).fold(f64::INFINITY, f64::min)
 }
 
 /// The outcome of checking a plan.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Verification {
-    /// Exact clearance per step `1..=H`.
+    /// Clearance per step `1..=H`.
     pub clearance: Vec<f64>,
     /// Steps whose clearance is below `d_min`.
     pub failing_steps: Vec<usize>,
+    /// Steps `h` whose interval from step `h - 1` could not be certified to keep `d_min`.
+    pub failing_intervals: Vec<usize>,
 }
 
 impl Verification {
-    /// Whether every step keeps at least `d_min`.
+    /// Whether every step and every interval between steps keeps at least `d_min`.
     pub fn passed(&self) -> bool {
-        self.failing_steps.is_empty()
+        self.failing_steps.is_empty() && self.failing_intervals.is_empty()
     }
 
-    /// The smallest clearance over the horizon.
+    /// The smallest clearance over the horizon's steps.
     pub fn min_clearance(&self) -> f64 {
         self.clearance.iter().copied().fold(f64::INFINITY, f64::min)
     }
 }
 
-/// Checks every step of `states` against every obstacle: clearance `>= d_min`.
-pub fn verify(robot: &Robot, states: &[State], obstacles: &[ConvexPolygon2], d_min: f64) -> Verification {
-    let clearance = clearances(robot, states, obstacles);
+/// Checks the plan `states` (`s_0..s_H`, the exact rollout of `controls` at step `dt`) against
+/// every obstacle: clearance `>= d_min` at every step and over every interval between steps.
+pub fn verify(
+    robot: &Robot,
+    states: &[State],
+    controls: &[Control],
+    dt: f64,
+    tracks: &[ObstacleTrack],
+    d_min: f64,
+) -> Verification {
+    // values[i][h]: clearance to obstacle i at step h.
+    let values: Vec<Vec<f64>> =
+        tracks.iter().map(|t| states.iter().enumerate().map(|(h, s)| clearance_to(robot, s, t, h)).collect()).collect();
+    let clearance: Vec<f64> =
+        (1..states.len()).map(|h| values.iter().map(|v| v[h]).fold(f64::INFINITY, f64::min)).collect();
     let failing_steps = clearance.iter().enumerate().filter(|(_, c)| **c < d_min).map(|(h, _)| h + 1).collect();
-    Verification { clearance, failing_steps }
+    let mut failing_intervals = Vec::new();
+    for (k, (pair, control)) in states.windows(2).zip(controls).enumerate() {
+        let iv = Interval { start: pair[0], end: pair[1], control: *control, t0: k as f64 * dt, dt };
+        let fails =
+            tracks.iter().zip(&values).any(|(t, v)| lower_bound(robot, &iv, t, (v[k], v[k + 1]), d_min) < d_min);
+        if fails {
+            failing_intervals.push(k + 1);
+        }
+    }
+    Verification { clearance, failing_steps, failing_intervals }
 }
 
 /// Controls that brake as hard as the rate limits allow, from the applied control to a stop
@@ -65,13 +106,14 @@ pub(crate) fn braking_controls(robot: &Robot, u_prev: Control, horizon: usize, d
 }
 
 /// The plan published when no verified plan exists: [`braking_controls`] from the applied
-/// control over the horizon, its exact rollout, clearance to the snapshot's obstacles and rates.
-pub(crate) fn braking_plan(snap: &Snapshot<'_>) -> Plan {
+/// control over the horizon, its exact rollout, clearance to the snapshot's obstacles as
+/// predicted (`tracks`) and rates.
+pub(crate) fn braking_plan(snap: &Snapshot<'_>, tracks: &[ObstacleTrack]) -> Plan {
     let m = snap.mission;
     let (horizon, dt) = (m.settings.horizon, m.settings.step_s);
     let controls = braking_controls(&m.robot, snap.state.control, horizon, dt);
     let states: Vec<State> = m.robot.kinematics.rollout(snap.state.pose, &controls, dt);
-    let clearance = clearances(&m.robot, &states, snap.obstacles);
+    let clearance = clearances(&m.robot, &states, tracks);
     let rates = m.sensors.iter().map(|s| states[1..].iter().map(|x| s.rate(position(x), &m.link)).collect()).collect();
     Plan { states, controls, clearance, rates }
 }

@@ -10,6 +10,7 @@ pub(crate) mod terms;
 use crate::model::channel::{RateSurrogate, RegionCut};
 use crate::model::geometry::{ConvexPolygon2, Vec2};
 use crate::model::kinematics::{position, Control, ControlLimits, Kinematics, State};
+use crate::model::motion::ObstacleTrack;
 use builder::{Affine, ProgramBuilder, Var};
 
 /// A linearization point: states `0..=H` and controls `0..H`, world frame.
@@ -93,8 +94,10 @@ pub struct Stage {
     pub trust: TrustRegion,
     /// Footprint of the robot (body frame).
     pub footprint: ConvexPolygon2,
-    /// Obstacles within reach, world frame.
-    pub obstacles: Vec<ConvexPolygon2>,
+    /// Obstacles within reach, world frame, predicted to each step (`CollisionPair::obstacle`
+    /// indexes them; a pair of step `h` uses the shape at `h` and adds its planning margin to
+    /// the required clearance).
+    pub obstacles: Vec<ObstacleTrack>,
     /// Kept (obstacle, step) pairs.
     pub pairs: Vec<CollisionPair>,
     /// Sensors and their surrogates.

@@ -50,7 +50,11 @@ impl Term for CollisionDual {
         let r_max = fp.radius_about(nalgebra::Vector2::zeros());
         for pair in &stage.pairs {
             let h = pair.step;
-            let obstacle = &stage.obstacles[pair.obstacle];
+            let Some(track) = stage.obstacles.get(pair.obstacle) else {
+                continue;
+            };
+            let obstacle = track.at(h);
+            let extra = track.planning_margin(h);
             let s_star = stage.iterate.states[h];
             let p_star = stage.local(nalgebra::Vector2::new(s_star[0], s_star[1]));
             let (sin, cos) = s_star[2].sin_cos();
@@ -96,6 +100,8 @@ impl Term for CollisionDual {
                 .add(sigma, -1.0)
                 .add(eps, -2.0 * r_max)
                 .add_scaled(&layout.safety_terms(stage, h), 1.0);
+            // A moving or uncertain obstacle asks its planning margin on top (none for a static one).
+            let main = if extra != 0.0 { main.plus(-extra) } else { main };
             program.nonneg(&main);
         }
     }
@@ -106,6 +112,7 @@ mod tests {
     use super::*;
     use crate::model::geometry::{distance, separation, ConvexPolygon2, Pose2, Vec2};
     use crate::model::kinematics::{ControlLimits, Kinematics};
+    use crate::model::motion::ObstacleTrack;
     use crate::problem::{CollisionPair, Iterate, SafetySpec, TrustRegion};
     use clarabel::solver::{DefaultSettings, SolverStatus};
 
@@ -131,7 +138,7 @@ mod tests {
             speeds: vec![0.0],
             trust: TrustRegion { position: 1.0, heading: 1.0 },
             footprint: fp,
-            obstacles: vec![obstacle.clone()],
+            obstacles: vec![ObstacleTrack::fixed(obstacle.clone())],
             pairs: vec![CollisionPair { step: 1, obstacle: 0, normal: sep.normal }],
             sensors: vec![],
             models: vec![],

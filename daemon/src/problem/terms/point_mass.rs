@@ -21,9 +21,15 @@ impl Term for PointMass {
     fn stamp(&self, stage: &Stage, layout: &mut Layout, program: &mut ProgramBuilder) {
         let r_robot = stage.footprint.radius_about(nalgebra::Vector2::zeros());
         for pair in &stage.pairs {
-            let obstacle = &stage.obstacles[pair.obstacle];
+            let Some(track) = stage.obstacles.get(pair.obstacle) else {
+                continue;
+            };
+            // The disc at the obstacle's predicted centre; a mover's planning margin widens it.
+            let obstacle = track.at(pair.step);
             let c = obstacle.centroid();
+            let extra = track.planning_margin(pair.step);
             let radii = r_robot + obstacle.radius_about(c);
+            let radii = if extra != 0.0 { radii + extra } else { radii };
             let cl = stage.local(c);
             let n = pair.normal;
             let row = Affine::default()

@@ -4,8 +4,9 @@
 //! it.
 //!
 //! True value of C3 at a trajectory: `-(1/H) sum_h clamp(c_h - margin, required, d_max)`, the
-//! safety distance the trajectory keeps (`c_h` the exact clearance), which is what the program's
-//! `d_h` equals at its iterate.
+//! safety distance the trajectory keeps (`c_h` the guarded clearance: the exact clearance, less
+//! the planning margin of moving or uncertain obstacles), which is what the program's `d_h`
+//! equals at its iterate.
 
 use crate::problem::builder::{Affine, ProgramBuilder};
 use crate::problem::{CostSlot, Evaluation, Layout, Stage, Term};
@@ -48,7 +49,7 @@ impl Term for SafetyDistance {
         if !self.reward {
             return None;
         }
-        Some(-eval.clearance.iter().map(|c| stage.safety.kept(*c)).sum::<f64>() / stage.horizon as f64)
+        Some(-eval.guarded.iter().map(|c| stage.safety.kept(*c)).sum::<f64>() / stage.horizon as f64)
     }
 
     fn weight(&self) -> f64 {

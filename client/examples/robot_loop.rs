@@ -9,9 +9,22 @@
 use std::time::Duration;
 
 use cldnav_client::schema::PlanStatusCode;
-use cldnav_client::Client;
+use cldnav_client::{Client, MotionWire};
 
 const T0: f64 = 0.2;
+
+/// Stand-in for perception of a moving obstacle: a 1.0 x 0.6 m cart shuttling across the
+/// aisle at x = 7 m, 0.5 m/s between y = 2 m and y = 8 m. Returns its polygon and its velocity
+/// at time `t` (seconds): what a tracker reports, the current pose and the current velocity.
+fn cart(t: f64) -> (Vec<[f64; 2]>, MotionWire) {
+    let (low, high, speed) = (2.0, 8.0, 0.5);
+    let period = 2.0 * (high - low) / speed;
+    let phase = t.rem_euclid(period) * speed;
+    let (y, vy) = if phase <= high - low { (low + phase, speed) } else { (high - (phase - (high - low)), -speed) };
+    let (hx, hy) = (0.5, 0.3);
+    let polygon = vec![[7.0 - hx, y - hy], [7.0 + hx, y - hy], [7.0 + hx, y + hy], [7.0 - hx, y + hy]];
+    (polygon, MotionWire::velocity(0.0, vy))
+}
 
 /// Stand-in for the robot: integrates a unicycle for one step.
 fn drive(pose: [f64; 3], control: [f64; 2]) -> [f64; 3] {
@@ -31,15 +44,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut client = Client::connect(&prefix)?;
     // Perception: the obstacles around the robot (convex polygons, world frame). The daemon
     // refuses an obstacle set stamped more than 1 s ago, so perception publishes at least once
-    // a second; here, with every state.
-    let obstacles = [vec![[3.4, 4.7], [4.6, 4.7], [4.6, 5.7], [3.4, 5.7]]];
+    // a second; here, with every state. Each obstacle carries its motion (static: zero); the
+    // daemon predicts a moving one along the horizon.
+    let crate_box = vec![[3.4, 4.7], [4.6, 4.7], [4.6, 5.7], [3.4, 5.7]];
     let mut pose = [1.0, 5.0, 0.0];
     let mut control = [0.0, 0.0];
     for step in 0..steps {
         if client.node().wait(Duration::ZERO).is_err() {
             break; // SIGINT or SIGTERM
         }
-        client.publish_obstacles(&obstacles)?;
+        let (cart_polygon, cart_motion) = cart(step as f64 * T0);
+        client.publish_obstacles(&[crate_box.clone(), cart_polygon], &[MotionWire::STATIC, cart_motion])?;
         let sequence = client.publish_state(pose, control)?;
         // Blocks on the plan-ready event. With a core to spare, `next_plan_spin(timeout, timeout)`
         // polls instead and saves the process's wake-up (~100 us on a virtual machine).

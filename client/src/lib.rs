@@ -8,7 +8,7 @@
 //!
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! let mut client = Client::connect("cldnav")?;
-//! client.publish_obstacles(&[vec![[3.0, 4.0], [4.0, 4.0], [4.0, 5.0], [3.0, 5.0]]])?;
+//! client.publish_obstacles(&[vec![[3.0, 4.0], [4.0, 4.0], [4.0, 5.0], [3.0, 5.0]]], &[])?;
 //! let seq = client.publish_state([1.0, 5.0, 0.0], [0.0, 0.0])?;
 //! if let Some(plan) = client.next_plan(Duration::from_millis(500))? {
 //!     assert_eq!(plan.state_sequence, seq);
@@ -23,6 +23,7 @@ use std::time::{Duration, Instant};
 
 use cldnav_schema::services::{self, Service, WAKE_CONTROL, WAKE_OBSTACLES, WAKE_STATE};
 use cldnav_schema::validate::InputError;
+pub use cldnav_schema::MotionWire;
 use cldnav_schema::{now_ns, ControlRequest, ControlResponse, ObstacleSample, PlanSample, StateSample};
 use iceoryx2::node::NodeCreationFailure;
 use iceoryx2::port::client::{Client as RequestClient, RequestSendError};
@@ -246,17 +247,32 @@ impl Client {
         Ok(())
     }
 
-    /// Publishes the current obstacles (convex polygons as vertex lists), written in place in
-    /// shared memory; refuses, without sending, more than the capacities.
-    pub fn publish_obstacles(&mut self, polygons: &[Vec<[f64; 2]>]) -> Result<u64, PublishError> {
-        self.publish_obstacles_with(|o| o.fill(polygons), now_ns())
+    /// Publishes the current obstacles (convex polygons as vertex lists) and how each moves
+    /// (`motions`: empty for all static, otherwise one per polygon, valid at the sample's
+    /// stamp, now), written in place in shared memory; refuses, without sending, more than the
+    /// capacities, a motion list of another length, and a motion out of range (the error names
+    /// the field, `obstacles[i].motion.vx`).
+    pub fn publish_obstacles(
+        &mut self,
+        polygons: &[Vec<[f64; 2]>],
+        motions: &[MotionWire],
+    ) -> Result<u64, PublishError> {
+        self.publish_obstacles_at(polygons, motions, now_ns())
     }
 
     /// Like [`Client::publish_obstacles`], with an explicit perception stamp (ns since the Unix
-    /// epoch). The daemon refuses a set older than its stale limit (1 s by default) like a
-    /// state: publish obstacles at least that often.
-    pub fn publish_obstacles_at(&mut self, polygons: &[Vec<[f64; 2]>], stamp_ns: u64) -> Result<u64, PublishError> {
-        self.publish_obstacles_with(|o| o.fill(polygons), stamp_ns)
+    /// epoch), at which the motions hold. The daemon refuses a set older than its stale limit
+    /// (1 s by default) like a state: publish obstacles at least that often.
+    pub fn publish_obstacles_at(
+        &mut self,
+        polygons: &[Vec<[f64; 2]>],
+        motions: &[MotionWire],
+        stamp_ns: u64,
+    ) -> Result<u64, PublishError> {
+        for (i, m) in motions.iter().enumerate() {
+            cldnav_schema::validate::motion(i, m)?;
+        }
+        self.publish_obstacles_with(|o| o.fill_moving(polygons, motions), stamp_ns)
     }
 
     /// Publishes an obstacle sample written by the caller into a loaned, zeroed sample, every

@@ -122,16 +122,26 @@ typedef struct cldnav_StateSample {
     double control[2]; /* offset 48 */
 } cldnav_StateSample;
 
+/** iceoryx2 type name of cldnav_MotionWire: the payload's type name on every service. */
+#define CLDNAV_MOTION_WIRE_TYPE_NAME "cldnav::MotionWire/1"
+typedef struct cldnav_MotionWire {
+    double vx; /* offset 0 */
+    double vy; /* offset 8 */
+    double yaw_rate; /* offset 16 */
+    double growth; /* offset 24 */
+} cldnav_MotionWire;
+
 /** iceoryx2 type name of cldnav_PolygonWire: the payload's type name on every service. */
-#define CLDNAV_POLYGON_WIRE_TYPE_NAME "cldnav::PolygonWire/1"
+#define CLDNAV_POLYGON_WIRE_TYPE_NAME "cldnav::PolygonWire/2"
 typedef struct cldnav_PolygonWire {
     uint32_t vertex_count; /* offset 0 */
     uint32_t reserved; /* offset 4 */
     double vertices[16][2]; /* offset 8 */
+    cldnav_MotionWire motion; /* offset 264 */
 } cldnav_PolygonWire;
 
 /** iceoryx2 type name of cldnav_ObstacleSample: the payload's type name on every service. */
-#define CLDNAV_OBSTACLE_SAMPLE_TYPE_NAME "cldnav::ObstacleSample/1"
+#define CLDNAV_OBSTACLE_SAMPLE_TYPE_NAME "cldnav::ObstacleSample/2"
 typedef struct cldnav_ObstacleSample {
     uint64_t epoch; /* offset 0 */
     uint64_t sequence; /* offset 8 */
@@ -223,12 +233,19 @@ CLDNAV_STATIC_ASSERT(offsetof(cldnav_StateSample, sequence) == 8, "offset of cld
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_StateSample, stamp_ns) == 16, "offset of cldnav_StateSample.stamp_ns");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_StateSample, pose) == 24, "offset of cldnav_StateSample.pose");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_StateSample, control) == 48, "offset of cldnav_StateSample.control");
-CLDNAV_STATIC_ASSERT(sizeof(cldnav_PolygonWire) == 264, "size of cldnav_PolygonWire");
+CLDNAV_STATIC_ASSERT(sizeof(cldnav_MotionWire) == 32, "size of cldnav_MotionWire");
+CLDNAV_STATIC_ASSERT(CLDNAV_ALIGNOF(cldnav_MotionWire) == 8, "alignment of cldnav_MotionWire");
+CLDNAV_STATIC_ASSERT(offsetof(cldnav_MotionWire, vx) == 0, "offset of cldnav_MotionWire.vx");
+CLDNAV_STATIC_ASSERT(offsetof(cldnav_MotionWire, vy) == 8, "offset of cldnav_MotionWire.vy");
+CLDNAV_STATIC_ASSERT(offsetof(cldnav_MotionWire, yaw_rate) == 16, "offset of cldnav_MotionWire.yaw_rate");
+CLDNAV_STATIC_ASSERT(offsetof(cldnav_MotionWire, growth) == 24, "offset of cldnav_MotionWire.growth");
+CLDNAV_STATIC_ASSERT(sizeof(cldnav_PolygonWire) == 296, "size of cldnav_PolygonWire");
 CLDNAV_STATIC_ASSERT(CLDNAV_ALIGNOF(cldnav_PolygonWire) == 8, "alignment of cldnav_PolygonWire");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_PolygonWire, vertex_count) == 0, "offset of cldnav_PolygonWire.vertex_count");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_PolygonWire, reserved) == 4, "offset of cldnav_PolygonWire.reserved");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_PolygonWire, vertices) == 8, "offset of cldnav_PolygonWire.vertices");
-CLDNAV_STATIC_ASSERT(sizeof(cldnav_ObstacleSample) == 16928, "size of cldnav_ObstacleSample");
+CLDNAV_STATIC_ASSERT(offsetof(cldnav_PolygonWire, motion) == 264, "offset of cldnav_PolygonWire.motion");
+CLDNAV_STATIC_ASSERT(sizeof(cldnav_ObstacleSample) == 18976, "size of cldnav_ObstacleSample");
 CLDNAV_STATIC_ASSERT(CLDNAV_ALIGNOF(cldnav_ObstacleSample) == 8, "alignment of cldnav_ObstacleSample");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_ObstacleSample, epoch) == 0, "offset of cldnav_ObstacleSample.epoch");
 CLDNAV_STATIC_ASSERT(offsetof(cldnav_ObstacleSample, sequence) == 8, "offset of cldnav_ObstacleSample.sequence");

@@ -17,8 +17,8 @@ use iceoryx2::prelude::*;
 use crate::capacity::{MAX_COORDINATE, MAX_HORIZON, MAX_OBSTACLES, MAX_SENSORS, MAX_VERTICES, MAX_WAYPOINTS, TEXT_LEN};
 use crate::services::{self, Service, MAX_CLIENTS, WAKE_CONTROL, WAKE_OBSTACLES, WAKE_STATE};
 use crate::{
-    ControlKind, ControlRequest, ControlResponse, ObjectiveWire, ObstacleSample, PlanSample, PlanStatusCode,
-    PolygonWire, SchemeCode, StateSample, WeightsWire,
+    ControlKind, ControlRequest, ControlResponse, MotionWire, ObjectiveWire, ObstacleSample, PlanSample,
+    PlanStatusCode, PolygonWire, SchemeCode, StateSample, WeightsWire,
 };
 
 /// A scalar element of a wire field.
@@ -192,13 +192,14 @@ macro_rules! nested {
         })*
     };
 }
-nested!(PolygonWire, ObjectiveWire, WeightsWire);
+nested!(MotionWire, PolygonWire, ObjectiveWire, WeightsWire);
 
 /// Every wire type, nested types before the types that contain them.
 pub fn wire_types() -> Vec<TypeLayout> {
     vec![
         wire_type!(StateSample { epoch, sequence, stamp_ns, pose, control }),
-        wire_type!(PolygonWire { vertex_count, reserved, vertices }),
+        wire_type!(MotionWire { vx, vy, yaw_rate, growth }),
+        wire_type!(PolygonWire { vertex_count, reserved, vertices, motion }),
         wire_type!(ObstacleSample { epoch, sequence, stamp_ns, count, reserved, polygons }),
         wire_type!(ObjectiveWire { c0, c1, c2, c3, speed, smoothness, total }),
         wire_type!(PlanSample {

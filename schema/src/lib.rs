@@ -9,6 +9,7 @@
 pub mod capacity;
 pub mod control;
 pub mod layout;
+pub mod motion;
 pub mod obstacles;
 pub mod plan;
 pub mod services;
@@ -17,6 +18,7 @@ pub mod validate;
 
 pub use capacity::*;
 pub use control::{ControlKind, ControlRequest, ControlResponse, SchemeCode, WeightsWire};
+pub use motion::MotionWire;
 pub use obstacles::{ObstacleSample, PolygonWire};
 pub use plan::{ObjectiveWire, PlanSample, PlanStatusCode};
 pub use services::{Service, DEFAULT_PREFIX};

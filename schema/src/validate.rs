@@ -1,7 +1,8 @@
 //! Validation of every incoming sample: finite numbers, counts within capacity, convex
-//! non-degenerate polygons. Each failure is a typed error that says what and where.
+//! non-degenerate polygons, obstacle motions within range. Each failure is a typed error that says what and where.
 
 use crate::capacity::{MAX_COORDINATE, MAX_OBSTACLES, MAX_VERTICES};
+use crate::motion::{check_motion, MotionIssue};
 use crate::{ObstacleSample, StateSample};
 
 /// Why an incoming sample was refused.
@@ -45,6 +46,22 @@ pub enum InputError {
         obstacle: usize,
         /// What is wrong.
         issue: PolygonIssue,
+    },
+    /// A motion out of range (a non-finite field is [`InputError::NotFinite`]).
+    #[error("{field}: {issue}")]
+    BadMotion {
+        /// Which field (`obstacles[2].motion.yaw_rate`).
+        field: String,
+        /// What is wrong.
+        issue: MotionIssue,
+    },
+    /// A motion list whose length is neither zero nor the number of polygons.
+    #[error("{motions} motions given for {polygons} polygons (give none, or one per polygon)")]
+    MotionCount {
+        /// Motions given.
+        motions: usize,
+        /// Polygons given.
+        polygons: usize,
     },
 }
 
@@ -163,8 +180,21 @@ pub fn obstacles(o: &ObstacleSample) -> Result<(), InputError> {
             coordinates(&format!("obstacles[{i}].vertices[{j}]"), v)?;
         }
         check_convex(p.used()).map_err(|issue| InputError::BadPolygon { obstacle: i, issue })?;
+        motion(i, &p.motion)?;
     }
     Ok(())
+}
+
+/// Validates the motion of obstacle `i` ([`check_motion`]); the error names the field,
+/// `obstacles[i].motion.<field>`.
+pub fn motion(i: usize, m: &crate::motion::MotionWire) -> Result<(), InputError> {
+    check_motion(m.vx, m.vy, m.yaw_rate, m.growth).map_err(|issue| {
+        let field = format!("obstacles[{i}].motion.{}", issue.field());
+        match issue {
+            MotionIssue::NotFinite(_) => InputError::NotFinite { field },
+            _ => InputError::BadMotion { field, issue },
+        }
+    })
 }
 
 #[cfg(test)]

@@ -153,11 +153,11 @@ fn the_daemon_answers_every_hostile_sample_and_still_plans() {
             // site, touching the robot's start or not.
             5 => {
                 let polygons: Vec<Vec<[f64; 2]>> = (0..rng.below(6)).map(|_| random_polygon(&mut rng)).collect();
-                client.publish_obstacles(&polygons).unwrap();
+                client.publish_obstacles(&polygons, &[]).unwrap();
             }
             // The scene's obstacles again (planning resumes).
             6 => {
-                client.publish_obstacles(&factory_obstacles()).unwrap();
+                client.publish_obstacles(&factory_obstacles(), &[]).unwrap();
             }
             // A hostile control request: answered, accepted or not.
             _ => {
@@ -176,7 +176,7 @@ fn the_daemon_answers_every_hostile_sample_and_still_plans() {
         "{rounds} rounds in {elapsed:.1?}: {states} states ({refused} refused, {planned} planned), {requests} control requests"
     );
     // Afterwards: a usable scene, the default scheme and weights, a valid state is planned.
-    client.publish_obstacles(&factory_obstacles()).unwrap();
+    client.publish_obstacles(&factory_obstacles(), &[]).unwrap();
     client
         .control(&cldnav_client::set_scheme_request(cldnav_client::schema::SchemeCode::Cld), Duration::from_secs(5))
         .unwrap();
@@ -230,7 +230,7 @@ fn the_planner_inputs_that_killed_the_daemon_are_answered() {
         let world = |x: f64, y: f64| [pose[0] + (cos * x - sin * y), pose[1] + (sin * x + cos * y)];
         let front = 0.3 + gap;
         let touching = vec![world(front, -0.2), world(front + 1.0, -0.2), world(front + 1.0, 0.2), world(front, 0.2)];
-        client.publish_obstacles(&[touching]).unwrap();
+        client.publish_obstacles(&[touching], &[]).unwrap();
         let seq = client.publish_state(pose, [0.0, 0.0]).unwrap();
         let (code, _, reason) = answer(&mut client, epoch, seq, Duration::from_secs(10))
             .unwrap_or_else(|| panic!("no answer to the touching pose {pose:?} (round {round}): the daemon died?"));
@@ -239,7 +239,7 @@ fn the_planner_inputs_that_killed_the_daemon_are_answered() {
     }
 
     // Finding 2: PMM+Commu and a triangle of circumradius 0.4 mm ahead of the robot.
-    client.publish_obstacles(&factory_obstacles()).unwrap();
+    client.publish_obstacles(&factory_obstacles(), &[]).unwrap();
     let response = client
         .control(
             &cldnav_client::set_scheme_request(cldnav_client::schema::SchemeCode::PmmCommu),
@@ -256,7 +256,7 @@ fn the_planner_inputs_that_killed_the_daemon_are_answered() {
         .collect();
     let mut obstacles = factory_obstacles();
     obstacles.push(tiny);
-    client.publish_obstacles(&obstacles).unwrap();
+    client.publish_obstacles(&obstacles, &[]).unwrap();
     let seq = client.publish_state(START, [0.0, 0.0]).unwrap();
     let (code, _, reason) = answer(&mut client, epoch, seq, Duration::from_secs(10)).expect("an answer (finding 2)");
     eprintln!("finding 2 answer: {code:?} {reason}");

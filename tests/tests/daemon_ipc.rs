@@ -130,7 +130,7 @@ fn bad_samples_get_bad_input_and_the_daemon_keeps_serving() {
         assert!(plan.reason().contains(needle), "expected `{needle}` in: {}", plan.reason());
     }
     // The daemon serves the next good sample once perception publishes a usable set again.
-    client.publish_obstacles(&[vec![[3.4, 4.7], [4.6, 4.7], [4.6, 5.7], [3.4, 5.7]]]).unwrap();
+    client.publish_obstacles(&[vec![[3.4, 4.7], [4.6, 4.7], [4.6, 5.7], [3.4, 5.7]]], &[]).unwrap();
     let (_, plan) = plan_for(&mut client, START, Duration::from_secs(10));
     assert!(matches!(plan.status_code(), Some(PlanStatusCode::Ok | PlanStatusCode::Degraded)));
 }
@@ -172,7 +172,7 @@ fn a_refused_obstacle_set_answers_the_robots_next_states_until_a_usable_set_arri
         assert!(plan.reason().contains("obstacle sample") && plan.reason().contains("not convex"), "{}", plan.reason());
         assert_eq!(plan.horizon, 0, "no plan to follow");
     }
-    client.publish_obstacles(std::slice::from_ref(&crate_box)).unwrap();
+    client.publish_obstacles(std::slice::from_ref(&crate_box), &[]).unwrap();
     let plan = answer_to(&mut client, START);
     assert!(matches!(plan.status_code(), Some(PlanStatusCode::Ok | PlanStatusCode::Degraded)), "{}", plan.reason());
     drop(plan);
@@ -180,18 +180,18 @@ fn a_refused_obstacle_set_answers_the_robots_next_states_until_a_usable_set_arri
     // Stamped an hour ago: stale, like a state.
     let hour = 3_600_000_000_000;
     let now = cldnav_client::schema::now_ns();
-    client.publish_obstacles_at(std::slice::from_ref(&crate_box), now - hour).unwrap();
+    client.publish_obstacles_at(std::slice::from_ref(&crate_box), &[], now - hour).unwrap();
     let plan = answer_to(&mut client, START);
     assert_eq!(plan.status_code(), Some(PlanStatusCode::StaleInput));
     assert!(plan.reason().contains("obstacle sample") && plan.reason().ends_with(" s old"), "{}", plan.reason());
     drop(plan);
     // Stamped two hours ahead: bad input.
-    client.publish_obstacles_at(std::slice::from_ref(&crate_box), now + 2 * hour).unwrap();
+    client.publish_obstacles_at(std::slice::from_ref(&crate_box), &[], now + 2 * hour).unwrap();
     let plan = answer_to(&mut client, START);
     assert_eq!(plan.status_code(), Some(PlanStatusCode::BadInput));
     assert!(plan.reason().ends_with(" s in the future"), "{}", plan.reason());
     drop(plan);
-    client.publish_obstacles(&[crate_box]).unwrap();
+    client.publish_obstacles(&[crate_box], &[]).unwrap();
     let plan = answer_to(&mut client, START);
     assert!(matches!(plan.status_code(), Some(PlanStatusCode::Ok | PlanStatusCode::Degraded)), "{}", plan.reason());
 }

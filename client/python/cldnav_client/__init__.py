@@ -26,6 +26,7 @@ from .client import (
     set_scheme_request,
     set_sensor_request,
     set_weights_request,
+    validate_motions,
     validate_obstacles,
     validate_state,
 )
@@ -51,6 +52,7 @@ __all__ = [
     "set_scheme_request",
     "set_sensor_request",
     "set_weights_request",
+    "validate_motions",
     "validate_obstacles",
     "validate_state",
 ]

@@ -20,6 +20,9 @@ import numpy as np
 from . import wire
 from .wire import (
     MAX_COORDINATE,
+    MAX_OBSTACLE_GROWTH,
+    MAX_OBSTACLE_SPEED,
+    MAX_OBSTACLE_YAW_RATE,
     MAX_OBSTACLES,
     MAX_SENSORS,
     MAX_VERTICES,
@@ -208,6 +211,30 @@ def validate_obstacles(polygons: Sequence[np.ndarray]) -> None:
             _coordinates(f"obstacles[{i}].vertices[{j}]", v)
 
 
+def validate_motions(motions: Sequence[Sequence[float]], count: int) -> None:
+    """Checks motions ``(vx, vy, yaw_rate, growth)`` as the daemon will: one per polygon, every
+    field finite, speed ``|(vx, vy)|`` at most ``MAX_OBSTACLE_SPEED``, ``|yaw_rate|`` at most
+    ``MAX_OBSTACLE_YAW_RATE``, growth in ``[0, MAX_OBSTACLE_GROWTH]``; the error names the field
+    (``obstacles[1].motion.yaw_rate``)."""
+    if len(motions) != count:
+        raise InvalidSampleError("obstacles.motion", f"{len(motions)} motions given for {count} polygons")
+    for i, m in enumerate(motions):
+        if len(m) != 4:
+            raise InvalidSampleError(f"obstacles[{i}].motion", f"needs 4 numbers (vx, vy, yaw_rate, growth), got {len(m)}")
+        vx, vy, yaw_rate, growth = (float(v) for v in m)
+        for name, v in (("vx", vx), ("vy", vy), ("yaw_rate", yaw_rate), ("growth", growth)):
+            if not math.isfinite(v):
+                raise InvalidSampleError(f"obstacles[{i}].motion.{name}", "is not a finite number")
+        if math.hypot(vx, vy) > MAX_OBSTACLE_SPEED:
+            raise InvalidSampleError(f"obstacles[{i}].motion.velocity", f"speed exceeds {MAX_OBSTACLE_SPEED:g} m/s")
+        if abs(yaw_rate) > MAX_OBSTACLE_YAW_RATE:
+            raise InvalidSampleError(
+                f"obstacles[{i}].motion.yaw_rate", f"exceeds {MAX_OBSTACLE_YAW_RATE:g} rad/s in magnitude"
+            )
+        if not 0.0 <= growth <= MAX_OBSTACLE_GROWTH:
+            raise InvalidSampleError(f"obstacles[{i}].motion.growth", f"must lie in [0, {MAX_OBSTACLE_GROWTH:g}]")
+
+
 def _service_name(prefix: str, leaf: str):
     name = f"{prefix}/{leaf}"
     try:
@@ -359,16 +386,27 @@ class Client:
         self._notify(wire.WAKE_STATE)
         return self._state_sequence
 
-    def publish_obstacles(self, polygons: Sequence[Sequence[Sequence[float]]], validate: bool = True) -> int:
+    def publish_obstacles(
+        self,
+        polygons: Sequence[Sequence[Sequence[float]]],
+        motions: Optional[Sequence[Sequence[float]]] = None,
+        validate: bool = True,
+    ) -> int:
         """Publishes the current obstacles, convex polygons as ``(n, 2)`` vertex arrays in the
-        world frame (the wire carries no obstacle motion: publish each new set as it is
-        perceived), written in place into shared memory; returns the sample's sequence number.
-        Over a capacity it raises :class:`InvalidSampleError` and sends nothing."""
+        world frame, and how each moves (``motions``: ``None`` for all static, otherwise one
+        ``(vx, vy, yaw_rate, growth)`` per polygon, valid now), written in place into shared
+        memory; returns the sample's sequence number. Over a capacity, or with a bad motion, it
+        raises :class:`InvalidSampleError` and sends nothing."""
         arrays = [np.asarray(p, dtype=np.float64) for p in polygons]
+        moving = [tuple(float(v) for v in m) for m in motions] if motions is not None else None
         if validate:
             validate_obstacles(arrays)
+            if moving is not None:
+                validate_motions(moving, len(arrays))
         elif len(arrays) > MAX_OBSTACLES or any(len(a) > MAX_VERTICES for a in arrays):
             raise InvalidSampleError("obstacles", "over the wire's capacity; cannot be written even unvalidated")
+        if moving is not None and (len(moving) != len(arrays) or any(len(m) != 4 for m in moving)):
+            raise InvalidSampleError("obstacles.motion", "needs one (vx, vy, yaw_rate, growth) per polygon")
         service = f"{self.prefix}/obstacles"
         try:
             loan = self._obstacles.loan_uninit()
@@ -377,10 +415,12 @@ class Client:
         ctypes.memset(loan.payload_ptr, 0, ctypes.sizeof(ObstacleSample))
         o = ctypes.cast(loan.payload_ptr, ctypes.POINTER(ObstacleSample)).contents
         o.count = len(arrays)
-        for slot, a in zip(o.polygons, arrays):
+        for i, (slot, a) in enumerate(zip(o.polygons, arrays)):
             slot.vertex_count = len(a)
             if len(a):
                 np.ctypeslib.as_array(slot.vertices)[: len(a)] = a.reshape(len(a), -1)[:, :2]
+            if moving is not None:
+                slot.motion.vx, slot.motion.vy, slot.motion.yaw_rate, slot.motion.growth = moving[i]
         self._obstacle_sequence += 1
         o.epoch = self.epoch
         o.sequence = self._obstacle_sequence

@@ -20,6 +20,10 @@ MAX_WAYPOINTS = 64
 TEXT_LEN = 192
 MAX_CLIENTS = 16
 MAX_COORDINATE = 1e6
+# Obstacle motion ranges (schema/src/motion.rs).
+MAX_OBSTACLE_SPEED = 30.0
+MAX_OBSTACLE_YAW_RATE = 10.0
+MAX_OBSTACLE_GROWTH = 10.0
 
 CAPACITIES = {
     "MAX_OBSTACLES": MAX_OBSTACLES,
@@ -107,21 +111,35 @@ class StateSample(_Wire):
     ]
 
 
-class PolygonWire(_Wire):
-    """One convex polygon."""
+class MotionWire(_Wire):
+    """How one obstacle moves at its sample's stamp: velocity of its vertex centroid (m/s),
+    yaw rate about it (rad/s), uncertainty growth (m of clearance per s of look-ahead)."""
 
-    _type_name = "cldnav::PolygonWire/1"
+    _type_name = "cldnav::MotionWire/1"
+    _fields_ = [
+        ("vx", f64),
+        ("vy", f64),
+        ("yaw_rate", f64),
+        ("growth", f64),
+    ]
+
+
+class PolygonWire(_Wire):
+    """One convex polygon and its motion."""
+
+    _type_name = "cldnav::PolygonWire/2"
     _fields_ = [
         ("vertex_count", u32),
         ("reserved", u32),
         ("vertices", (f64 * 2) * MAX_VERTICES),
+        ("motion", MotionWire),
     ]
 
 
 class ObstacleSample(_Wire):
     """The current obstacles (perception to daemon)."""
 
-    _type_name = "cldnav::ObstacleSample/1"
+    _type_name = "cldnav::ObstacleSample/2"
     _fields_ = [
         ("epoch", u64),
         ("sequence", u64),
@@ -209,6 +227,7 @@ class ControlResponse(_Wire):
 
 WIRE_TYPES = [
     StateSample,
+    MotionWire,
     PolygonWire,
     ObstacleSample,
     ObjectiveWire,

@@ -92,3 +92,44 @@ def test_control_without_a_daemon_says_so():
             c.control(set_scheme_request(0), timeout=0.2)
         assert time.monotonic() - started < 2.0
         assert c.next_plan(timeout=0.05) is None
+
+
+@pytest.mark.parametrize(
+    "motion, field",
+    [
+        ((float("nan"), 0.0, 0.0, 0.0), "obstacles[0].motion.vx"),
+        ((0.0, float("inf"), 0.0, 0.0), "obstacles[0].motion.vy"),
+        ((0.0, 0.0, float("nan"), 0.0), "obstacles[0].motion.yaw_rate"),
+        ((0.0, 0.0, 0.0, float("-inf")), "obstacles[0].motion.growth"),
+        ((25.0, 25.0, 0.0, 0.0), "obstacles[0].motion.velocity"),
+        ((0.0, 0.0, -10.5, 0.0), "obstacles[0].motion.yaw_rate"),
+        ((0.0, 0.0, 0.0, -0.1), "obstacles[0].motion.growth"),
+        ((1.0, 2.0), "obstacles[0].motion"),
+    ],
+)
+def test_client_refuses_bad_motions_naming_the_field(client, motion, field):
+    with pytest.raises(InvalidSampleError) as e:
+        client.publish_obstacles([SQUARE], motions=[motion])
+    assert e.value.field == field
+    with pytest.raises(InvalidSampleError) as e:
+        client.publish_obstacles([SQUARE, SQUARE], motions=[(0.0, 0.0, 0.0, 0.0)])
+    assert e.value.field == "obstacles.motion"
+
+
+@pytest.mark.parametrize(
+    "motion, field",
+    [
+        ((float("nan"), 0.0, 0.0, 0.0), "obstacles[0].motion.vx is not a finite number"),
+        ((0.0, 0.0, 0.0, -0.1), "obstacles[0].motion.growth"),
+        ((0.0, 0.0, 11.0, 0.0), "obstacles[0].motion.yaw_rate"),
+        ((30.0, 1.0, 0.0, 0.0), "obstacles[0].motion.velocity"),
+    ],
+)
+def test_daemon_refuses_a_bad_motion_naming_the_field(client, motion, field):
+    client.publish_obstacles([SQUARE], motions=[motion], validate=False)
+    plan = wait_for_answer(client, client.publish_state((1.0, 5.0, 0.0), (0.0, 0.0)))
+    assert plan.status == PlanStatus.BAD_INPUT
+    assert field in plan.reason
+    # A valid moving obstacle is planned with.
+    client.publish_obstacles([SQUARE], motions=[(0.0, 0.5, 0.0, 0.1)])
+    assert wait_for_answer(client, client.publish_state((1.0, 5.0, 0.0))).status in (PlanStatus.OK, PlanStatus.DEGRADED)

@@ -13,12 +13,7 @@ use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use thiserror::Error;
 
-/// Largest obstacle speed accepted, m/s (a forklift is about 3, a car in a yard 15).
-pub const MAX_OBSTACLE_SPEED: f64 = 30.0;
-/// Largest obstacle yaw rate accepted, rad/s.
-pub const MAX_OBSTACLE_YAW_RATE: f64 = 10.0;
-/// Largest uncertainty growth accepted, metres of clearance per second of look-ahead.
-pub const MAX_OBSTACLE_GROWTH: f64 = 10.0;
+pub use cldnav_schema::motion::{MAX_OBSTACLE_GROWTH, MAX_OBSTACLE_SPEED, MAX_OBSTACLE_YAW_RATE};
 
 /// Why a motion is refused; each variant names its field.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -64,26 +59,21 @@ impl ObstacleMotion {
     }
 
     /// Refuses non-finite fields, speeds above [`MAX_OBSTACLE_SPEED`], yaw rates above
-    /// [`MAX_OBSTACLE_YAW_RATE`] and growth outside `[0, MAX_OBSTACLE_GROWTH]`.
+    /// [`MAX_OBSTACLE_YAW_RATE`] and growth outside `[0, MAX_OBSTACLE_GROWTH]` (the wire's
+    /// check, `cldnav_schema::motion::check_motion`).
     pub fn validate(&self) -> Result<(), MotionError> {
-        for (name, v) in
-            [("vx", self.velocity.x), ("vy", self.velocity.y), ("yaw_rate", self.yaw_rate), ("growth", self.growth)]
-        {
-            if !v.is_finite() {
-                return Err(MotionError::NotFinite(name));
-            }
-        }
-        let speed = self.velocity.norm();
-        if speed > MAX_OBSTACLE_SPEED {
-            return Err(MotionError::TooFast(speed));
-        }
-        if self.yaw_rate.abs() > MAX_OBSTACLE_YAW_RATE {
-            return Err(MotionError::YawRateTooLarge(self.yaw_rate));
-        }
-        if !(0.0..=MAX_OBSTACLE_GROWTH).contains(&self.growth) {
-            return Err(MotionError::GrowthOutOfRange(self.growth));
-        }
-        Ok(())
+        use cldnav_schema::motion::{check_motion, MotionIssue};
+        check_motion(self.velocity.x, self.velocity.y, self.yaw_rate, self.growth).map_err(|issue| match issue {
+            MotionIssue::NotFinite(name) => MotionError::NotFinite(name),
+            MotionIssue::TooFast(v) => MotionError::TooFast(v),
+            MotionIssue::YawRateTooLarge(v) => MotionError::YawRateTooLarge(v),
+            MotionIssue::GrowthOutOfRange(v) => MotionError::GrowthOutOfRange(v),
+        })
+    }
+
+    /// The motion a wire obstacle carries.
+    pub fn from_wire(m: &cldnav_schema::MotionWire) -> Self {
+        Self { velocity: Vec2::new(m.vx, m.vy), yaw_rate: m.yaw_rate, growth: m.growth }
     }
 
     /// The obstacle `shape` (as sampled) predicted `dt` seconds after its sample: turned by
@@ -282,6 +272,71 @@ mod tests {
         assert!(bad(ObstacleMotion { yaw_rate: -10.5, ..ObstacleMotion::STATIC }).contains("yaw_rate"));
         assert!(bad(ObstacleMotion { growth: -0.1, ..ObstacleMotion::STATIC }).contains("growth"));
         assert!(ObstacleMotion { velocity: Vec2::new(29.0, 0.0), yaw_rate: 10.0, growth: 1.0 }.validate().is_ok());
+    }
+
+    #[test]
+    fn a_track_predicts_each_step_in_closed_form() {
+        // Sampled 0.3 s before step 0, steps of 0.2 s.
+        let (lead, step) = (0.3, 0.2);
+        let s = square();
+        let c = s.centroid();
+        let m = ObstacleMotion { velocity: Vec2::new(1.0, -0.5), yaw_rate: 0.8, growth: 0.25 };
+        let track = ObstacleTrack::new(&s, m, lead, step, 10);
+        for h in [0usize, 1, 7, 10] {
+            let t = lead + h as f64 * step;
+            let (sin, cos) = (0.8 * t).sin_cos();
+            let shape = track.at(h);
+            for (p, q) in shape.vertices().iter().zip(s.vertices()) {
+                let d = q - c;
+                let expected = c + Vec2::new(cos * d.x - sin * d.y, sin * d.x + cos * d.y) + Vec2::new(1.0, -0.5) * t;
+                assert!((p - expected).norm() < 1e-12, "step {h}: {p:?} vs {expected:?}");
+            }
+            assert!((track.margin(h) - 0.25 * t).abs() < 1e-15);
+            let between = track.at_time(h as f64 * step);
+            assert!((between.centroid() - shape.centroid()).norm() < 1e-12);
+        }
+        // Past the horizon: the last predicted shape.
+        assert_eq!(Vec::<Vec2>::from(track.at(99).clone()), Vec::<Vec2>::from(track.at(10).clone()));
+        // Its fastest point: |v| + |yaw rate| r about the centroid.
+        let r = s.radius_about(c);
+        assert!((track.point_speed() - (1.25f64.sqrt() + 0.8 * r)).abs() < 1e-12);
+        // The planning margin adds half a step of that speed to the uncertainty margin.
+        assert!((track.planning_margin(3) - (track.margin(3) + 0.5 * track.point_speed() * step)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_static_track_is_the_shape_and_costs_nothing() {
+        let s = square();
+        let track = ObstacleTrack::new(&s, ObstacleMotion::STATIC, 0.7, 0.2, 20);
+        for h in [0, 5, 20] {
+            assert_eq!(Vec::<Vec2>::from(track.at(h).clone()), Vec::<Vec2>::from(s.clone()));
+            assert_eq!(track.margin(h), 0.0);
+            assert_eq!(track.planning_margin(h), 0.0);
+        }
+        assert_eq!(track.point_speed(), 0.0);
+        let (swept, extra) = track.swept();
+        assert_eq!(Vec::<Vec2>::from(swept.into_owned()), Vec::<Vec2>::from(s));
+        assert_eq!(extra, 0.0);
+    }
+
+    #[test]
+    fn the_swept_area_holds_the_obstacle_between_the_steps() {
+        let s = square();
+        let m = ObstacleMotion { velocity: Vec2::new(-1.2, 0.7), yaw_rate: 1.5, growth: 0.1 };
+        let track = ObstacleTrack::new(&s, m, 0.1, 0.2, 20);
+        let (swept, extra) = track.swept();
+        assert!(
+            (extra - (0.1 * (0.1 + 20.0 * 0.2) + s.radius_about(s.centroid()) * (1.0 - (0.15f64).cos()))).abs() < 1e-12
+        );
+        for k in 0..=400 {
+            let shape = track.at_time(k as f64 * 0.01);
+            for v in shape.vertices() {
+                // Inside the hull, or out by at most the bulge allowance.
+                let outside =
+                    swept.normals().iter().zip(swept.offsets()).map(|(n, o)| n.dot(v) - o).fold(f64::MIN, f64::max);
+                assert!(outside <= extra - 0.1 * 4.1 + 1e-12, "t = {}: {v:?} out by {outside}", k as f64 * 0.01);
+            }
+        }
     }
 
     #[test]

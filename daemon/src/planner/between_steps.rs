@@ -108,3 +108,139 @@ fn bound_by_bisection(
     }
     lowest
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::geometry::{ConvexPolygon2, Vec2};
+    use crate::model::motion::ObstacleMotion;
+    use crate::scenario::Scenario;
+
+    struct Lcg(u64);
+    impl Lcg {
+        /// Uniform in [-1, 1).
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        }
+    }
+
+    /// A random interval (speed up to 1 m/s, turn up to 1.5 rad/s, 0.2 s) next to a random box
+    /// or triangle that moves (up to 2 m/s, 1 rad/s, growth up to 0.3 m/s) or stands still.
+    fn case(rng: &mut Lcg, robot: &Robot) -> (Interval, ObstacleTrack) {
+        let start = [rng.next(), rng.next(), std::f64::consts::PI * rng.next()];
+        let control = [rng.next(), 1.5 * rng.next()];
+        let dt = 0.2;
+        let end = robot.kinematics.step(start, control, dt);
+        let dir = std::f64::consts::PI * rng.next();
+        let c = Vec2::new(start[0], start[1]) + (0.9 + 0.4 * rng.next()) * Vec2::new(dir.cos(), dir.sin());
+        let shape = if rng.next() < 0.0 {
+            ConvexPolygon2::rectangle(c, Vec2::new(0.6 + 0.3 * rng.next(), 0.4 + 0.2 * rng.next()), rng.next()).unwrap()
+        } else {
+            let a = std::f64::consts::PI * rng.next();
+            let corner = |b: f64| c + 0.35 * Vec2::new(b.cos(), b.sin());
+            ConvexPolygon2::new(&[corner(a), corner(a + 2.1), corner(a + 4.2)]).unwrap()
+        };
+        let moving = rng.next() < 0.5;
+        let motion = if moving {
+            ObstacleMotion {
+                velocity: 1.4 * Vec2::new(rng.next(), rng.next()),
+                yaw_rate: rng.next(),
+                growth: 0.15 * (rng.next() + 1.0),
+            }
+        } else {
+            ObstacleMotion::STATIC
+        };
+        let t0 = 0.2 * (3.0 * (rng.next() + 1.0)).floor();
+        let track = ObstacleTrack::new(&shape, motion, 0.05, dt, 10);
+        (Interval { start, end, control, t0, dt }, track)
+    }
+
+    /// `f` at `n + 1` evenly spaced instants of the interval: brute-force sub-sampling.
+    fn sampled_min(robot: &Robot, iv: &Interval, track: &ObstacleTrack, n: usize) -> f64 {
+        (0..=n).map(|k| value_at(robot, iv, track, iv.dt * k as f64 / n as f64)).fold(f64::INFINITY, f64::min)
+    }
+
+    fn ends(robot: &Robot, iv: &Interval, track: &ObstacleTrack) -> (f64, f64) {
+        (value_at(robot, iv, track, 0.0), value_at(robot, iv, track, iv.dt))
+    }
+
+    #[test]
+    fn never_certifies_what_sub_sampling_finds_closer_and_refuses_only_within_the_resolution() {
+        let robot = Scenario::load("factory").expect("built-in").mission.robot;
+        let mut rng = Lcg(5);
+        let (mut certified, mut refused) = (0, 0);
+        for _ in 0..400 {
+            let (iv, track) = case(&mut rng, &robot);
+            let truth = sampled_min(&robot, &iv, &track, 2000);
+            let f = ends(&robot, &iv, &track);
+            // Targets around the true minimum, where the answer is hard.
+            for offset in [-0.02, -0.002, -0.0005, 0.0, 0.0005, 0.002, 0.02] {
+                let target = truth + offset;
+                if f.0.min(f.1) < target {
+                    continue;
+                }
+                let lb = lower_bound(&robot, &iv, &track, f, target);
+                if lb >= target {
+                    certified += 1;
+                    assert!(truth >= target - 1e-12, "certified {target} but sub-sampling finds {truth}");
+                } else {
+                    refused += 1;
+                    // Refused only within the resolution (plus what 2000 samples may miss).
+                    assert!(target > truth - RESOLUTION - 1e-4, "refused {target}, true min {truth}");
+                }
+            }
+        }
+        assert!(certified > 300 && refused > 300, "both answers exercised: {certified} / {refused}");
+    }
+
+    /// The extra margin: sub-sampled minimum minus the largest target the check certifies
+    /// (found by bisection on the target). Printed for docs/moving-obstacles.md.
+    #[test]
+    fn conservatism_is_below_the_resolution() {
+        let robot = Scenario::load("factory").expect("built-in").mission.robot;
+        let mut rng = Lcg(17);
+        let mut extras = Vec::new();
+        for _ in 0..300 {
+            let (iv, track) = case(&mut rng, &robot);
+            let truth = sampled_min(&robot, &iv, &track, 2000);
+            let f = ends(&robot, &iv, &track);
+            let (mut lo, mut hi) = (truth - 0.05, f.0.min(f.1));
+            for _ in 0..30 {
+                let mid = 0.5 * (lo + hi);
+                if lower_bound(&robot, &iv, &track, f, mid) >= mid {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            extras.push(truth - lo);
+        }
+        let mean = extras.iter().sum::<f64>() / extras.len() as f64;
+        let worst = extras.iter().copied().fold(f64::MIN, f64::max);
+        println!("between-step check, 300 random intervals: extra margin mean {mean:.2e} m, worst {worst:.2e} m");
+        assert!(worst <= RESOLUTION + 1e-6, "worst extra margin {worst}");
+        assert!(extras.iter().all(|e| *e >= -1e-9), "never above the truth");
+    }
+
+    #[test]
+    fn a_corner_passing_between_two_poses_is_caught() {
+        // A robot standing still; a triangle's tip sweeps past its side within one step: at both
+        // ends it is 0.3 m beyond the footprint, in between 0.05 m from its side.
+        let robot = Scenario::load("factory").expect("built-in").mission.robot;
+        let fp = &robot.footprint;
+        let (x_lo, x_hi) = fp.vertices().iter().fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v.x), b.max(v.x)));
+        let half_width = fp.vertices().iter().map(|v| v.y).fold(f64::MIN, f64::max);
+        let (start, control, dt) = ([0.0, 0.0, 0.0], [0.0, 0.0], 0.2);
+        let tip = Vec2::new(x_hi + 0.3, half_width + 0.05);
+        let tri = ConvexPolygon2::new(&[tip, tip + Vec2::new(0.05, 0.6), tip + Vec2::new(0.15, 0.6)]).unwrap();
+        let speed = (x_hi - x_lo + 0.6) / dt;
+        let m = ObstacleMotion { velocity: Vec2::new(-speed, 0.0), ..ObstacleMotion::STATIC };
+        let track = ObstacleTrack::new(&tri, m, 0.0, dt, 1);
+        let iv = Interval { start, end: start, control, t0: 0.0, dt };
+        let f = ends(&robot, &iv, &track);
+        assert!(f.0 > 0.1 && f.1 > 0.1, "both ends keep d_min: {f:?}");
+        assert!(lower_bound(&robot, &iv, &track, f, 0.1) < 0.1);
+        assert!(sampled_min(&robot, &iv, &track, 1000) < 0.06);
+    }
+}

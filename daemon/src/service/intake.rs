@@ -12,6 +12,7 @@ use super::pacing::Pacer;
 use super::ports::{Ports, ReceiveError};
 use super::wire;
 use crate::model::geometry::ConvexPolygon2;
+use crate::model::motion::ObstacleMotion;
 use crate::planner::{Diagnostics, Plan, PlanOutcome, PlanStatus};
 
 /// How far ahead of the daemon's clock a state's stamp may be: a simulated robot (the demo's
@@ -65,9 +66,21 @@ pub(crate) enum ObstacleIntake {
     /// No new obstacle sample.
     Nothing,
     /// The obstacles now in force.
-    Accepted(Vec<ConvexPolygon2>),
+    Accepted(ObstacleSet),
     /// An obstacle sample answered with a refusal (the obstacles in force stay).
     Refused(Refusal),
+}
+
+/// An accepted obstacle sample: its polygons, their motions (empty when every obstacle is static
+/// and certain: a static world costs nothing extra) and its stamp.
+#[derive(Debug, Clone)]
+pub(crate) struct ObstacleSet {
+    /// The polygons.
+    pub(crate) polygons: Vec<ConvexPolygon2>,
+    /// Their motions, one per polygon, or empty.
+    pub(crate) motions: Vec<ObstacleMotion>,
+    /// The sample's stamp, ns since the Unix epoch.
+    pub(crate) stamp_ns: u64,
 }
 
 /// Takes the newest obstacle sample, validated and converted to polygons, its stamp checked
@@ -75,7 +88,7 @@ pub(crate) enum ObstacleIntake {
 pub(crate) fn take_obstacles(ports: &Ports, stale_after: Duration) -> Result<ObstacleIntake, ReceiveError> {
     let Some(sample) = ports.newest_obstacles()? else { return Ok(ObstacleIntake::Nothing) };
     Ok(match obstacles(&sample, stale_after) {
-        Ok(polygons) => ObstacleIntake::Accepted(polygons),
+        Ok(set) => ObstacleIntake::Accepted(set),
         Err(refusal) => ObstacleIntake::Refused(refusal),
     })
 }
@@ -95,13 +108,15 @@ pub(crate) fn take_state(ports: &Ports, pacer: &mut Pacer, stale_after: Duration
 /// An obstacle sample's polygons, or why the sample is refused: bad polygons (`BadInput`),
 /// older than `stale_after` (`StaleInput`: the world may have changed since), stamped more
 /// than [`FUTURE_TOLERANCE`] ahead (`BadInput`).
-fn obstacles(sample: &ObstacleSample, stale_after: Duration) -> Result<Vec<ConvexPolygon2>, Refusal> {
+fn obstacles(sample: &ObstacleSample, stale_after: Duration) -> Result<ObstacleSet, Refusal> {
     let polygons = wire::polygons(sample).map_err(|e| Refusal {
         code: PlanStatusCode::BadInput,
         reason: format!("obstacle sample {} refused: {e}", sample.sequence),
     })?;
     stamp("obstacle sample", sample.sequence, sample.stamp_ns, stale_after)?;
-    Ok(polygons)
+    let motions: Vec<ObstacleMotion> = sample.used().iter().map(|p| ObstacleMotion::from_wire(&p.motion)).collect();
+    let motions = if motions.iter().all(ObstacleMotion::is_static) { Vec::new() } else { motions };
+    Ok(ObstacleSet { polygons, motions, stamp_ns: sample.stamp_ns })
 }
 
 /// Checks a sample's stamp against the daemon's clock: not older than `stale_after`
@@ -185,7 +200,7 @@ mod tests {
     #[test]
     fn obstacle_stamps_are_checked_like_a_states() {
         let second = Duration::from_secs(1);
-        assert_eq!(obstacles(&obstacles_at(now_ns()), second).map(|p| p.len()), Ok(1));
+        assert_eq!(obstacles(&obstacles_at(now_ns()), second).map(|s| s.polygons.len()), Ok(1));
 
         let refusal = obstacles(&obstacles_at(now_ns() - 3_600_000_000_000), second).unwrap_err();
         assert_eq!(refusal.code, PlanStatusCode::StaleInput);

@@ -28,6 +28,7 @@ use tracing::{debug_span, info, warn};
 
 use crate::model::geometry::{ConvexPolygon2, Vec2};
 use crate::model::learning::{credit_step, DataLedger};
+use crate::model::motion::ObstacleMotion;
 use crate::planner::mission::Mission;
 use crate::planner::{PlanOutcome, Planner, RobotState, Snapshot, WarmStart, WarmState};
 use intake::{ObstacleIntake, Refusal, StateIntake, Taken};
@@ -255,6 +256,10 @@ struct Daemon<'a, O> {
     config_version: u64,
     mission: Mission,
     obstacles: Vec<ConvexPolygon2>,
+    /// The obstacles' motions (empty: all static).
+    motions: Vec<ObstacleMotion>,
+    /// The obstacle sample's stamp; `None` for the scenario's obstacles, which hold at any time.
+    obstacles_stamp_ns: Option<u64>,
     planner: Planner,
     warm: WarmStart,
     ledger: DataLedger,
@@ -287,6 +292,8 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
             config_version: 1,
             mission,
             obstacles,
+            motions: Vec::new(),
+            obstacles_stamp_ns: None,
             planner,
             warm: WarmStart::default(),
             ledger,
@@ -329,11 +336,13 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
     fn take_obstacles(&mut self) -> Result<bool, DaemonError> {
         Ok(match intake::take_obstacles(self.ports, self.stale_after)? {
             ObstacleIntake::Nothing => false,
-            ObstacleIntake::Accepted(polygons) => {
+            ObstacleIntake::Accepted(set) => {
                 if self.obstacle_refusal.take().is_some() {
                     info!("usable obstacles again: planning resumes");
                 }
-                self.obstacles = polygons;
+                self.obstacles = set.polygons;
+                self.motions = set.motions;
+                self.obstacles_stamp_ns = Some(set.stamp_ns);
                 false
             }
             ObstacleIntake::Refused(refusal) => {
@@ -373,7 +382,9 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
             min_clearance_m = tracing::field::Empty
         );
         let _entered = span.enter();
-        let snapshot = Snapshot::new(robot, &self.obstacles, &self.mission, &self.ledger);
+        let obstacles_time_s = self.obstacles_time_s(robot.time_s);
+        let snapshot = Snapshot::new(robot, &self.obstacles, &self.mission, &self.ledger)
+            .with_motions(&self.motions, obstacles_time_s);
         let warm_before = self.warm.state();
         let outcome = self.planner.plan(&snapshot, &mut self.warm);
         let min_clearance = outcome.plan.clearance.iter().copied().fold(f64::INFINITY, f64::min);
@@ -387,6 +398,13 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
         tracing::debug!(plan = seq, "published");
         self.observe(Some(robot), warm_before, &outcome, seq, state.sequence);
         Ok(())
+    }
+
+    /// When the obstacles in force were sampled, on the state's clock (the stamp converted as the
+    /// state's: ns since the Unix epoch times 1e-9); the scenario's obstacles hold at
+    /// `state_time_s`.
+    fn obstacles_time_s(&self, state_time_s: f64) -> f64 {
+        self.obstacles_stamp_ns.map_or(state_time_s, |ns| ns as f64 * 1e-9)
     }
 
     /// Credits the ledger with the step from the last state to `state` (same publisher epoch
@@ -446,11 +464,12 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
         plan_sequence: u64,
         state_sequence: u64,
     ) {
+        let obstacles_time_s = self.obstacles_time_s(state.map_or(0.0, |s| s.time_s));
         (self.observe)(&SolveEvent {
             state,
             obstacles: &self.obstacles,
-            motions: &[],
-            obstacles_time_s: 0.0,
+            motions: &self.motions,
+            obstacles_time_s,
             mission: &self.mission,
             config_version: self.config_version,
             ledger: &self.ledger,

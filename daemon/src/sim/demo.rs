@@ -429,7 +429,7 @@ pub fn drive(
     let t0 = scenario.mission.settings.step_s;
     let polygons: Vec<Vec<[f64; 2]>> =
         scenario.obstacles.iter().map(|o| o.vertices().iter().map(|v| [v.x, v.y]).collect()).collect();
-    client.publish_obstacles(&polygons).map_err(publish_error("obstacles"))?;
+    client.publish_obstacles(&polygons, &[]).map_err(publish_error("obstacles"))?;
     let lockstep = (settings.rate_hz * t0 - 1.0).abs() < 1e-9;
     let dt = if lockstep { t0 } else { 1.0 / settings.rate_hz };
     let mut ledger = world.empty_ledger();

@@ -1,0 +1,166 @@
+//! The planner with moving obstacles: admission of the motions, a box crossing the robot's
+//! path (the predicting plan keeps `d_min` to the predicted mover at every step and between the
+//! steps; the plan made as if the box stood still does not), static motions changing nothing,
+//! and trace replay staying exact with movers.
+
+use cldnav::model::geometry::{ConvexPolygon2, Vec2};
+use cldnav::model::motion::{ObstacleMotion, ObstacleTrack};
+use cldnav::planner::scheme::Scheme;
+use cldnav::planner::verify::verify;
+use cldnav::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart};
+use cldnav::scenario::Scenario;
+use cldnav::trace::{read, ConfigRecord, SolveRecord, TraceWriter};
+
+fn factory() -> Scenario {
+    Scenario::load("factory").expect("the built-in scenario is valid")
+}
+
+fn plan(
+    sc: &Scenario,
+    state: RobotState,
+    obstacles: &[ConvexPolygon2],
+    motions: &[ObstacleMotion],
+    t_obs: f64,
+) -> PlanOutcome {
+    let ledger = sc.mission.empty_ledger();
+    let snap = Snapshot::new(state, obstacles, &sc.mission, &ledger).with_motions(motions, t_obs);
+    Planner::new().plan(&snap, &mut WarmStart::default())
+}
+
+fn reason(out: &PlanOutcome) -> String {
+    match &out.status {
+        PlanStatus::BadInput(r) => r.clone(),
+        other => panic!("expected BadInput, got {other:?}"),
+    }
+}
+
+#[test]
+fn bad_motions_are_bad_input_naming_the_field() {
+    let sc = factory();
+    let state = sc.start_state();
+    let fast = ObstacleMotion { velocity: Vec2::new(31.0, 0.0), ..ObstacleMotion::STATIC };
+    let n = sc.obstacles.len();
+    let r = reason(&plan(&sc, state, &sc.obstacles, &[ObstacleMotion::STATIC], 0.0));
+    assert!(r.contains("motions has 1 entries for") && r.contains(&format!("{n} obstacles")), "{r}");
+    let mut motions = vec![ObstacleMotion::STATIC; n];
+    for (m, field) in [
+        (ObstacleMotion { velocity: Vec2::new(f64::NAN, 0.0), ..ObstacleMotion::STATIC }, "`vx`"),
+        (ObstacleMotion { velocity: Vec2::new(0.0, f64::INFINITY), ..ObstacleMotion::STATIC }, "`vy`"),
+        (ObstacleMotion { yaw_rate: f64::NAN, ..ObstacleMotion::STATIC }, "`yaw_rate`"),
+        (ObstacleMotion { yaw_rate: 10.5, ..ObstacleMotion::STATIC }, "`yaw_rate`"),
+        (ObstacleMotion { growth: -0.5, ..ObstacleMotion::STATIC }, "`growth`"),
+        (fast, "speed"),
+    ] {
+        motions[2] = m;
+        let r = reason(&plan(&sc, state, &sc.obstacles, &motions, 0.0));
+        assert!(r.starts_with("motions[2]: ") && r.contains(field), "{field}: {r}");
+    }
+    let r = reason(&plan(&sc, state, &sc.obstacles, &[], f64::NAN));
+    assert!(r.contains("obstacles_time_s"), "{r}");
+}
+
+#[test]
+fn static_motions_change_nothing() {
+    let sc = factory();
+    let state = sc.start_state();
+    let plain = plan(&sc, state, &sc.obstacles, &[], state.time_s);
+    // Explicit all-static motions, sampled at another time: the same plan, bit for bit.
+    let still = vec![ObstacleMotion::STATIC; sc.obstacles.len()];
+    let same = plan(&sc, state, &sc.obstacles, &still, state.time_s - 0.7);
+    assert_eq!(plain.plan, same.plan);
+    assert_eq!(plain.status, same.status);
+}
+
+/// The crossing: the robot at the factory start, nothing else on the floor but a 1 m box 3.5 m
+/// to the left of its path at x = 4, driving across it at 1 m/s: it crosses the path about
+/// when a robot driving on at cruise speed gets there.
+fn crossing() -> (Scenario, RobotState, Vec<ConvexPolygon2>, Vec<ObstacleMotion>) {
+    let mut sc = factory();
+    sc.mission.scheme = Scheme::Cld;
+    let state = RobotState { pose: [1.0, 5.0, 0.0], control: [0.8, 0.0], time_s: 10.0 };
+    let mover = ConvexPolygon2::rectangle(Vec2::new(4.0, 8.5), Vec2::new(1.0, 1.0), 0.0).unwrap();
+    let motion = ObstacleMotion { velocity: Vec2::new(0.0, -1.0), ..ObstacleMotion::STATIC };
+    (sc, state, vec![mover], vec![motion])
+}
+
+#[test]
+fn the_predicting_planner_keeps_d_min_to_a_crossing_box_at_and_between_the_steps() {
+    let (sc0, state, obstacles, motions) = crossing();
+    for scheme in Scheme::ALL {
+        let mut sc = sc0.clone();
+        sc.mission.scheme = scheme;
+        let st = &sc.mission.settings;
+        let (robot, dt, h) = (&sc.mission.robot, st.step_s, st.horizon);
+        // The obstacles were sampled 0.1 s before the state.
+        let moving: Vec<ObstacleTrack> = vec![ObstacleTrack::new(&obstacles[0], motions[0], 0.1, dt, h)];
+        let predicted = plan(&sc, state, &obstacles, &motions, state.time_s - 0.1);
+        assert!(matches!(predicted.status, PlanStatus::Ok | PlanStatus::Degraded), "{scheme}: {:?}", predicted.status);
+        let p = &predicted.plan;
+        let v = verify(robot, &p.states, &p.controls, dt, &moving, st.d_min);
+        assert!(v.passed(), "{scheme}: steps {:?} intervals {:?}", v.failing_steps, v.failing_intervals);
+
+        // The same box taken as standing where it is: a different plan, and one that breaks
+        // d_min against the box as it really moves.
+        let blind = plan(&sc, state, &obstacles, &[], state.time_s);
+        assert_ne!(blind.plan.states, p.states, "{scheme}");
+        let b = &blind.plan;
+        let vb = verify(robot, &b.states, &b.controls, dt, &moving, st.d_min);
+        assert!(!vb.passed(), "{scheme}: the plan that ignores the motion meets the box");
+        assert!(vb.min_clearance() < st.d_min, "{scheme}: {}", vb.min_clearance());
+    }
+}
+
+#[test]
+fn replay_is_exact_with_movers() {
+    let (sc, mut state, obstacles, motions) = crossing();
+    let m = &sc.mission;
+    let mut planner = Planner::new();
+    let mut warm = WarmStart::default();
+    let ledger = m.empty_ledger();
+    let mut recs = Vec::new();
+    for i in 0..6 {
+        // Perception samples the box every step, 0.05 s before the state, where it then is.
+        let t_obs = state.time_s - 0.05;
+        let now: Vec<ConvexPolygon2> = obstacles.iter().map(|o| motions[0].predict(o, t_obs - 10.0)).collect();
+        let before = warm.state();
+        let snap = Snapshot::new(state, &now, m, &ledger).with_motions(&motions, t_obs);
+        let outcome = planner.plan(&snap, &mut warm);
+        let u = outcome.plan.controls[0];
+        recs.push(SolveRecord {
+            plan_sequence: i + 1,
+            state_sequence: i + 1,
+            stamp_ns: 1_000_000_000 + i * 200_000_000,
+            config_version: 1,
+            state: Some(state),
+            obstacles: now,
+            motions: motions.clone(),
+            obstacles_time_s: Some(t_obs),
+            ledger: ledger.clone(),
+            warm: before,
+            outcome,
+        });
+        state =
+            RobotState { pose: m.robot.kinematics.step(state.pose, u, 0.2), control: u, time_s: state.time_s + 0.2 };
+    }
+    let dir = std::env::temp_dir().join(format!("cldnav-moving-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("movers.mcap");
+    let w = TraceWriter::create(&path, 4096).unwrap();
+    w.config(ConfigRecord { version: 1, mission: m.clone() });
+    for r in &recs {
+        assert!(w.solve(r.clone()));
+    }
+    w.finish().unwrap();
+    let t = read(&path).unwrap();
+    assert_eq!(t.solves[3].motions, motions);
+    let report = cldnav::trace::replay::replay(&t, |_| {});
+    assert_eq!(report.replayed, 6);
+    assert_eq!(report.max_abs_diff, 0.0, "replay with movers is exact");
+    assert_eq!(report.status_changes, 0);
+    // Without the motions the same records plan differently: replay does use them.
+    let mut blind = t.clone();
+    for r in &mut blind.solves {
+        r.motions.clear();
+    }
+    assert!(cldnav::trace::replay::replay(&blind, |_| {}).max_abs_diff > 1e-3);
+}

@@ -212,6 +212,36 @@ mod tests {
     }
 
     #[test]
+    fn every_motion_field_is_validated_and_named() {
+        use crate::motion::MotionWire;
+        let square = vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        let mut o = empty_obstacles();
+        let ok = MotionWire { vx: 1.0, vy: -2.0, yaw_rate: 0.5, growth: 0.2 };
+        o.fill_moving(&[square.clone(), square.clone()], &[MotionWire::STATIC, ok]).unwrap();
+        assert_eq!(o.polygons[1].motion, ok);
+        assert_eq!(obstacles(&o), Ok(()));
+        let cases = [
+            (MotionWire { vx: f64::NAN, ..ok }, "obstacles[1].motion.vx is not a finite number"),
+            (MotionWire { vy: f64::INFINITY, ..ok }, "obstacles[1].motion.vy is not a finite number"),
+            (MotionWire { yaw_rate: f64::NAN, ..ok }, "obstacles[1].motion.yaw_rate is not a finite number"),
+            (MotionWire { growth: f64::NAN, ..ok }, "obstacles[1].motion.growth is not a finite number"),
+            (MotionWire { vx: 30.0, vy: 0.5, ..ok }, "obstacles[1].motion.velocity: speed"),
+            (MotionWire { yaw_rate: -10.5, ..ok }, "obstacles[1].motion.yaw_rate: `yaw_rate` -10.5"),
+            (MotionWire { growth: -0.01, ..ok }, "obstacles[1].motion.growth: `growth` -0.01"),
+        ];
+        for (bad, message) in cases {
+            o.polygons[1].motion = bad;
+            let e = obstacles(&o).unwrap_err().to_string();
+            assert!(e.starts_with(message), "{e}");
+        }
+        // A motion list of another length is a typed refusal, and fill leaves every motion static.
+        let e = o.fill_moving(&[square.clone()], &[ok, ok]).unwrap_err();
+        assert_eq!(e, InputError::MotionCount { motions: 2, polygons: 1 });
+        o.fill(&[square.clone(), square]).unwrap();
+        assert!(o.used().iter().all(|p| p.motion == MotionWire::STATIC));
+    }
+
+    #[test]
     fn convexity() {
         assert_eq!(check_convex(&[[0., 0.], [1., 0.], [1., 1.], [0., 1.]]), Ok(()));
         assert_eq!(check_convex(&[[0., 0.], [0., 1.], [1., 1.], [1., 0.]]), Ok(()), "clockwise is fine");

@@ -7,7 +7,9 @@
 //! One replan, top-down: `mm` (the loop) builds a `context` (what stays fixed during the
 //! replan), asks `seeds` for its starting point (guide path in `guide`, reference in
 //! [`reference`](mod@reference)), stamps the [`scheme`]'s terms at each iterate, with
-//! `collision` deciding what the collision model keeps, and checks the result with [`verify`].
+//! `collision` deciding what the collision model keeps, and checks the result with [`verify`]
+//! (at the steps) and [`between_steps`] (between them). Every obstacle is seen as predicted to
+//! each step's time from its motion (`model::motion::ObstacleTrack`; docs/moving-obstacles.md).
 //! `outcome` holds what it returns, [`settings`] the knobs. A robot that already touches an
 //! obstacle skips MM: `recovery` plans its way out ([`PlanStatus::InCollision`]).
 

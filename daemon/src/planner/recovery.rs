@@ -19,6 +19,10 @@
 //! the plan that moves least. Every candidate is an exact rollout within the robot's limits, so
 //! the robot can follow what it gets.
 //!
+//! Moving obstacles are taken where they are at the state's time (the test and the recovery
+//! plan both): a recovery plan is short and slow, and backing out of a contact is decided by
+//! what the robot touches now.
+//!
 //! [`PlanStatus::InCollision`]: super::PlanStatus::InCollision
 
 use super::mission::Robot;

@@ -164,3 +164,29 @@ fn replay_is_exact_with_movers() {
     }
     assert!(cldnav::trace::replay::replay(&blind, |_| {}).max_abs_diff > 1e-3);
 }
+
+/// Part 3 on a static scene: a robot turning on the spot at 1.5 rad/s swings its front-left
+/// corner past the tip of a thin triangle. At both poses it keeps 0.108 m, in between the corner
+/// comes within 0.09 m: the step checks pass, the interval fails.
+#[test]
+fn a_static_dip_between_two_poses_fails_verification() {
+    let sc = factory();
+    let robot = &sc.mission.robot;
+    let corner = robot.footprint.vertices().iter().copied().max_by(|a, b| (a.x + a.y).total_cmp(&(b.x + b.y))).unwrap();
+    let (omega, dt) = (1.5, 0.2);
+    let mid = corner.y.atan2(corner.x) + omega * dt / 2.0;
+    let (out, along) = (Vec2::new(mid.cos(), mid.sin()), Vec2::new(-mid.sin(), mid.cos()));
+    let tip = out * (corner.norm() + 0.09);
+    let tri = ConvexPolygon2::new(&[tip, tip + 0.5 * out + 0.1 * along, tip + 0.5 * out - 0.1 * along]).unwrap();
+    let controls = vec![[0.0, omega]];
+    let states = robot.kinematics.rollout([0.0, 0.0, 0.0], &controls, dt);
+    let tracks = ObstacleTrack::all_fixed(&[tri]);
+    let v = verify(robot, &states, &controls, dt, &tracks, 0.1);
+    assert!(v.failing_steps.is_empty() && v.clearance[0] > 0.105, "the pose keeps d_min: {:?}", v.clearance);
+    assert_eq!(v.failing_intervals, vec![1]);
+    assert!(!v.passed());
+    // Turning the other way, the corner swings away from the tip: the interval passes.
+    let away = vec![[0.0, -omega]];
+    let states = robot.kinematics.rollout([0.0, 0.0, 0.0], &away, dt);
+    assert!(verify(robot, &states, &away, dt, &tracks, 0.1).passed());
+}

@@ -190,3 +190,63 @@ fn a_static_dip_between_two_poses_fails_verification() {
     let states = robot.kinematics.rollout([0.0, 0.0, 0.0], &away, dt);
     assert!(verify(robot, &states, &away, dt, &tracks, 0.1).passed());
 }
+
+mod random_movers {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn cases() -> ProptestConfig {
+        let n = std::env::var("CLDNAV_PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(12);
+        ProptestConfig { cases: n, failure_persistence: None, ..ProptestConfig::default() }
+    }
+
+    proptest! {
+        #![proptest_config(cases())]
+
+        /// Factory with its obstacles made to move at random (some beyond the ranges), sampled
+        /// up to 0.5 s before or after the state: never a panic; out-of-range motions are
+        /// BadInput; otherwise a full plan, and an Ok or Degraded plan verifies against the
+        /// obstacles as they move, at and between the steps.
+        #[test]
+        fn random_motions_plan_or_are_refused(
+            scheme in prop::sample::select(Scheme::ALL.to_vec()),
+            speeds in prop::collection::vec((-2.0f64..2.0, -2.0f64..2.0, -1.0f64..1.0, 0.0f64..0.3), 8),
+            bad in prop::option::of((0usize..8, prop::sample::select(vec![f64::NAN, 40.0, -0.2]))),
+            lead in -0.5f64..0.5,
+        ) {
+            let mut sc = factory();
+            sc.mission.scheme = scheme;
+            let state = sc.start_state();
+            let mut motions: Vec<ObstacleMotion> = speeds
+                .iter()
+                .map(|&(vx, vy, w, g)| ObstacleMotion { velocity: Vec2::new(vx, vy), yaw_rate: w, growth: g })
+                .collect();
+            motions.resize(sc.obstacles.len(), ObstacleMotion::STATIC);
+            if let Some((i, v)) = bad {
+                let i = i % motions.len();
+                if v < 0.0 { motions[i].growth = v } else { motions[i].velocity.x = v }
+            }
+            let out = plan(&sc, state, &sc.obstacles, &motions, state.time_s - lead);
+            if bad.is_some() {
+                prop_assert!(matches!(out.status, PlanStatus::BadInput(_)), "{:?}", out.status);
+                return Ok(());
+            }
+            let st = &sc.mission.settings;
+            prop_assert!(!matches!(out.status, PlanStatus::BadInput(_)), "{:?}", out.status);
+            prop_assert_eq!(out.plan.states.len(), st.horizon + 1);
+            if matches!(out.status, PlanStatus::Ok | PlanStatus::Degraded) {
+                let tracks: Vec<ObstacleTrack> = sc
+                    .obstacles
+                    .iter()
+                    .zip(&motions)
+                    .map(|(o, m)| ObstacleTrack::new(o, *m, lead, st.step_s, st.horizon))
+                    .collect();
+                let p = &out.plan;
+                let now = verify(&sc.mission.robot, &[p.states[0], p.states[0]], &[[0.0, 0.0]], st.step_s, &tracks, 0.0);
+                let floor = st.d_min.min(now.clearance[0]);
+                let v = verify(&sc.mission.robot, &p.states, &p.controls, st.step_s, &tracks, floor);
+                prop_assert!(v.passed(), "{scheme}: steps {:?} intervals {:?}", v.failing_steps, v.failing_intervals);
+            }
+        }
+    }
+}

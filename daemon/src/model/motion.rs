@@ -111,12 +111,22 @@ pub struct ObstacleTrack {
     shapes: Vec<ConvexPolygon2>,
     /// The shape as sampled, kept for predictions between the steps (movers only).
     sampled: Option<ConvexPolygon2>,
+    /// Clearance added to the planning margin per step (the planner's repair of a dip between
+    /// two steps); empty normally.
+    allowance: Vec<f64>,
 }
 
 impl ObstacleTrack {
     /// A static, certain obstacle.
     pub fn fixed(shape: ConvexPolygon2) -> Self {
-        Self { motion: ObstacleMotion::STATIC, lead: 0.0, step: 0.0, shapes: vec![shape], sampled: None }
+        Self {
+            motion: ObstacleMotion::STATIC,
+            lead: 0.0,
+            step: 0.0,
+            shapes: vec![shape],
+            sampled: None,
+            allowance: Vec::new(),
+        }
     }
 
     /// Every obstacle of a static, certain set.
@@ -128,10 +138,10 @@ impl ObstacleTrack {
     /// `lead + h * step` seconds after the sample.
     pub fn new(shape: &ConvexPolygon2, motion: ObstacleMotion, lead: f64, step: f64, horizon: usize) -> Self {
         if !motion.moves() {
-            return Self { motion, lead, step, shapes: vec![shape.clone()], sampled: None };
+            return Self { motion, lead, step, shapes: vec![shape.clone()], sampled: None, allowance: Vec::new() };
         }
         let shapes = (0..=horizon).map(|h| motion.predict(shape, lead + h as f64 * step)).collect();
-        Self { motion, lead, step, shapes, sampled: Some(shape.clone()) }
+        Self { motion, lead, step, shapes, sampled: Some(shape.clone()), allowance: Vec::new() }
     }
 
     /// The motion.
@@ -177,12 +187,27 @@ impl ObstacleTrack {
     /// and for a mover half a step of its fastest point ([`Self::point_speed`] `* step / 2`),
     /// the most its distance to the robot can dip between two steps on its own account (the
     /// program constrains the steps only; see `planner::between_steps`).
+    /// Plus any allowance added at `h` ([`Self::add_allowance`]).
     pub fn planning_margin(&self, h: usize) -> f64 {
         let m = self.margin(h);
-        if self.moves() {
-            m + 0.5 * self.point_speed() * self.step
-        } else {
-            m
+        let m = if self.moves() { m + 0.5 * self.point_speed() * self.step } else { m };
+        match self.allowance.get(h) {
+            Some(a) if *a != 0.0 => m + a,
+            _ => m,
+        }
+    }
+
+    /// Asks `extra` metres more clearance at step `h` of the planner, on top of what was asked
+    /// before.
+    pub fn add_allowance(&mut self, h: usize, extra: f64) {
+        if !extra.is_finite() || extra <= 0.0 {
+            return;
+        }
+        if self.allowance.len() <= h {
+            self.allowance.resize(h + 1, 0.0);
+        }
+        if let Some(a) = self.allowance.get_mut(h) {
+            *a += extra;
         }
     }
 

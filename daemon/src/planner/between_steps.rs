@@ -58,6 +58,17 @@ pub fn lower_bound(robot: &Robot, iv: &Interval, track: &ObstacleTrack, f_ends: 
     bound_by_bisection(&f, lipschitz, iv.dt, f_ends, target, RESOLUTION)
 }
 
+/// How much more clearance at the interval's two steps would lift a pair the check refuses
+/// above `target`: the shortfall of its minimum over 64 sub-samples, plus twice the resolution;
+/// `None` when the check certifies the pair.
+pub fn shortfall(robot: &Robot, iv: &Interval, track: &ObstacleTrack, f_ends: (f64, f64), target: f64) -> Option<f64> {
+    if lower_bound(robot, iv, track, f_ends, target) >= target {
+        return None;
+    }
+    let lowest = (0..=64).map(|k| value_at(robot, iv, track, iv.dt * k as f64 / 64.0)).fold(f64::INFINITY, f64::min);
+    Some((target - lowest).max(0.0) + 2.0 * RESOLUTION)
+}
+
 /// `f` at `tau` seconds into the interval.
 pub fn value_at(robot: &Robot, iv: &Interval, track: &ObstacleTrack, tau: f64) -> f64 {
     let s = robot.kinematics.step(iv.start, iv.control, tau);

@@ -23,6 +23,8 @@ pub(crate) struct Context<'a> {
     pub(crate) all: Vec<ObstacleTrack>,
     /// The obstacles that can matter within the horizon.
     pub(crate) obstacles: Vec<ObstacleTrack>,
+    /// For each of `obstacles`, its index in `all`.
+    pub(crate) kept: Vec<usize>,
     /// Distance from the robot within which obstacles are kept, metres.
     pub(crate) reach: f64,
     /// The part of the reference tracked in this replan.
@@ -55,14 +57,13 @@ impl<'a> Context<'a> {
         let v_reach = robot.limits.max[0].abs().max(robot.limits.min[0].abs()) * horizon as f64 * dt;
         let reach = v_reach + st.d_max.max(st.pmm_margin) + robot.radius() + st.prune_margin;
         let all = predicted(snap);
-        let obstacles: Vec<ObstacleTrack> = all
-            .iter()
-            .filter(|t| {
-                let (swept, extra) = t.swept();
+        let kept: Vec<usize> = (0..all.len())
+            .filter(|&i| {
+                let (swept, extra) = all[i].swept();
                 distance(&robot.footprint, pose0, &swept) <= reach + extra
             })
-            .cloned()
             .collect();
+        let obstacles: Vec<ObstacleTrack> = kept.iter().map(|&i| all[i].clone()).collect();
 
         let path = Polyline::new(&m.reference);
         let decel = 0.5 * robot.limits.rate[0];
@@ -72,6 +73,7 @@ impl<'a> Context<'a> {
             snap,
             all,
             obstacles,
+            kept,
             reach,
             window,
             terms,

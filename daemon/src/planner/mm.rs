@@ -28,7 +28,7 @@ use super::recovery;
 use super::scheme::term_table;
 use super::seeds;
 use super::settings::clarabel_settings;
-use super::verify::{braking_plan, clearance_now, verify};
+use super::verify::{braking_plan, clearance_now, interval_shortfalls, verify};
 use super::{Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, Snapshot, SolverOutcome};
 use super::{RobotState, WarmStart};
 use crate::model::geometry::ConvexPolygon2;
@@ -57,7 +57,7 @@ pub(crate) fn replan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &m
         let diagnostics = Diagnostics { seed: name.to_string(), ..Default::default() };
         return PlanOutcome { status: PlanStatus::InCollision, plan, diagnostics };
     }
-    let ctx = Context::new(snap, warm.progress, term_table(snap.mission));
+    let mut ctx = Context::new(snap, warm.progress, term_table(snap.mission));
     let seed = seeds::choose(&ctx, warm);
     let mut diag = Diagnostics {
         seed: seed.name.to_string(),
@@ -74,7 +74,10 @@ pub(crate) fn replan(program: &mut ProgramBuilder, snap: &Snapshot<'_>, warm: &m
     }
     diag.converged = mm.converged;
     diag.objective = mm.objective;
-    let (status, plan) = conclude(&ctx, mm);
+    let (status, plan) = match conclude(&ctx, mm, true) {
+        Verdict::Final(status, plan) => (status, plan),
+        Verdict::Dips(mm, dips) => repair(&mut ctx, mm, dips, program, &mut diag),
+    };
     warm.previous = Some((snap.state.time_s, plan.controls.clone()));
     warm.progress = ctx.window.progress;
     PlanOutcome { status, plan, diagnostics: diag }
@@ -281,15 +284,30 @@ fn solve(program: &ProgramBuilder) -> (Result<ConicSolution, SolveError>, f64) {
     (sol, solver_ms)
 }
 
+/// MM iterations spent on repairing a plan that dips below `d_min` between two steps.
+const REPAIR_ITERATIONS: usize = 4;
+/// Rounds of repair (each adds the allowances the last plan still lacks).
+const REPAIR_ROUNDS: usize = 3;
+
+/// How a replan's final iterate fares in verification.
+enum Verdict {
+    /// The status and the plan to publish.
+    Final(PlanStatus, Plan),
+    /// Every step verifies but some intervals between steps do not: the pairs, each with the
+    /// clearance its steps need on top (`verify::interval_shortfalls`).
+    Dips(Mm, Vec<(usize, usize, f64)>),
+}
+
 /// The status and the plan: the final iterate when it verifies against every obstacle of the
 /// snapshot (as predicted, at every step and between the steps) and some program was solved,
-/// the braking plan otherwise.
+/// the braking plan otherwise. With `repair`, a plan that fails between the steps only is handed
+/// back for [`repair`] instead.
 ///
 /// A robot already closer than `d_min` (pushed, or an obstacle appeared) but not touching may
 /// still move if its plan never gets closer than it is now: the threshold is
 /// `min(d_min, clearance now)`. (A robot touching or overlapping an obstacle never gets here:
 /// [`recovery`].)
-fn conclude(ctx: &Context<'_>, mm: Mm) -> (PlanStatus, Plan) {
+fn conclude(ctx: &Context<'_>, mm: Mm, repair: bool) -> Verdict {
     let snap = ctx.snap;
     let robot = &snap.mission.robot;
     let now = clearance_now(robot, snap.state.pose, &ctx.all);
@@ -298,11 +316,57 @@ fn conclude(ctx: &Context<'_>, mm: Mm) -> (PlanStatus, Plan) {
     if verification.passed() && mm.any_solved {
         let status = if mm.converged { PlanStatus::Ok } else { PlanStatus::Degraded };
         let Evaluation { states, rates, .. } = mm.eval;
-        (status, Plan { states, controls: mm.iterate.controls, clearance: verification.clearance, rates })
-    } else {
-        let status = if !mm.any_solved || mm.infeasible { PlanStatus::Infeasible } else { PlanStatus::Unsafe };
-        (status, braking_plan(snap, &ctx.all))
+        let plan = Plan { states, controls: mm.iterate.controls, clearance: verification.clearance, rates };
+        return Verdict::Final(status, plan);
     }
+    if repair && mm.any_solved && verification.failing_steps.is_empty() {
+        let dips = interval_shortfalls(robot, &mm.eval.states, &mm.iterate.controls, ctx.dt(), &ctx.all, threshold);
+        if !dips.is_empty() {
+            return Verdict::Dips(mm, dips);
+        }
+    }
+    let status = if !mm.any_solved || mm.infeasible { PlanStatus::Infeasible } else { PlanStatus::Unsafe };
+    Verdict::Final(status, braking_plan(snap, &ctx.all))
+}
+
+/// A plan that keeps `d_min` at every step but dips below it between two (the program
+/// constrains the steps only): the obstacles of the refused intervals ask the clearance the dip
+/// lacks (plus 2 mm) more at both steps of the interval, and MM goes on from the plan for at
+/// most [`REPAIR_ITERATIONS`]; up to [`REPAIR_ROUNDS`] times, the allowances adding up. What
+/// it ends with is verified as any plan, and braking is the answer if it still fails. Runs only
+/// where the plan would otherwise be `Unsafe`.
+fn repair(
+    ctx: &mut Context<'_>,
+    mut mm: Mm,
+    mut dips: Vec<(usize, usize, f64)>,
+    program: &mut ProgramBuilder,
+    diag: &mut Diagnostics,
+) -> (PlanStatus, Plan) {
+    for round in 1..=REPAIR_ROUNDS {
+        for &(i, h, extra) in &dips {
+            if let Some(j) = ctx.kept.iter().position(|&k| k == i) {
+                if let Some(track) = ctx.obstacles.get_mut(j) {
+                    track.add_allowance(h - 1, extra);
+                    track.add_allowance(h, extra);
+                }
+            }
+        }
+        let mut again = Mm::start(ctx, mm.iterate.controls);
+        again.any_solved = true;
+        for _ in 0..REPAIR_ITERATIONS {
+            diag.iterations.push(again.iteration(ctx, program));
+            if again.settle(ctx) {
+                break;
+            }
+        }
+        diag.converged = again.converged;
+        diag.objective = again.objective;
+        match conclude(ctx, again, round < REPAIR_ROUNDS) {
+            Verdict::Final(status, plan) => return (status, plan),
+            Verdict::Dips(next, more) => (mm, dips) = (next, more),
+        }
+    }
+    (PlanStatus::Unsafe, braking_plan(ctx.snap, &ctx.all))
 }
 
 fn bad_input(reason: &str) -> PlanOutcome {

@@ -6,7 +6,7 @@
 //! signed distance minus the obstacle's uncertainty margin there (for certain obstacles, the
 //! exact distance).
 
-use super::between_steps::{lower_bound, Interval};
+use super::between_steps::{lower_bound, shortfall, Interval};
 use super::mission::Robot;
 use super::{Plan, Snapshot};
 use crate::model::geometry::{separation, Pose2};
@@ -84,6 +84,30 @@ pub fn verify(
         }
     }
     Verification { clearance, failing_steps, failing_intervals }
+}
+
+/// The (obstacle, interval) pairs of a plan that the between-step check refuses, each with the
+/// clearance its two steps would need on top ([`shortfall`]): `(index into tracks, step h
+/// ending the interval, extra)`.
+pub(crate) fn interval_shortfalls(
+    robot: &Robot,
+    states: &[State],
+    controls: &[Control],
+    dt: f64,
+    tracks: &[ObstacleTrack],
+    d_min: f64,
+) -> Vec<(usize, usize, f64)> {
+    let mut out = Vec::new();
+    for (i, t) in tracks.iter().enumerate() {
+        let v: Vec<f64> = states.iter().enumerate().map(|(h, s)| clearance_to(robot, s, t, h)).collect();
+        for (k, (pair, control)) in states.windows(2).zip(controls).enumerate() {
+            let iv = Interval { start: pair[0], end: pair[1], control: *control, t0: k as f64 * dt, dt };
+            if let Some(extra) = shortfall(robot, &iv, t, (v[k], v[k + 1]), d_min) {
+                out.push((i, k + 1, extra));
+            }
+        }
+    }
+    out
 }
 
 /// Controls that brake as hard as the rate limits allow, from the applied control to a stop

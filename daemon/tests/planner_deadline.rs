@@ -3,6 +3,7 @@
 //! verifies; a generous deadline changes nothing.
 
 use cldnav::model::geometry::{ConvexPolygon2, Vec2};
+use cldnav::model::motion::ObstacleTrack;
 use cldnav::planner::verify::verify;
 use cldnav::planner::{PlanOutcome, PlanStatus, Planner, Snapshot, WarmStart};
 use cldnav::scenario::Scenario;
@@ -17,10 +18,12 @@ fn plan_cold(sc: &Scenario) -> PlanOutcome {
     Planner::new().plan(&snap, &mut WarmStart::default())
 }
 
-/// Whether every step of the outcome's plan keeps `d_min` from every obstacle (checked here, not
-/// taken from the plan's own clearances).
+/// Whether the outcome's plan keeps `d_min` from every obstacle at every step and between the
+/// steps (checked here, not taken from the plan's own clearances).
 fn verified(sc: &Scenario, out: &PlanOutcome) -> bool {
-    verify(&sc.mission.robot, &out.plan.states, &sc.obstacles, sc.mission.settings.d_min).passed()
+    let tracks = ObstacleTrack::all_fixed(&sc.obstacles);
+    let m = &sc.mission;
+    verify(&m.robot, &out.plan.states, &out.plan.controls, m.settings.step_s, &tracks, m.settings.d_min).passed()
 }
 
 #[test]

@@ -1,7 +1,8 @@
 //! Validation of every incoming sample: finite numbers, counts within capacity, convex
-//! non-degenerate polygons. Each failure is a typed error that says what and where.
+//! non-degenerate polygons, obstacle motions within range. Each failure is a typed error that says what and where.
 
 use crate::capacity::{MAX_COORDINATE, MAX_OBSTACLES, MAX_VERTICES};
+use crate::motion::{check_motion, MotionIssue};
 use crate::{ObstacleSample, StateSample};
 
 /// Why an incoming sample was refused.
@@ -45,6 +46,22 @@ pub enum InputError {
         obstacle: usize,
         /// What is wrong.
         issue: PolygonIssue,
+    },
+    /// A motion out of range (a non-finite field is [`InputError::NotFinite`]).
+    #[error("{field}: {issue}")]
+    BadMotion {
+        /// Which field (`obstacles[2].motion.yaw_rate`).
+        field: String,
+        /// What is wrong.
+        issue: MotionIssue,
+    },
+    /// A motion list whose length is neither zero nor the number of polygons.
+    #[error("{motions} motions given for {polygons} polygons (give none, or one per polygon)")]
+    MotionCount {
+        /// Motions given.
+        motions: usize,
+        /// Polygons given.
+        polygons: usize,
     },
 }
 
@@ -163,8 +180,21 @@ pub fn obstacles(o: &ObstacleSample) -> Result<(), InputError> {
             coordinates(&format!("obstacles[{i}].vertices[{j}]"), v)?;
         }
         check_convex(p.used()).map_err(|issue| InputError::BadPolygon { obstacle: i, issue })?;
+        motion(i, &p.motion)?;
     }
     Ok(())
+}
+
+/// Validates the motion of obstacle `i` ([`check_motion`]); the error names the field,
+/// `obstacles[i].motion.<field>`.
+pub fn motion(i: usize, m: &crate::motion::MotionWire) -> Result<(), InputError> {
+    check_motion(m.vx, m.vy, m.yaw_rate, m.growth).map_err(|issue| {
+        let field = format!("obstacles[{i}].motion.{}", issue.field());
+        match issue {
+            MotionIssue::NotFinite(_) => InputError::NotFinite { field },
+            _ => InputError::BadMotion { field, issue },
+        }
+    })
 }
 
 #[cfg(test)]
@@ -179,6 +209,36 @@ mod tests {
             ObstacleSample::placement_default(b.as_mut_ptr().cast());
             b.assume_init().assume_init()
         }
+    }
+
+    #[test]
+    fn every_motion_field_is_validated_and_named() {
+        use crate::motion::MotionWire;
+        let square = vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        let mut o = empty_obstacles();
+        let ok = MotionWire { vx: 1.0, vy: -2.0, yaw_rate: 0.5, growth: 0.2 };
+        o.fill_moving(&[square.clone(), square.clone()], &[MotionWire::STATIC, ok]).unwrap();
+        assert_eq!(o.polygons[1].motion, ok);
+        assert_eq!(obstacles(&o), Ok(()));
+        let cases = [
+            (MotionWire { vx: f64::NAN, ..ok }, "obstacles[1].motion.vx is not a finite number"),
+            (MotionWire { vy: f64::INFINITY, ..ok }, "obstacles[1].motion.vy is not a finite number"),
+            (MotionWire { yaw_rate: f64::NAN, ..ok }, "obstacles[1].motion.yaw_rate is not a finite number"),
+            (MotionWire { growth: f64::NAN, ..ok }, "obstacles[1].motion.growth is not a finite number"),
+            (MotionWire { vx: 30.0, vy: 0.5, ..ok }, "obstacles[1].motion.velocity: speed"),
+            (MotionWire { yaw_rate: -10.5, ..ok }, "obstacles[1].motion.yaw_rate: `yaw_rate` -10.5"),
+            (MotionWire { growth: -0.01, ..ok }, "obstacles[1].motion.growth: `growth` -0.01"),
+        ];
+        for (bad, message) in cases {
+            o.polygons[1].motion = bad;
+            let e = obstacles(&o).unwrap_err().to_string();
+            assert!(e.starts_with(message), "{e}");
+        }
+        // A motion list of another length is a typed refusal, and fill leaves every motion static.
+        let e = o.fill_moving(&[square.clone()], &[ok, ok]).unwrap_err();
+        assert_eq!(e, InputError::MotionCount { motions: 2, polygons: 1 });
+        o.fill(&[square.clone(), square]).unwrap();
+        assert!(o.used().iter().all(|p| p.motion == MotionWire::STATIC));
     }
 
     #[test]

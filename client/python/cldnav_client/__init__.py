@@ -27,6 +27,7 @@ from .client import (
     set_deadline_request,
     set_sensor_request,
     set_weights_request,
+    validate_motions,
     validate_obstacles,
     validate_state,
 )
@@ -54,6 +55,7 @@ __all__ = [
     "set_deadline_request",
     "set_sensor_request",
     "set_weights_request",
+    "validate_motions",
     "validate_obstacles",
     "validate_state",
 ]

@@ -14,8 +14,9 @@
 //!    at `max_mm_iterations` (then the plan is `Degraded`), or when the deadline leaves no time
 //!    for another iteration ([`super::deadline`]; `Degraded`, reason `deadline`: the iterate so
 //!    far, the seed itself if no iteration ran, when it verifies).
-//! 5. Verify the final rollout against every obstacle of the snapshot with parry; a plan that
-//!    fails, or a replan without any solved program, publishes the braking plan.
+//! 5. Verify the final rollout against every obstacle of the snapshot with parry, each as
+//!    predicted to each step's time, at the steps and between them ([`super::between_steps`]);
+//!    a plan that fails, or a replan without any solved program, publishes the braking plan.
 //!
 //! A robot that touches or overlaps an obstacle at the measured state skips 2 to 5: it gets
 //! `InCollision` and a recovery plan ([`super::recovery`]).
@@ -32,12 +33,15 @@ use super::reference::Polyline;
 use super::scheme::term_table;
 use super::seeds;
 use super::settings::clarabel_settings;
-use super::verify::{braking_plan, verify};
+use super::verify::{braking_plan, clearance_now, interval_shortfalls, verify};
 use super::{Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, Snapshot, SolverOutcome};
 use super::{RobotState, WarmStart};
+use crate::model::geometry::ConvexPolygon2;
 use crate::model::kinematics::{position, Control};
+use crate::model::motion::motion_of;
 use crate::problem::builder::{ConicSolution, ProgramBuilder, ProgramSize, SolveError};
 use crate::problem::{Evaluation, Iterate, Layout, Stage, TrustRegion};
+use std::borrow::Cow;
 
 /// The trust region is not shrunk below this (metres); reaching it means no improving step.
 const MIN_TRUST: f64 = 0.02;
@@ -51,11 +55,14 @@ pub(crate) fn replan(
 ) -> PlanOutcome {
     let admitted = match admit(snap) {
         Ok(admitted) => admitted,
-        Err(reason) => return bad_input(reason),
+        Err(reason) => return bad_input(&reason),
     };
     let snap = &admitted;
-    if recovery::in_collision(&snap.mission.robot, snap.state.pose, snap.obstacles) {
-        let (name, plan) = recovery::recovery_plan(snap);
+    let now = obstacles_now(snap);
+    if recovery::in_collision(&snap.mission.robot, snap.state.pose, &now) {
+        // Recovery plans against the obstacles where they are now.
+        let still = Snapshot { obstacles: &now, motions: &[], obstacles_time_s: snap.state.time_s, ..*snap };
+        let (name, plan) = recovery::recovery_plan(&still);
         warm.previous = Some((snap.state.time_s, plan.controls.clone()));
         let along_m = Polyline::new(&snap.mission.reference).project(position(&snap.state.pose), warm.progress - 0.5);
         let progress = warm.monitor.judge(snap, &Judged { along_m, routed: true });
@@ -64,7 +71,6 @@ pub(crate) fn replan(
     }
     let mut ctx = Context::new(snap, warm.progress, term_table(snap.mission));
     let seed = seeds::choose(&mut ctx, warm);
-    let ctx = ctx;
     let routed = seed.routed;
     let mut diag = Diagnostics {
         seed: seed.name.to_string(),
@@ -98,7 +104,10 @@ pub(crate) fn replan(
     diag.converged = mm.converged;
     diag.objective = mm.objective;
     diag.deadline.cut_short = mm.cut_short;
-    let (status, plan) = conclude(&ctx, mm);
+    let (status, plan) = match conclude(&ctx, mm, true) {
+        Verdict::Final(status, plan) => (status, plan),
+        Verdict::Dips(mm, dips) => repair(&mut ctx, mm, dips, program, &mut diag, budget),
+    };
     warm.previous = Some((snap.state.time_s, plan.controls.clone()));
     warm.progress = ctx.window.progress;
     diag.progress = warm.monitor.judge(snap, &Judged { along_m: ctx.window.progress, routed });
@@ -114,8 +123,8 @@ fn scripted(ctx: &Context<'_>, controls: &[Control]) -> Option<Plan> {
     let snap = ctx.snap;
     let m = snap.mission;
     let states = m.robot.kinematics.rollout(snap.state.pose, controls, ctx.dt());
-    let now = recovery::clearance_at(&m.robot, snap.state.pose, snap.obstacles);
-    let verification = verify(&m.robot, &states, snap.obstacles, ctx.settings().d_min.min(now));
+    let now = clearance_now(&m.robot, snap.state.pose, &ctx.all);
+    let verification = verify(&m.robot, &states, controls, ctx.dt(), &ctx.all, ctx.settings().d_min.min(now));
     if !verification.passed() {
         return None;
     }
@@ -138,26 +147,53 @@ fn stalled(status: PlanStatus, progress: &Progress) -> PlanStatus {
 /// The snapshot to plan from, or why it cannot be planned from. A measured control outside the
 /// box (odometry noise, a robot pushed) would make the rate limit on `u_0 - u_prev`
 /// unsatisfiable: the snapshot's control is replaced by the nearest control inside the box.
-fn admit<'a>(snap: &Snapshot<'a>) -> Result<Snapshot<'a>, &'static str> {
+/// Motions must be one per obstacle (or none), each valid, and the obstacles' time finite.
+fn admit<'a>(snap: &Snapshot<'a>) -> Result<Snapshot<'a>, String> {
     const NOT_FINITE: &str = "state has a NaN or infinite number";
     if !finite_state(&snap.state) {
-        return Err(NOT_FINITE);
+        return Err(NOT_FINITE.into());
     }
+    admit_motions(snap)?;
     let lim = &snap.mission.robot.limits;
     let mut state = snap.state;
     for i in 0..2 {
         state.control[i] = state.control[i].clamp(lim.min[i], lim.max[i]);
     }
     if !finite_state(&state) {
-        return Err(NOT_FINITE);
+        return Err(NOT_FINITE.into());
     }
     if snap.mission.settings.horizon == 0 {
-        return Err("horizon is 0");
+        return Err("horizon is 0".into());
     }
     if snap.mission.reference.is_empty() {
-        return Err("mission.reference is empty");
+        return Err("mission.reference is empty".into());
     }
     Ok(Snapshot { state, ..*snap })
+}
+
+/// The motions' part of admission: `motions` empty or one per obstacle, each valid (the error
+/// names its index and field), `obstacles_time_s` finite.
+fn admit_motions(snap: &Snapshot<'_>) -> Result<(), String> {
+    if !snap.obstacles_time_s.is_finite() {
+        return Err("obstacles_time_s is not a finite number".into());
+    }
+    if !snap.motions.is_empty() && snap.motions.len() != snap.obstacles.len() {
+        return Err(format!("motions has {} entries for {} obstacles", snap.motions.len(), snap.obstacles.len()));
+    }
+    for (i, m) in snap.motions.iter().enumerate() {
+        m.validate().map_err(|e| format!("motions[{i}]: {e}"))?;
+    }
+    Ok(())
+}
+
+/// The obstacles at the state's time: the snapshot's own when none moves, else each predicted
+/// to `state.time_s`.
+fn obstacles_now<'a>(snap: &Snapshot<'a>) -> Cow<'a, [ConvexPolygon2]> {
+    if snap.motions.iter().all(|m| !m.moves()) {
+        return Cow::Borrowed(snap.obstacles);
+    }
+    let lead = snap.state.time_s - snap.obstacles_time_s;
+    Cow::Owned(snap.obstacles.iter().enumerate().map(|(i, o)| motion_of(snap.motions, i).predict(o, lead)).collect())
 }
 
 fn finite_state(s: &RobotState) -> bool {
@@ -327,31 +363,102 @@ fn solve(program: &ProgramBuilder, budget: &Budget) -> (Result<ConicSolution, So
     (sol, solver_ms)
 }
 
+/// MM iterations spent on repairing a plan that dips below `d_min` between two steps.
+const REPAIR_ITERATIONS: usize = 4;
+/// Rounds of repair (each adds the allowances the last plan still lacks).
+const REPAIR_ROUNDS: usize = 3;
+
+/// How a replan's final iterate fares in verification.
+enum Verdict {
+    /// The status and the plan to publish.
+    Final(PlanStatus, Plan),
+    /// Every step verifies but some intervals between steps do not: the pairs, each with the
+    /// clearance its steps need on top (`verify::interval_shortfalls`).
+    Dips(Mm, Vec<(usize, usize, f64)>),
+}
+
 /// The status and the plan: the final iterate when it verifies against every obstacle of the
-/// snapshot and some program was solved, the braking plan otherwise.
+/// snapshot (as predicted, at every step and between the steps) and some program was solved,
+/// the braking plan otherwise. With `repair`, a plan that fails between the steps only is handed
+/// back for [`repair`] instead.
 ///
 /// A robot already closer than `d_min` (pushed, or an obstacle appeared) but not touching may
 /// still move if its plan never gets closer than it is now: the threshold is
 /// `min(d_min, clearance now)`. (A robot touching or overlapping an obstacle never gets here:
 /// [`recovery`].)
-fn conclude(ctx: &Context<'_>, mm: Mm) -> (PlanStatus, Plan) {
+fn conclude(ctx: &Context<'_>, mm: Mm, repair: bool) -> Verdict {
     let snap = ctx.snap;
     let robot = &snap.mission.robot;
-    let s0 = snap.state.pose;
-    let now = recovery::clearance_at(robot, s0, snap.obstacles);
-    let verification = verify(robot, &mm.eval.states, snap.obstacles, ctx.settings().d_min.min(now));
+    let now = clearance_now(robot, snap.state.pose, &ctx.all);
+    let threshold = ctx.settings().d_min.min(now);
+    let verification = verify(robot, &mm.eval.states, &mm.iterate.controls, ctx.dt(), &ctx.all, threshold);
     // Under a deadline the seed itself (an exact rollout) is a plan when it verifies.
     if verification.passed() && (mm.any_solved || mm.cut_short) {
         let status = if mm.converged && !mm.cut_short { PlanStatus::Ok } else { PlanStatus::Degraded };
         let Evaluation { states, rates, .. } = mm.eval;
-        (status, Plan { states, controls: mm.iterate.controls, clearance: verification.clearance, rates })
-    } else {
-        // Without a solved program the verdict is `Infeasible`, unless the deadline stopped MM first:
-        // then it is the seed that failed verification (`Unsafe`).
-        let unsolved = !mm.any_solved && !mm.cut_short;
-        let status = if unsolved || mm.infeasible { PlanStatus::Infeasible } else { PlanStatus::Unsafe };
-        (status, braking_plan(snap))
+        let plan = Plan { states, controls: mm.iterate.controls, clearance: verification.clearance, rates };
+        return Verdict::Final(status, plan);
     }
+    if repair && mm.any_solved && verification.failing_steps.is_empty() {
+        let dips = interval_shortfalls(robot, &mm.eval.states, &mm.iterate.controls, ctx.dt(), &ctx.all, threshold);
+        if !dips.is_empty() {
+            return Verdict::Dips(mm, dips);
+        }
+    }
+    // Without a solved program the verdict is `Infeasible`, unless the deadline stopped MM first:
+    // then it is the seed that failed verification (`Unsafe`).
+    let unsolved = !mm.any_solved && !mm.cut_short;
+    let status = if unsolved || mm.infeasible { PlanStatus::Infeasible } else { PlanStatus::Unsafe };
+    Verdict::Final(status, braking_plan(snap, &ctx.all))
+}
+
+/// A plan that keeps `d_min` at every step but dips below it between two (the program
+/// constrains the steps only): the obstacles of the refused intervals ask the clearance the dip
+/// lacks (plus 2 mm) more at both steps of the interval, and MM goes on from the plan for at
+/// most [`REPAIR_ITERATIONS`]; up to [`REPAIR_ROUNDS`] times, the allowances adding up. What
+/// it ends with is verified as any plan, and braking is the answer if it still fails. Runs only
+/// where the plan would otherwise be `Unsafe`.
+fn repair(
+    ctx: &mut Context<'_>,
+    mut mm: Mm,
+    mut dips: Vec<(usize, usize, f64)>,
+    program: &mut ProgramBuilder,
+    diag: &mut Diagnostics,
+    budget: &mut Budget,
+) -> (PlanStatus, Plan) {
+    for round in 1..=REPAIR_ROUNDS {
+        for &(i, h, extra) in &dips {
+            if let Some(j) = ctx.kept.iter().position(|&k| k == i) {
+                if let Some(track) = ctx.obstacles.get_mut(j) {
+                    track.add_allowance(h - 1, extra);
+                    track.add_allowance(h, extra);
+                }
+            }
+        }
+        let mut again = Mm::start(ctx, mm.iterate.controls);
+        again.any_solved = true;
+        for _ in 0..REPAIR_ITERATIONS {
+            if !budget.affords_iteration() {
+                again.cut_short = true;
+                break;
+            }
+            let record = again.iteration(ctx, program, budget);
+            budget.observe(record.solve_ms);
+            diag.iterations.push(record);
+            if again.cut_short || again.settle(ctx) {
+                break;
+            }
+        }
+        diag.converged = again.converged;
+        diag.objective = again.objective;
+        diag.deadline.cut_short |= again.cut_short;
+        let more = round < REPAIR_ROUNDS && !again.cut_short;
+        match conclude(ctx, again, more) {
+            Verdict::Final(status, plan) => return (status, plan),
+            Verdict::Dips(next, more) => (mm, dips) = (next, more),
+        }
+    }
+    (PlanStatus::Unsafe, braking_plan(ctx.snap, &ctx.all))
 }
 
 fn bad_input(reason: &str) -> PlanOutcome {

@@ -25,6 +25,19 @@
 //! on a tie the earlier seed. So a shifted previous plan standing still, which costs nothing
 //! when the speed term's weight is 0, no longer beats a guide seed that drives round the
 //! obstacle; where every seed progresses (or none does), the merit decides as before.
+//!
+//! Moving obstacles. The guide is a path in space and goes around the obstacles that stand
+//! still only: a mover has no shape in space that is right for a path. Its shape now would
+//! send the guide around where it is, which for a crossing mover is in front of it (racing it
+//! to the crossing); its swept area would wall off an aisle it only crosses for a second. The
+//! timing is the seeds' and MM's business instead, both of which see every mover at each
+//! step's predicted time: when a mover is within reach, two more seeds go in, the guide
+//! followed at half the nominal speed (`guide-slow`) and braking from the applied control
+//! (`brake`: waiting). Every seed is scored by its true merit against the predicted movers, so
+//! a guide rollout that would meet a mover loses to waiting, and MM, started from waiting,
+//! moves on behind the mover once the rows of later steps allow (passing behind is reachable
+//! because the guide's path through the crossing stays the reference of the follower). On a
+//! scene without movers nothing changes.
 
 use super::context::Context;
 use super::guide::{fingerprint, follow, Follower, Guide};
@@ -92,6 +105,9 @@ pub(crate) fn choose(ctx: &mut Context<'_>, warm: &mut WarmStart) -> Choice {
     if let Some((t_prev, prev)) = &warm.previous {
         seeds.extend(warm_seeds(ctx, &follower, &route.path, *t_prev, prev));
     }
+    if ctx.obstacles.iter().any(|t| t.moves()) {
+        seeds.extend(yielding_seeds(ctx, &follower, &route.path));
+    }
     let forced = super::reverse::manoeuvre(ctx, &follower).map(|c| {
         seeds.push(("reverse", c));
         seeds.len() - 1
@@ -129,6 +145,15 @@ fn stood_still(ctx: &Context<'_>, warm: &WarmStart) -> bool {
 fn distance_to_go(guide: &Guide, p: Vec2, (target, beyond): (Vec2, f64)) -> f64 {
     let path = guide.path(p, target);
     path.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<f64>() + beyond
+}
+
+/// The seeds that yield to movers: the guide followed at half the nominal speed, and braking.
+fn yielding_seeds(ctx: &Context<'_>, follower: &Follower, guide_path: &Polyline) -> Vec<(&'static str, Vec<Control>)> {
+    let snap = ctx.snap;
+    let slow = Follower { nominal_speed: 0.5 * follower.nominal_speed, ..*follower };
+    let slow_controls = follow(&slow, guide_path, snap.state.pose, snap.state.control, ctx.horizon());
+    let brake = braking_controls(&snap.mission.robot, snap.state.control, ctx.horizon(), ctx.dt());
+    vec![("guide-slow", slow_controls), ("brake", brake)]
 }
 
 /// The path follower of the seeds, with the robot's limits.

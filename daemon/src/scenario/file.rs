@@ -38,6 +38,10 @@ pub struct ScenarioFile {
     /// the same).
     #[serde(default)]
     pub truth: TruthSpec,
+    /// Seed of the scenario's random numbers (the noise on the obstacle velocities the planner
+    /// is told; default 0).
+    #[serde(default)]
+    pub seed: u64,
 }
 
 /// The simulated world's channel as written: overrides of the sensors' path loss that only the
@@ -139,8 +143,58 @@ pub struct ObstacleSpec {
     /// Name for reports (default `obstacle<i>`).
     #[serde(default)]
     pub name: String,
-    /// Vertices of a convex polygon, either orientation, metres.
+    /// Vertices of a convex polygon, either orientation, metres (its pose at time 0).
     pub vertices: Vec<[f64; 2]>,
+    /// How it moves (default: it stands still).
+    #[serde(default)]
+    pub motion: Option<MotionSpec>,
+}
+
+/// How an obstacle moves, as written: either a constant `twist` or a `path` of waypoints driven
+/// at `speed`; both wait `start_delay_s` first. `growth` and `velocity_noise` change only what
+/// the planner is told, never how the obstacle moves.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionSpec {
+    /// A constant twist of the vertex centroid, world frame.
+    #[serde(default)]
+    pub twist: Option<TwistSpec>,
+    /// Waypoints of the vertex centroid after its position at time 0, metres (the obstacle
+    /// translates, it does not turn).
+    #[serde(default)]
+    pub path: Option<Vec<[f64; 2]>>,
+    /// Speed along `path`, m/s.
+    #[serde(default)]
+    pub speed: Option<f64>,
+    /// `"back_and_forth"` (default) or `"loop"` (back to the start from the last waypoint).
+    #[serde(default)]
+    pub mode: Option<String>,
+    /// Seconds standing still before it starts (default 0).
+    #[serde(default)]
+    pub start_delay_s: f64,
+    /// Uncertainty growth the planner is told, metres of clearance per second of look-ahead
+    /// (default 0).
+    #[serde(default)]
+    pub growth: f64,
+    /// Standard deviation of the noise on each velocity component the planner is told, m/s
+    /// (default 0: the true current velocity).
+    #[serde(default)]
+    pub velocity_noise: f64,
+}
+
+/// A constant twist as written.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TwistSpec {
+    /// Velocity along x, m/s.
+    #[serde(default)]
+    pub vx: f64,
+    /// Velocity along y, m/s.
+    #[serde(default)]
+    pub vy: f64,
+    /// Yaw rate about the vertex centroid, rad/s.
+    #[serde(default)]
+    pub yaw_rate: f64,
 }
 
 /// Path-loss parameters as written.

@@ -16,16 +16,20 @@ use crate::planner::RobotState;
 
 mod file;
 mod mission_check;
+pub mod mover;
 pub mod ranges;
 mod validate;
+mod validate_motion;
 
 use file::ScenarioFile;
 pub use mission_check::check_mission;
+use mover::Mover;
 
 /// The built-in scenarios: name and TOML text.
 pub const BUILT_IN: &[(&str, &str)] = &[
     ("factory", include_str!("../../scenarios/factory.toml")),
     ("warehouse", include_str!("../../scenarios/warehouse.toml")),
+    ("factory-traffic", include_str!("../../scenarios/factory-traffic.toml")),
 ];
 
 /// Why a scenario cannot be used.
@@ -68,6 +72,11 @@ pub struct Scenario {
     pub obstacles: Vec<ConvexPolygon2>,
     /// Obstacle names, same order.
     pub obstacle_names: Vec<String>,
+    /// How each obstacle moves, same order (`None`: it stands still; `obstacles` holds every
+    /// obstacle's shape at time 0).
+    pub movers: Vec<Option<Mover>>,
+    /// Seed of the scenario's random numbers (the noise on the velocities the planner is told).
+    pub seed: u64,
     /// The sensors as the simulated world has them (same order as `mission.sensors`): the
     /// planner's sensors with the `[truth]` overrides applied.
     pub truth_sensors: Vec<Sensor>,

@@ -47,3 +47,16 @@ pub const CURVE_EXPONENT: (f64, f64) = (1e-3, 10.0);
 pub const HISTORICAL_SAMPLES: (f64, f64) = (1.0, 1e12);
 /// Bits per sample D.
 pub const BITS_PER_SAMPLE: (f64, f64) = (1.0, 1e12);
+/// Speed of a mover along its path, m/s; the norm of a twist's velocity has the same top (the
+/// wire's `model::motion::MAX_OBSTACLE_SPEED`).
+pub const MOVER_SPEED: (f64, f64) = (1e-3, crate::model::motion::MAX_OBSTACLE_SPEED);
+/// A twist's yaw rate, rad/s, in magnitude (the wire's `model::motion::MAX_OBSTACLE_YAW_RATE`).
+pub const MOVER_YAW_RATE: f64 = crate::model::motion::MAX_OBSTACLE_YAW_RATE;
+/// Uncertainty growth the planner is told, m/s (the wire's `model::motion::MAX_OBSTACLE_GROWTH`).
+pub const MOVER_GROWTH: (f64, f64) = (0.0, crate::model::motion::MAX_OBSTACLE_GROWTH);
+/// Standard deviation of the noise on a reported velocity component, m/s.
+pub const MOVER_VELOCITY_NOISE: (f64, f64) = (0.0, 5.0);
+/// Start delay of a mover, s.
+pub const MOVER_START_DELAY_S: (f64, f64) = (0.0, 1e6);
+/// Shortest leg of a mover's path, m (consecutive waypoints closer than this are refused).
+pub const MOVER_LEG_M: f64 = 1e-6;

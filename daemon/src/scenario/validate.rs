@@ -12,7 +12,9 @@ use super::file::{
     ChannelSpec, MissionSpec, ModelSpec, ObstacleSpec, PathLossSpec, RegionSpec, RobotSpec, ScenarioFile, SensorSpec,
     TruthSpec,
 };
+use super::mover::Mover;
 use super::ranges;
+use super::validate_motion::mover;
 use super::{invalid, Scenario, ScenarioError};
 use crate::model::channel::{
     db_to_linear, dbm_to_watts, power_in_range, LinkBudget, PathLoss, Region, Sensor, POWER_RANGE_W,
@@ -202,15 +204,21 @@ fn channel(c: &ChannelSpec) -> Result<LinkBudget, ScenarioError> {
     Ok(LinkBudget { noise_w: dbm_to_watts(c.noise_dbm), bandwidth_hz: c.bandwidth_hz, array_gain: c.antennas })
 }
 
-/// `[[obstacles]]`: convex polygons and their names (default `obstacle<i>`).
-fn obstacles(specs: &[ObstacleSpec]) -> Result<(Vec<ConvexPolygon2>, Vec<String>), ScenarioError> {
+/// The obstacles of a scenario: time-0 shapes, names, and the movers among them.
+type Obstacles = (Vec<ConvexPolygon2>, Vec<String>, Vec<Option<Mover>>);
+
+/// `[[obstacles]]`: convex polygons, their names (default `obstacle<i>`) and motions.
+fn obstacles(specs: &[ObstacleSpec]) -> Result<Obstacles, ScenarioError> {
     let mut obstacles = Vec::with_capacity(specs.len());
     let mut names = Vec::with_capacity(specs.len());
+    let mut movers = Vec::with_capacity(specs.len());
     for (i, o) in specs.iter().enumerate() {
-        obstacles.push(polygon(&format!("obstacles[{i}].vertices"), &o.vertices)?);
+        let shape = polygon(&format!("obstacles[{i}].vertices"), &o.vertices)?;
+        movers.push(o.motion.as_ref().map(|m| mover(&format!("obstacles[{i}].motion"), m, &shape)).transpose()?);
+        obstacles.push(shape);
         names.push(if o.name.is_empty() { format!("obstacle{i}") } else { o.name.clone() });
     }
-    Ok((obstacles, names))
+    Ok((obstacles, names, movers))
 }
 
 /// The mission against the obstacles: the footprint at the start is clear of every obstacle, and
@@ -357,7 +365,7 @@ impl ScenarioFile {
         weights(&self.weights)?;
         let (scheme, reference) = mission(&self.mission)?;
         let link = channel(&self.channel)?;
-        let (obstacles, obstacle_names) = obstacles(&self.obstacles)?;
+        let (obstacles, obstacle_names, movers) = obstacles(&self.obstacles)?;
         placement(&robot, &self.mission, &obstacles, &obstacle_names)?;
         let models = models(&self.models)?;
         let sensors = sensors(&self.sensors, &self.models, &obstacles, &obstacle_names)?;
@@ -374,7 +382,15 @@ impl ScenarioFile {
             sensors,
             models,
         };
-        Ok(Scenario { mission, start: self.mission.start, obstacles, obstacle_names, truth_sensors })
+        Ok(Scenario {
+            mission,
+            start: self.mission.start,
+            obstacles,
+            obstacle_names,
+            movers,
+            seed: self.seed,
+            truth_sensors,
+        })
     }
 }
 

@@ -3,13 +3,18 @@
 //! `truth_sensors`: the planner's model unless the scenario's `[truth]` overrides it) is
 //! integrated into the data ledger, and collisions are checked exactly with parry.
 //!
+//! The obstacles are where the world's scripts put them at each step's time; the planner gets
+//! them there with the motion perception reports (current velocity, noise if the scenario sets
+//! it), or, with [`RunLimits::prediction`] off, as static obstacles at their current poses. The
+//! collision check is continuous over each step against the moving shapes (`continuous.rs`).
+//!
 //! The run ends at the goal (within the scenario's tolerance), at a collision (exact clearance
-//! <= 0), at a deadlock (less than `deadlock_progress_m` of progress along the reference in
+//! <= 0 at a pose or anywhere between two), at a deadlock (less than `deadlock_progress_m` of progress along the reference in
 //! `deadlock_window_s`), at the step cap, or when the planner refuses its input.
 
 use serde::Serialize;
 
-use super::world::World;
+use super::world::{Approach, World};
 use crate::model::kinematics::{position, Control, State};
 use crate::model::learning::DataLedger;
 use crate::planner::reference::Polyline;
@@ -26,11 +31,15 @@ pub struct RunLimits {
     pub deadlock_window_s: f64,
     /// Progress along the reference below which the window counts as a deadlock (default 0.1 m).
     pub deadlock_progress_m: f64,
+    /// Whether the planner is told how the obstacles move (default true); off, it gets every
+    /// obstacle as static at its current pose while the world still moves them
+    /// (`--no-prediction`).
+    pub prediction: bool,
 }
 
 impl Default for RunLimits {
     fn default() -> Self {
-        Self { max_steps: 600, deadlock_window_s: 6.0, deadlock_progress_m: 0.1 }
+        Self { max_steps: 600, deadlock_window_s: 6.0, deadlock_progress_m: 0.1, prediction: true }
     }
 }
 
@@ -65,6 +74,28 @@ pub struct StepRecord {
     pub mm_iterations: usize,
     /// Exact clearance of the state after the step to the nearest obstacle, metres.
     pub clearance: f64,
+    /// Simulated time at the start of the step, seconds.
+    pub time_s: f64,
+    /// Closest approach to a static obstacle over the step (continuous check).
+    pub closest_static: Option<Approach>,
+    /// Closest approach to a moving obstacle over the step (continuous check).
+    pub closest_moving: Option<Approach>,
+}
+
+impl StepRecord {
+    /// The deepest contact of the step: at the end pose or between the poses.
+    pub fn contact(&self) -> Option<Approach> {
+        [self.closest_static, self.closest_moving]
+            .into_iter()
+            .flatten()
+            .filter(|a| a.distance <= 0.0)
+            .min_by(|a, b| a.distance.total_cmp(&b.distance))
+    }
+
+    /// Whether the robot touched an obstacle during the step.
+    pub fn collided(&self) -> bool {
+        self.clearance <= 0.0 || self.contact().is_some()
+    }
 }
 
 /// A finished run.
@@ -110,8 +141,11 @@ pub fn run_traced(
             end = EndReason::Goal;
             break;
         }
-        let snapshot =
-            Snapshot::new(RobotState { pose: state, control, time_s: i as f64 * dt }, &scenario.obstacles, m, &ledger);
+        let t = i as f64 * dt;
+        let obstacles = world.obstacles_at(t);
+        let motions = if limits.prediction { world.reported_motions(t) } else { Vec::new() };
+        let snapshot = Snapshot::new(RobotState { pose: state, control, time_s: t }, &obstacles, m, &ledger)
+            .with_motions(&motions, t);
         let warm_before = trace.map(|_| warm.state());
         let outcome = planner.plan(&snapshot, &mut warm);
         if let (Some(t), Some(warm)) = (trace, warm_before) {
@@ -120,7 +154,7 @@ pub fn run_traced(
             }
             let solve = SolveEvent {
                 state: Some(snapshot.state),
-                obstacles: &scenario.obstacles,
+                obstacles: &obstacles,
                 motions: snapshot.motions,
                 obstacles_time_s: snapshot.obstacles_time_s,
                 mission: m,
@@ -139,7 +173,7 @@ pub fn run_traced(
         }
         // Every plan has at least one control (the horizon is at least 1); none would stop.
         control = outcome.plan.controls.first().copied().unwrap_or([0.0, 0.0]);
-        let next = world.step(&mut ledger, &state, control, dt);
+        let next = world.step(&mut ledger, &state, control, t, dt);
         let record = StepRecord {
             state,
             control,
@@ -147,6 +181,9 @@ pub fn run_traced(
             solve_ms: outcome.diagnostics.solve_ms,
             mm_iterations: outcome.diagnostics.iterations.len(),
             clearance: next.clearance,
+            time_s: t,
+            closest_static: next.closest_static,
+            closest_moving: next.closest_moving,
         };
         observe(&record, &outcome, world.distance_to_goal(&next.state));
         steps.push(record);

@@ -481,7 +481,7 @@ pub fn drive(
             }
         }
         control = book.control_at(sim_time, t0);
-        let next = world.step(&mut ledger, &state, control, dt);
+        let next = world.step(&mut ledger, &state, control, sim_time, dt);
         state = next.state;
         s.steps = step + 1;
         s.min_clearance_m = s.min_clearance_m.min(next.clearance);

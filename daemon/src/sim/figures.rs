@@ -14,6 +14,7 @@ use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
 use thiserror::Error;
 
+use super::figures_movers::{self, instant_colour, movers_of, MoverFigure, INSTANT_EVERY_S};
 use crate::model::geometry::{clip_to_box, Crossing, Pose2, Vec2};
 use crate::model::kinematics::State;
 use crate::scenario::Scenario;
@@ -51,6 +52,8 @@ type Point = (f64, f64);
 #[derive(Debug, Clone)]
 pub struct Scene {
     obstacles: Vec<Vec<Point>>,
+    /// Whether each obstacle moves (movers are drawn by `figures_movers`, not in black).
+    moving: Vec<bool>,
     sensors: Vec<(String, Point)>,
     reference: Vec<Point>,
     nlos: Vec<(String, Vec<Point>)>,
@@ -58,6 +61,8 @@ pub struct Scene {
     goal: Point,
     goal_tolerance: f64,
     footprint_every: usize,
+    step_s: f64,
+    movers: Vec<MoverFigure>,
 }
 
 impl Scene {
@@ -68,6 +73,9 @@ impl Scene {
         let pt = |v: &Vec2| (v.x, v.y);
         Self {
             obstacles: scenario.obstacles.iter().map(|o| o.vertices().iter().map(pt).collect()).collect(),
+            moving: (0..scenario.obstacles.len())
+                .map(|i| scenario.movers.get(i).is_some_and(Option::is_some))
+                .collect(),
             sensors: scenario.truth_sensors.iter().map(|s| (s.name.clone(), pt(&s.position))).collect(),
             reference: m.reference.iter().map(pt).collect(),
             nlos: scenario
@@ -84,6 +92,22 @@ impl Scene {
             goal: pt(&m.goal()),
             goal_tolerance: m.goal_tolerance,
             footprint_every: (1.0 / m.settings.step_s).round().max(1.0) as usize,
+            step_s: m.settings.step_s,
+            movers: movers_of(scenario),
+        }
+    }
+
+    /// Seconds a trajectory of `states` covers.
+    fn duration(&self, states: &[State]) -> f64 {
+        states.len().saturating_sub(1) as f64 * self.step_s
+    }
+
+    /// The legend's height: a second row for the movers' instants when there are movers.
+    fn legend_h(&self) -> u32 {
+        if self.movers.is_empty() {
+            LEGEND_H
+        } else {
+            2 * LEGEND_H
         }
     }
 
@@ -144,7 +168,11 @@ const SERIES: [RGBColor; 6] = [
 const PANEL_W: u32 = 760;
 const LEGEND_H: u32 = 46;
 
-fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    scene: &Scene,
+    longest_s: f64,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let font = (FONT, 16).into_font();
     let items: [(&str, ShapeStyle, u8); 6] = [
         ("obstacle", OBSTACLE.filled(), 0),
@@ -165,6 +193,23 @@ fn draw_legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>) -> Result<(), 
         area.draw(&Text::new(label, (x + 28, y - 9), font.clone()))?;
         let (w, _) = area.estimate_text_size(label, &TextStyle::from(font.clone()))?;
         x += 28 + w as i32 + 22;
+    }
+    if scene.movers.is_empty() {
+        return Ok(());
+    }
+    // Second row: the movers' tracks and the colour of each instant (robot and movers alike).
+    let y = y + LEGEND_H as i32;
+    let mut x = 12;
+    area.draw(&PathElement::new(vec![(x, y), (x + 22, y)], RGBColor(90, 90, 90).stroke_width(2)))?;
+    let label = "mover track; footprints of robot (outline) and movers at";
+    area.draw(&Text::new(label, (x + 28, y - 9), font.clone()))?;
+    x += 28 + area.estimate_text_size(label, &TextStyle::from(font.clone()))?.0 as i32 + 16;
+    let n = (longest_s.max(0.0) / INSTANT_EVERY_S).floor() as usize;
+    for k in 0..=n.min(11) {
+        let label = format!("{:.0} s", k as f64 * INSTANT_EVERY_S);
+        area.draw(&Rectangle::new([(x, y - 8), (x + 16, y + 8)], instant_colour(k).filled()))?;
+        area.draw(&Text::new(label.clone(), (x + 20, y - 9), font.clone()))?;
+        x += 20 + area.estimate_text_size(&label, &TextStyle::from(font.clone()))?.0 as i32 + 12;
     }
     Ok(())
 }
@@ -201,9 +246,12 @@ fn draw_panel<DB: DrawingBackend>(
             nlos_labels.push(Text::new(name.clone(), c, (FONT, 13).into_font().color(&NLOS.mix(0.9))));
         }
     }
-    for o in &scene.obstacles {
-        chart.draw_series(std::iter::once(Polygon::new(o.clone(), OBSTACLE.filled())))?;
+    for (o, moves) in scene.obstacles.iter().zip(&scene.moving) {
+        if !moves {
+            chart.draw_series(std::iter::once(Polygon::new(o.clone(), OBSTACLE.filled())))?;
+        }
     }
+    figures_movers::draw_movers(&mut chart, &scene.movers, scene.duration(&panel.trajectory))?;
     chart.draw_series(LineSeries::new(scene.reference.iter().copied(), REFERENCE.stroke_width(2)))?;
     let goal_ring = (0..=36).map(|i| {
         let a = i as f64 * std::f64::consts::TAU / 36.0;
@@ -230,6 +278,9 @@ fn draw_panel<DB: DrawingBackend>(
         ring.push(ring[0]);
         chart.draw_series(std::iter::once(PathElement::new(ring, FOOTPRINT_EDGE.stroke_width(1))))?;
     }
+    if !scene.movers.is_empty() {
+        figures_movers::draw_robot_instants(&mut chart, &scene.footprint, &panel.trajectory, scene.step_s)?;
+    }
     chart.draw_series(LineSeries::new(panel.trajectory.iter().map(|s| (s[0], s[1])), DRIVEN.stroke_width(2)))?;
     for (name, p) in &scene.sensors {
         chart.draw_series(std::iter::once(Circle::new(*p, 6, SENSOR.filled())))?;
@@ -251,8 +302,9 @@ fn draw_trajectories<DB: DrawingBackend>(
     grid: (usize, usize),
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     root.fill(&WHITE)?;
-    let (legend, body) = root.split_vertically(LEGEND_H);
-    draw_legend(&legend)?;
+    let (legend, body) = root.split_vertically(scene.legend_h());
+    let longest = panels.iter().map(|p| scene.duration(&p.trajectory)).fold(0.0, f64::max);
+    draw_legend(&legend, scene, longest)?;
     let cells = body.split_evenly(grid);
     for (cell, panel) in cells.iter().zip(panels) {
         draw_panel(cell, scene, panel, bounds)?;
@@ -264,13 +316,15 @@ fn draw_trajectories<DB: DrawingBackend>(
 /// bounds of the map and of every trajectory), two panels per row, under one legend.
 pub fn trajectories(svg: &Path, png: &Path, scene: &Scene, panels: &[Panel]) -> Result<(), FigureError> {
     font_ready(png)?;
-    let bounds = scene.bounds(panels.iter().flat_map(|p| p.trajectory.iter().map(|s| (s[0], s[1]))));
+    let longest = panels.iter().map(|p| scene.duration(&p.trajectory)).fold(0.0, f64::max);
+    let movers = scene.movers.iter().flat_map(|m| m.extent(longest));
+    let bounds = scene.bounds(panels.iter().flat_map(|p| p.trajectory.iter().map(|s| (s[0], s[1]))).chain(movers));
     let (x0, x1, y0, y1) = bounds;
     let cols = if panels.len() > 1 { 2 } else { 1 };
     let rows = panels.len().div_ceil(cols).max(1);
     let plot_w = f64::from(PANEL_W - 48 - 16);
     let panel_h = (plot_w * (y1 - y0) / (x1 - x0)) as u32 + 36 + 16 + 30;
-    let size = (PANEL_W * cols as u32, LEGEND_H + panel_h * rows as u32);
+    let size = (PANEL_W * cols as u32, scene.legend_h() + panel_h * rows as u32);
     draw_trajectories(SVGBackend::new(svg, size).into_drawing_area(), scene, panels, bounds, (rows, cols))
         .map_err(fail(svg))?;
     draw_trajectories(BitMapBackend::new(png, size).into_drawing_area(), scene, panels, bounds, (rows, cols))

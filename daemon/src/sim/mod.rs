@@ -3,8 +3,10 @@
 //! the numbers of a run, and the reports (tables and figures) of a comparison or a weight sweep.
 
 pub mod closed_loop;
+pub mod continuous;
 pub mod demo;
 pub(crate) mod figures;
+mod figures_movers;
 mod learning_report;
 pub mod report;
 pub mod summary;

@@ -7,18 +7,49 @@
 //!   step, `dist` the distance to the reference polyline (not to a time-indexed point: a scheme
 //!   that drives slowly on the line is not charged for it);
 //! - classification error of model e: `Psi_e(A_e + collected_e) = a_e (A_e + collected_e)^(-b_e)`;
-//! - solve time percentiles by nearest rank over the run's replans.
+//! - solve time percentiles by nearest rank over the run's replans;
+//! - collisions (which obstacle, static or moving, when), the smallest clearance to static and
+//!   to moving obstacles over the whole run (continuous check, between the poses too), and the
+//!   time spent waiting: steps whose applied speed is below [`WAITING_SPEED`], times T0.
 
 use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use super::closed_loop::{EndReason, Run};
+use super::closed_loop::{EndReason, Run, StepRecord};
+use super::world::Approach;
 use crate::model::kinematics::{position, State};
 use crate::planner::reference::Polyline;
 use crate::planner::scheme::Scheme;
 use crate::scenario::Scenario;
 use crate::stats::Percentiles;
+
+/// Below this applied speed a step counts as waiting, m/s.
+pub const WAITING_SPEED: f64 = 0.05;
+
+/// A contact the continuous check found.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CollisionEvent {
+    /// The obstacle's name.
+    pub obstacle: String,
+    /// Whether the obstacle moves.
+    pub moving: bool,
+    /// Simulated time of the contact, seconds.
+    pub time_s: f64,
+    /// Signed distance there, metres (minus the penetration depth).
+    pub distance_m: f64,
+}
+
+/// The closest approach of a run to one kind of obstacle (static or moving).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ClosestApproach {
+    /// The obstacle's name.
+    pub obstacle: String,
+    /// Smallest exact distance over the run, metres (continuous check).
+    pub distance_m: f64,
+    /// Simulated time at which it happened, seconds.
+    pub time_s: f64,
+}
 
 /// The numbers of one closed-loop run of one scheme.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -33,10 +64,23 @@ pub struct RunSummary {
     pub steps: usize,
     /// Mission time, seconds (`steps T0`).
     pub time_s: f64,
-    /// Steps whose exact clearance was `<= 0` (the run stops at the first).
+    /// Steps in which the footprint touched an obstacle, at the pose after the step or between
+    /// the poses (the run stops at the first).
     pub collisions: usize,
-    /// Smallest exact clearance over the run, metres.
+    /// Smallest exact clearance over the run at the poses after each step, metres.
     pub min_clearance_m: f64,
+    /// The contacts found (at a pose or between two; the run stops at the first).
+    pub collision_events: Vec<CollisionEvent>,
+    /// Smallest exact clearance to a static obstacle over the run, between the poses too,
+    /// metres (`null` without static obstacles).
+    pub min_clearance_static_m: f64,
+    /// Smallest exact clearance to a moving obstacle over the run, between the poses too,
+    /// metres (`null` without movers).
+    pub min_clearance_moving_m: f64,
+    /// Where the run came closest to a mover (`null` without movers).
+    pub closest_mover: Option<ClosestApproach>,
+    /// Time spent waiting: steps whose applied speed was below [`WAITING_SPEED`], times T0.
+    pub waiting_time_s: f64,
     /// Length of the driven path, metres.
     pub path_length_m: f64,
     /// Root-mean-square distance of the driven positions to the reference path, metres.
@@ -56,6 +100,30 @@ pub struct RunSummary {
     pub solve_ms: Percentiles,
     /// How many replans ended with each plan status.
     pub statuses: BTreeMap<String, usize>,
+}
+
+/// The closest approach of the run picked by `pick` from each step.
+fn closest(run: &Run, pick: impl Fn(&StepRecord) -> Option<Approach>) -> Option<Approach> {
+    run.steps.iter().filter_map(pick).min_by(|a, b| a.distance.total_cmp(&b.distance))
+}
+
+fn name(scenario: &Scenario, i: usize) -> String {
+    scenario.obstacle_names.get(i).cloned().unwrap_or_else(|| format!("obstacle{i}"))
+}
+
+/// Every step's contact (the continuous check's deepest; a contact at the end pose alone, which
+/// the check's end point always sees, is among them).
+fn collision_events(scenario: &Scenario, run: &Run) -> Vec<CollisionEvent> {
+    run.steps
+        .iter()
+        .filter_map(StepRecord::contact)
+        .map(|a| CollisionEvent {
+            obstacle: name(scenario, a.obstacle),
+            moving: scenario.movers.get(a.obstacle).is_some_and(Option::is_some),
+            time_s: a.time_s,
+            distance_m: a.distance,
+        })
+        .collect()
 }
 
 /// The driven positions' states: the start, then the state after every step.
@@ -106,8 +174,18 @@ impl RunSummary {
             end_reason: run.end,
             steps: run.steps.len(),
             time_s: run.steps.len() as f64 * m.settings.step_s,
-            collisions: run.steps.iter().filter(|s| s.clearance <= 0.0).count(),
+            collisions: run.steps.iter().filter(|s| s.collided()).count(),
             min_clearance_m: run.steps.iter().map(|s| s.clearance).fold(f64::INFINITY, f64::min),
+            collision_events: collision_events(scenario, run),
+            min_clearance_static_m: closest(run, |s| s.closest_static).map_or(f64::INFINITY, |a| a.distance),
+            min_clearance_moving_m: closest(run, |s| s.closest_moving).map_or(f64::INFINITY, |a| a.distance),
+            closest_mover: closest(run, |s| s.closest_moving).map(|a| ClosestApproach {
+                obstacle: name(scenario, a.obstacle),
+                distance_m: a.distance,
+                time_s: a.time_s,
+            }),
+            waiting_time_s: run.steps.iter().filter(|s| s.control[0].abs() < WAITING_SPEED).count() as f64
+                * m.settings.step_s,
             path_length_m,
             tracking_rmse_m,
             total_bits: data_bits.values().sum(),
@@ -118,5 +196,33 @@ impl RunSummary {
             solve_ms: Percentiles::of(&solve),
             statuses,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::closed_loop::StepRecord;
+
+    #[test]
+    fn waiting_is_the_time_below_five_centimetres_per_second() {
+        let sc = Scenario::load("factory").expect("built in");
+        let step = |v: f64| StepRecord {
+            state: sc.start,
+            control: [v, 0.0],
+            status: "ok".into(),
+            solve_ms: 1.0,
+            mm_iterations: 1,
+            clearance: 1.0,
+            time_s: 0.0,
+            closest_static: None,
+            closest_moving: None,
+        };
+        let steps: Vec<StepRecord> = [0.0, 0.04, 0.06, -0.03, 0.8, 0.049].into_iter().map(step).collect();
+        let run = Run { steps, final_state: sc.start, ledger: sc.mission.empty_ledger(), end: EndReason::StepCap };
+        let s = RunSummary::of(&sc, Scheme::Cld, &run);
+        assert!((s.waiting_time_s - 4.0 * 0.2).abs() < 1e-12, "{}", s.waiting_time_s);
+        assert!(s.closest_mover.is_none() && s.min_clearance_moving_m == f64::INFINITY);
+        assert!(s.collision_events.is_empty() && s.collisions == 0);
     }
 }

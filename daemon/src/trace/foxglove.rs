@@ -1,10 +1,15 @@
 //! Foxglove's well-known `foxglove.SceneUpdate`, JSON-encoded: obstacles (line loops), the robot
 //! footprint at the planned poses (line loops), the planned path (line strip) and the sensors
-//! (spheres), in frame `map`.
+//! (spheres), in frame `map`. Obstacles are drawn where they were at the solve (the record's
+//! sample); a moving one, in orange, also at every fifth plan step as its recorded motion
+//! predicts it there (the planner's own prediction, `ObstacleMotion::predict`), fading along the
+//! horizon.
 
 use serde_json::{json, Value};
 
 use super::record::SolveRecord;
+use crate::model::geometry::ConvexPolygon2;
+use crate::model::motion::motion_of;
 use crate::planner::mission::Mission;
 
 /// The JSON schema of the subset of `foxglove.SceneUpdate` written here.
@@ -72,12 +77,46 @@ fn entity(id: &str, stamp_ns: u64, lines: Vec<Value>, spheres: Vec<Value>) -> Va
     })
 }
 
+/// Colour of a moving obstacle (its predicted footprints fade from it).
+const MOVER_RGB: [f64; 3] = [0.95, 0.45, 0.05];
+
+fn outline(o: &ConvexPolygon2, rgba: [f64; 4], thickness: f64) -> Value {
+    line(LINE_LOOP, o.vertices().iter().map(|v| point(v.x, v.y)).collect(), rgba, thickness)
+}
+
+/// Every fifth plan step's prediction of each moving obstacle, alpha from 0.6 down to 0.1.
+fn predicted(rec: &SolveRecord, mission: &Mission) -> Vec<Value> {
+    let Some(state) = rec.state else { return Vec::new() };
+    let lead = state.time_s - rec.obstacles_time_s.unwrap_or(state.time_s);
+    let horizon = rec.outcome.plan.controls.len().max(1);
+    let mut out = Vec::new();
+    for (i, o) in rec.obstacles.iter().enumerate() {
+        let m = motion_of(&rec.motions, i);
+        if !m.moves() {
+            continue;
+        }
+        for h in (5..=horizon).step_by(5) {
+            let dt = lead + h as f64 * mission.settings.step_s;
+            let alpha = 0.6 - 0.5 * h as f64 / horizon as f64;
+            out.push(outline(&m.predict(o, dt), [MOVER_RGB[0], MOVER_RGB[1], MOVER_RGB[2], alpha], 0.02));
+        }
+    }
+    out
+}
+
 /// The scene of one solve record.
 pub(crate) fn scene_update(rec: &SolveRecord, mission: &Mission) -> Value {
     let obstacles: Vec<Value> = rec
         .obstacles
         .iter()
-        .map(|o| line(LINE_LOOP, o.vertices().iter().map(|v| point(v.x, v.y)).collect(), [0.1, 0.1, 0.1, 1.0], 0.04))
+        .enumerate()
+        .map(|(i, o)| {
+            if motion_of(&rec.motions, i).moves() {
+                outline(o, [MOVER_RGB[0], MOVER_RGB[1], MOVER_RGB[2], 1.0], 0.04)
+            } else {
+                outline(o, [0.1, 0.1, 0.1, 1.0], 0.04)
+            }
+        })
         .collect();
     let states = &rec.outcome.plan.states;
     let path = line(LINE_STRIP, states.iter().map(|s| point(s[0], s[1])).collect(), [0.1, 0.3, 0.9, 1.0], 0.03);
@@ -112,6 +151,7 @@ pub(crate) fn scene_update(rec: &SolveRecord, mission: &Mission) -> Value {
         "deletions": [],
         "entities": [
             entity("obstacles", rec.stamp_ns, obstacles, vec![]),
+            entity("predicted_obstacles", rec.stamp_ns, predicted(rec, mission), vec![]),
             entity("plan", rec.stamp_ns, [vec![path], footprints].concat(), vec![]),
             entity("sensors", rec.stamp_ns, reference, sensors),
         ]

@@ -218,9 +218,13 @@ struct DemoArgs {
 
 #[derive(Args)]
 struct SimArgs {
-    /// A scenario file, or the name of a built-in scenario (factory, warehouse).
+    /// A scenario file, or the name of a built-in scenario (factory, warehouse, factory-traffic).
     #[arg(long, default_value = "factory")]
     scenario: String,
+    /// Tell the planner nothing about how the obstacles move: every obstacle static at its
+    /// current pose, while the simulated world still moves them.
+    #[arg(long)]
+    no_prediction: bool,
     /// Scheme, or all. With --sweep, the scheme swept (all means cld).
     #[arg(long, default_value = "all", value_parser = SchemeParser::<SimScheme>::new())]
     scheme: SimScheme,

@@ -21,6 +21,7 @@ pub fn sim(args: SimArgs, out: &mut dyn Write) -> Result<bool> {
     let base = edge::load(&args.scenario)?;
     let single = args.scheme.single();
     let trace = args.trace.as_deref();
+    let limits = RunLimits { prediction: !args.no_prediction, ..RunLimits::default() };
     match args.sweep.as_deref() {
         None => {
             let schemes = single.map_or(Scheme::ALL.to_vec(), |s| vec![s]);
@@ -31,6 +32,7 @@ pub fn sim(args: SimArgs, out: &mut dyn Write) -> Result<bool> {
                 sc.mission.scheme = s;
                 runs.push(run_with_progress(
                     &sc,
+                    &limits,
                     s.name(),
                     trace_path(trace, s.name(), several).as_deref(),
                     args.trace_mode,
@@ -49,7 +51,13 @@ pub fn sim(args: SimArgs, out: &mut dyn Write) -> Result<bool> {
                 sc.mission.scheme = scheme;
                 sc.mission.weights = spec.apply(&base.mission.weights, value)?;
                 let label = format!("{}={value}", spec.name);
-                let run = run_with_progress(&sc, &label, trace_path(trace, &label, true).as_deref(), args.trace_mode)?;
+                let run = run_with_progress(
+                    &sc,
+                    &limits,
+                    &label,
+                    trace_path(trace, &label, true).as_deref(),
+                    args.trace_mode,
+                )?;
                 runs.push(SweepRun { value, run });
             }
             let files = report::write_sweep(&args.out, &base, &spec, scheme, &runs)?;
@@ -62,7 +70,13 @@ pub fn sim(args: SimArgs, out: &mut dyn Write) -> Result<bool> {
 
 /// One closed-loop run of the scenario's scheme with a progress bar on stderr (hidden when
 /// stderr is not a terminal) and a line when it ends.
-fn run_with_progress(sc: &Scenario, label: &str, trace: Option<&Path>, trace_mode: u32) -> Result<SchemeRun> {
+fn run_with_progress(
+    sc: &Scenario,
+    limits: &RunLimits,
+    label: &str,
+    trace: Option<&Path>,
+    trace_mode: u32,
+) -> Result<SchemeRun> {
     let m = &sc.mission;
     let start = cldnav::model::kinematics::position(&sc.start);
     let total = (start - m.goal()).norm().max(1e-9);
@@ -74,7 +88,7 @@ fn run_with_progress(sc: &Scenario, label: &str, trace: Option<&Path>, trace_mod
     let mut step = 0usize;
     let options = cldnav::trace::TraceOptions { queue: 1 << 16, mode: trace_mode };
     let writer = trace.map(|p| cldnav::trace::TraceWriter::create_with(p, &options)).transpose()?;
-    let run = closed_loop::run_traced(sc, &RunLimits::default(), writer.as_ref(), |rec, _, to_goal| {
+    let run = closed_loop::run_traced(sc, limits, writer.as_ref(), |rec, _, to_goal| {
         step += 1;
         bar.set_position(((1.0 - to_goal / total).clamp(0.0, 1.0) * 100.0) as u64);
         bar.set_message(format!(

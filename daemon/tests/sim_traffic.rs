@@ -76,3 +76,48 @@ fn factory_traffic_is_the_factory_with_three_movers() {
     };
     assert_eq!((span(0), span(1)), (1.0, 2.0), "a 1 m x 2 m forklift");
 }
+
+/// A traced run of `factory-traffic` (at most the first 40 steps, to the forklift) with and without
+/// prediction: the records hold the movers where the world had them at each step, the reported
+/// motions only when the planner is told them, and the trace replays exactly either way.
+#[test]
+fn a_traffic_run_is_traced_with_its_movers_and_replays_exactly() {
+    use cldnav::model::motion::motion_of;
+    use cldnav::trace::{read, replay::replay, TraceWriter};
+    let sc = Scenario::load("factory-traffic").expect("built in");
+    let dir = std::env::temp_dir().join(format!("cldnav-sim-traffic-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for prediction in [true, false] {
+        let path = dir.join(format!("run-{prediction}.mcap"));
+        let writer = TraceWriter::create(&path, 1 << 12).unwrap();
+        let limits = RunLimits { max_steps: 40, prediction, ..RunLimits::default() };
+        let r = cldnav::sim::closed_loop::run_traced(&sc, &limits, Some(&writer), |_, _, _| {});
+        writer.finish().unwrap();
+        let trace = read(&path).unwrap();
+        assert_eq!(trace.solves.len(), r.steps.len());
+        let world_forklift = |t: f64| {
+            let m = sc.movers[8].as_ref().unwrap();
+            m.shape_at(&sc.obstacles[8], t).centroid()
+        };
+        for rec in &trace.solves {
+            let t = rec.state.unwrap().time_s;
+            assert!((rec.obstacles[8].centroid() - world_forklift(t)).norm() < 1e-12, "the forklift at {t} s");
+            if prediction {
+                assert_eq!(rec.motions.len(), 11, "a motion per obstacle");
+                let forklift = motion_of(&rec.motions, 8);
+                let moving = t > 2.7 + 1e-9 && t < 2.7 + 7.6 / 1.2;
+                assert_eq!(forklift.moves(), moving, "at {t} s");
+                assert_eq!(motion_of(&rec.motions, 9).growth, 0.3, "the person's growth");
+            } else {
+                assert!(rec.motions.is_empty(), "--no-prediction tells the planner nothing");
+            }
+        }
+        let first = &trace.solves[0].obstacles[8];
+        let last = &trace.solves[trace.solves.len() - 1].obstacles[8];
+        assert!((last.centroid() - first.centroid()).norm() > 1.0, "the forklift moved");
+        let report = replay(&trace, |_| {});
+        assert_eq!(report.replayed, trace.solves.len());
+        assert!(report.max_abs_diff <= 1e-9, "replay differs by {}", report.max_abs_diff);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

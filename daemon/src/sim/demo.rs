@@ -1,5 +1,6 @@
 //! The simulated robot of `cldnav demo`: a separate process from the daemon, talking to it only
-//! through the client crate (shared memory). It publishes the scene's obstacles and its state,
+//! through the client crate (shared memory). It publishes the scene's obstacles (in a scene with
+//! movers, every tick where they are then, with their velocities) and its state,
 //! drives with the plans it receives in the simulated [`World`] (exact robot model, data
 //! credited on the scenario's true channel, exact clearance), and reports latency percentiles.
 //!
@@ -172,6 +173,9 @@ pub struct DemoSummary {
     pub delivery_us: [f64; 4],
     /// Smallest exact clearance along the driven path, metres.
     pub min_clearance_m: f64,
+    /// Smallest exact clearance to a moving obstacle, between the poses too (the simulator's
+    /// continuous check), metres (`null` without movers).
+    pub min_clearance_moving_m: f64,
     /// Goals reached (soak mode drives laps; 1 for a normal run that reached its goal).
     pub laps: u64,
     /// Largest wall time between two consecutive new plans, ms (from the first plan on).
@@ -204,6 +208,7 @@ impl DemoSummary {
             daemon_us: [f64::NAN; 4],
             delivery_us: [f64::NAN; 4],
             min_clearance_m: f64::INFINITY,
+            min_clearance_moving_m: f64::INFINITY,
             laps: 0,
             max_plan_gap_ms: 0.0,
             daemon_rss_kb: RssKb::default(),
@@ -254,6 +259,21 @@ impl DemoSummary {
         self.daemon_us = Percentiles::of(&latencies.daemon).to_array();
         self.delivery_us = Percentiles::of(&latencies.delivery).to_array();
     }
+}
+
+/// Publishes the scene's obstacles where they are at simulated time `t`, stamped `stamp_ns`,
+/// with the motions perception reports for them ([`World::reported_motions`]).
+///
+/// MERGE(M12a): until the wire carries motion (M12a's `publish_obstacles(polygons, motions)`
+/// with `cldnav_schema::MotionWire { vx, vy, yaw_rate, growth }`), the motions are computed but
+/// not sent: the daemon sees every mover as static at its current pose, re-published every
+/// tick. On merge, send `motions` mapped to `MotionWire { vx: m.velocity.x, vy: m.velocity.y,
+/// yaw_rate: m.yaw_rate, growth: m.growth }` with the polygons at `stamp_ns`.
+fn publish_scene(client: &mut Client, world: &World<'_>, t: f64, stamp_ns: u64) -> Result<u64, DemoError> {
+    let polygons: Vec<Vec<[f64; 2]>> =
+        world.obstacles_at(t).iter().map(|o| o.vertices().iter().map(|v| [v.x, v.y]).collect()).collect();
+    let _motions = world.reported_motions(t);
+    client.publish_obstacles_at(&polygons, stamp_ns).map_err(publish_error("obstacles"))
 }
 
 /// Connects to the daemon under `prefix` and waits until it answers a state (up to `timeout`).
@@ -427,16 +447,14 @@ pub fn drive(
 ) -> Result<DemoSummary, DemoError> {
     let world = World::new(scenario);
     let t0 = scenario.mission.settings.step_s;
-    let polygons: Vec<Vec<[f64; 2]>> =
-        scenario.obstacles.iter().map(|o| o.vertices().iter().map(|v| [v.x, v.y]).collect()).collect();
-    client.publish_obstacles(&polygons).map_err(publish_error("obstacles"))?;
+    let sim_epoch = cldnav_schema::now_ns();
+    publish_scene(client, &world, 0.0, sim_epoch)?;
     let lockstep = (settings.rate_hz * t0 - 1.0).abs() < 1e-9;
     let dt = if lockstep { t0 } else { 1.0 / settings.rate_hz };
     let mut ledger = world.empty_ledger();
     let mut state = scenario.start;
     let mut control = [0.0, 0.0];
     let wall_start = Instant::now();
-    let sim_epoch = cldnav_schema::now_ns();
     let mut s = DemoSummary::empty();
     let mut book = PlanBook::new(dt, lockstep, settings);
     let mut consecutive_misses = 0;
@@ -464,7 +482,12 @@ pub fn drive(
             book.lap_start_sequence = u64::MAX;
         }
         let sim_time = step as f64 * dt;
-        let sent = Sent::publish(client, state, control, sim_epoch + (sim_time * 1e9) as u64)?;
+        let stamp_ns = sim_epoch + (sim_time * 1e9) as u64;
+        if world.has_movers() {
+            // Perception reports the movers every tick, stamped like the state.
+            publish_scene(client, &world, sim_time, stamp_ns)?;
+        }
+        let sent = Sent::publish(client, state, control, stamp_ns)?;
         s.states_published += 1;
         book.first_sequence.get_or_insert(sent.seq);
         if book.lap_start_sequence == u64::MAX {
@@ -485,6 +508,9 @@ pub fn drive(
         state = next.state;
         s.steps = step + 1;
         s.min_clearance_m = s.min_clearance_m.min(next.clearance);
+        if let Some(a) = next.closest_moving {
+            s.min_clearance_moving_m = s.min_clearance_moving_m.min(a.distance);
+        }
         progress(step, world.distance_to_goal(&state), book.last_status());
         if next.collided() {
             s.end = DemoEnd::Collision;

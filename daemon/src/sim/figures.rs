@@ -201,7 +201,7 @@ fn draw_legend<DB: DrawingBackend>(
     let y = y + LEGEND_H as i32;
     let mut x = 12;
     area.draw(&PathElement::new(vec![(x, y), (x + 22, y)], RGBColor(90, 90, 90).stroke_width(2)))?;
-    let label = "mover track; footprints of robot (outline) and movers at";
+    let label = "mover track (black outline: at the end); robot (outline) and movers at";
     area.draw(&Text::new(label, (x + 28, y - 9), font.clone()))?;
     x += 28 + area.estimate_text_size(label, &TextStyle::from(font.clone()))?.0 as i32 + 16;
     let n = (longest_s.max(0.0) / INSTANT_EVERY_S).floor() as usize;

@@ -1,6 +1,7 @@
 //! The movers in a trajectory panel: each mover's path (the track of its vertex centroid over
 //! the run, dashed) and its footprint at a few instants, beside the robot's footprint at the
-//! same instants in the same colour, so that where each was at one moment reads at a glance.
+//! same instants in the same colour, so that where each was at one moment reads at a glance;
+//! and, outlined in black, each mover where it was when the run ended.
 
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
@@ -95,6 +96,10 @@ pub(crate) fn draw_movers<DB: DrawingBackend>(
             ring.push(ring[0]);
             chart.draw_series(std::iter::once(PathElement::new(ring, colour.stroke_width(2))))?;
         }
+        // Where it was when the run ended (beside the robot's last footprint): black.
+        let mut ring = m.at(end_s);
+        ring.push(ring[0]);
+        chart.draw_series(std::iter::once(PathElement::new(ring, BLACK.stroke_width(2))))?;
     }
     Ok(())
 }

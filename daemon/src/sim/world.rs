@@ -280,7 +280,8 @@ mod tests {
         // 3 m out at 1.5 m/s (2 s), then back: at 3 s half way back.
         assert!((at(1.0) - crate::model::geometry::Vec2::new(4.5, 8.0)).norm() < 1e-12);
         assert!((at(3.0) - crate::model::geometry::Vec2::new(4.5, 8.0)).norm() < 1e-12);
-        assert_eq!(w.reported_motions(3.0)[8].velocity, crate::model::geometry::Vec2::new(-1.5, 0.0));
+        let v = w.reported_motions(3.0)[8].velocity;
+        assert!((v - crate::model::geometry::Vec2::new(-1.5, 0.0)).norm() < 1e-12, "{v:?}");
         assert!(World::new(&factory_with("")).reported_motions(3.0).is_empty(), "a static world reports nothing");
     }
 

@@ -157,3 +157,59 @@ pub(crate) fn scene_update(rec: &SolveRecord, mission: &Mission) -> Value {
         ]
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::geometry::Vec2;
+    use crate::model::motion::ObstacleMotion;
+    use crate::planner::{Planner, RobotState, Snapshot, WarmStart};
+    use crate::scenario::Scenario;
+    use crate::trace::SolveEvent;
+
+    /// The factory's first solve with the crate moving at (0.5, 0) m/s, recorded 0.4 s after
+    /// the obstacles were sampled.
+    #[test]
+    fn a_mover_is_drawn_where_it_is_and_faded_where_it_is_predicted() {
+        let sc = Scenario::load("factory").unwrap();
+        let m = &sc.mission;
+        let ledger = m.empty_ledger();
+        let state = RobotState { time_s: 0.4, ..sc.start_state() };
+        let mut motions = vec![ObstacleMotion::STATIC; sc.obstacles.len()];
+        motions[0].velocity = Vec2::new(0.5, 0.0);
+        let snap = Snapshot::new(state, &sc.obstacles, m, &ledger).with_motions(&motions, 0.0);
+        let mut warm = WarmStart::default();
+        let outcome = Planner::new().plan(&snap, &mut warm);
+        let event = SolveEvent {
+            state: Some(state),
+            obstacles: &sc.obstacles,
+            motions: &motions,
+            obstacles_time_s: 0.0,
+            mission: m,
+            config_version: 1,
+            ledger: &ledger,
+            warm: warm.state(),
+            outcome: &outcome,
+            plan_sequence: 1,
+            state_sequence: 1,
+        };
+        let scene = scene_update(&SolveRecord::new(&event, 400_000_000), m);
+        let entities = scene["entities"].as_array().unwrap();
+        let predicted = entities.iter().find(|e| e["id"] == "predicted_obstacles").unwrap();
+        let lines = predicted["lines"].as_array().unwrap();
+        assert_eq!(lines.len(), m.settings.horizon / 5, "one outline every fifth step, the crate only");
+        // Step 5 is 0.4 + 5 T0 = 1.4 s after the sample: the crate 0.7 m further along x.
+        let xs: Vec<f64> = lines[0]["points"].as_array().unwrap().iter().map(|p| p["x"].as_f64().unwrap()).collect();
+        let x0: Vec<f64> = sc.obstacles[0].vertices().iter().map(|v| v.x).collect();
+        let min = |v: &[f64]| v.iter().cloned().fold(f64::INFINITY, f64::min);
+        assert!((min(&xs) - min(&x0) - 0.7).abs() < 1e-9, "{xs:?}");
+        let alphas: Vec<f64> = lines.iter().map(|l| l["color"]["a"].as_f64().unwrap()).collect();
+        assert!(alphas.windows(2).all(|w| w[1] < w[0]), "fading along the horizon: {alphas:?}");
+        let obstacles = entities.iter().find(|e| e["id"] == "obstacles").unwrap()["lines"].as_array().unwrap().clone();
+        assert_ne!(obstacles[0]["color"], obstacles[1]["color"], "the mover in its own colour");
+        let static_scene = scene_update(&SolveRecord { motions: Vec::new(), ..SolveRecord::new(&event, 0) }, m);
+        let none =
+            static_scene["entities"].as_array().unwrap().iter().find(|e| e["id"] == "predicted_obstacles").unwrap();
+        assert!(none["lines"].as_array().unwrap().is_empty(), "a static scene predicts nothing");
+    }
+}

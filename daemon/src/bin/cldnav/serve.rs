@@ -180,6 +180,9 @@ fn write_summary(out: &mut dyn Write, sc: &Scenario, summary: &robot::DemoSummar
         summary.statuses
     )?;
     writeln!(out, "  min clearance {:.3} m; daemon exited with {daemon}", summary.min_clearance_m)?;
+    if summary.min_clearance_moving_m.is_finite() {
+        writeln!(out, "  min clearance to a mover {:.3} m (between the poses too)", summary.min_clearance_moving_m)?;
+    }
     for line in summary.soak_lines() {
         writeln!(out, "{line}")?;
     }

@@ -116,3 +116,35 @@ fn a_simulated_run_is_traced_and_replays_exactly() {
     let solves = std::fs::read_to_string(dir.join("csv").join("solves.csv")).unwrap();
     assert_eq!(solves.lines().count() as u64, steps + 1, "a header and one row per record");
 }
+
+/// `sim --scenario factory-traffic --no-prediction` runs, and its summary has the fields of a
+/// world that moves: contacts with their obstacle, clearance to static and moving obstacles
+/// apart, the waiting time.
+#[test]
+fn a_traffic_run_reports_its_movers() {
+    let dir = temp_dir("traffic");
+    let out = dir.join("out");
+    let o = run(&[
+        "sim",
+        "--scenario",
+        "factory-traffic",
+        "--scheme",
+        "cld",
+        "--no-prediction",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let cld = &v["schemes"]["cld"];
+    for field in ["min_clearance_static_m", "min_clearance_moving_m", "waiting_time_s"] {
+        assert!(cld[field].is_number(), "{field}: {cld}");
+    }
+    assert!(cld["min_clearance_static_m"].as_f64().unwrap() > 0.0, "{cld}");
+    let mover = cld["closest_mover"]["obstacle"].as_str().unwrap();
+    assert!(["forklift", "person", "cart"].contains(&mover), "{cld}");
+    for e in cld["collision_events"].as_array().unwrap() {
+        assert_eq!(e["moving"], serde_json::json!(true), "{e}");
+    }
+    assert_eq!(cld["collision_events"].as_array().unwrap().len() as u64, cld["collisions"].as_u64().unwrap());
+}

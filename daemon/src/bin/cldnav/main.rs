@@ -148,7 +148,7 @@ impl<E: ValueEnum + Clone + Send + Sync + 'static> TypedValueParser for SchemePa
 
 #[derive(Args)]
 struct SolveArgs {
-    /// A scenario file, or the name of a built-in scenario (factory).
+    /// A scenario file, or the name of a built-in scenario (factory, warehouse, factory-traffic).
     #[arg(long, default_value = "factory")]
     scenario: String,
     /// Scheme (default: the scenario's).
@@ -161,7 +161,7 @@ struct SolveArgs {
 
 #[derive(Args)]
 struct DaemonArgs {
-    /// A scenario file, or the name of a built-in scenario (factory).
+    /// A scenario file, or the name of a built-in scenario (factory, warehouse, factory-traffic).
     #[arg(long, default_value = "factory")]
     scenario: String,
     /// Prefix of the service names.
@@ -187,7 +187,7 @@ struct DaemonArgs {
 
 #[derive(Args)]
 struct DemoArgs {
-    /// A scenario file, or the name of a built-in scenario (factory).
+    /// A scenario file, or the name of a built-in scenario (factory, warehouse, factory-traffic).
     #[arg(long, default_value = "factory")]
     scenario: String,
     /// State publications per second (default: 1 / T0, lockstep with the planner).

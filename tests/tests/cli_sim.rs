@@ -117,13 +117,14 @@ fn a_simulated_run_is_traced_and_replays_exactly() {
     assert_eq!(solves.lines().count() as u64, steps + 1, "a header and one row per record");
 }
 
-/// `sim --scenario factory-traffic --no-prediction` runs, and its summary has the fields of a
-/// world that moves: contacts with their obstacle, clearance to static and moving obstacles
-/// apart, the waiting time.
+/// `sim --scenario factory-traffic` runs with and without `--no-prediction`; its summary has
+/// the fields of a world that moves (contacts with their obstacle, clearance to static and
+/// moving obstacles apart, the waiting time), and its trace replays exactly.
 #[test]
-fn a_traffic_run_reports_its_movers() {
+fn a_traffic_run_reports_its_movers_and_replays_exactly() {
     let dir = temp_dir("traffic");
     let out = dir.join("out");
+    let trace = dir.join("run.mcap");
     let o = run(&[
         "sim",
         "--scenario",
@@ -135,8 +136,31 @@ fn a_traffic_run_reports_its_movers() {
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        serde_json::from_slice::<serde_json::Value>(&std::fs::read(out.join("summary.json")).unwrap()).unwrap()
+            ["schemes"]["cld"]["prediction"],
+        serde_json::json!(false)
+    );
+    let o = run(&[
+        "sim",
+        "--scenario",
+        "factory-traffic",
+        "--scheme",
+        "cld",
+        "--out",
+        out.to_str().unwrap(),
+        "--trace",
+        trace.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = run(&["trace", "replay", "--json", trace.to_str().unwrap()]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let replay: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert!(replay["replayed"].as_u64().unwrap() > 10, "{replay}");
+    assert!(replay["max_abs_diff"].as_f64().unwrap() <= 1e-9, "{}", replay["max_abs_diff"]);
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     let cld = &v["schemes"]["cld"];
+    assert_eq!(cld["prediction"], serde_json::json!(true));
     for field in ["min_clearance_static_m", "min_clearance_moving_m", "waiting_time_s"] {
         assert!(cld[field].is_number(), "{field}: {cld}");
     }

@@ -72,7 +72,8 @@ impl Mover {
             Script::Twist { velocity, yaw_rate } => Displacement { offset: velocity * tau, angle: yaw_rate * tau },
             Script::Path { waypoints, speed, mode } => {
                 let (p, _) = along(waypoints, *mode, speed * tau);
-                Displacement { offset: p - waypoints[0], angle: 0.0 }
+                let start = waypoints.first().copied().unwrap_or(p);
+                Displacement { offset: p - start, angle: 0.0 }
             }
         }
     }
@@ -124,7 +125,8 @@ impl Mover {
 }
 
 /// The point at arc length `s` along the path (repeated per `mode`) and the unit direction of
-/// travel there. `waypoints` has at least two points, consecutive ones distinct (validated).
+/// travel there. `waypoints` has at least two points, consecutive ones distinct (validated);
+/// a path without length leaves the mover at its first point, standing.
 fn along(waypoints: &[Vec2], mode: PathMode, s: f64) -> (Vec2, Vec2) {
     let mut legs: Vec<(Vec2, Vec2)> = waypoints.windows(2).map(|w| (w[0], w[1])).collect();
     match mode {
@@ -141,7 +143,7 @@ fn along(waypoints: &[Vec2], mode: PathMode, s: f64) -> (Vec2, Vec2) {
         }
     }
     let period: f64 = legs.iter().map(|(a, b)| (b - a).norm()).sum();
-    if legs.is_empty() || !(period > 0.0) || !s.is_finite() {
+    if legs.is_empty() || period.is_nan() || period <= 0.0 || !s.is_finite() {
         return (waypoints.first().copied().unwrap_or_else(Vec2::zeros), Vec2::zeros());
     }
     let mut rest = s.rem_euclid(period);

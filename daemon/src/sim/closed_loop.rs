@@ -109,6 +109,8 @@ pub struct Run {
     pub ledger: DataLedger,
     /// Why it ended.
     pub end: EndReason,
+    /// Whether the planner was told how the obstacles move ([`RunLimits::prediction`]).
+    pub prediction: bool,
 }
 
 /// Runs the scenario's mission in closed loop; `observe` is called after every step with its
@@ -200,7 +202,7 @@ pub fn run_traced(
     if end == EndReason::StepCap && world.at_goal(&state) {
         end = EndReason::Goal;
     }
-    Run { steps, final_state: state, ledger, end }
+    Run { steps, final_state: state, ledger, end, prediction: limits.prediction }
 }
 
 /// Progress along the reference over the run, for the deadlock end: the robot's projection onto

@@ -215,10 +215,19 @@ fn conditions(scenario: &Scenario) -> String {
     } else {
         format!("the simulated channel differs from the planner's model for {}", truth.join(", "))
     };
+    let movers = scenario.movers.iter().filter(|m| m.is_some()).count();
+    let motion = if movers == 0 {
+        String::new()
+    } else {
+        format!(
+            " {movers} obstacles move; the collision check is continuous between the steps \
+             against the moving shapes (`sim/continuous.rs`)."
+        )
+    };
     format!(
         "Closed loop on scenario `{}`: the exact robot model, T0 = {} s, horizon {}, the \
          scenario's weights (tracking {}, rate {}, learning {}, safety {}), exact collision checks \
-         with parry; {channel}. Data is credited along the driven path (trapezoid rule on the true \
+         with parry; {channel}.{motion} Data is credited along the driven path (trapezoid rule on the true \
          rate).",
         m.name,
         m.settings.step_s,
@@ -242,6 +251,10 @@ fn table(scenario: &Scenario, first: (&str, Vec<String>), runs: &[&RunSummary]) 
         "path (m)".into(),
         "tracking RMSE (m)".into(),
     ];
+    let movers = scenario.movers.iter().any(Option::is_some);
+    if movers {
+        head.extend(["min clearance static / movers (m)".into(), "closest mover".into(), "waiting (s)".into()]);
+    }
     head.extend(m.sensors.iter().map(|s| format!("{} (Mbit)", s.name)));
     head.push("total (Mbit)".into());
     head.extend(m.sensors.iter().map(|s| format!("{} NLoS (s)", s.name)));
@@ -259,6 +272,11 @@ fn table(scenario: &Scenario, first: (&str, Vec<String>), runs: &[&RunSummary]) 
             format!("{:.2}", r.path_length_m),
             format!("{:.3}", r.tracking_rmse_m),
         ];
+        if movers {
+            row.push(format!("{:.3} / {:.3}", r.min_clearance_static_m, r.min_clearance_moving_m));
+            row.push(r.closest_mover.as_ref().map_or("-".into(), |c| format!("{} at {:.1} s", c.obstacle, c.time_s)));
+            row.push(format!("{:.1}", r.waiting_time_s));
+        }
         row.extend(m.sensors.iter().map(|k| format!("{:.2}", mbit(r.data_bits.get(&k.name).copied().unwrap_or(0.0)))));
         row.push(format!("{:.2}", mbit(r.total_bits)));
         row.extend(m.sensors.iter().map(|k| format!("{:.1}", r.nlos_time_s.get(&k.name).copied().unwrap_or(0.0))));
@@ -295,6 +313,14 @@ pub fn comparison_markdown(scenario: &Scenario, runs: &[SchemeRun]) -> String {
     md += "\nData in Mbit (10^6 bits); error = Psi_e(A_e + collected samples); solve = wall time of one replan.\n";
     md += "\n## What we measured\n\n";
     md += &conditions(scenario);
+    if scenario.movers.iter().any(Option::is_some) {
+        md += if summaries.iter().all(|r| r.prediction) {
+            " The planner was told each mover's current velocity (and growth)."
+        } else {
+            " `--no-prediction`: the planner was told nothing about how the obstacles move (each \
+             static at its current pose)."
+        };
+    }
     md += "\n\n";
     let owned: Vec<RunSummary> = summaries.iter().map(|r| (*r).clone()).collect();
     let found = findings(&owned);
@@ -524,6 +550,7 @@ mod tests {
             min_clearance_moving_m: f64::INFINITY,
             closest_mover: None,
             waiting_time_s: 0.0,
+            prediction: true,
             path_length_m: 18.0,
             tracking_rmse_m: rmse,
             data_bits: [("s1".to_string(), bits)].into(),

@@ -81,6 +81,8 @@ pub struct RunSummary {
     pub closest_mover: Option<ClosestApproach>,
     /// Time spent waiting: steps whose applied speed was below [`WAITING_SPEED`], times T0.
     pub waiting_time_s: f64,
+    /// Whether the planner was told how the obstacles move (false: `--no-prediction`).
+    pub prediction: bool,
     /// Length of the driven path, metres.
     pub path_length_m: f64,
     /// Root-mean-square distance of the driven positions to the reference path, metres.
@@ -184,6 +186,7 @@ impl RunSummary {
                 distance_m: a.distance,
                 time_s: a.time_s,
             }),
+            prediction: run.prediction,
             waiting_time_s: run.steps.iter().filter(|s| s.control[0].abs() < WAITING_SPEED).count() as f64
                 * m.settings.step_s,
             path_length_m,
@@ -219,7 +222,13 @@ mod tests {
             closest_moving: None,
         };
         let steps: Vec<StepRecord> = [0.0, 0.04, 0.06, -0.03, 0.8, 0.049].into_iter().map(step).collect();
-        let run = Run { steps, final_state: sc.start, ledger: sc.mission.empty_ledger(), end: EndReason::StepCap };
+        let run = Run {
+            steps,
+            final_state: sc.start,
+            ledger: sc.mission.empty_ledger(),
+            end: EndReason::StepCap,
+            prediction: true,
+        };
         let s = RunSummary::of(&sc, Scheme::Cld, &run);
         assert!((s.waiting_time_s - 4.0 * 0.2).abs() < 1e-12, "{}", s.waiting_time_s);
         assert!(s.closest_mover.is_none() && s.min_clearance_moving_m == f64::INFINITY);

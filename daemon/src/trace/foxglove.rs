@@ -1,10 +1,15 @@
 //! Foxglove's well-known `foxglove.SceneUpdate`, JSON-encoded: obstacles (line loops), the robot
 //! footprint at the planned poses (line loops), the planned path (line strip) and the sensors
-//! (spheres), in frame `map`.
+//! (spheres), in frame `map`. Obstacles are drawn where they were at the solve (the record's
+//! sample); a moving one, in orange, also at every fifth plan step as its recorded motion
+//! predicts it there (the planner's own prediction, `ObstacleMotion::predict`), fading along the
+//! horizon.
 
 use serde_json::{json, Value};
 
 use super::record::SolveRecord;
+use crate::model::geometry::ConvexPolygon2;
+use crate::model::motion::motion_of;
 use crate::planner::mission::Mission;
 
 /// The JSON schema of `foxglove.SceneUpdate` as this file writes it, built here (inlined, no
@@ -96,12 +101,46 @@ fn entity(id: &str, stamp_ns: u64, lines: Vec<Value>, spheres: Vec<Value>) -> Va
     })
 }
 
+/// Colour of a moving obstacle (its predicted footprints fade from it).
+const MOVER_RGB: [f64; 3] = [0.95, 0.45, 0.05];
+
+fn outline(o: &ConvexPolygon2, rgba: [f64; 4], thickness: f64) -> Value {
+    line(LINE_LOOP, o.vertices().iter().map(|v| point(v.x, v.y)).collect(), rgba, thickness)
+}
+
+/// Every fifth plan step's prediction of each moving obstacle, alpha from 0.6 down to 0.1.
+fn predicted(rec: &SolveRecord, mission: &Mission) -> Vec<Value> {
+    let Some(state) = rec.state else { return Vec::new() };
+    let lead = state.time_s - rec.obstacles_time_s.unwrap_or(state.time_s);
+    let horizon = rec.outcome.plan.controls.len().max(1);
+    let mut out = Vec::new();
+    for (i, o) in rec.obstacles.iter().enumerate() {
+        let m = motion_of(&rec.motions, i);
+        if !m.moves() {
+            continue;
+        }
+        for h in (5..=horizon).step_by(5) {
+            let dt = lead + h as f64 * mission.settings.step_s;
+            let alpha = 0.6 - 0.5 * h as f64 / horizon as f64;
+            out.push(outline(&m.predict(o, dt), [MOVER_RGB[0], MOVER_RGB[1], MOVER_RGB[2], alpha], 0.02));
+        }
+    }
+    out
+}
+
 /// The scene of one solve record.
 pub(crate) fn scene_update(rec: &SolveRecord, mission: &Mission) -> Value {
     let obstacles: Vec<Value> = rec
         .obstacles
         .iter()
-        .map(|o| line(LINE_LOOP, o.vertices().iter().map(|v| point(v.x, v.y)).collect(), [0.1, 0.1, 0.1, 1.0], 0.04))
+        .enumerate()
+        .map(|(i, o)| {
+            if motion_of(&rec.motions, i).moves() {
+                outline(o, [MOVER_RGB[0], MOVER_RGB[1], MOVER_RGB[2], 1.0], 0.04)
+            } else {
+                outline(o, [0.1, 0.1, 0.1, 1.0], 0.04)
+            }
+        })
         .collect();
     let states = &rec.outcome.plan.states;
     let path = line(LINE_STRIP, states.iter().map(|s| point(s[0], s[1])).collect(), [0.1, 0.3, 0.9, 1.0], 0.03);
@@ -136,8 +175,65 @@ pub(crate) fn scene_update(rec: &SolveRecord, mission: &Mission) -> Value {
         "deletions": [],
         "entities": [
             entity("obstacles", rec.stamp_ns, obstacles, vec![]),
+            entity("predicted_obstacles", rec.stamp_ns, predicted(rec, mission), vec![]),
             entity("plan", rec.stamp_ns, [vec![path], footprints].concat(), vec![]),
             entity("sensors", rec.stamp_ns, reference, sensors),
         ]
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::geometry::Vec2;
+    use crate::model::motion::ObstacleMotion;
+    use crate::planner::{Planner, RobotState, Snapshot, WarmStart};
+    use crate::scenario::Scenario;
+    use crate::trace::SolveEvent;
+
+    /// The factory's first solve with the crate moving at (0.5, 0) m/s, recorded 0.4 s after
+    /// the obstacles were sampled.
+    #[test]
+    fn a_mover_is_drawn_where_it_is_and_faded_where_it_is_predicted() {
+        let sc = Scenario::load("factory").unwrap();
+        let m = &sc.mission;
+        let ledger = m.empty_ledger();
+        let state = RobotState { time_s: 0.4, ..sc.start_state() };
+        let mut motions = vec![ObstacleMotion::STATIC; sc.obstacles.len()];
+        motions[0].velocity = Vec2::new(0.5, 0.0);
+        let snap = Snapshot::new(state, &sc.obstacles, m, &ledger).with_motions(&motions, 0.0);
+        let mut warm = WarmStart::default();
+        let outcome = Planner::new().plan(&snap, &mut warm);
+        let event = SolveEvent {
+            state: Some(state),
+            obstacles: &sc.obstacles,
+            motions: &motions,
+            obstacles_time_s: 0.0,
+            mission: m,
+            config_version: 1,
+            ledger: &ledger,
+            warm: warm.state(),
+            outcome: &outcome,
+            plan_sequence: 1,
+            state_sequence: 1,
+        };
+        let scene = scene_update(&SolveRecord::new(&event, 400_000_000), m);
+        let entities = scene["entities"].as_array().unwrap();
+        let predicted = entities.iter().find(|e| e["id"] == "predicted_obstacles").unwrap();
+        let lines = predicted["lines"].as_array().unwrap();
+        assert_eq!(lines.len(), m.settings.horizon / 5, "one outline every fifth step, the crate only");
+        // Step 5 is 0.4 + 5 T0 = 1.4 s after the sample: the crate 0.7 m further along x.
+        let xs: Vec<f64> = lines[0]["points"].as_array().unwrap().iter().map(|p| p["x"].as_f64().unwrap()).collect();
+        let x0: Vec<f64> = sc.obstacles[0].vertices().iter().map(|v| v.x).collect();
+        let min = |v: &[f64]| v.iter().cloned().fold(f64::INFINITY, f64::min);
+        assert!((min(&xs) - min(&x0) - 0.7).abs() < 1e-9, "{xs:?}");
+        let alphas: Vec<f64> = lines.iter().map(|l| l["color"]["a"].as_f64().unwrap()).collect();
+        assert!(alphas.windows(2).all(|w| w[1] < w[0]), "fading along the horizon: {alphas:?}");
+        let obstacles = entities.iter().find(|e| e["id"] == "obstacles").unwrap()["lines"].as_array().unwrap().clone();
+        assert_ne!(obstacles[0]["color"], obstacles[1]["color"], "the mover in its own colour");
+        let static_scene = scene_update(&SolveRecord { motions: Vec::new(), ..SolveRecord::new(&event, 0) }, m);
+        let none =
+            static_scene["entities"].as_array().unwrap().iter().find(|e| e["id"] == "predicted_obstacles").unwrap();
+        assert!(none["lines"].as_array().unwrap().is_empty(), "a static scene predicts nothing");
+    }
 }

@@ -150,7 +150,7 @@ impl<E: ValueEnum + Clone + Send + Sync + 'static> TypedValueParser for SchemePa
 
 #[derive(Args)]
 struct SolveArgs {
-    /// A scenario file, or the name of a built-in scenario (factory).
+    /// A scenario file, or the name of a built-in scenario (factory, warehouse, factory-traffic).
     #[arg(long, default_value = "factory")]
     scenario: String,
     /// Scheme (default: the scenario's).
@@ -163,7 +163,7 @@ struct SolveArgs {
 
 #[derive(Args)]
 struct DaemonArgs {
-    /// A scenario file, or the name of a built-in scenario (factory).
+    /// A scenario file, or the name of a built-in scenario (factory, warehouse, factory-traffic).
     #[arg(long, default_value = "factory")]
     scenario: String,
     /// Prefix of the service names.
@@ -189,7 +189,7 @@ struct DaemonArgs {
 
 #[derive(Args)]
 struct DemoArgs {
-    /// A scenario file, or the name of a built-in scenario (factory).
+    /// A scenario file, or the name of a built-in scenario (factory, warehouse, factory-traffic).
     #[arg(long, default_value = "factory")]
     scenario: String,
     /// State publications per second (default: 1 / T0, lockstep with the planner).
@@ -220,9 +220,13 @@ struct DemoArgs {
 
 #[derive(Args)]
 struct SimArgs {
-    /// A scenario file, or the name of a built-in scenario (factory, warehouse).
+    /// A scenario file, or the name of a built-in scenario (factory, warehouse, factory-traffic).
     #[arg(long, default_value = "factory")]
     scenario: String,
+    /// Tell the planner nothing about how the obstacles move: every obstacle static at its
+    /// current pose, while the simulated world still moves them.
+    #[arg(long)]
+    no_prediction: bool,
     /// Scheme, or all. With --sweep, the scheme swept (all means cld).
     #[arg(long, default_value = "all", value_parser = SchemeParser::<SimScheme>::new())]
     scheme: SimScheme,

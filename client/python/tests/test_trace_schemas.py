@@ -138,12 +138,13 @@ def test_the_solve_schema_refuses_what_the_writer_never_writes(daemon_trace, nam
     assert not v.is_valid(message), f"{name}: accepted"
 
 
+# Each mutation gets the scene and the index of an entity that has lines.
 SCENE_MUTATIONS = {
-    "a line type beyond LINE_LIST": lambda m: _put(m, 5, "entities", 1, "lines", 0, "type"),
-    "nsec of a whole second": lambda m: _put(m, 1_000_000_000, "entities", 0, "timestamp", "nsec"),
-    "a point without z": lambda m: _drop(m, "entities", 1, "lines", 0, "points", 0, "z"),
-    "a cube, never written": lambda m: _put(m, [{}], "entities", 0, "cubes"),
-    "an entity without its id": lambda m: _drop(m, "entities", 0, "id"),
+    "a line type beyond LINE_LIST": lambda m, k: _put(m, 5, "entities", k, "lines", 0, "type"),
+    "nsec of a whole second": lambda m, k: _put(m, 1_000_000_000, "entities", 0, "timestamp", "nsec"),
+    "a point without z": lambda m, k: _drop(m, "entities", k, "lines", 0, "points", 0, "z"),
+    "a cube, never written": lambda m, k: _put(m, [{}], "entities", 0, "cubes"),
+    "an entity without its id": lambda m, k: _drop(m, "entities", 0, "id"),
 }
 
 
@@ -151,9 +152,10 @@ SCENE_MUTATIONS = {
 def test_the_scene_schema_refuses_what_foxglove_would_not_read(daemon_trace, name):
     schemas, messages = daemon_trace
     v = validator(schemas["/cldnav/scene"][1])
-    message = first(messages, "/cldnav/scene", lambda m: m["entities"][1]["lines"])
+    message = first(messages, "/cldnav/scene", lambda m: any(e["lines"] for e in m["entities"]))
+    with_lines = next(k for k, e in enumerate(message["entities"]) if e["lines"])
     assert v.is_valid(message)
-    SCENE_MUTATIONS[name](message)
+    SCENE_MUTATIONS[name](message, with_lines)
     assert not v.is_valid(message), f"{name}: accepted"
 
 

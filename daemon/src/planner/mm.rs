@@ -33,7 +33,7 @@ use super::reference::Polyline;
 use super::scheme::term_table;
 use super::seeds;
 use super::settings::clarabel_settings;
-use super::verify::{braking_plan, clearance_now, interval_shortfalls, verify};
+use super::verify::{braking_plan, clearance_now, interval_shortfalls, required_clearance, verify};
 use super::{Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, Snapshot, SolverOutcome};
 use super::{RobotState, WarmStart};
 use crate::model::geometry::ConvexPolygon2;
@@ -124,7 +124,8 @@ fn scripted(ctx: &Context<'_>, controls: &[Control]) -> Option<Plan> {
     let m = snap.mission;
     let states = m.robot.kinematics.rollout(snap.state.pose, controls, ctx.dt());
     let now = clearance_now(&m.robot, snap.state.pose, &ctx.all);
-    let verification = verify(&m.robot, &states, controls, ctx.dt(), &ctx.all, ctx.settings().d_min.min(now));
+    let threshold = required_clearance(ctx.settings().d_min, now);
+    let verification = verify(&m.robot, &states, controls, ctx.dt(), &ctx.all, threshold);
     if !verification.passed() {
         return None;
     }
@@ -383,14 +384,14 @@ enum Verdict {
 /// back for [`repair`] instead.
 ///
 /// A robot already closer than `d_min` (pushed, or an obstacle appeared) but not touching may
-/// still move if its plan never gets closer than it is now: the threshold is
-/// `min(d_min, clearance now)`. (A robot touching or overlapping an obstacle never gets here:
-/// [`recovery`].)
+/// still move if its plan never gets closer than it is now, to within the between-step check's
+/// resolution ([`required_clearance`]). (A robot touching or overlapping an obstacle never gets
+/// here: [`recovery`].)
 fn conclude(ctx: &Context<'_>, mm: Mm, repair: bool) -> Verdict {
     let snap = ctx.snap;
     let robot = &snap.mission.robot;
     let now = clearance_now(robot, snap.state.pose, &ctx.all);
-    let threshold = ctx.settings().d_min.min(now);
+    let threshold = required_clearance(ctx.settings().d_min, now);
     let verification = verify(robot, &mm.eval.states, &mm.iterate.controls, ctx.dt(), &ctx.all, threshold);
     // Under a deadline the seed itself (an exact rollout) is a plan when it verifies.
     if verification.passed() && (mm.any_solved || mm.cut_short) {

@@ -35,6 +35,24 @@ pub fn clearance_now(robot: &Robot, pose: State, tracks: &[ObstacleTrack]) -> f6
     tracks.iter().map(|t| clearance_to(robot, &pose, t, 0)).fold(f64::INFINITY, f64::min)
 }
 
+/// The clearance a plan must keep, at the steps and between them, from a robot whose clearance
+/// now is `now`: `d_min`, or, for a robot already closer than `d_min` (pushed, braked into it,
+/// an obstacle appeared) but not touching, what it has now less the between-step check's
+/// [`RESOLUTION`](super::between_steps::RESOLUTION).
+///
+/// Why less the resolution: the plan's first interval starts at `now`, and a bound that is at
+/// most the resolution conservative cannot certify an interval that starts exactly at its
+/// target; with `min(d_min, now)` no plan out of such a state ever verified, and a robot braked
+/// to 0.09 m of a rack stood there for good (issue 12, found merging the between-step check
+/// with issue 11's seeds). The approximation is 1 mm, inside d_min, for a robot already inside it.
+pub fn required_clearance(d_min: f64, now: f64) -> f64 {
+    if now < d_min {
+        now - super::between_steps::RESOLUTION
+    } else {
+        d_min
+    }
+}
+
 /// The outcome of checking a plan.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Verification {

@@ -68,10 +68,11 @@ pub enum EndReason {
     /// The exact footprint touched an obstacle.
     Collision,
     /// No progress along the reference for the deadlock window, and the planner said nothing
-    /// (no `Stalled` plan in that window).
+    /// (no `Stalled` plan, no plan whose progress state is stalled, in that window).
     Deadlock,
     /// No progress along the reference for the deadlock window, reported by the planner: a
-    /// `Stalled` plan within that window.
+    /// `Stalled` plan, or an `Unsafe`/`Infeasible` one whose progress state is stalled, within
+    /// that window.
     Stalled,
     /// The step cap was reached.
     StepCap,
@@ -223,7 +224,9 @@ pub fn run_traced(
         }
         if deadlock.stalled(&state) {
             let recent = steps.len().saturating_sub(deadlock.window);
-            let reported = steps[recent..].iter().any(|s| s.status == STALLED);
+            // Reported: a `Stalled` plan, or a worse status (`Unsafe`, `Infeasible`) whose progress
+            // byte says stalled: either way the robot stack was told.
+            let reported = steps[recent..].iter().any(|s| s.status == STALLED || s.progress == STALLED);
             end = if reported { EndReason::Stalled } else { EndReason::Deadlock };
             break;
         }
@@ -234,7 +237,7 @@ pub fn run_traced(
     Run { steps, final_state: state, ledger, end, prediction: limits.prediction }
 }
 
-/// The name of [`PlanStatus::Stalled`].
+/// The name of [`PlanStatus::Stalled`] and of the progress state `Stalled`.
 const STALLED: &str = "stalled";
 
 /// The progress state's name.

@@ -249,7 +249,9 @@ pub fn silent_standstill(scenario: &Scenario, run: &Run) -> Option<(usize, f64)>
         let moved = |j: usize| along[k] - along[j] >= threshold || to_goal[j] - to_goal[k] >= threshold;
         let since = (0..k).rev().find(|&j| moved(j)).map_or(0, |j| j + 1);
         let still = (k - since) as f64 * dt;
-        let reported = run.steps[since..=k].iter().any(|s| s.status == "stalled" || s.progress == "waiting");
+        let reported = run.steps[since..=k]
+            .iter()
+            .any(|s| s.status == "stalled" || matches!(s.progress.as_str(), "stalled" | "waiting"));
         if still > m.settings.stall_window_s + dt + 1e-9 && !reported && to_goal[k] > m.goal_tolerance {
             return Some((k, still));
         }

@@ -73,3 +73,24 @@ fn with_nothing_verified_in_time_the_braking_plan_is_returned() {
     assert!(out.plan.controls.iter().all(|u| u[0] == 0.0), "a robot at rest brakes by standing still");
     assert!(verified(&sc, &out));
 }
+
+/// 64 octagons in one place near the robot: the program keeps the nearest pairs of each step
+/// and says how many it left out; the plan is still checked against every obstacle.
+#[test]
+fn many_obstacles_near_the_robot_are_capped_per_step_and_counted() {
+    let mut sc = factory();
+    let octagon = ConvexPolygon2::regular(Vec2::new(2.5, 5.6), 0.15, 8).expect("an octagon");
+    sc.obstacles = vec![octagon; 64];
+    sc.obstacle_names = (0..64).map(|i| format!("oct{i}")).collect();
+    sc.mission.settings.deadline_ms = Some(60_000.0);
+    let out = plan_cold(&sc);
+    assert!(out.diagnostics.pairs_left_out > 0, "{:?}", out.diagnostics.pairs_left_out);
+    let mut uncapped = sc.clone();
+    uncapped.mission.settings.max_pairs_per_step = 64;
+    let all = plan_cold(&uncapped);
+    assert_eq!(all.diagnostics.pairs_left_out, 0);
+    let cones = |o: &PlanOutcome| o.diagnostics.iterations.first().map_or(0, |i| i.size.second_order_cones);
+    assert!(cones(&out) * 4 < cones(&all), "the cap shrinks the program: {} vs {}", cones(&out), cones(&all));
+    assert!(matches!(out.status, PlanStatus::Ok | PlanStatus::Degraded), "{:?}", out.status);
+    assert!(verified(&sc, &out));
+}

@@ -91,7 +91,8 @@ impl CollisionModel {
         states: &[State],
         safety: &SafetySpec,
         reach: f64,
-    ) -> Vec<CollisionPair> {
+        cap: usize,
+    ) -> (Vec<CollisionPair>, usize) {
         let r_max = robot.radius();
         let mut pairs = Vec::new();
         for (i, track) in obstacles.iter().enumerate() {
@@ -105,19 +106,22 @@ impl CollisionModel {
                         let gap = d.norm() - r_max - o.radius_about(c) - extra;
                         if gap <= safety.required + safety.margin + reach {
                             let normal = if d.norm() > 1e-9 { d / d.norm() } else { Vec2::new(1.0, 0.0) };
-                            pairs.push(CollisionPair { step: h, obstacle: i, normal });
+                            pairs.push((gap, CollisionPair { step: h, obstacle: i, normal }));
                         }
                     }
                     CollisionModel::DualFixed | CollisionModel::DualTimeVarying => {
                         let sep = separation(&robot.footprint, Pose2::new(s[0], s[1], s[2]), o);
                         if sep.distance - extra <= safety.d_max + safety.margin + reach {
-                            pairs.push(CollisionPair { step: h, obstacle: i, normal: sep.normal });
+                            pairs.push((
+                                sep.distance - extra,
+                                CollisionPair { step: h, obstacle: i, normal: sep.normal },
+                            ));
                         }
                     }
                 }
             }
         }
-        pairs
+        keep_nearest(pairs, cap)
     }
 
     /// The clearance the model guards at steps `1..=H` of `states`: for the exact shapes the
@@ -171,6 +175,32 @@ impl CollisionModel {
     }
 }
 
+/// The pairs with at most `cap` per step, the nearest of each step (by the gap each was kept
+/// with), in their original order; and how many were left out.
+///
+/// Why a cap: the program grows with the pairs (each a second-order cone and its multipliers),
+/// and 64 obstacles near the robot made one MM iteration take about 100 ms where a built-in
+/// scene takes 5. The pairs left out are the farther ones at their step; verification still
+/// checks every obstacle, so a plan that comes too close to one left out fails as any other.
+/// Where no step has more than `cap` pairs (every built-in scene at the default), nothing
+/// changes.
+fn keep_nearest(pairs: Vec<(f64, CollisionPair)>, cap: usize) -> (Vec<CollisionPair>, usize) {
+    let mut by_step: std::collections::BTreeMap<usize, Vec<(f64, usize)>> = std::collections::BTreeMap::new();
+    for (k, (gap, p)) in pairs.iter().enumerate() {
+        by_step.entry(p.step).or_default().push((*gap, k));
+    }
+    let mut keep = vec![true; pairs.len()];
+    for step in by_step.values_mut().filter(|v| v.len() > cap) {
+        step.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for &(_, k) in &step[cap..] {
+            keep[k] = false;
+        }
+    }
+    let left_out = keep.iter().filter(|k| !**k).count();
+    let kept = pairs.into_iter().zip(keep).filter(|(_, k)| *k).map(|((_, p), _)| p).collect();
+    (kept, left_out)
+}
+
 /// A 16-gon circumscribing the obstacle's disc about its centroid (the PMM guide's obstacle).
 ///
 /// The 16-gon is convex by construction, however small the obstacle (a triangle of
@@ -182,4 +212,32 @@ fn disc_polygon(o: &ConvexPolygon2) -> ConvexPolygon2 {
     let c = o.centroid();
     let r = o.radius_about(c) / (std::f64::consts::PI / 16.0).cos();
     ConvexPolygon2::regular(c, r, 16).unwrap_or_else(|_| o.clone())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pair(step: usize, obstacle: usize) -> CollisionPair {
+        CollisionPair { step, obstacle, normal: Vec2::new(1.0, 0.0) }
+    }
+
+    #[test]
+    fn the_cap_keeps_the_nearest_pairs_of_each_step_in_their_order() {
+        let pairs = vec![
+            (0.5, pair(1, 0)),
+            (0.1, pair(1, 1)),
+            (0.3, pair(1, 2)),
+            (0.9, pair(2, 0)),
+            (0.2, pair(1, 3)),
+            (0.4, pair(2, 1)),
+        ];
+        let (kept, left_out) = keep_nearest(pairs.clone(), 2);
+        let ids: Vec<(usize, usize)> = kept.iter().map(|p| (p.step, p.obstacle)).collect();
+        assert_eq!(ids, vec![(1, 1), (2, 0), (1, 3), (2, 1)]);
+        assert_eq!(left_out, 2);
+        let (all, none) = keep_nearest(pairs.clone(), 8);
+        assert_eq!(all.len(), pairs.len());
+        assert_eq!(none, 0);
+    }
 }

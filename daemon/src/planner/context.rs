@@ -37,6 +37,9 @@ pub(crate) struct Context<'a> {
     pub(crate) safety: SafetySpec,
     /// The scheme's collision model.
     pub(crate) collision: CollisionModel,
+    /// The most (obstacle, step) pairs any stage of this replan left out for
+    /// `max_pairs_per_step` (reported in the diagnostics).
+    pub(crate) pairs_left_out: std::cell::Cell<usize>,
 }
 
 impl<'a> Context<'a> {
@@ -81,6 +84,7 @@ impl<'a> Context<'a> {
             learning_scale: mission_learning_scale(snap),
             safety: collision.safety_spec(st),
             collision,
+            pairs_left_out: std::cell::Cell::new(0),
         }
     }
 
@@ -135,7 +139,9 @@ impl<'a> Context<'a> {
         let robot = &m.robot;
         let r_max = robot.radius();
         let reach = std::f64::consts::SQRT_2 * trust.position + r_max * trust.heading + st.prune_margin;
-        let pairs = self.collision.pairs(robot, &self.obstacles, &iterate.states, &self.safety, reach);
+        let cap = st.max_pairs_per_step;
+        let (pairs, left_out) = self.collision.pairs(robot, &self.obstacles, &iterate.states, &self.safety, reach, cap);
+        self.pairs_left_out.set(self.pairs_left_out.get().max(left_out));
         let reference = self
             .window
             .poses

@@ -108,6 +108,7 @@ pub(crate) fn replan(
         Verdict::Final(status, plan) => (status, plan),
         Verdict::Dips(mm, dips) => repair(&mut ctx, mm, dips, program, &mut diag, budget),
     };
+    diag.pairs_left_out = ctx.pairs_left_out.get();
     warm.previous = Some((snap.state.time_s, plan.controls.clone()));
     warm.progress = ctx.window.progress;
     diag.progress = warm.monitor.judge(snap, &Judged { along_m: ctx.window.progress, routed });

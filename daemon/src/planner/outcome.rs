@@ -99,6 +99,10 @@ fn is_false(v: &bool) -> bool {
     !*v
 }
 
+fn is_zero_count(v: &usize) -> bool {
+    *v == 0
+}
+
 fn is_zero(v: &f64) -> bool {
     *v == 0.0
 }
@@ -173,6 +177,10 @@ pub struct Diagnostics {
     /// The progress monitor's judgement at this replan (`Unknown` in traces written before it).
     #[serde(default)]
     pub progress: Progress,
+    /// The most (obstacle, step) pairs a stage left out of the program for
+    /// `max_pairs_per_step` (absent when none was).
+    #[serde(default, skip_serializing_if = "is_zero_count")]
+    pub pairs_left_out: usize,
     /// What the deadline did (absent from records made before deadlines existed).
     #[serde(default)]
     pub deadline: DeadlineReport,

@@ -203,6 +203,10 @@ pub struct PlannerSettings {
     /// `planner::progress::stall_threshold_m` over it, short of the goal and with no mover near,
     /// gets `Stalled` plans.
     pub stall_window_s: f64,
+    /// Most (obstacle, step) pairs the program holds per step, the nearest (default 8; no
+    /// built-in scene comes near it). The rest are left out of the program, not out of the
+    /// verification; the diagnostics say how many.
+    pub max_pairs_per_step: usize,
     /// Time one replan may take, milliseconds, counted from the call (default: half of T0,
     /// see [`PlannerSettings::deadline`]).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -227,6 +231,7 @@ impl Default for PlannerSettings {
             guide_margin: 0.1,
             prune_margin: 0.3,
             stall_window_s: 3.0,
+            max_pairs_per_step: 8,
             deadline_ms: None,
         }
     }

@@ -26,6 +26,8 @@ pub const TOLERANCE: (f64, f64) = (1e-12, 1e3);
 pub const TRUST_POSITION_M: (f64, f64) = (1e-6, 1e3);
 /// Trust region in heading, rad.
 pub const TRUST_HEADING_RAD: (f64, f64) = (1e-6, 10.0);
+/// Most (obstacle, step) pairs per step in the program: up to every obstacle the wire carries.
+pub const PAIRS_PER_STEP: usize = cldnav_schema::capacity::MAX_OBSTACLES;
 /// Replan deadline, ms.
 pub const DEADLINE_MS: (f64, f64) = (0.1, crate::planner::settings::MAX_DEADLINE_MS);
 /// Penalty on clearance slack.

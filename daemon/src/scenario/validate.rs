@@ -167,6 +167,12 @@ pub(super) fn planner(p: &PlannerSettings) -> Result<(), ScenarioError> {
     for (f, v) in [("planner.guide_margin", p.guide_margin), ("planner.prune_margin", p.prune_margin)] {
         check_range(f, v, (0.0, ranges::DISTANCE))?;
     }
+    if !(1..=ranges::PAIRS_PER_STEP).contains(&p.max_pairs_per_step) {
+        return Err(invalid(
+            "planner.max_pairs_per_step",
+            format!("must be 1 to {}, got {}", ranges::PAIRS_PER_STEP, p.max_pairs_per_step),
+        ));
+    }
     if let Some(ms) = p.deadline_ms {
         check_range("planner.deadline_ms", ms, ranges::DEADLINE_MS)?;
     }

@@ -227,6 +227,11 @@ struct SimArgs {
     /// current pose, while the simulated world still moves them.
     #[arg(long)]
     no_prediction: bool,
+    /// Keep a wall-clock deadline of this many ms per replan, as the daemon would (the runs then
+    /// depend on this machine's speed and load). Default: no deadline, the runs in simulated
+    /// time the same everywhere.
+    #[arg(long)]
+    deadline_ms: Option<f64>,
     /// Scheme, or all. With --sweep, the scheme swept (all means cld).
     #[arg(long, default_value = "all", value_parser = SchemeParser::<SimScheme>::new())]
     scheme: SimScheme,

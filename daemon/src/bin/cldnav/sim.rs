@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, Result};
 use cldnav::planner::scheme::Scheme;
-use cldnav::scenario::Scenario;
+use cldnav::scenario::{ranges, Scenario};
 use cldnav::sim::closed_loop::{self, RunLimits};
 use cldnav::sim::report::{self, SchemeRun, SweepRun};
 use cldnav::sim::summary::{trajectory, RunSummary};
@@ -18,10 +18,20 @@ use crate::{edge, SimArgs};
 /// Runs the comparison (every scheme, or the one chosen) or, with `--sweep`, one scheme per value
 /// of a weight; writes the reports into `--out` and prints the table.
 pub fn sim(args: SimArgs, out: &mut dyn Write) -> Result<bool> {
-    let base = edge::load(&args.scenario)?;
+    let mut base = edge::load(&args.scenario)?;
+    if let Some(ms) = args.deadline_ms {
+        if !(ranges::DEADLINE_MS.0..=ranges::DEADLINE_MS.1).contains(&ms) {
+            return Err(anyhow!("--deadline-ms must lie in {:?} ms, got {ms}", ranges::DEADLINE_MS));
+        }
+        base.mission.settings.deadline_ms = Some(ms);
+    }
     let single = args.scheme.single();
     let trace = args.trace.as_deref();
-    let limits = RunLimits { prediction: !args.no_prediction, ..RunLimits::default() };
+    let limits = RunLimits {
+        prediction: !args.no_prediction,
+        wall_clock_deadline: args.deadline_ms.is_some(),
+        ..RunLimits::default()
+    };
     match args.sweep.as_deref() {
         None => {
             let schemes = single.map_or(Scheme::ALL.to_vec(), |s| vec![s]);

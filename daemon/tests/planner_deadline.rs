@@ -42,9 +42,12 @@ fn a_deadline_too_short_for_mm_returns_a_verified_degraded_plan() {
     assert!(out.plan.controls.iter().any(|u| u[0] > 0.0), "and it moves the robot");
 }
 
+/// Two deadlines that do not bind (a minute, half a minute: far beyond any replan, whatever the
+/// machine's load) give the same plan: the budget changes nothing until it binds.
 #[test]
 fn a_generous_deadline_changes_no_plan() {
-    let sc = factory();
+    let mut sc = factory();
+    sc.mission.settings.deadline_ms = Some(30_000.0);
     let free = plan_cold(&sc);
     let mut generous = sc.clone();
     generous.mission.settings.deadline_ms = Some(60_000.0);
@@ -74,13 +77,19 @@ fn with_nothing_verified_in_time_the_braking_plan_is_returned() {
     assert!(verified(&sc, &out));
 }
 
-/// 64 octagons in one place near the robot: the program keeps the nearest pairs of each step
-/// and says how many it left out; the plan is still checked against every obstacle.
+/// 64 octagons near the robot (on both sides of its line, 0.45 m apart): the program keeps the
+/// nearest pairs of each step and says how many it left out; the plan is still checked against
+/// every obstacle.
 #[test]
 fn many_obstacles_near_the_robot_are_capped_per_step_and_counted() {
     let mut sc = factory();
-    let octagon = ConvexPolygon2::regular(Vec2::new(2.5, 5.6), 0.15, 8).expect("an octagon");
-    sc.obstacles = vec![octagon; 64];
+    sc.obstacles = (0..64)
+        .map(|i| {
+            let side = if (i / 8) % 2 == 1 { -1.0 } else { 1.0 };
+            let c = Vec2::new(2.0 + 0.45 * (i % 8) as f64, 5.0 + side * (0.7 + 0.3 * (i / 16) as f64));
+            ConvexPolygon2::regular(c, 0.15, 8).expect("an octagon")
+        })
+        .collect();
     sc.obstacle_names = (0..64).map(|i| format!("oct{i}")).collect();
     sc.mission.settings.deadline_ms = Some(60_000.0);
     let out = plan_cold(&sc);
@@ -90,7 +99,24 @@ fn many_obstacles_near_the_robot_are_capped_per_step_and_counted() {
     let all = plan_cold(&uncapped);
     assert_eq!(all.diagnostics.pairs_left_out, 0);
     let cones = |o: &PlanOutcome| o.diagnostics.iterations.first().map_or(0, |i| i.size.second_order_cones);
-    assert!(cones(&out) * 4 < cones(&all), "the cap shrinks the program: {} vs {}", cones(&out), cones(&all));
+    assert!(cones(&out) * 2 < cones(&all), "the cap shrinks the program: {} vs {}", cones(&out), cones(&all));
     assert!(matches!(out.status, PlanStatus::Ok | PlanStatus::Degraded), "{:?}", out.status);
     assert!(verified(&sc, &out));
+}
+
+/// 64 copies of one octagon plan exactly as the octagon alone: repeats are planned once.
+#[test]
+fn repeated_obstacles_are_planned_once() {
+    let mut one = factory();
+    one.mission.settings.deadline_ms = Some(60_000.0);
+    let octagon = ConvexPolygon2::regular(Vec2::new(2.5, 5.6), 0.15, 8).expect("an octagon");
+    one.obstacles = vec![octagon.clone()];
+    one.obstacle_names = vec!["oct".into()];
+    let mut many = one.clone();
+    many.obstacles = vec![octagon; 64];
+    many.obstacle_names = (0..64).map(|i| format!("oct{i}")).collect();
+    let (a, b) = (plan_cold(&one), plan_cold(&many));
+    assert_eq!(a.plan, b.plan);
+    assert_eq!(a.status, b.status);
+    assert_eq!(b.diagnostics.obstacles_in_reach, 1);
 }

@@ -63,7 +63,7 @@ impl<'a> Context<'a> {
         let kept: Vec<usize> = (0..all.len())
             .filter(|&i| {
                 let (swept, extra) = all[i].swept();
-                distance(&robot.footprint, pose0, &swept) <= reach + extra
+                !repeats_an_earlier(snap, i) && distance(&robot.footprint, pose0, &swept) <= reach + extra
             })
             .collect();
         let obstacles: Vec<ObstacleTrack> = kept.iter().map(|&i| all[i].clone()).collect();
@@ -249,6 +249,18 @@ pub(crate) fn predicted(snap: &Snapshot<'_>) -> Vec<ObstacleTrack> {
 
 /// What the learning term needs of each model: its curve, the samples so far (historical plus
 /// collected on this mission) and the samples one unit of spectral efficiency brings per step.
+/// Whether obstacle `i` of the snapshot repeats an earlier one exactly (same vertices, same
+/// motion): a perception stack that reports one object twice, or a hostile client sending 64
+/// copies. A repeat adds nothing to the program or the guide but their cost, so it is planned
+/// once; verification still checks every obstacle as sent.
+fn repeats_an_earlier(snap: &Snapshot<'_>, i: usize) -> bool {
+    let same = |j: usize| {
+        snap.obstacles[j].vertices() == snap.obstacles[i].vertices()
+            && motion_of(snap.motions, j) == motion_of(snap.motions, i)
+    };
+    i < snap.obstacles.len() && (0..i).any(same)
+}
+
 fn learning_stages(snap: &Snapshot<'_>) -> Vec<LearningStage> {
     let m = snap.mission;
     let dt = m.settings.step_s;

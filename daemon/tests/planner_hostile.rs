@@ -4,8 +4,8 @@
 //!
 //! Whatever the input, a replan returns (never panics) a plan of the horizon's shape with finite
 //! numbers and controls inside the box, and its status is true: `Ok`/`Degraded` only with every
-//! step at least `min(d_min, clearance now)` clear, `InCollision` exactly when the footprint
-//! touches or overlaps an obstacle at the measured state.
+//! step at least `verify::required_clearance(d_min, clearance now)` clear, `InCollision` exactly
+//! when the footprint touches or overlaps an obstacle at the measured state.
 //!
 //! Case counts are set per property so the file runs in about half a minute in the debug
 //! profile; `CLDNAV_PROPTEST_CASES=N` runs N cases per property instead (a longer hunt:
@@ -15,7 +15,7 @@ use cldnav::model::channel::Region;
 use cldnav::model::geometry::{ConvexPolygon2, Vec2};
 use cldnav::model::motion::ObstacleTrack;
 use cldnav::planner::scheme::Scheme;
-use cldnav::planner::verify::verify;
+use cldnav::planner::verify::{required_clearance, verify};
 use cldnav::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart, CONTACT_TOLERANCE};
 use cldnav::scenario::Scenario;
 use proptest::prelude::*;
@@ -102,7 +102,9 @@ fn plan_and_check(
     let colliding = now <= CONTACT_TOLERANCE;
     prop_assert_eq!(out.status == PlanStatus::InCollision, colliding, "status {:?}, clearance now {}", out.status, now);
     if matches!(out.status, PlanStatus::Ok | PlanStatus::Degraded) {
-        let floor = m.settings.d_min.min(now);
+        // d_min, or for a robot already inside it its clearance now less the between-step
+        // check's resolution (`verify::required_clearance`).
+        let floor = required_clearance(m.settings.d_min, now);
         prop_assert!(
             out.plan.clearance.iter().all(|c| *c >= floor),
             "verified plan below {floor}: {:?}",

@@ -93,8 +93,7 @@ pub fn verify(
         (1..states.len()).map(|h| values.iter().map(|v| v[h]).fold(f64::INFINITY, f64::min)).collect();
     let failing_steps = clearance.iter().enumerate().filter(|(_, c)| **c < d_min).map(|(h, _)| h + 1).collect();
     let mut failing_intervals = Vec::new();
-    for (k, (pair, control)) in states.windows(2).zip(controls).enumerate() {
-        let iv = Interval { start: pair[0], end: pair[1], control: *control, t0: k as f64 * dt, dt };
+    for (k, iv) in intervals(states, controls, dt) {
         let fails =
             tracks.iter().zip(&values).any(|(t, v)| lower_bound(robot, &iv, t, (v[k], v[k + 1]), d_min) < d_min);
         if fails {
@@ -102,6 +101,17 @@ pub fn verify(
         }
     }
     Verification { clearance, failing_steps, failing_intervals }
+}
+
+/// The intervals of a plan, `k` from step `k` to step `k + 1`, each holding control `k`.
+fn intervals<'s>(
+    states: &'s [State],
+    controls: &'s [Control],
+    dt: f64,
+) -> impl Iterator<Item = (usize, Interval)> + 's {
+    states.windows(2).zip(controls).enumerate().map(move |(k, (pair, control))| {
+        (k, Interval { start: pair[0], end: pair[1], control: *control, t0: k as f64 * dt, dt })
+    })
 }
 
 /// The (obstacle, interval) pairs of a plan that the between-step check refuses, each with the
@@ -118,8 +128,7 @@ pub(crate) fn interval_shortfalls(
     let mut out = Vec::new();
     for (i, t) in tracks.iter().enumerate() {
         let v: Vec<f64> = states.iter().enumerate().map(|(h, s)| clearance_to(robot, s, t, h)).collect();
-        for (k, (pair, control)) in states.windows(2).zip(controls).enumerate() {
-            let iv = Interval { start: pair[0], end: pair[1], control: *control, t0: k as f64 * dt, dt };
+        for (k, iv) in intervals(states, controls, dt) {
             if let Some(extra) = shortfall(robot, &iv, t, (v[k], v[k + 1]), d_min) {
                 out.push((i, k + 1, extra));
             }

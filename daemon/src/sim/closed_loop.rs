@@ -17,7 +17,7 @@
 
 use serde::Serialize;
 
-use super::world::{Approach, World};
+use super::world::{deepest_contact, Approach, World};
 use crate::model::kinematics::{position, Control, State};
 use crate::model::learning::DataLedger;
 use crate::planner::progress::Progress;
@@ -108,11 +108,7 @@ pub struct StepRecord {
 impl StepRecord {
     /// The deepest contact of the step: at the end pose or between the poses.
     pub fn contact(&self) -> Option<Approach> {
-        [self.closest_static, self.closest_moving]
-            .into_iter()
-            .flatten()
-            .filter(|a| a.distance <= 0.0)
-            .min_by(|a, b| a.distance.total_cmp(&b.distance))
+        deepest_contact(self.closest_static, self.closest_moving)
     }
 
     /// Whether the robot touched an obstacle during the step.

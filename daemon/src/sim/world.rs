@@ -38,6 +38,11 @@ pub struct Approach {
     pub time_s: f64,
 }
 
+/// The deeper of two closest approaches when it is a contact (distance at most 0).
+pub fn deepest_contact(a: Option<Approach>, b: Option<Approach>) -> Option<Approach> {
+    [a, b].into_iter().flatten().filter(|a| a.distance <= 0.0).min_by(|a, b| a.distance.total_cmp(&b.distance))
+}
+
 /// The outcome of one step of the world.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Step {
@@ -60,11 +65,7 @@ impl Step {
 
     /// The deepest contact of the step found by the continuous check, if any.
     pub fn contact(&self) -> Option<Approach> {
-        [self.closest_static, self.closest_moving]
-            .into_iter()
-            .flatten()
-            .filter(|a| a.distance <= 0.0)
-            .min_by(|a, b| a.distance.total_cmp(&b.distance))
+        deepest_contact(self.closest_static, self.closest_moving)
     }
 }
 

@@ -1,7 +1,12 @@
 //! `cldnav bench solver-settings`: dumped conic programs (`CLDNAV_DUMP_PROGRAMS`, Clarabel's JSON
 //! format) re-solved under Clarabel setting variants. Per variant: the interior-point iterations,
 //! the solver time (best of 3 per program), how many programs did not end `Solved`, and the
-//! largest relative change of the optimal value against the first variant.
+//! largest relative change of the optimal value against the first variant. Beside the solver
+//! time, two parts of it: the setup alone (`DefaultSolver::new`: copies, KKT structure,
+//! ordering, symbolic factorization), and a solve of a solver already set up whose data were
+//! overwritten in place (Clarabel's `update_data`, the same sparsity pattern). Their difference
+//! from the solver time is what keeping one program structure across MM iterations could save
+//! per program (issue 14).
 
 use std::path::{Path, PathBuf};
 
@@ -113,6 +118,12 @@ pub struct VariantTotals {
     pub ip_iterations: u32,
     /// Solver time, ms, summed over programs (each the best of 3).
     pub solver_ms: f64,
+    /// Of it, the setup alone (`DefaultSolver::new`), ms, summed (each the best of 3).
+    pub setup_ms: f64,
+    /// `update_data` with the program's own data into a solver already set up, then the solve,
+    /// ms, summed (each the best of 3); `None` when Clarabel refused an update for some program
+    /// (presolve reduced it or zeros were dropped).
+    pub updated_ms: Option<f64>,
     /// Programs that did not end `Solved`.
     pub unsolved: usize,
     /// Largest |obj - obj_ref| / max(1, |obj_ref|) against the first variant, over programs both
@@ -120,25 +131,53 @@ pub struct VariantTotals {
     pub max_objective_change: f64,
 }
 
-/// Solves `p` [`SOLVES`] times; the best time (ms) and the last solution's status, iterations and
-/// optimal value.
-fn best_of(
-    p: &Program,
-    name: &'static str,
-    settings: &DefaultSettings<f64>,
-) -> Result<(f64, SolverStatus, u32, f64), SolverSettingsError> {
-    let mut best = f64::INFINITY;
-    let mut last = (SolverStatus::Unsolved, 0, f64::NAN);
+/// One program's figures under one variant: best times (ms) of [`SOLVES`] cold solves, of their
+/// setups, and of [`SOLVES`] in-place updates then solves (`None`: updates refused), with the
+/// last cold solution's status, iterations and optimal value.
+struct Timed {
+    solve_ms: f64,
+    setup_ms: f64,
+    updated_ms: Option<f64>,
+    status: SolverStatus,
+    iterations: u32,
+    objective: f64,
+}
+
+fn best_of(p: &Program, name: &'static str, settings: &DefaultSettings<f64>) -> Result<Timed, SolverSettingsError> {
+    let setup = || {
+        DefaultSolver::new(&p.P, &p.q, &p.A, &p.b, &p.cones, settings.clone())
+            .map_err(|source| SolverSettingsError::Solver { variant: name, source })
+    };
+    let mut t = Timed {
+        solve_ms: f64::INFINITY,
+        setup_ms: f64::INFINITY,
+        updated_ms: None,
+        status: SolverStatus::Unsolved,
+        iterations: 0,
+        objective: f64::NAN,
+    };
     for _ in 0..SOLVES {
         let started = std::time::Instant::now();
-        let mut solver = DefaultSolver::new(&p.P, &p.q, &p.A, &p.b, &p.cones, settings.clone())
-            .map_err(|source| SolverSettingsError::Solver { variant: name, source })?;
+        let mut solver = setup()?;
+        t.setup_ms = t.setup_ms.min(started.elapsed().as_secs_f64() * 1e3);
         solver.solve();
-        best = best.min(started.elapsed().as_secs_f64() * 1e3);
+        t.solve_ms = t.solve_ms.min(started.elapsed().as_secs_f64() * 1e3);
         let s = &solver.solution;
-        last = (s.status, s.iterations, s.obj_val);
+        (t.status, t.iterations, t.objective) = (s.status, s.iterations, s.obj_val);
     }
-    Ok((best, last.0, last.1, last.2))
+    let mut solver = setup()?;
+    solver.solve();
+    for _ in 0..SOLVES {
+        let started = std::time::Instant::now();
+        if solver.update_data(&p.P, &p.q, &p.A, &p.b).is_err() {
+            t.updated_ms = None;
+            break;
+        }
+        solver.solve();
+        let ms = started.elapsed().as_secs_f64() * 1e3;
+        t.updated_ms = Some(t.updated_ms.map_or(ms, |best: f64| best.min(ms)));
+    }
+    Ok(t)
 }
 
 /// Re-solves every program under every variant of [`variants`].
@@ -150,6 +189,8 @@ pub fn compare(programs: &[Program]) -> Result<Vec<VariantTotals>, SolverSetting
             name,
             ip_iterations: 0,
             solver_ms: 0.0,
+            setup_ms: 0.0,
+            updated_ms: Some(0.0),
             unsolved: 0,
             max_objective_change: 0.0,
         })
@@ -157,10 +198,13 @@ pub fn compare(programs: &[Program]) -> Result<Vec<VariantTotals>, SolverSetting
     for p in programs {
         let mut reference = f64::NAN;
         for (k, (name, settings)) in variants.iter().enumerate() {
-            let (ms, status, iterations, obj) = best_of(p, name, settings)?;
+            let timed = best_of(p, name, settings)?;
+            let (status, obj) = (timed.status, timed.objective);
             let t = &mut totals[k];
-            t.solver_ms += ms;
-            t.ip_iterations += iterations;
+            t.solver_ms += timed.solve_ms;
+            t.setup_ms += timed.setup_ms;
+            t.updated_ms = t.updated_ms.zip(timed.updated_ms).map(|(a, b)| a + b);
+            t.ip_iterations += timed.iterations;
             let solved = status == SolverStatus::Solved;
             if !solved {
                 t.unsolved += 1;

@@ -153,12 +153,17 @@ fn compare_solver_settings(files: &[PathBuf], out: &mut dyn Write) -> Result<boo
     let programs = files.iter().map(|f| solver_settings::Program::read(f)).collect::<Result<Vec<_>, _>>()?;
     let totals = solver_settings::compare(&programs)?;
     writeln!(out, "{} programs", programs.len())?;
-    writeln!(out, "{:18} {:>10} {:>10} {:>10} {:>12}", "variant", "ip iters", "solver ms", "unsolved", "max |dobj|")?;
+    writeln!(
+        out,
+        "{:18} {:>10} {:>10} {:>10} {:>11} {:>10} {:>12}",
+        "variant", "ip iters", "solver ms", "setup ms", "updated ms", "unsolved", "max |dobj|"
+    )?;
     for t in &totals {
+        let updated = t.updated_ms.map_or_else(|| "refused".to_string(), |ms| format!("{ms:.1}"));
         writeln!(
             out,
-            "{:18} {:10} {:10.1} {:10} {:12.2e}",
-            t.name, t.ip_iterations, t.solver_ms, t.unsolved, t.max_objective_change
+            "{:18} {:10} {:10.1} {:10.1} {:>11} {:10} {:12.2e}",
+            t.name, t.ip_iterations, t.solver_ms, t.setup_ms, updated, t.unsolved, t.max_objective_change
         )?;
     }
     Ok(true)

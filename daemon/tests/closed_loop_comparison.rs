@@ -187,11 +187,17 @@ fn factory_comparison() {
     // data per second is CLD's within 0.5 %). The SVM's error is then higher under CLD than under
     // RDA, and so is the models' mean error, by a hair. See summary.md's "What we measured".
     //
-    // PMM+Commu's disc margins do not fit the dense passage: it must not reach the goal, and it
-    // must say so (a `Stalled` plan before the simulator's deadlock test fires).
+    // PMM+Commu's disc margins do not fit the dense passage: it stops in front of it and must
+    // say so (a `Stalled` plan). The detour along the guide may then take it round the racks to
+    // the goal (measured: 25.3 m against RDA's 19.3 m), never through the passage.
     let pmm = get(&runs, Scheme::PmmCommu);
-    assert!(!pmm.reached_goal, "PMM+Commu reached the goal: {:?}", pmm.end_reason);
-    assert_eq!(pmm.end_reason, EndReason::Stalled, "PMM+Commu's deadlock is reported");
+    assert!(pmm.stalled_plans > 0, "PMM+Commu's standstill is reported: {:?}", pmm.end_reason);
+    assert!(
+        !pmm.reached_goal || pmm.path_length_m >= 1.1 * rda.path_length_m,
+        "PMM+Commu reached the goal without a detour: {:.2} m against RDA's {:.2} m",
+        pmm.path_length_m,
+        rda.path_length_m
+    );
 }
 
 #[test]

@@ -65,13 +65,13 @@ pub(crate) fn replan(
         let (name, plan) = recovery::recovery_plan(&still);
         warm.previous = Some((snap.state.time_s, plan.controls.clone()));
         let along_m = Polyline::new(&snap.mission.reference).project(position(&snap.state.pose), warm.progress - 0.5);
-        let progress = warm.monitor.judge(snap, &Judged { along_m, routed: true });
+        let progress = warm.monitor.judge(snap, &Judged { along_m, route_to_go_m: None, routed: true });
         let diagnostics = Diagnostics { seed: name.to_string(), progress, ..Default::default() };
         return PlanOutcome { status: PlanStatus::InCollision, plan, diagnostics };
     }
     let mut ctx = Context::new(snap, warm.progress, term_table(snap.mission));
     let seed = seeds::choose(&mut ctx, warm);
-    let routed = seed.routed;
+    let (routed, route_to_go_m) = (seed.routed, seed.route_to_go_m);
     let mut diag = Diagnostics {
         seed: seed.name.to_string(),
         seeds: seed.merits,
@@ -83,7 +83,7 @@ pub(crate) fn replan(
         if let Some(plan) = scripted(&ctx, &seed.controls) {
             warm.previous = Some((snap.state.time_s, plan.controls.clone()));
             warm.progress = ctx.window.progress;
-            diag.progress = warm.monitor.judge(snap, &Judged { along_m: ctx.window.progress, routed });
+            diag.progress = warm.monitor.judge(snap, &Judged { along_m: ctx.window.progress, route_to_go_m, routed });
             let status = stalled(PlanStatus::Degraded, &diag.progress);
             return PlanOutcome { status, plan, diagnostics: diag };
         }
@@ -111,7 +111,7 @@ pub(crate) fn replan(
     diag.pairs_left_out = ctx.pairs_left_out.get();
     warm.previous = Some((snap.state.time_s, plan.controls.clone()));
     warm.progress = ctx.window.progress;
-    diag.progress = warm.monitor.judge(snap, &Judged { along_m: ctx.window.progress, routed });
+    diag.progress = warm.monitor.judge(snap, &Judged { along_m: ctx.window.progress, route_to_go_m, routed });
     let status = stalled(status, &diag.progress);
     PlanOutcome { status, plan, diagnostics: diag }
 }

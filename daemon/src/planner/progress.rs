@@ -2,11 +2,14 @@
 //! over a sliding window (`stall_window_s`), and why not when it is not.
 //!
 //! Each replan records one sample of the measured state: its progress along the reference (the
-//! reference window's projection) and its distance to the goal. Over the window, the robot
-//! *advances* when either grew by at least [`stall_threshold_m`] (progress along the reference
-//! up, or distance to the goal down): a robot going around an obstacle away from a straight
-//! reference still closes on the goal, a robot following a winding reference still moves along
-//! it. Otherwise, and short of the goal tolerance, it has stopped, and the monitor names why:
+//! reference window's projection), its distance to the goal, and the guide's collision-free
+//! distance still to go (to the next waypoint round the static obstacles, plus the reference
+//! beyond it; the measure the seeds are compared by). Over the window, the robot *advances*
+//! when any of them improved by at least [`stall_threshold_m`]: a robot going around an
+//! obstacle away from a straight reference still closes on the goal, a robot following a
+//! winding reference still moves along it, and a robot on a detour round a block, driving away
+//! from both the reference and the goal, still shortens its route. Otherwise, and short of the
+//! goal tolerance, it has stopped, and the monitor names why:
 //!
 //! - **waiting** for a moving obstacle near it (within `d_max`, the robot's radius and what the
 //!   nominal speed covers in one window): a robot that lets a mover pass is not stuck, the
@@ -53,6 +56,21 @@ pub struct ProgressSample {
     pub along_m: f64,
     /// Distance to the goal, metres.
     pub to_goal_m: f64,
+    /// The guide's collision-free distance still to go, metres (`None`: no guide, or a sample
+    /// recorded before this measure existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub route_to_go_m: Option<f64>,
+}
+
+impl ProgressSample {
+    /// How much `self` improved on `earlier` by the best of the three measures, metres.
+    pub fn gained_since(&self, earlier: &ProgressSample) -> f64 {
+        let route = match (earlier.route_to_go_m, self.route_to_go_m) {
+            (Some(then), Some(now)) if then.is_finite() && now.is_finite() => then - now,
+            _ => f64::NEG_INFINITY,
+        };
+        (self.along_m - earlier.along_m).max(earlier.to_goal_m - self.to_goal_m).max(route)
+    }
 }
 
 /// Whether the robot is getting anywhere (see the module documentation). Carried in the plan's
@@ -141,10 +159,12 @@ impl Progress {
 }
 
 /// What the monitor judges from besides the samples: the measured state's progress along the
-/// reference, and whether the guide found a route.
+/// reference, the guide's distance to go, and whether the guide found a route.
 pub(crate) struct Judged {
     /// Progress along the reference now, metres.
     pub(crate) along_m: f64,
+    /// The guide's collision-free distance to go from the robot, metres (`None`: no guide).
+    pub(crate) route_to_go_m: Option<f64>,
     /// Whether the guide found a route to its next waypoint.
     pub(crate) routed: bool,
 }
@@ -170,8 +190,7 @@ impl Monitor {
     /// goal) up to `now`, by the recorded samples: zero when the newest sample is already that
     /// far behind, the whole log's span when no sample is.
     pub(crate) fn still_for(&self, now: &ProgressSample, threshold: f64) -> f64 {
-        let moved =
-            |s: &&ProgressSample| now.along_m - s.along_m >= threshold || s.to_goal_m - now.to_goal_m >= threshold;
+        let moved = |s: &&ProgressSample| now.gained_since(s) >= threshold;
         let since = self.samples.iter().rev().find(moved).or(self.samples.first());
         since.map_or(0.0, |s| (now.time_s - s.time_s).max(0.0))
     }
@@ -180,8 +199,12 @@ impl Monitor {
     pub(crate) fn judge(&mut self, snap: &Snapshot<'_>, judged: &Judged) -> Progress {
         let m = snap.mission;
         let here = position(&snap.state.pose);
-        let now =
-            ProgressSample { time_s: snap.state.time_s, along_m: judged.along_m, to_goal_m: (here - m.goal()).norm() };
+        let now = ProgressSample {
+            time_s: snap.state.time_s,
+            along_m: judged.along_m,
+            to_goal_m: (here - m.goal()).norm(),
+            route_to_go_m: judged.route_to_go_m,
+        };
         let anchor = self.record(now, m.settings.stall_window_s, m.settings.step_s);
         if now.to_goal_m <= m.goal_tolerance {
             return Progress::AtGoal;
@@ -189,8 +212,7 @@ impl Monitor {
         let Some(anchor) = anchor else {
             return Progress::Unknown;
         };
-        let gained = (now.along_m - anchor.along_m).max(anchor.to_goal_m - now.to_goal_m);
-        if gained >= stall_threshold_m(m) {
+        if now.gained_since(&anchor) >= stall_threshold_m(m) {
             return Progress::Advancing;
         }
         if let Some(obstacle) = nearby_mover(snap) {
@@ -300,7 +322,7 @@ mod tests {
         state.pose[0] = x;
         state.time_s = t;
         let snap = Snapshot::new(state, &sc.obstacles, &sc.mission, &ledger);
-        monitor.judge(&snap, &Judged { along_m: x - sc.start[0], routed: true })
+        monitor.judge(&snap, &Judged { along_m: x - sc.start[0], route_to_go_m: None, routed: true })
     }
 
     #[test]
@@ -353,7 +375,7 @@ mod tests {
         state.pose[0] = 2.0;
         state.time_s = 4.0;
         let snap = Snapshot::new(state, &sc.obstacles, &sc.mission, &ledger).with_motions(&motions, 4.0);
-        let p = monitor.judge(&snap, &Judged { along_m: 1.0, routed: true });
+        let p = monitor.judge(&snap, &Judged { along_m: 1.0, route_to_go_m: None, routed: true });
         assert_eq!(p, Progress::Waiting { obstacle: 0 });
     }
 
@@ -377,7 +399,7 @@ mod tests {
                 state.pose = [20.0, 5.0, 0.0];
                 state.time_s = k as f64 * 0.2;
                 let snap = Snapshot::new(state, &sc.obstacles, &sc.mission, &ledger);
-                last = monitor.judge(&snap, &Judged { along_m: 19.0, routed: true });
+                last = monitor.judge(&snap, &Judged { along_m: 19.0, route_to_go_m: None, routed: true });
             }
             last
         };
@@ -402,5 +424,32 @@ mod tests {
         assert_eq!(judge_at(&mut monitor, &sc, 2.0, 100.0), Progress::Unknown);
         assert_eq!(judge_at(&mut monitor, &sc, 1.0, 50.0), Progress::Unknown, "backwards");
         assert_eq!(judge_at(&mut monitor, &sc, 18.9, 50.2), Progress::AtGoal);
+    }
+
+    /// A robot driving a detour away from the reference and the goal (both measures worse every
+    /// step) while its route to go shrinks is advancing; the same drive without the route
+    /// measure was judged stalled.
+    #[test]
+    fn a_detour_that_shortens_the_route_is_progress() {
+        let sc = Scenario::load("factory").expect("built in");
+        let ledger = sc.mission.empty_ledger();
+        let judge = |monitor: &mut Monitor, k: usize, route: Option<f64>| {
+            let mut state = sc.start_state();
+            let t = k as f64 * 0.2;
+            // Backs off along -x at 0.4 m/s: further from the goal, behind on the reference.
+            state.pose[0] = 3.0 - 0.4 * t;
+            state.time_s = t;
+            let snap = Snapshot::new(state, &sc.obstacles, &sc.mission, &ledger);
+            let along_m = state.pose[0] - sc.start[0];
+            monitor.judge(&snap, &Judged { along_m, route_to_go_m: route.map(|r| r - 0.4 * t), routed: true })
+        };
+        let (mut with_route, mut without) = (Monitor::default(), Monitor::default());
+        for k in 0..25 {
+            let (a, b) = (judge(&mut with_route, k, Some(30.0)), judge(&mut without, k, None));
+            if k >= 16 {
+                assert_eq!(a, Progress::Advancing, "step {k}: the route shrinks");
+                assert!(b.is_stalled(), "step {k}: without the route {b:?}");
+            }
+        }
     }
 }

@@ -61,6 +61,8 @@ pub(crate) struct Choice {
     pub(crate) routed: bool,
     /// Whether the replan tracks the guide's path (a detour) instead of the reference.
     pub(crate) detour: bool,
+    /// The guide's collision-free distance to go from the robot, metres (`None`: no guide).
+    pub(crate) route_to_go_m: Option<f64>,
 }
 
 /// The guide's path for this replan, its alternative, and how far the guide measures from a
@@ -79,7 +81,9 @@ struct Route {
 /// `warm` (rebuilt when the obstacles within reach or the inflation change).
 pub(crate) fn choose(ctx: &mut Context<'_>, warm: &mut WarmStart) -> Choice {
     let route = guide_route(ctx, warm);
-    let stood_still = stood_still(ctx, warm);
+    let here = position(&ctx.snap.state.pose);
+    let route_to_go_m = warm.guide.as_ref().map(|g| distance_to_go(g, here, route.target)).filter(|d| d.is_finite());
+    let stood_still = stood_still(ctx, warm, route_to_go_m);
     warm.detour = (warm.detour || stood_still) && route.bends;
     if warm.detour {
         ctx.detour(&route.path);
@@ -116,6 +120,7 @@ pub(crate) fn choose(ctx: &mut Context<'_>, warm: &mut WarmStart) -> Choice {
     let mut choice = pick(ctx, seeds, &progress, needed, forced);
     choice.routed = route.routed;
     choice.detour = warm.detour;
+    choice.route_to_go_m = route_to_go_m;
     choice
 }
 
@@ -129,13 +134,14 @@ fn min_progress(ctx: &Context<'_>, to_go: f64) -> f64 {
 }
 
 /// Whether the robot has gained less than the stall threshold for at least half the window.
-fn stood_still(ctx: &Context<'_>, warm: &WarmStart) -> bool {
+fn stood_still(ctx: &Context<'_>, warm: &WarmStart, route_to_go_m: Option<f64>) -> bool {
     let m = ctx.snap.mission;
     let here = position(&ctx.snap.state.pose);
     let now = ProgressSample {
         time_s: ctx.snap.state.time_s,
         along_m: ctx.window.progress,
         to_goal_m: (here - m.goal()).norm(),
+        route_to_go_m,
     };
     warm.monitor.still_for(&now, stall_threshold_m(m)) >= 0.5 * m.settings.stall_window_s
 }
@@ -297,5 +303,5 @@ fn pick(
     };
     let mut scored = scored;
     let (name, controls, _, _) = scored.swap_remove(k.min(scored.len().saturating_sub(1)));
-    Choice { name, controls, merits, routed: true, detour: false }
+    Choice { name, controls, merits, routed: true, detour: false, route_to_go_m: None }
 }

@@ -10,8 +10,12 @@
 //!
 //! The run ends at the goal (within the scenario's tolerance), at a collision (exact clearance
 //! <= 0 at a pose or anywhere between two), when the simulator's own deadlock test fires (less
-//! than `deadlock_progress_m` of progress along the reference in `deadlock_window_s`), at the
-//! step cap, or when the planner refuses its input. A deadlock the planner reported (a
+//! than `deadlock_progress_m` of progress along the reference in `deadlock_window_s`, while the
+//! robot drove less than `deadlock_motion_m`), at the step cap, or when the planner refuses its
+//! input. The motion condition keeps a detour from counting as a deadlock: round a block across
+//! the reference a robot drives away from the reference and from the goal for longer than the
+//! window (issue 11's narrow gap). A robot that drives for ever without arriving ends at the
+//! step cap instead, which is reported as such. A deadlock the planner reported (a
 //! `Stalled` plan within the deadlock window) ends the run as `stalled`; one only the simulator
 //! noticed as `deadlock`: the planner stood still in silence.
 
@@ -36,6 +40,11 @@ pub struct RunLimits {
     pub deadlock_window_s: f64,
     /// Progress along the reference below which the window counts as a deadlock (default 0.1 m).
     pub deadlock_progress_m: f64,
+    /// Distance driven over the window (path length) from which the robot is not deadlocked
+    /// whatever its progress (default 1.5 m: a quarter of the window at 0.25 m/s, a third of
+    /// what the built-in robot's nominal speed covers; issue 11's creeping car, under 0.13 m/s,
+    /// stays a deadlock).
+    pub deadlock_motion_m: f64,
     /// Whether replans keep the mission's wall-clock deadline (default false). The simulator
     /// runs in simulated time: without a deadline its runs are the same on every machine and
     /// under any load, which the comparison needs; with it, a run shows what the deadline does
@@ -53,6 +62,7 @@ impl Default for RunLimits {
             max_steps: 600,
             deadlock_window_s: 6.0,
             deadlock_progress_m: 0.1,
+            deadlock_motion_m: 1.5,
             wall_clock_deadline: false,
             prediction: true,
         }
@@ -242,12 +252,16 @@ fn progress_name(p: &Progress) -> &'static str {
 }
 
 /// Progress along the reference over the run, for the deadlock end: the robot's projection onto
-/// the reference after every step (searched from half a metre behind the previous one).
+/// the reference after every step (searched from half a metre behind the previous one), and the
+/// distance it has driven.
 struct DeadlockMonitor {
     reference: Polyline,
     window: usize,
     min_progress_m: f64,
-    log: Vec<f64>,
+    min_motion_m: f64,
+    /// Per step: (progress along the reference, path length driven since the start).
+    log: Vec<(f64, f64)>,
+    last: Option<crate::model::geometry::Vec2>,
 }
 
 impl DeadlockMonitor {
@@ -256,19 +270,50 @@ impl DeadlockMonitor {
             reference: Polyline::new(reference),
             window: (limits.deadlock_window_s / dt).ceil() as usize,
             min_progress_m: limits.deadlock_progress_m,
+            min_motion_m: limits.deadlock_motion_m,
             log: Vec::new(),
+            last: None,
         }
     }
 
     /// Records the state's progress; true when the last `window` steps gained less than
-    /// `min_progress_m`.
+    /// `min_progress_m` along the reference and drove less than `min_motion_m`.
     fn stalled(&mut self, state: &State) -> bool {
-        let s_min = self.log.last().copied().unwrap_or(0.0) - 0.5;
-        let now = self.reference.project(position(state), s_min);
-        self.log.push(now);
-        match self.log.len().checked_sub(1 + self.window) {
-            Some(then) => now - self.log[then] < self.min_progress_m,
+        let p = position(state);
+        let (s_prev, driven_prev) = self.log.last().copied().unwrap_or((0.0, 0.0));
+        let driven = driven_prev + self.last.map_or(0.0, |q| (p - q).norm());
+        self.last = Some(p);
+        let now = self.reference.project(p, s_prev - 0.5);
+        self.log.push((now, driven));
+        match self.log.len().checked_sub(1 + self.window).and_then(|then| self.log.get(then)) {
+            Some(&(s_then, driven_then)) => {
+                now - s_then < self.min_progress_m && driven - driven_then < self.min_motion_m
+            }
             None => false,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::geometry::Vec2;
+
+    /// Along a straight reference: standing still is a deadlock after the window; driving across
+    /// the reference (a detour, no progress along it) is not.
+    #[test]
+    fn a_detour_across_the_reference_is_not_a_deadlock() {
+        let reference = [Vec2::new(0.0, 0.0), Vec2::new(20.0, 0.0)];
+        let limits = RunLimits::default();
+        let dt = 0.2;
+        let (mut still, mut across) =
+            (DeadlockMonitor::new(&reference, &limits, dt), DeadlockMonitor::new(&reference, &limits, dt));
+        let window = (limits.deadlock_window_s / dt).ceil() as usize;
+        for k in 0..=window + 2 {
+            let y = 0.8 * k as f64 * dt;
+            let (s, a) = (still.stalled(&[2.0, 0.0, 0.0]), across.stalled(&[2.0, y, 1.57]));
+            assert_eq!(s, k >= window, "standing still, step {k}");
+            assert!(!a, "driving across, step {k}");
         }
     }
 }

@@ -10,7 +10,8 @@
 //! - solve time percentiles by nearest rank over the run's replans;
 //! - the time from standstill to the first `Stalled` plan: from the first step after which the
 //!   robot never again got [`stall_threshold_m`] further along the reference or closer to the
-//!   goal than it was at that first report, to the report.
+//!   goal than it was at that first report, nor drove that far (path length), to the report
+//!   (`Stillness`).
 //! - collisions (which obstacle, static or moving, when), the smallest clearance to static and
 //!   to moving obstacles over the whole run (continuous check, between the poses too), and the
 //!   time spent waiting: steps whose applied speed is below [`WAITING_SPEED`], times T0.
@@ -215,48 +216,77 @@ impl RunSummary {
 /// Seconds from the standstill that ended in the first `Stalled` plan to that plan (see the
 /// module documentation); `None` without a `Stalled` plan.
 pub fn stall_report_delay(scenario: &Scenario, run: &Run) -> Option<f64> {
-    let m = &scenario.mission;
     let first = run.steps.iter().position(|s| s.status == "stalled")?;
-    let reference = Polyline::new(&m.reference);
-    let mut along = Vec::with_capacity(first + 1);
-    for s in &run.steps[..=first] {
-        let before = along.last().copied().unwrap_or(0.0) - 0.5;
-        along.push(reference.project(position(&s.state), before));
-    }
-    let to_goal: Vec<f64> = run.steps[..=first].iter().map(|s| (position(&s.state) - m.goal()).norm()).collect();
-    let threshold = stall_threshold_m(m);
-    let moved = |j: usize| along[first] - along[j] >= threshold || to_goal[j] - to_goal[first] >= threshold;
-    let still_from = (0..first).rev().find(|&j| moved(j)).map_or(0, |j| j + 1);
-    Some((first - still_from) as f64 * m.settings.step_s)
+    let still = Stillness::of(scenario, &run.steps[..=first]);
+    Some((first - still.since(first)) as f64 * scenario.mission.settings.step_s)
 }
 
-/// The first step at which the robot had stood still (gained less than the monitor's threshold
-/// along the reference and towards the goal) for longer than the stall window plus one step,
-/// short of the goal, while no plan since the standstill began said `stalled` or `waiting`;
-/// with how long it had stood. `None` for a run that never stood still in silence.
+/// The first step at which the robot had stood still (see [`Stillness`]) for longer than the
+/// stall window plus one step, short of the goal, while no plan since the standstill began said
+/// `stalled` or `waiting`; with how long it had stood. `None` for a run that never stood still
+/// in silence.
 pub fn silent_standstill(scenario: &Scenario, run: &Run) -> Option<(usize, f64)> {
     let m = &scenario.mission;
-    let reference = Polyline::new(&m.reference);
-    let mut along: Vec<f64> = Vec::with_capacity(run.steps.len());
-    for s in &run.steps {
-        let before = along.last().copied().unwrap_or(0.0) - 0.5;
-        along.push(reference.project(position(&s.state), before));
-    }
-    let to_goal: Vec<f64> = run.steps.iter().map(|s| (position(&s.state) - m.goal()).norm()).collect();
-    let threshold = stall_threshold_m(m);
+    let still = Stillness::of(scenario, &run.steps);
     let dt = m.settings.step_s;
     for k in 0..run.steps.len() {
-        let moved = |j: usize| along[k] - along[j] >= threshold || to_goal[j] - to_goal[k] >= threshold;
-        let since = (0..k).rev().find(|&j| moved(j)).map_or(0, |j| j + 1);
-        let still = (k - since) as f64 * dt;
+        let since = still.since(k);
+        let stood = (k - since) as f64 * dt;
         let reported = run.steps[since..=k]
             .iter()
             .any(|s| s.status == "stalled" || matches!(s.progress.as_str(), "stalled" | "waiting"));
-        if still > m.settings.stall_window_s + dt + 1e-9 && !reported && to_goal[k] > m.goal_tolerance {
-            return Some((k, still));
+        if stood > m.settings.stall_window_s + dt + 1e-9 && !reported && still.to_goal[k] > m.goal_tolerance {
+            return Some((k, stood));
         }
     }
     None
+}
+
+/// Whether the robot stood still, step by step, as the simulator sees it: from step `j` to `k`
+/// it *moved* when it gained the monitor's threshold along the reference or towards the goal,
+/// or drove that far (path length: a detour round a block leaves both the reference and the goal
+/// behind for a while, and the simulator does not know the planner's route). A robot that moves
+/// without getting anywhere is not standing still; the simulator's deadlock test (less than
+/// 1.5 m driven in 6 s) or the step cap ends it, and the regression tests require a report
+/// then.
+struct Stillness {
+    along: Vec<f64>,
+    to_goal: Vec<f64>,
+    driven: Vec<f64>,
+    threshold: f64,
+}
+
+impl Stillness {
+    fn of(scenario: &Scenario, steps: &[StepRecord]) -> Self {
+        let m = &scenario.mission;
+        let reference = Polyline::new(&m.reference);
+        let (mut along, mut driven) = (Vec::with_capacity(steps.len()), Vec::with_capacity(steps.len()));
+        for (k, s) in steps.iter().enumerate() {
+            let before = along.last().copied().unwrap_or(0.0) - 0.5;
+            along.push(reference.project(position(&s.state), before));
+            let leg = k
+                .checked_sub(1)
+                .and_then(|j| steps.get(j))
+                .map_or(0.0, |p| (position(&s.state) - position(&p.state)).norm());
+            driven.push(driven.last().copied().unwrap_or(0.0) + leg);
+        }
+        Self {
+            along,
+            to_goal: steps.iter().map(|s| (position(&s.state) - m.goal()).norm()).collect(),
+            driven,
+            threshold: stall_threshold_m(m),
+        }
+    }
+
+    /// The first step of the standstill that `k` is in (`k` itself when it just moved).
+    fn since(&self, k: usize) -> usize {
+        let moved = |j: usize| {
+            self.along[k] - self.along[j] >= self.threshold
+                || self.to_goal[j] - self.to_goal[k] >= self.threshold
+                || self.driven[k] - self.driven[j] >= self.threshold
+        };
+        (0..k).rev().find(|&j| moved(j)).map_or(0, |j| j + 1)
+    }
 }
 
 #[cfg(test)]

@@ -18,6 +18,18 @@ fn plan_cold(sc: &Scenario) -> PlanOutcome {
     Planner::new().plan(&snap, &mut WarmStart::default())
 }
 
+/// 64 octagons near the robot, on both sides of its line, 0.45 m apart, with their names.
+fn octagon_grid() -> (Vec<ConvexPolygon2>, Vec<String>) {
+    let octagons = (0..64)
+        .map(|i| {
+            let side = if (i / 8) % 2 == 1 { -1.0 } else { 1.0 };
+            let c = Vec2::new(2.0 + 0.45 * (i % 8) as f64, 5.0 + side * (0.7 + 0.3 * (i / 16) as f64));
+            ConvexPolygon2::regular(c, 0.15, 8).expect("an octagon")
+        })
+        .collect();
+    (octagons, (0..64).map(|i| format!("oct{i}")).collect())
+}
+
 /// Whether the outcome's plan keeps `d_min` from every obstacle at every step and between the
 /// steps (checked here, not taken from the plan's own clearances).
 fn verified(sc: &Scenario, out: &PlanOutcome) -> bool {
@@ -83,14 +95,7 @@ fn with_nothing_verified_in_time_the_braking_plan_is_returned() {
 #[test]
 fn many_obstacles_near_the_robot_are_capped_per_step_and_counted() {
     let mut sc = factory();
-    sc.obstacles = (0..64)
-        .map(|i| {
-            let side = if (i / 8) % 2 == 1 { -1.0 } else { 1.0 };
-            let c = Vec2::new(2.0 + 0.45 * (i % 8) as f64, 5.0 + side * (0.7 + 0.3 * (i / 16) as f64));
-            ConvexPolygon2::regular(c, 0.15, 8).expect("an octagon")
-        })
-        .collect();
-    sc.obstacle_names = (0..64).map(|i| format!("oct{i}")).collect();
+    (sc.obstacles, sc.obstacle_names) = octagon_grid();
     sc.mission.settings.deadline_ms = Some(60_000.0);
     let out = plan_cold(&sc);
     assert!(out.diagnostics.pairs_left_out > 0, "{:?}", out.diagnostics.pairs_left_out);
@@ -119,4 +124,31 @@ fn repeated_obstacles_are_planned_once() {
     assert_eq!(a.plan, b.plan);
     assert_eq!(a.status, b.status);
     assert_eq!(b.diagnostics.obstacles_in_reach, 1);
+}
+
+/// One slow first iteration does not keep every later replan from optimising: a planner that
+/// has just seen a slow one (64 octagons, no pair cap) gets a deadline half that iteration,
+/// which starves the next replans; the estimate decays at each of them until MM runs again.
+/// Before the decay at starved replans, no later replan ran an iteration at all. The deadline
+/// is taken from the slow iteration measured here, so the test holds on any machine.
+#[test]
+fn one_slow_iteration_does_not_starve_the_following_replans() {
+    let mut crowded = factory();
+    (crowded.obstacles, crowded.obstacle_names) = octagon_grid();
+    crowded.mission.settings.max_pairs_per_step = 64;
+    crowded.mission.settings.deadline_ms = Some(60_000.0);
+    let mut planner = Planner::new();
+    let ledger = crowded.mission.empty_ledger();
+    let snap = Snapshot::new(crowded.start_state(), &crowded.obstacles, &crowded.mission, &ledger);
+    let slow = planner.plan(&snap, &mut WarmStart::default());
+    let slow_ms = slow.diagnostics.iterations.first().expect("MM ran without a deadline").solve_ms;
+
+    let mut sc = factory();
+    sc.mission.settings.deadline_ms = Some(0.5 * slow_ms);
+    let ledger = sc.mission.empty_ledger();
+    let snap = Snapshot::new(sc.start_state(), &sc.obstacles, &sc.mission, &ledger);
+    let runs: Vec<usize> =
+        (0..20).map(|_| planner.plan(&snap, &mut WarmStart::default()).diagnostics.iterations.len()).collect();
+    assert_eq!(runs[0], 0, "the first replan after the slow one is starved (deadline {:.1} ms)", 0.5 * slow_ms);
+    assert!(runs.iter().any(|&n| n > 0), "no replan optimised again: {runs:?}");
 }

@@ -5,7 +5,11 @@
 //! Clarabel gets what remains (less the reserve for rolling out and verifying) as its time
 //! limit. The estimate of an iteration is the slowest one of this replan so far, and before the
 //! first one the slowest first iteration the planner has seen recently (kept in the
-//! [`Planner`], decaying so that one slow replan does not starve the following ones). Work
+//! [`Planner`], decaying so that one slow replan does not starve the following ones). The
+//! memory decays at every replan, also at one that ran no iteration: a replan starved by the
+//! estimate learns nothing new, so without that decay one slow first iteration (a load spike,
+//! one crowded scene) would keep every later replan from optimising at all (measured: on 64
+//! octagons with a 10 ms deadline, one iteration in 111 replans; issue 14). Work
 //! before MM (pruning, the guide, the seeds) and after it (verification) counts against the same
 //! deadline.
 //!
@@ -45,6 +49,11 @@ impl IterationEstimate {
     /// Learns from a replan whose first MM iteration took `ms`.
     pub(crate) fn observe_first(&mut self, ms: f64) {
         self.first_ms = (self.first_ms * Self::DECAY).max(ms);
+    }
+
+    /// Forgets a little after a replan that ran no iteration.
+    pub(crate) fn decay(&mut self) {
+        self.first_ms *= Self::DECAY;
     }
 }
 
@@ -136,5 +145,11 @@ mod tests {
         assert_eq!(e.first_ms, 20.0);
         let b = Budget::new(Instant::now(), Duration::from_millis(15), e);
         assert!(!b.affords_iteration(), "a 20 ms first iteration does not fit in 13.5 ms");
+        // Starved replans (no iteration observed) still decay it: 20 * 0.8^3 = 10.24 ms fits.
+        for _ in 0..3 {
+            e.decay();
+        }
+        let b = Budget::new(Instant::now(), Duration::from_millis(15), e);
+        assert!(b.affords_iteration(), "{} ms after three starved replans", e.first_ms);
     }
 }

@@ -183,8 +183,9 @@ impl Planner {
         let started = std::time::Instant::now();
         let mut budget = deadline::Budget::new(started, snapshot.mission.settings.deadline(), self.estimate);
         let mut outcome = mm::replan(&mut self.program, snapshot, warm, &mut budget);
-        if let Some(first) = outcome.diagnostics.iterations.first() {
-            self.estimate.observe_first(first.solve_ms);
+        match outcome.diagnostics.iterations.first() {
+            Some(first) => self.estimate.observe_first(first.solve_ms),
+            None => self.estimate.decay(),
         }
         let d = &mut outcome.diagnostics;
         d.solve_ms = started.elapsed().as_secs_f64() * 1e3;

@@ -106,7 +106,7 @@ fn a_trace_cut_anywhere_reads_up_to_its_last_complete_chunk() {
                 assert!(t.cut_short, "a file cut at {cut} of {} says so", bytes.len());
                 assert!(t.solves.len() >= previous, "more bytes never give fewer records");
                 previous = t.solves.len();
-                saw_partial |= t.solves.len() > 0 && t.solves.len() < 150;
+                saw_partial |= !t.solves.is_empty() && t.solves.len() < 150;
                 for (i, r) in t.solves.iter().enumerate() {
                     assert_eq!(r.plan_sequence, i as u64 + 1, "records come back in order, none invented");
                 }

@@ -630,11 +630,12 @@ mod tests {
     /// the disc 16-gon of a triangle of circumradius 0.4 mm was refused by the input check.
     #[test]
     fn derived_polygons_of_tiny_ones_exist() {
+        use std::f64::consts::FRAC_PI_8;
         let c = v(12.0, 7.0);
         let tiny = ConvexPolygon2::new(&[0.0f64, 2.1, 4.2].map(|a| c + v(a.cos(), a.sin()) * 4e-4)).unwrap();
         let r = tiny.radius_about(tiny.centroid());
         let disc: Vec<Vec2> =
-            (0..16).map(|i| c + v((i as f64 * 0.3927).cos(), (i as f64 * 0.3927).sin()) * r).collect();
+            (0..16).map(|i| c + v((i as f64 * FRAC_PI_8).cos(), (i as f64 * FRAC_PI_8).sin()) * r).collect();
         // The input check of the time refused this disc (the bug's cause); with tolerances
         // relative to the polygon's size (schema::validate) it accepts it now, and the derived
         // constructors below depend on neither.

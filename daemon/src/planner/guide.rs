@@ -156,12 +156,9 @@ impl Guide {
         let mut prev = vec![usize::MAX; n + 2];
         let mut done = vec![false; n + 2];
         dist[s] = 0.0;
-        loop {
-            let Some(u) =
-                (0..n + 2).filter(|&i| !done[i] && dist[i].is_finite()).min_by(|&a, &b| dist[a].total_cmp(&dist[b]))
-            else {
-                break;
-            };
+        while let Some(u) =
+            (0..n + 2).filter(|&i| !done[i] && dist[i].is_finite()).min_by(|&a, &b| dist[a].total_cmp(&dist[b]))
+        {
             done[u] = true;
             if u == g {
                 break;

@@ -180,7 +180,7 @@ impl Layout {
         let h = stage.horizon;
         let s0 = stage.iterate.states[0];
         let o = stage.origin;
-        let layout = Layout {
+        Layout {
             states: (0..h).map(|_| [program.var(), program.var(), program.var()]).collect(),
             controls: (0..h).map(|_| [program.var(), program.var()]).collect(),
             safety: (0..h).map(|_| program.var()).collect(),
@@ -190,8 +190,7 @@ impl Layout {
             s0: [s0[0] - o.x, s0[1] - o.y, s0[2]],
             position_error: vec![None; h],
             heading_error: vec![None; h],
-        };
-        layout
+        }
     }
 
     /// Component `i` of state `h` (`h = 0` is the measured state, a constant).

@@ -129,7 +129,7 @@ pub(crate) fn status_reason(s: &PlanStatus, deadline: &DeadlineReport) -> String
 /// The plan sample's `deadline` byte: [`DEADLINE_CUT_SHORT`] and [`DEADLINE_OVERRAN`] as they
 /// apply.
 fn deadline_flags(d: &DeadlineReport) -> u8 {
-    u8::from(d.cut_short) * DEADLINE_CUT_SHORT | u8::from(d.overran) * DEADLINE_OVERRAN
+    (u8::from(d.cut_short) * DEADLINE_CUT_SHORT) | (u8::from(d.overran) * DEADLINE_OVERRAN)
 }
 
 /// The planner's weights from their wire form (not yet validated).

@@ -3,7 +3,12 @@
 //!
 //! The rule: MM does not start an iteration that its running estimate says will overrun, and
 //! Clarabel gets what remains (less the reserve for rolling out and verifying) as its time
-//! limit. The estimate of an iteration is the slowest one of this replan so far, and before the
+//! limit, less one and a half of its interior-point iterations: Clarabel looks at its clock
+//! only after each of them, so a solve stopped by its limit ends up to one iteration (and its
+//! post-processing) late. The length of an interior-point iteration is learned from the solves
+//! (Clarabel's time over its iterations plus one for the setup and first factorization; the
+//! slowest recent, carried as below); on 64 obstacles one takes about 1.5 ms, and without the
+//! headroom the replans that ran Clarabel to its limit ended 1-2 ms past a 10 ms deadline. The estimate of an iteration is the slowest one of this replan so far, and before the
 //! first one the slowest first iteration the planner has seen recently (kept in the
 //! [`Planner`], decaying so that one slow replan does not starve the following ones). The
 //! memory decays at every replan, also at one that ran no iteration: a replan starved by the
@@ -39,6 +44,8 @@ pub struct DeadlineReport {
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct IterationEstimate {
     first_ms: f64,
+    /// The slowest recent interior-point iteration of Clarabel, milliseconds.
+    ip_ms: f64,
 }
 
 impl IterationEstimate {
@@ -55,6 +62,11 @@ impl IterationEstimate {
     pub(crate) fn decay(&mut self) {
         self.first_ms *= Self::DECAY;
     }
+
+    /// Learns the length of an interior-point iteration from a replan's budget.
+    pub(crate) fn observe_solves(&mut self, budget: &Budget) {
+        self.ip_ms = (self.ip_ms * Self::DECAY).max(budget.ip_seen_ms);
+    }
 }
 
 /// The budget of one replan.
@@ -64,6 +76,10 @@ pub(crate) struct Budget {
     deadline: Duration,
     /// The slowest iteration of this replan so far, or the carried estimate before the first.
     iteration_ms: f64,
+    /// The carried estimate of an interior-point iteration.
+    ip_carried_ms: f64,
+    /// The slowest interior-point iteration of this replan's solves.
+    ip_seen_ms: f64,
 }
 
 impl Budget {
@@ -73,7 +89,13 @@ impl Budget {
 
     /// The budget of a replan that started at `started`, given `deadline` in all.
     pub(crate) fn new(started: Instant, deadline: Duration, estimate: IterationEstimate) -> Self {
-        Self { started, deadline, iteration_ms: estimate.first_ms }
+        Self { started, deadline, iteration_ms: estimate.first_ms, ip_carried_ms: estimate.ip_ms, ip_seen_ms: 0.0 }
+    }
+
+    /// Records a Clarabel solve: `solver_ms` over `ip_iterations` interior-point iterations
+    /// (one more counted for the setup and first factorization).
+    pub(crate) fn observe_solve(&mut self, solver_ms: f64, ip_iterations: u32) {
+        self.ip_seen_ms = self.ip_seen_ms.max(solver_ms / (f64::from(ip_iterations) + 1.0));
     }
 
     /// Milliseconds left for MM, the verification reserve taken off (never negative).
@@ -92,9 +114,10 @@ impl Budget {
         self.iteration_ms = self.iteration_ms.max(ms);
     }
 
-    /// Clarabel's time limit for the next solve, seconds: what is left for MM.
+    /// Clarabel's time limit for the next solve, seconds: what is left for MM, less one and a
+    /// half interior-point iterations (it may end that late).
     pub(crate) fn solver_time_limit_s(&self) -> f64 {
-        self.remaining_ms() * 1e-3
+        (self.remaining_ms() - 1.5 * self.ip_carried_ms.max(self.ip_seen_ms)).max(0.0) * 1e-3
     }
 
     /// Whether the whole replan, as of now, took longer than the deadline.
@@ -121,6 +144,11 @@ mod tests {
         b.observe(95.0);
         assert!(!b.affords_iteration(), "95 ms does not fit in 90");
         assert!(b.solver_time_limit_s() <= 0.09 && b.solver_time_limit_s() > 0.0);
+        // 20 interior-point iterations in 21 ms: 1 ms each, 1.5 ms of headroom.
+        let before = b.solver_time_limit_s();
+        b.observe_solve(21.0, 20);
+        let after = b.solver_time_limit_s();
+        assert!(before - after > 1.4e-3 && before - after < 1.6e-3, "{before} -> {after}");
     }
 
     #[test]

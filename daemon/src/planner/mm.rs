@@ -242,7 +242,7 @@ impl Mm {
 
     /// One MM iteration: stamps and solves the program at the stage, then accepts or rejects
     /// its step. Returns the iteration's record.
-    fn iteration(&mut self, ctx: &Context<'_>, program: &mut ProgramBuilder, budget: &Budget) -> MmIteration {
+    fn iteration(&mut self, ctx: &Context<'_>, program: &mut ProgramBuilder, budget: &mut Budget) -> MmIteration {
         let started = Instant::now();
         let (layout, size) = stamp(ctx, &self.stage, program);
         let (sol, solver_ms) = solve(program, budget);
@@ -354,15 +354,23 @@ fn stamp(ctx: &Context<'_>, stage: &Stage, program: &mut ProgramBuilder) -> (Lay
 /// usable point is retried once at a shorter step fraction (Clarabel sometimes stalls on this
 /// family at the default one), unless the first was stopped by the time limit. Returns the last
 /// solve and Clarabel's time over both, milliseconds.
-fn solve(program: &ProgramBuilder, budget: &Budget) -> (Result<ConicSolution, SolveError>, f64) {
+fn solve(program: &ProgramBuilder, budget: &mut Budget) -> (Result<ConicSolution, SolveError>, f64) {
     let mut sol = program.solve(&clarabel_settings(0.99, budget.solver_time_limit_s()));
+    observe_solve(budget, &sol);
     let mut solver_ms = sol.as_ref().map_or(0.0, |s| s.solver_ms);
     let retry = |s: &ConicSolution| s.status == SolverStatus::InsufficientProgress || !s.usable();
     if sol.as_ref().is_ok_and(|s| retry(s) && s.status != SolverStatus::MaxTime) {
         sol = program.solve(&clarabel_settings(0.9, budget.solver_time_limit_s()));
+        observe_solve(budget, &sol);
         solver_ms += sol.as_ref().map_or(0.0, |s| s.solver_ms);
     }
     (sol, solver_ms)
+}
+
+fn observe_solve(budget: &mut Budget, sol: &Result<ConicSolution, SolveError>) {
+    if let Ok(s) = sol {
+        budget.observe_solve(s.solver_ms, s.iterations);
+    }
 }
 
 /// MM iterations spent on repairing a plan that dips below `d_min` between two steps.

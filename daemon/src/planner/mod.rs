@@ -187,6 +187,7 @@ impl Planner {
             Some(first) => self.estimate.observe_first(first.solve_ms),
             None => self.estimate.decay(),
         }
+        self.estimate.observe_solves(&budget);
         let d = &mut outcome.diagnostics;
         d.solve_ms = started.elapsed().as_secs_f64() * 1e3;
         d.deadline.deadline_ms = budget.deadline_ms();

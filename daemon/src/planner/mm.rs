@@ -33,7 +33,7 @@ use super::reference::Polyline;
 use super::scheme::term_table;
 use super::seeds;
 use super::settings::clarabel_settings;
-use super::verify::{braking_plan, clearance_now, interval_shortfalls, required_clearance, verify};
+use super::verify::{braking_plan, clearance_now, required_clearance, verify};
 use super::{Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, Snapshot, SolverOutcome};
 use super::{RobotState, WarmStart};
 use crate::model::geometry::ConvexPolygon2;
@@ -383,7 +383,7 @@ enum Verdict {
     /// The status and the plan to publish.
     Final(PlanStatus, Plan),
     /// Every step verifies but some intervals between steps do not: the pairs, each with the
-    /// clearance its steps need on top (`verify::interval_shortfalls`).
+    /// clearance its steps need on top (`Verification::interval_shortfalls`).
     Dips(Mm, Vec<(usize, usize, f64)>),
 }
 
@@ -410,7 +410,14 @@ fn conclude(ctx: &Context<'_>, mm: Mm, repair: bool) -> Verdict {
         return Verdict::Final(status, plan);
     }
     if repair && mm.any_solved && verification.failing_steps.is_empty() {
-        let dips = interval_shortfalls(robot, &mm.eval.states, &mm.iterate.controls, ctx.dt(), &ctx.all, threshold);
+        let dips = verification.interval_shortfalls(
+            robot,
+            &mm.eval.states,
+            &mm.iterate.controls,
+            ctx.dt(),
+            &ctx.all,
+            threshold,
+        );
         if !dips.is_empty() {
             return Verdict::Dips(mm, dips);
         }

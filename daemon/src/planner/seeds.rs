@@ -81,8 +81,11 @@ struct Route {
 /// `warm` (rebuilt when the obstacles within reach or the inflation change).
 pub(crate) fn choose(ctx: &mut Context<'_>, warm: &mut WarmStart) -> Choice {
     let route = guide_route(ctx, warm);
-    let here = position(&ctx.snap.state.pose);
-    let route_to_go_m = warm.guide.as_ref().map(|g| distance_to_go(g, here, route.target)).filter(|d| d.is_finite());
+    // The guide's distance to go from the robot, computed once: the seeds' progress, the
+    // progress threshold and the monitor all measure from it.
+    let to_go_here =
+        warm.guide.as_ref().map_or(f64::INFINITY, |g| distance_to_go(g, position(&ctx.snap.state.pose), route.target));
+    let route_to_go_m = Some(to_go_here).filter(|d| d.is_finite());
     let stood_still = stood_still(ctx, warm, route_to_go_m);
     warm.detour = (warm.detour || stood_still) && route.bends;
     if warm.detour {
@@ -98,9 +101,9 @@ pub(crate) fn choose(ctx: &mut Context<'_>, warm: &mut WarmStart) -> Choice {
     let progress_of = |controls: &[Control]| {
         let states = snap.mission.robot.kinematics.rollout(s0, controls, ctx.dt());
         let end = states.last().map_or(position(&s0), position);
-        to_go(position(&s0)) - to_go(end)
+        to_go_here - to_go(end)
     };
-    let needed = min_progress(ctx, to_go(position(&s0)));
+    let needed = min_progress(ctx, to_go_here);
     if let Some(alt) = &route.alternative {
         if progress_of(&seeds[0].1) < needed || stood_still {
             seeds.push(("guide-alt", follow(&follower, alt, s0, u0, horizon)));

@@ -62,6 +62,9 @@ pub struct Verification {
     pub failing_steps: Vec<usize>,
     /// Steps `h` whose interval from step `h - 1` could not be certified to keep `d_min`.
     pub failing_intervals: Vec<usize>,
+    /// `[i][h]`: clearance to obstacle `i` at step `h` (`0..=H`), kept for
+    /// [`Verification::interval_shortfalls`].
+    per_obstacle: Vec<Vec<f64>>,
 }
 
 impl Verification {
@@ -73,6 +76,31 @@ impl Verification {
     /// The smallest clearance over the horizon's steps.
     pub fn min_clearance(&self) -> f64 {
         self.clearance.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    /// The (obstacle, interval) pairs of the plan this verified (the same `states`, `controls`,
+    /// `dt`, `tracks` and `d_min` as [`verify`] was given) that the between-step check refuses,
+    /// each with the clearance its two steps would need on top ([`shortfall`]): `(index into
+    /// tracks, step h ending the interval, extra)`. Reuses the clearances at the steps that
+    /// [`verify`] computed.
+    pub(crate) fn interval_shortfalls(
+        &self,
+        robot: &Robot,
+        states: &[State],
+        controls: &[Control],
+        dt: f64,
+        tracks: &[ObstacleTrack],
+        d_min: f64,
+    ) -> Vec<(usize, usize, f64)> {
+        let mut out = Vec::new();
+        for (i, (t, v)) in tracks.iter().zip(&self.per_obstacle).enumerate() {
+            for (k, iv) in intervals(states, controls, dt) {
+                if let Some(extra) = shortfall(robot, &iv, t, (v[k], v[k + 1]), d_min) {
+                    out.push((i, k + 1, extra));
+                }
+            }
+        }
+        out
     }
 }
 
@@ -100,7 +128,7 @@ pub fn verify(
             failing_intervals.push(k + 1);
         }
     }
-    Verification { clearance, failing_steps, failing_intervals }
+    Verification { clearance, failing_steps, failing_intervals, per_obstacle: values }
 }
 
 /// The intervals of a plan, `k` from step `k` to step `k + 1`, each holding control `k`.
@@ -112,29 +140,6 @@ fn intervals<'s>(
     states.windows(2).zip(controls).enumerate().map(move |(k, (pair, control))| {
         (k, Interval { start: pair[0], end: pair[1], control: *control, t0: k as f64 * dt, dt })
     })
-}
-
-/// The (obstacle, interval) pairs of a plan that the between-step check refuses, each with the
-/// clearance its two steps would need on top ([`shortfall`]): `(index into tracks, step h
-/// ending the interval, extra)`.
-pub(crate) fn interval_shortfalls(
-    robot: &Robot,
-    states: &[State],
-    controls: &[Control],
-    dt: f64,
-    tracks: &[ObstacleTrack],
-    d_min: f64,
-) -> Vec<(usize, usize, f64)> {
-    let mut out = Vec::new();
-    for (i, t) in tracks.iter().enumerate() {
-        let v: Vec<f64> = states.iter().enumerate().map(|(h, s)| clearance_to(robot, s, t, h)).collect();
-        for (k, iv) in intervals(states, controls, dt) {
-            if let Some(extra) = shortfall(robot, &iv, t, (v[k], v[k + 1]), d_min) {
-                out.push((i, k + 1, extra));
-            }
-        }
-    }
-    out
 }
 
 /// Controls that brake as hard as the rate limits allow, from the applied control to a stop

@@ -95,18 +95,22 @@ pub fn variants() -> Vec<(&'static str, DefaultSettings<f64>)> {
             "neither (planner)",
             DefaultSettings { equilibrate_enable: false, iterative_refinement_enable: false, ..previous() },
         ),
-        (
-            "neither, tol 1e-5",
-            DefaultSettings {
-                equilibrate_enable: false,
-                iterative_refinement_enable: false,
-                tol_gap_abs: 1e-5,
-                tol_gap_rel: 1e-5,
-                tol_feas: 1e-5,
-                ..previous()
-            },
-        ),
+        ("neither, tol 1e-5", loosened(1e-5)),
+        ("neither, tol 1e-4", loosened(1e-4)),
+        ("neither, tol 1e-3", loosened(1e-3)),
     ]
+}
+
+/// The planner's settings with gap and feasibility tolerances of `tol`.
+fn loosened(tol: f64) -> DefaultSettings<f64> {
+    DefaultSettings {
+        equilibrate_enable: false,
+        iterative_refinement_enable: false,
+        tol_gap_abs: tol,
+        tol_gap_rel: tol,
+        tol_feas: tol,
+        ..previous()
+    }
 }
 
 /// One variant's totals over all programs.

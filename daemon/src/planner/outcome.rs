@@ -62,6 +62,7 @@ pub struct Plan {
     pub controls: Vec<Control>,
     /// Exact clearance of steps `1..=H` to the nearest obstacle (parry), metres.
     #[schemars(with = "Vec<Option<f64>>")] // infinite without obstacles: serde_json writes null
+    #[serde(deserialize_with = "nulls_as_infinity")]
     pub clearance: Vec<f64>,
     /// True spectral efficiency per sensor and step `1..=H`, bit/s/Hz.
     pub rates: Vec<Vec<f64>>,
@@ -124,6 +125,18 @@ impl ObjectiveBreakdown {
     }
 }
 
+/// serde_json writes a NaN or an infinity as `null` (JSON has neither), and a trace must read
+/// back what it wrote: these two read `null` as the value that was written.
+fn null_as_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(<Option<f64> as serde::Deserialize>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// See [`null_as_nan`]: a clearance is infinite only where there is no obstacle at all.
+fn nulls_as_infinity<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    let values = <Vec<Option<f64>> as serde::Deserialize>::deserialize(d)?;
+    Ok(values.into_iter().map(|v| v.unwrap_or(f64::INFINITY)).collect())
+}
+
 /// One MM iteration's record.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct MmIteration {
@@ -139,9 +152,11 @@ pub struct MmIteration {
     pub objective: f64,
     /// The convex program's optimal value: the surrogate merit it predicts for its solution.
     #[schemars(with = "Option<f64>")] // NaN (written as null) when the solve failed
+    #[serde(deserialize_with = "null_as_nan")]
     pub predicted_merit: f64,
     /// Largest `|Gamma - Gamma~|` at the candidate, bit/s/Hz.
     #[schemars(with = "Option<f64>")] // NaN (written as null) when the solve failed
+    #[serde(deserialize_with = "null_as_nan")]
     pub surrogate_gap: f64,
     /// Trust-region half-width on positions used, metres.
     pub trust_position: f64,
@@ -334,6 +349,34 @@ mod tests {
         let old_warm = r#"{"previous_time_s":0.2,"previous_controls":[[0.1,0.0]],"progress":1.5}"#;
         let w: super::super::WarmState = serde_json::from_str(old_warm).unwrap();
         assert!(w.progress_log.is_empty() && !w.detour);
+    }
+
+    /// A solve stopped by its time limit leaves NaN in its record, a plan without obstacles an
+    /// infinite clearance; serde_json writes both as `null`, and the trace must read them back
+    /// (it did not: `trace export` refused every trace with a deadline-cut iteration).
+    #[test]
+    fn non_finite_numbers_read_back_as_written() {
+        let iteration = MmIteration {
+            solver_status: SolverOutcome::Status(SolverStatus::MaxTime),
+            solver_iterations: 7,
+            accepted: false,
+            merit: 1.0,
+            objective: 0.5,
+            predicted_merit: f64::NAN,
+            surrogate_gap: f64::NAN,
+            trust_position: 0.3,
+            solve_ms: 2.0,
+            solver_ms: 1.5,
+            size: ProgramSize::default(),
+        };
+        let json = serde_json::to_string(&iteration).unwrap();
+        assert!(json.contains(r#""predicted_merit":null,"surrogate_gap":null"#), "{json}");
+        let back: MmIteration = serde_json::from_str(&json).unwrap();
+        assert!(back.predicted_merit.is_nan() && back.surrogate_gap.is_nan());
+        assert_eq!(serde_json::to_string(&back).unwrap(), json);
+        let plan = Plan { clearance: vec![f64::INFINITY, 0.25], ..Plan::default() };
+        let back: Plan = serde_json::from_str(&serde_json::to_string(&plan).unwrap()).unwrap();
+        assert_eq!(back.clearance, plan.clearance);
     }
 
     #[test]

@@ -152,3 +152,22 @@ fn one_slow_iteration_does_not_starve_the_following_replans() {
     assert_eq!(runs[0], 0, "the first replan after the slow one is starved (deadline {:.1} ms)", 0.5 * slow_ms);
     assert!(runs.iter().any(|&n| n > 0), "no replan optimised again: {runs:?}");
 }
+
+/// A program whose solve cannot finish in what is left is not handed to Clarabel: its setup and
+/// first factorization cannot be interrupted, and on 64 octagons (no pair cap) they alone took
+/// 5-7 ms of a 10 ms deadline, so such solves overran it and returned nothing usable (each one
+/// recorded as a `MaxTime` iteration before the prediction existed). A planner that has seen no
+/// solve yet predicts from the prior cost, whose setup alone does not fit here.
+#[test]
+fn a_solve_that_cannot_finish_in_time_is_not_started() {
+    let mut sc = factory();
+    (sc.obstacles, sc.obstacle_names) = octagon_grid();
+    sc.mission.settings.max_pairs_per_step = 64;
+    sc.mission.settings.deadline_ms = Some(10.0);
+    let out = plan_cold(&sc);
+    let d = &out.diagnostics;
+    assert!(d.iterations.is_empty(), "no program solved: {:?}", d.iterations);
+    assert!(d.deadline.cut_short);
+    assert!(matches!(out.status, PlanStatus::Degraded | PlanStatus::Unsafe), "{:?}", out.status);
+    assert!(verified(&sc, &out), "the seed or the braking plan, verified");
+}

@@ -123,7 +123,8 @@ fn timing(outcomes: &[crate::planner::PlanOutcome]) -> Timing {
         max_ms: quantile(&mut total, 1.0),
         mean_mm_iterations: its,
         p50_ms_per_mm_iteration: quantile(&mut per_it, 0.5),
-        clarabel_share: if wall_ms > 0.0 { solver_ms / wall_ms } else { 0.0 },
+        // `solver_ms > 0.0`: an empty sum of f64 is -0.0, which printed as "-0%".
+        clarabel_share: if wall_ms > 0.0 && solver_ms > 0.0 { solver_ms / wall_ms } else { 0.0 },
         deadline_cut_short: outcomes.iter().filter(|o| o.diagnostics.deadline.cut_short).count(),
         deadline_overran: outcomes.iter().filter(|o| o.diagnostics.deadline.overran).count(),
         deadline_ms: outcomes.first().map_or(f64::NAN, |o| o.diagnostics.deadline.deadline_ms),

@@ -1,29 +1,58 @@
 //! The replan's time budget: a deadline counted from the moment [`Planner::plan`] was called,
-//! what is left of it, and whether one more MM iteration fits.
+//! what is left of it, and whether one more MM iteration, and its solve, fit.
 //!
-//! The rule: MM does not start an iteration that its running estimate says will overrun, and
-//! Clarabel gets what remains (less the reserve for rolling out and verifying) as its time
-//! limit, less one and a half of its interior-point iterations: Clarabel looks at its clock
-//! only after each of them, so a solve stopped by its limit ends up to one iteration (and its
-//! post-processing) late. The length of an interior-point iteration is learned from the solves
-//! (Clarabel's time over its iterations plus one for the setup and first factorization; the
-//! slowest recent, carried as below); on 64 obstacles one takes about 1.5 ms, and without the
-//! headroom the replans that ran Clarabel to its limit ended 1-2 ms past a 10 ms deadline. The estimate of an iteration is the slowest one of this replan so far, and before the
-//! first one the slowest first iteration the planner has seen recently (kept in the
-//! [`Planner`], decaying so that one slow replan does not starve the following ones). The
-//! memory decays at every replan, also at one that ran no iteration: a replan starved by the
-//! estimate learns nothing new, so without that decay one slow first iteration (a load spike,
-//! one crowded scene) would keep every later replan from optimising at all (measured: on 64
-//! octagons with a 10 ms deadline, one iteration in 111 replans; issue 14). Work
-//! before MM (pruning, the guide, the seeds) and after it (verification) counts against the same
+//! The rules:
+//! - MM does not start an iteration that its running estimate says will overrun. The estimate
+//!   is the slowest iteration of this replan so far, and before the first one the slowest first
+//!   iteration the planner has seen recently (kept in the [`Planner`], decaying).
+//! - A stamped program is not handed to Clarabel unless its solve is predicted to fit in what
+//!   is left: Clarabel's setup and first factorization cannot be interrupted (it looks at its
+//!   clock only after each interior-point iteration), and on 64 octagons they alone took 5-7 ms,
+//!   so a solve started in the last few milliseconds overran the deadline and returned nothing
+//!   (measured: 7 of the first 21 replans of `deadline-grid64.toml` at 10 ms, issue 14). The
+//!   prediction is [`EXPECTED_IP_ITERATIONS`] + 1 interior-point iterations at a learned cost
+//!   per unit of program size ([`ProgramSize::work_units`]): on this project's machine 50-93 ns
+//!   per unit and iteration over every solve of the factory and 64-octagon runs, a spread of
+//!   2x between programs of 3,500 and 23,000 units. Before any solve has been seen the cost is
+//!   [`PRIOR_RATE_NS`], and only the setup ([`SETUP_IP_ITERATIONS`]) has to fit: the first
+//!   solve is then tried, cut by its time limit if need be, and teaches the cost.
+//! - Clarabel's time limit is what remains less one and a half interior-point iterations of
+//!   the program at hand (a solve stopped by its limit ends up to one iteration late) and 1.25
+//!   times the expected evaluation of its candidate (learned per unit of size like the solve:
+//!   it grows with the pairs, 0.1-0.2 ms on small programs, 0.7 ms on 64 octagons).
+//! - The end of the budget is kept for verifying the final iterate: a tenth of the deadline, or
+//!   1.25 times the slowest recent verification when that is more.
+//!
+//! Every learned figure is the slowest recent one, and decays at every replan (by
+//! [`IterationEstimate::DECAY`]), also at one that ran no iteration or no solve: a replan
+//! starved by an estimate learns nothing new, so without that decay one slow replan (a load
+//! spike, one crowded scene) would keep every later replan from optimising at all (measured:
+//! on 64 octagons with a 10 ms deadline, one iteration in 111 replans; issue 14). The cost per
+//! unit of size decays no lower than the lowest a replan has shown: it is the machine's, not the
+//! scene's (the scene's size is counted apart), and decayed towards zero it let a program that
+//! could not finish be started every seventh replan or so, to overrun by 3 ms (cold replans of
+//! 64 octagons at 10 ms). Work before MM (pruning, the guide, the seeds) counts against the same
 //! deadline.
 //!
 //! [`Planner::plan`]: super::Planner::plan
 //! [`Planner`]: super::Planner
+//! [`ProgramSize::work_units`]: crate::problem::builder::ProgramSize::work_units
 
 use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
+
+/// Interior-point iterations a solve is predicted to take: the median over the factory and
+/// 64-octagon runs was 18-21 (the most 28-30). A solve that needs more is stopped by its time
+/// limit; a prediction is only to avoid starting solves that cannot finish.
+pub(crate) const EXPECTED_IP_ITERATIONS: f64 = 20.0;
+/// Clarabel's setup and first factorization, in interior-point iterations (the setup alone was
+/// 12.5 % of a solve of 21 iterations, docs/solver-settings.md; one more for the factorization).
+pub(crate) const SETUP_IP_ITERATIONS: f64 = 3.0;
+/// The cost of an interior-point iteration per unit of program size, nanoseconds, assumed
+/// before any solve was seen: about twice the slowest measured on this project's machine
+/// (93 ns), so that a machine twice as slow is still not surprised by its first solve.
+pub(crate) const PRIOR_RATE_NS: f64 = 200.0;
 
 /// What the deadline did to one replan (recorded in its diagnostics and carried on the wire).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
@@ -31,26 +60,33 @@ use serde::{Deserialize, Serialize};
 pub struct DeadlineReport {
     /// The deadline in force, milliseconds (0 in records from before deadlines existed).
     pub deadline_ms: f64,
-    /// MM stopped early for the deadline: an iteration was not started, or Clarabel was stopped
-    /// by its time limit. The plan is then `Degraded` (reason `deadline`) when it verifies, the
-    /// braking plan otherwise.
+    /// MM stopped early for the deadline: an iteration was not started, a program was not
+    /// solved, or Clarabel was stopped by its time limit. The plan is then `Degraded` (reason
+    /// `deadline`) when it verifies, the braking plan otherwise.
     pub cut_short: bool,
     /// The replan took longer than the deadline all the same (work that cannot be cut: one
     /// iteration's stamping, verification, a guide over very many obstacles).
     pub overran: bool,
 }
 
-/// Estimates of an iteration's wall time carried from replan to replan.
+/// Estimates carried from replan to replan (each the slowest recent, decaying).
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct IterationEstimate {
+    /// A replan's first MM iteration, milliseconds.
     first_ms: f64,
-    /// The slowest recent interior-point iteration of Clarabel, milliseconds.
-    ip_ms: f64,
+    /// An interior-point iteration per unit of program size, nanoseconds (0: none seen yet).
+    rate_ns: f64,
+    /// The lowest of the replans' `rate_ns` seen so far: the decay stops there (0: none seen).
+    rate_floor_ns: f64,
+    /// Rolling out and verifying a final iterate, milliseconds.
+    verify_ms: f64,
+    /// Rolling out and evaluating a solve's candidate, nanoseconds per unit of program size.
+    evaluate_ns: f64,
 }
 
 impl IterationEstimate {
-    /// Each replan's slowest first iteration is remembered; between replans the memory decays
-    /// by this factor, so that the estimate follows a scene that became easier.
+    /// Each replan's slowest figures are remembered; between replans the memory decays by this
+    /// factor, so that the estimate follows a scene that became easier.
     const DECAY: f64 = 0.8;
 
     /// Learns from a replan whose first MM iteration took `ms`.
@@ -63,9 +99,16 @@ impl IterationEstimate {
         self.first_ms *= Self::DECAY;
     }
 
-    /// Learns the length of an interior-point iteration from a replan's budget.
+    /// Learns the cost of an interior-point iteration and of the verification from a replan's
+    /// budget (and forgets a little of what it knew).
     pub(crate) fn observe_solves(&mut self, budget: &Budget) {
-        self.ip_ms = (self.ip_ms * Self::DECAY).max(budget.ip_seen_ms);
+        let seen = budget.rate_seen_ns;
+        if seen > 0.0 {
+            self.rate_floor_ns = if self.rate_floor_ns > 0.0 { self.rate_floor_ns.min(seen) } else { seen };
+        }
+        self.rate_ns = (self.rate_ns * Self::DECAY).max(seen).max(self.rate_floor_ns);
+        self.verify_ms = (self.verify_ms * Self::DECAY).max(budget.verify_seen_ms);
+        self.evaluate_ns = (self.evaluate_ns * Self::DECAY).max(budget.evaluate_seen_ns);
     }
 }
 
@@ -76,32 +119,76 @@ pub(crate) struct Budget {
     deadline: Duration,
     /// The slowest iteration of this replan so far, or the carried estimate before the first.
     iteration_ms: f64,
-    /// The carried estimate of an interior-point iteration.
-    ip_carried_ms: f64,
-    /// The slowest interior-point iteration of this replan's solves.
-    ip_seen_ms: f64,
+    /// The carried estimates of an interior-point iteration's cost and of a verification.
+    carried: IterationEstimate,
+    /// The costliest interior-point iteration of this replan's solves, ns per unit of size.
+    rate_seen_ns: f64,
+    /// The slowest verification of this replan, milliseconds.
+    verify_seen_ms: f64,
+    /// The slowest evaluation of a candidate in this replan, nanoseconds per unit of size.
+    evaluate_seen_ns: f64,
 }
 
 impl Budget {
-    /// Time kept back at the end of the budget for rolling out and verifying the final iterate,
-    /// as a share of the deadline.
+    /// The least time kept back at the end of the budget for rolling out and verifying the
+    /// final iterate, as a share of the deadline.
     const RESERVE: f64 = 0.1;
+    /// The reserve is at least this many times the slowest recent verification.
+    const VERIFY_MARGIN: f64 = 1.25;
 
     /// The budget of a replan that started at `started`, given `deadline` in all.
     pub(crate) fn new(started: Instant, deadline: Duration, estimate: IterationEstimate) -> Self {
-        Self { started, deadline, iteration_ms: estimate.first_ms, ip_carried_ms: estimate.ip_ms, ip_seen_ms: 0.0 }
+        Self {
+            started,
+            deadline,
+            iteration_ms: estimate.first_ms,
+            carried: estimate,
+            rate_seen_ns: 0.0,
+            verify_seen_ms: 0.0,
+            evaluate_seen_ns: 0.0,
+        }
     }
 
-    /// Records a Clarabel solve: `solver_ms` over `ip_iterations` interior-point iterations
-    /// (one more counted for the setup and first factorization).
-    pub(crate) fn observe_solve(&mut self, solver_ms: f64, ip_iterations: u32) {
-        self.ip_seen_ms = self.ip_seen_ms.max(solver_ms / (f64::from(ip_iterations) + 1.0));
+    /// Records a Clarabel solve of a program of `units` ([`ProgramSize::work_units`]):
+    /// `solver_ms` over `ip_iterations` interior-point iterations (one more counted for the
+    /// setup and first factorization). A solve stopped before its first iteration teaches
+    /// nothing about an iteration and is not counted.
+    ///
+    /// [`ProgramSize::work_units`]: crate::problem::builder::ProgramSize::work_units
+    pub(crate) fn observe_solve(&mut self, solver_ms: f64, ip_iterations: u32, units: usize) {
+        if ip_iterations > 0 && units > 0 {
+            let rate = solver_ms * 1e6 / ((f64::from(ip_iterations) + 1.0) * units as f64);
+            self.rate_seen_ns = self.rate_seen_ns.max(rate);
+        }
+    }
+
+    /// Records a verification (roll-out and check of an iterate) that took `ms`.
+    pub(crate) fn observe_verification(&mut self, ms: f64) {
+        self.verify_seen_ms = self.verify_seen_ms.max(ms);
+    }
+
+    /// Records the evaluation of the candidate of a program of `units` (roll-out, true merit)
+    /// that took `ms`.
+    pub(crate) fn observe_evaluation(&mut self, ms: f64, units: usize) {
+        if units > 0 {
+            self.evaluate_seen_ns = self.evaluate_seen_ns.max(ms * 1e6 / units as f64);
+        }
+    }
+
+    /// Milliseconds kept back for verifying the final iterate.
+    fn reserve_ms(&self) -> f64 {
+        let verify = self.carried.verify_ms.max(self.verify_seen_ms);
+        (Self::RESERVE * self.deadline_ms()).max(Self::VERIFY_MARGIN * verify)
+    }
+
+    /// Milliseconds that evaluating the candidate of a program of `units` is expected to take.
+    fn evaluation_ms(&self, units: usize) -> f64 {
+        Self::VERIFY_MARGIN * self.carried.evaluate_ns.max(self.evaluate_seen_ns) * units as f64 * 1e-6
     }
 
     /// Milliseconds left for MM, the verification reserve taken off (never negative).
     pub(crate) fn remaining_ms(&self) -> f64 {
-        let total = self.deadline.as_secs_f64() * 1e3 * (1.0 - Self::RESERVE);
-        (total - self.started.elapsed().as_secs_f64() * 1e3).max(0.0)
+        (self.deadline_ms() - self.reserve_ms() - self.started.elapsed().as_secs_f64() * 1e3).max(0.0)
     }
 
     /// Whether an iteration estimated from the slowest so far fits in what is left.
@@ -114,10 +201,31 @@ impl Budget {
         self.iteration_ms = self.iteration_ms.max(ms);
     }
 
-    /// Clarabel's time limit for the next solve, seconds: what is left for MM, less one and a
-    /// half interior-point iterations (it may end that late).
-    pub(crate) fn solver_time_limit_s(&self) -> f64 {
-        (self.remaining_ms() - 1.5 * self.ip_carried_ms.max(self.ip_seen_ms)).max(0.0) * 1e-3
+    /// The cost of an interior-point iteration, ns per unit of program size, and whether it was
+    /// learned (else it is the prior).
+    fn rate_ns(&self) -> (f64, bool) {
+        let learned = self.carried.rate_ns.max(self.rate_seen_ns);
+        if learned > 0.0 {
+            (learned, true)
+        } else {
+            (PRIOR_RATE_NS, false)
+        }
+    }
+
+    /// Whether a program of `units` is worth handing to Clarabel: its predicted solve (only its
+    /// setup while nothing has been learned) fits in its time limit.
+    pub(crate) fn affords_solve(&self, units: usize) -> bool {
+        let (rate, learned) = self.rate_ns();
+        let iterations = if learned { EXPECTED_IP_ITERATIONS + 1.0 } else { SETUP_IP_ITERATIONS };
+        iterations * rate * units as f64 * 1e-6 <= self.solver_time_limit_s(units) * 1e3
+    }
+
+    /// Clarabel's time limit for a solve of a program of `units`, seconds: what is left for MM,
+    /// less one and a half of its interior-point iterations (it may end that late) and the
+    /// evaluation of its candidate.
+    pub(crate) fn solver_time_limit_s(&self, units: usize) -> f64 {
+        let headroom_ms = 1.5 * self.rate_ns().0 * units as f64 * 1e-6 + self.evaluation_ms(units);
+        (self.remaining_ms() - headroom_ms).max(0.0) * 1e-3
     }
 
     /// Whether the whole replan, as of now, took longer than the deadline.
@@ -143,12 +251,66 @@ mod tests {
         assert!(b.affords_iteration(), "50 ms fits in about 90");
         b.observe(95.0);
         assert!(!b.affords_iteration(), "95 ms does not fit in 90");
-        assert!(b.solver_time_limit_s() <= 0.09 && b.solver_time_limit_s() > 0.0);
-        // 20 interior-point iterations in 21 ms: 1 ms each, 1.5 ms of headroom.
-        let before = b.solver_time_limit_s();
-        b.observe_solve(21.0, 20);
-        let after = b.solver_time_limit_s();
-        assert!(before - after > 1.4e-3 && before - after < 1.6e-3, "{before} -> {after}");
+        assert!(b.solver_time_limit_s(1000) <= 0.09 && b.solver_time_limit_s(1000) > 0.0);
+    }
+
+    #[test]
+    fn a_solve_is_started_only_when_it_is_predicted_to_fit() {
+        let mut b = Budget::new(Instant::now(), Duration::from_millis(10), IterationEstimate::default());
+        // Nothing learned: the prior (200 ns per unit and iteration), and only the setup must
+        // fit. 5,000 units: setup 3 ms, headroom 1.5 ms, 9 ms left.
+        assert!(b.affords_solve(5_000));
+        assert!(!b.affords_solve(20_000), "a 12 ms setup does not fit in 9 ms");
+        // 20 interior-point iterations of 5,000 units in 10.5 ms: 100 ns per unit and iteration.
+        let before = b.solver_time_limit_s(5_000);
+        b.observe_solve(10.5, 20, 5_000);
+        let after = b.solver_time_limit_s(5_000);
+        assert!(after - before > 0.7e-3 && after - before < 0.8e-3, "headroom 1.5 -> 0.75 ms: {before} -> {after}");
+        assert!(!b.affords_solve(5_000), "a whole solve, 10.5 ms, does not fit in 9 ms");
+        assert!(b.affords_solve(2_000), "a whole solve of 2,000 units, 4.2 ms, fits");
+        // A solve stopped before its first iteration teaches nothing about an iteration.
+        b.observe_solve(50.0, 0, 5_000);
+        assert!(b.affords_solve(2_000));
+        // The rate is carried to the next replan.
+        let mut e = IterationEstimate::default();
+        e.observe_solves(&b);
+        let next = Budget::new(Instant::now(), Duration::from_millis(10), e);
+        assert!(!next.affords_solve(5_000) && next.affords_solve(2_000));
+    }
+
+    #[test]
+    fn the_cost_of_an_iteration_decays_no_lower_than_the_lowest_seen() {
+        let mut e = IterationEstimate::default();
+        let mut b = Budget::new(Instant::now(), Duration::from_millis(10), e);
+        b.observe_solve(10.5, 20, 5_000); // 100 ns
+        e.observe_solves(&b);
+        let mut b = Budget::new(Instant::now(), Duration::from_millis(10), e);
+        b.observe_solve(31.5, 20, 5_000); // 300 ns: a slow replan
+        e.observe_solves(&b);
+        assert_eq!(e.rate_ns, 300.0);
+        for _ in 0..20 {
+            e.observe_solves(&Budget::new(Instant::now(), Duration::from_millis(10), e));
+        }
+        assert_eq!(e.rate_ns, 100.0, "starved replans decay it to the lowest seen, not to zero");
+    }
+
+    #[test]
+    fn the_reserve_is_a_tenth_of_the_deadline_or_more_after_a_slow_verification() {
+        let mut b = Budget::new(Instant::now(), Duration::from_millis(10), IterationEstimate::default());
+        assert!(b.remaining_ms() > 8.9 && b.remaining_ms() <= 9.0, "{}", b.remaining_ms());
+        b.observe_verification(3.0);
+        assert!(b.remaining_ms() > 6.1 && b.remaining_ms() <= 6.25, "{}", b.remaining_ms());
+        let mut e = IterationEstimate::default();
+        e.observe_solves(&b);
+        let next = Budget::new(Instant::now(), Duration::from_millis(10), e);
+        assert!(next.remaining_ms() > 6.1 && next.remaining_ms() <= 6.25, "carried: {}", next.remaining_ms());
+        e.observe_solves(&Budget::new(Instant::now(), Duration::from_millis(10), IterationEstimate::default()));
+        let later = Budget::new(Instant::now(), Duration::from_millis(10), e);
+        assert!(
+            later.remaining_ms() > 6.9 && later.remaining_ms() <= 7.0,
+            "decayed to 2.4 ms: {}",
+            later.remaining_ms()
+        );
     }
 
     #[test]

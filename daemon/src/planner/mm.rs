@@ -12,7 +12,7 @@
 //! 4. Stop when the relative merit change is below `objective_tolerance` and the surrogate gap
 //!    below `gap_tolerance`, when the trust region collapses (no improving step: stationary), or
 //!    at `max_mm_iterations` (then the plan is `Degraded`), or when the deadline leaves no time
-//!    for another iteration ([`super::deadline`]; `Degraded`, reason `deadline`: the iterate so
+//!    for another iteration or its solve ([`super::deadline`]; `Degraded`, reason `deadline`: the iterate so
 //!    far, the seed itself if no iteration ran, when it verifies).
 //! 5. Verify the final rollout against every obstacle of the snapshot with parry, each as
 //!    predicted to each step's time, at the steps and between them ([`super::between_steps`]);
@@ -94,7 +94,7 @@ pub(crate) fn replan(
             mm.cut_short = true;
             break;
         }
-        let record = mm.iteration(&ctx, program, budget);
+        let Some(record) = mm.iteration(&ctx, program, budget) else { break };
         budget.observe(record.solve_ms);
         diag.iterations.push(record);
         if mm.cut_short || mm.settle(&ctx) {
@@ -104,7 +104,7 @@ pub(crate) fn replan(
     diag.converged = mm.converged;
     diag.objective = mm.objective;
     diag.deadline.cut_short = mm.cut_short;
-    let (status, plan) = match conclude(&ctx, mm, true) {
+    let (status, plan) = match conclude(&ctx, mm, true, budget) {
         Verdict::Final(status, plan) => (status, plan),
         Verdict::Dips(mm, dips) => repair(&mut ctx, mm, dips, program, &mut diag, budget),
     };
@@ -208,13 +208,17 @@ struct Mm {
     trust: TrustRegion,
     iterate: Iterate,
     stage: Stage,
+    /// The iterate or the trust region changed since `stage` was made: the next iteration makes
+    /// it anew before stamping (not before: a deadline may not leave time for that iteration).
+    restage: bool,
     eval: Evaluation,
     objective: ObjectiveBreakdown,
     merit: f64,
     converged: bool,
     any_solved: bool,
     infeasible: bool,
-    /// The deadline stopped MM: an iteration was not started, or Clarabel hit its time limit.
+    /// The deadline stopped MM: an iteration was not started, its program not solved (predicted
+    /// not to fit), or Clarabel hit its time limit.
     cut_short: bool,
 }
 
@@ -230,6 +234,7 @@ impl Mm {
             trust,
             iterate,
             stage,
+            restage: false,
             eval,
             objective,
             merit,
@@ -241,11 +246,26 @@ impl Mm {
     }
 
     /// One MM iteration: stamps and solves the program at the stage, then accepts or rejects
-    /// its step. Returns the iteration's record.
-    fn iteration(&mut self, ctx: &Context<'_>, program: &mut ProgramBuilder, budget: &mut Budget) -> MmIteration {
+    /// its step. Returns the iteration's record, or `None` (cut short) when the budget says the
+    /// stamped program's solve would not fit ([`Budget::affords_solve`]).
+    fn iteration(
+        &mut self,
+        ctx: &Context<'_>,
+        program: &mut ProgramBuilder,
+        budget: &mut Budget,
+    ) -> Option<MmIteration> {
         let started = Instant::now();
+        if self.restage {
+            self.stage = ctx.stage(&self.iterate, self.trust);
+            self.restage = false;
+        }
         let (layout, size) = stamp(ctx, &self.stage, program);
-        let (sol, solver_ms) = solve(program, budget);
+        if !budget.affords_solve(size.work_units()) {
+            self.cut_short = true;
+            return None;
+        }
+        let (sol, solver_ms) = solve(program, size.work_units(), budget);
+        let solved = Instant::now();
         let (solver_status, solver_iterations) = match &sol {
             Ok(s) => (SolverOutcome::Status(s.status), s.iterations),
             Err(SolveError::Setup(e)) => (SolverOutcome::Error(e.to_string()), 0),
@@ -276,8 +296,9 @@ impl Mm {
             }
             Err(_) => self.shrink(),
         }
+        budget.observe_evaluation(solved.elapsed().as_secs_f64() * 1e3, size.work_units());
         record.solve_ms = started.elapsed().as_secs_f64() * 1e3;
-        record
+        Some(record)
     }
 
     /// Rolls the solution's controls out and accepts the rollout when its true merit does not
@@ -322,7 +343,7 @@ impl Mm {
         self.trust.heading *= 0.5;
     }
 
-    /// After an iteration: whether the loop stops, or else the stage for the next one.
+    /// After an iteration: whether the loop stops (else the next iteration makes its stage).
     /// Stationary is not enough while the iterate still violates the required clearance: the
     /// loop goes on (up to the cap) to remove the violation.
     fn settle(&mut self, ctx: &Context<'_>) -> bool {
@@ -335,7 +356,7 @@ impl Mm {
             return true;
         }
         self.converged = false;
-        self.stage = ctx.stage(&self.iterate, self.trust);
+        self.restage = true;
         false
     }
 }
@@ -354,22 +375,22 @@ fn stamp(ctx: &Context<'_>, stage: &Stage, program: &mut ProgramBuilder) -> (Lay
 /// usable point is retried once at a shorter step fraction (Clarabel sometimes stalls on this
 /// family at the default one), unless the first was stopped by the time limit. Returns the last
 /// solve and Clarabel's time over both, milliseconds.
-fn solve(program: &ProgramBuilder, budget: &mut Budget) -> (Result<ConicSolution, SolveError>, f64) {
-    let mut sol = program.solve(&clarabel_settings(0.99, budget.solver_time_limit_s()));
-    observe_solve(budget, &sol);
+fn solve(program: &ProgramBuilder, units: usize, budget: &mut Budget) -> (Result<ConicSolution, SolveError>, f64) {
+    let mut sol = program.solve(&clarabel_settings(0.99, budget.solver_time_limit_s(units)));
+    observe_solve(budget, &sol, units);
     let mut solver_ms = sol.as_ref().map_or(0.0, |s| s.solver_ms);
     let retry = |s: &ConicSolution| s.status == SolverStatus::InsufficientProgress || !s.usable();
     if sol.as_ref().is_ok_and(|s| retry(s) && s.status != SolverStatus::MaxTime) {
-        sol = program.solve(&clarabel_settings(0.9, budget.solver_time_limit_s()));
-        observe_solve(budget, &sol);
+        sol = program.solve(&clarabel_settings(0.9, budget.solver_time_limit_s(units)));
+        observe_solve(budget, &sol, units);
         solver_ms += sol.as_ref().map_or(0.0, |s| s.solver_ms);
     }
     (sol, solver_ms)
 }
 
-fn observe_solve(budget: &mut Budget, sol: &Result<ConicSolution, SolveError>) {
+fn observe_solve(budget: &mut Budget, sol: &Result<ConicSolution, SolveError>, units: usize) {
     if let Ok(s) = sol {
-        budget.observe_solve(s.solver_ms, s.iterations);
+        budget.observe_solve(s.solver_ms, s.iterations, units);
     }
 }
 
@@ -396,12 +417,14 @@ enum Verdict {
 /// still move if its plan never gets closer than it is now, to within the between-step check's
 /// resolution ([`required_clearance`]). (A robot touching or overlapping an obstacle never gets
 /// here: [`recovery`].)
-fn conclude(ctx: &Context<'_>, mm: Mm, repair: bool) -> Verdict {
+fn conclude(ctx: &Context<'_>, mm: Mm, repair: bool, budget: &mut Budget) -> Verdict {
+    let started = Instant::now();
     let snap = ctx.snap;
     let robot = &snap.mission.robot;
     let now = clearance_now(robot, snap.state.pose, &ctx.all);
     let threshold = required_clearance(ctx.settings().d_min, now);
     let verification = verify(robot, &mm.eval.states, &mm.iterate.controls, ctx.dt(), &ctx.all, threshold);
+    budget.observe_verification(started.elapsed().as_secs_f64() * 1e3);
     // Under a deadline the seed itself (an exact rollout) is a plan when it verifies.
     if verification.passed() && (mm.any_solved || mm.cut_short) {
         let status = if mm.converged && !mm.cut_short { PlanStatus::Ok } else { PlanStatus::Degraded };
@@ -459,7 +482,7 @@ fn repair(
                 again.cut_short = true;
                 break;
             }
-            let record = again.iteration(ctx, program, budget);
+            let Some(record) = again.iteration(ctx, program, budget) else { break };
             budget.observe(record.solve_ms);
             diag.iterations.push(record);
             if again.cut_short || again.settle(ctx) {
@@ -470,7 +493,7 @@ fn repair(
         diag.objective = again.objective;
         diag.deadline.cut_short |= again.cut_short;
         let more = round < REPAIR_ROUNDS && !again.cut_short;
-        match conclude(ctx, again, more) {
+        match conclude(ctx, again, more, budget) {
             Verdict::Final(status, plan) => return (status, plan),
             Verdict::Dips(next, more) => (mm, dips) = (next, more),
         }

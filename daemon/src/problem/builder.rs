@@ -97,6 +97,15 @@ pub struct ProgramSize {
     pub nonzeros: usize,
 }
 
+impl ProgramSize {
+    /// A proxy of the size of Clarabel's KKT system, which its factorizations scale with: the
+    /// nonzeros of `A` plus one diagonal entry per row and per variable. The deadline predicts a
+    /// solve's time from it (`planner::deadline`).
+    pub fn work_units(&self) -> usize {
+        self.nonzeros + self.rows + self.variables
+    }
+}
+
 /// Accumulates a conic program.
 #[derive(Debug, Default)]
 pub struct ProgramBuilder {

@@ -106,7 +106,7 @@ pub(crate) fn replan(
     diag.deadline.cut_short = mm.cut_short;
     let (status, plan) = match conclude(&ctx, mm, true, budget) {
         Verdict::Final(status, plan) => (status, plan),
-        Verdict::Dips(mm, dips) => repair(&mut ctx, mm, dips, program, &mut diag, budget),
+        Verdict::Dips(mm, dips) => repair(&mut ctx, *mm, dips, program, &mut diag, budget),
     };
     diag.pairs_left_out = ctx.pairs_left_out.get();
     warm.previous = Some((snap.state.time_s, plan.controls.clone()));
@@ -405,7 +405,7 @@ enum Verdict {
     Final(PlanStatus, Plan),
     /// Every step verifies but some intervals between steps do not: the pairs, each with the
     /// clearance its steps need on top (`Verification::interval_shortfalls`).
-    Dips(Mm, Vec<(usize, usize, f64)>),
+    Dips(Box<Mm>, Vec<(usize, usize, f64)>),
 }
 
 /// The status and the plan: the final iterate when it verifies against every obstacle of the
@@ -442,7 +442,7 @@ fn conclude(ctx: &Context<'_>, mm: Mm, repair: bool, budget: &mut Budget) -> Ver
             threshold,
         );
         if !dips.is_empty() {
-            return Verdict::Dips(mm, dips);
+            return Verdict::Dips(Box::new(mm), dips);
         }
     }
     // Without a solved program the verdict is `Infeasible`, unless the deadline stopped MM first:
@@ -495,7 +495,7 @@ fn repair(
         let more = round < REPAIR_ROUNDS && !again.cut_short;
         match conclude(ctx, again, more, budget) {
             Verdict::Final(status, plan) => return (status, plan),
-            Verdict::Dips(next, more) => (mm, dips) = (next, more),
+            Verdict::Dips(next, more) => (mm, dips) = (*next, more),
         }
     }
     (PlanStatus::Unsafe, braking_plan(ctx.snap, &ctx.all))

@@ -257,6 +257,14 @@ impl PlannerSettings {
     }
 }
 
+/// Clarabel's gap and feasibility tolerances. 1e-5, not 1e-6: on the factory closed loop
+/// (three rounds alternated with 1e-6, docs/solver-settings.md) the same replans and MM
+/// iterations, the comparison's outcomes unchanged, and replans 9 % faster at the median and
+/// 12-35 % at p99. 1e-4 was faster per solve but took more MM iterations and a longer tail.
+/// The programs are in metres and costs of order one, so 1e-5 is 10 microns of row violation,
+/// far inside the 1 cm verification margin the collision rows keep.
+const TOLERANCE: f64 = 1e-5;
+
 /// Clarabel's settings for the MM subproblems, at the given step fraction (0.99 first, 0.9 for
 /// the retry of a stalled solve) and time limit.
 ///
@@ -274,9 +282,9 @@ pub(crate) fn clarabel_settings(max_step_fraction: f64, time_limit_s: f64) -> De
         max_step_fraction,
         time_limit: time_limit_s,
         max_iter: 100,
-        tol_gap_abs: 1e-6,
-        tol_gap_rel: 1e-6,
-        tol_feas: 1e-6,
+        tol_gap_abs: TOLERANCE,
+        tol_gap_rel: TOLERANCE,
+        tol_feas: TOLERANCE,
         equilibrate_enable: false,
         iterative_refinement_enable: false,
         ..DefaultSettings::default()

@@ -91,14 +91,18 @@ pub fn variants() -> Vec<(&'static str, DefaultSettings<f64>)> {
         ("clarabel-default", DefaultSettings { verbose: false, ..DefaultSettings::default() }),
         ("no-equilibration", DefaultSettings { equilibrate_enable: false, ..previous() }),
         ("no-refinement", DefaultSettings { iterative_refinement_enable: false, ..previous() }),
-        (
-            "neither (planner)",
-            DefaultSettings { equilibrate_enable: false, iterative_refinement_enable: false, ..previous() },
-        ),
-        ("neither, tol 1e-5", loosened(1e-5)),
+        ("neither, tol 1e-6", loosened(1e-6)),
+        ("planner (tol 1e-5)", planner(0.99)),
         ("neither, tol 1e-4", loosened(1e-4)),
         ("neither, tol 1e-3", loosened(1e-3)),
+        ("planner, step 0.995", planner(0.995)),
+        ("planner, step 0.95", planner(0.95)),
     ]
+}
+
+/// The planner's own settings at the step fraction `step`, without a time limit.
+fn planner(step: f64) -> DefaultSettings<f64> {
+    crate::planner::settings::clarabel_settings(step, f64::INFINITY)
 }
 
 /// The planner's settings with gap and feasibility tolerances of `tol`.

@@ -235,7 +235,7 @@ mod tests {
             assert!(e.starts_with(message), "{e}");
         }
         // A motion list of another length is a typed refusal, and fill leaves every motion static.
-        let e = o.fill_moving(&[square.clone()], &[ok, ok]).unwrap_err();
+        let e = o.fill_moving(std::slice::from_ref(&square), &[ok, ok]).unwrap_err();
         assert_eq!(e, InputError::MotionCount { motions: 2, polygons: 1 });
         o.fill(&[square.clone(), square]).unwrap();
         assert!(o.used().iter().all(|p| p.motion == MotionWire::STATIC));

@@ -117,6 +117,9 @@ fn next_answer(client: &mut Client, within: Duration) -> PlanView {
     client.next_plan(within).unwrap().expect("an answer")
 }
 
+/// A way to spoil an obstacle sample.
+type Corrupt = dyn Fn(&mut cldnav_client::schema::ObstacleSample);
+
 #[test]
 fn bad_samples_get_bad_input_and_the_daemon_keeps_serving() {
     let prefix = unique_prefix("bad");
@@ -131,7 +134,7 @@ fn bad_samples_get_bad_input_and_the_daemon_keeps_serving() {
     assert!(plan.reason().contains("not a finite number"), "{}", plan.reason());
     drop(plan);
 
-    let cases: Vec<(&str, Box<dyn Fn(&mut cldnav_client::schema::ObstacleSample)>)> = vec![
+    let cases: Vec<(&str, Box<Corrupt>)> = vec![
         (
             "over the capacity of 16",
             Box::new(|o| {

@@ -52,10 +52,36 @@ fn write(path: &std::path::Path, sc: &Scenario, recs: &[SolveRecord]) {
     assert_eq!(stats.solves_dropped, 0);
 }
 
-fn tmp(name: &str) -> std::path::PathBuf {
+/// A file in this test process's temporary directory, removed (and the directory, once empty)
+/// when the test that made it ends, passed or failed.
+struct TmpFile(std::path::PathBuf);
+
+impl std::ops::Deref for TmpFile {
+    type Target = std::path::Path;
+    fn deref(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl AsRef<std::path::Path> for TmpFile {
+    fn as_ref(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl Drop for TmpFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+        if let Some(dir) = self.0.parent() {
+            let _ = std::fs::remove_dir(dir); // fails while another test's file is in it
+        }
+    }
+}
+
+fn tmp(name: &str) -> TmpFile {
     let dir = std::env::temp_dir().join(format!("cldnav-trace-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    TmpFile(dir.join(name))
 }
 
 #[test]

@@ -311,6 +311,7 @@ fn the_daemons_trace_holds_one_record_per_published_plan() {
         .unwrap();
     let r: serde_json::Value = serde_json::from_slice(&replay.stdout).unwrap();
     assert!(r["max_abs_diff"].as_f64().unwrap() <= 1e-9, "the daemon's solves replay exactly: {}", r["max_abs_diff"]);
+    std::fs::remove_file(&path).unwrap();
 }
 
 #[test]

@@ -102,7 +102,7 @@ pub fn variants() -> Vec<(&'static str, DefaultSettings<f64>)> {
 
 /// The planner's own settings at the step fraction `step`, without a time limit.
 fn planner(step: f64) -> DefaultSettings<f64> {
-    crate::planner::settings::clarabel_settings(step, f64::INFINITY)
+    crate::planner::settings::clarabel_settings(step)
 }
 
 /// The planner's settings with gap and feasibility tolerances of `tol`.

@@ -15,11 +15,15 @@
 //!   per unit and iteration over every solve of the factory and 64-octagon runs, a spread of
 //!   2x between programs of 3,500 and 23,000 units. Before any solve has been seen the cost is
 //!   [`PRIOR_RATE_NS`], and only the setup ([`SETUP_IP_ITERATIONS`]) has to fit: the first
-//!   solve is then tried, cut by its time limit if need be, and teaches the cost.
-//! - Clarabel's time limit is what remains less one and a half interior-point iterations of
-//!   the program at hand (a solve stopped by its limit ends up to one iteration late) and 1.25
-//!   times the expected evaluation of its candidate (learned per unit of size like the solve:
-//!   it grows with the pairs, 0.1-0.2 ms on small programs, 0.7 ms on 64 octagons).
+//!   solve is then tried, stopped at the deadline's instant if need be, and teaches the cost.
+//! - Clarabel is stopped at an instant (a termination callback, checked after each of its
+//!   interior-point iterations): what remains less one and a half interior-point iterations of
+//!   the program at hand (a solve stopped there ends up to one iteration late) and 1.25 times the
+//!   expected evaluation of its candidate (learned per unit of size like the solve: it grows
+//!   with the pairs, 0.1-0.2 ms on small programs, 0.7 ms on 64 octagons). Clarabel's own time
+//!   limit was used before; it counts from the start of its iterations and leaves out its setup,
+//!   and solves stopped by it ended 0.5-1.4 ms past the deadline when an iteration cost twice
+//!   what was learned (factory at 10 ms, 5 of 117 replans in one run).
 //! - The end of the budget is kept for verifying the final iterate: a tenth of the deadline, or
 //!   1.25 times the slowest recent verification when that is more.
 //!
@@ -61,8 +65,8 @@ pub struct DeadlineReport {
     /// The deadline in force, milliseconds (0 in records from before deadlines existed).
     pub deadline_ms: f64,
     /// MM stopped early for the deadline: an iteration was not started, a program was not
-    /// solved, or Clarabel was stopped by its time limit. The plan is then `Degraded` (reason
-    /// `deadline`) when it verifies, the braking plan otherwise.
+    /// solved, or Clarabel was stopped at the deadline's instant. The plan is then `Degraded`
+    /// (reason `deadline`) when it verifies, the braking plan otherwise.
     pub cut_short: bool,
     /// The replan took longer than the deadline all the same (work that cannot be cut: one
     /// iteration's stamping, verification, a guide over very many obstacles).
@@ -78,6 +82,9 @@ pub(crate) struct IterationEstimate {
     rate_ns: f64,
     /// The lowest of the replans' `rate_ns` seen so far: the decay stops there (0: none seen).
     rate_floor_ns: f64,
+    /// The cheapest interior-point iteration of the last replan that solved a program, per unit
+    /// of size, nanoseconds, decaying at replans that solve none (0: none seen yet).
+    rate_typical_ns: f64,
     /// Rolling out and verifying a final iterate, milliseconds.
     verify_ms: f64,
     /// Rolling out and evaluating a solve's candidate, nanoseconds per unit of program size.
@@ -107,6 +114,8 @@ impl IterationEstimate {
             self.rate_floor_ns = if self.rate_floor_ns > 0.0 { self.rate_floor_ns.min(seen) } else { seen };
         }
         self.rate_ns = (self.rate_ns * Self::DECAY).max(seen).max(self.rate_floor_ns);
+        self.rate_typical_ns =
+            if budget.rate_low_ns.is_finite() { budget.rate_low_ns } else { self.rate_typical_ns * Self::DECAY };
         self.verify_ms = (self.verify_ms * Self::DECAY).max(budget.verify_seen_ms);
         self.evaluate_ns = (self.evaluate_ns * Self::DECAY).max(budget.evaluate_seen_ns);
     }
@@ -123,6 +132,8 @@ pub(crate) struct Budget {
     carried: IterationEstimate,
     /// The costliest interior-point iteration of this replan's solves, ns per unit of size.
     rate_seen_ns: f64,
+    /// The cheapest, ns per unit of size (infinite: no solve yet).
+    rate_low_ns: f64,
     /// The slowest verification of this replan, milliseconds.
     verify_seen_ms: f64,
     /// The slowest evaluation of a candidate in this replan, nanoseconds per unit of size.
@@ -144,6 +155,7 @@ impl Budget {
             iteration_ms: estimate.first_ms,
             carried: estimate,
             rate_seen_ns: 0.0,
+            rate_low_ns: f64::INFINITY,
             verify_seen_ms: 0.0,
             evaluate_seen_ns: 0.0,
         }
@@ -159,6 +171,7 @@ impl Budget {
         if ip_iterations > 0 && units > 0 {
             let rate = solver_ms * 1e6 / ((f64::from(ip_iterations) + 1.0) * units as f64);
             self.rate_seen_ns = self.rate_seen_ns.max(rate);
+            self.rate_low_ns = self.rate_low_ns.min(rate);
         }
     }
 
@@ -212,20 +225,49 @@ impl Budget {
         }
     }
 
-    /// Whether a program of `units` is worth handing to Clarabel: its predicted solve (only its
-    /// setup while nothing has been learned) fits in its time limit.
-    pub(crate) fn affords_solve(&self, units: usize) -> bool {
-        let (rate, learned) = self.rate_ns();
-        let iterations = if learned { EXPECTED_IP_ITERATIONS + 1.0 } else { SETUP_IP_ITERATIONS };
-        iterations * rate * units as f64 * 1e-6 <= self.solver_time_limit_s(units) * 1e3
+    /// The typical cost of an interior-point iteration, ns per unit of size: the cheapest of this
+    /// replan's solves, or of the last replan that solved one (decayed since); `None` before any.
+    fn typical_rate_ns(&self) -> Option<f64> {
+        if self.rate_low_ns.is_finite() {
+            Some(self.rate_low_ns)
+        } else {
+            (self.carried.rate_typical_ns > 0.0).then_some(self.carried.rate_typical_ns)
+        }
     }
 
-    /// Clarabel's time limit for a solve of a program of `units`, seconds: what is left for MM,
-    /// less one and a half of its interior-point iterations (it may end that late) and the
-    /// evaluation of its candidate.
-    pub(crate) fn solver_time_limit_s(&self, units: usize) -> f64 {
+    /// Whether a program of `units` is worth handing to Clarabel: its setup fits in its time
+    /// limit at the slowest recent cost (the setup cannot be interrupted), and, once a cost has
+    /// been learned, the whole solve fits at the typical one (the cheapest of the last replan
+    /// that solved). The whole solve is predicted at the typical cost, not the slowest: a
+    /// prediction that errs long starves MM on a history of slow solves (measured: a 10 ms
+    /// deadline on factory left MM out of 64-116 of 117 replans in 4 of 10 runs), one that errs
+    /// short only starts a solve that is then stopped at the deadline's instant.
+    pub(crate) fn affords_solve(&self, units: usize) -> bool {
+        let limit_ms = self.solve_window_ms(units);
+        let (slow, _) = self.rate_ns();
+        let setup_fits = SETUP_IP_ITERATIONS * slow * units as f64 * 1e-6 <= limit_ms;
+        let solve_fits = match self.typical_rate_ns() {
+            Some(typical) => (EXPECTED_IP_ITERATIONS + 1.0) * typical * units as f64 * 1e-6 <= limit_ms,
+            None => true,
+        };
+        setup_fits && solve_fits
+    }
+
+    /// The milliseconds a solve of a program of `units` may take from now, its setup included:
+    /// what is left for MM, less one and a half of its interior-point iterations (Clarabel
+    /// looks at the clock only after each, so it may end that late) and the evaluation of its
+    /// candidate.
+    pub(crate) fn solve_window_ms(&self, units: usize) -> f64 {
         let headroom_ms = 1.5 * self.rate_ns().0 * units as f64 * 1e-6 + self.evaluation_ms(units);
-        (self.remaining_ms() - headroom_ms).max(0.0) * 1e-3
+        (self.remaining_ms() - headroom_ms).max(0.0)
+    }
+
+    /// The instant at which a solve of a program of `units` that starts now is stopped
+    /// ([`ProgramBuilder::solve_until`]).
+    ///
+    /// [`ProgramBuilder::solve_until`]: crate::problem::builder::ProgramBuilder::solve_until
+    pub(crate) fn solver_stop_at(&self, units: usize) -> Instant {
+        Instant::now() + Duration::from_secs_f64(self.solve_window_ms(units) * 1e-3)
     }
 
     /// Whether the whole replan, as of now, took longer than the deadline.
@@ -251,7 +293,7 @@ mod tests {
         assert!(b.affords_iteration(), "50 ms fits in about 90");
         b.observe(95.0);
         assert!(!b.affords_iteration(), "95 ms does not fit in 90");
-        assert!(b.solver_time_limit_s(1000) <= 0.09 && b.solver_time_limit_s(1000) > 0.0);
+        assert!(b.solve_window_ms(1000) <= 90.0 && b.solve_window_ms(1000) > 0.0);
     }
 
     #[test]
@@ -262,10 +304,10 @@ mod tests {
         assert!(b.affords_solve(5_000));
         assert!(!b.affords_solve(20_000), "a 12 ms setup does not fit in 9 ms");
         // 20 interior-point iterations of 5,000 units in 10.5 ms: 100 ns per unit and iteration.
-        let before = b.solver_time_limit_s(5_000);
+        let before = b.solve_window_ms(5_000);
         b.observe_solve(10.5, 20, 5_000);
-        let after = b.solver_time_limit_s(5_000);
-        assert!(after - before > 0.7e-3 && after - before < 0.8e-3, "headroom 1.5 -> 0.75 ms: {before} -> {after}");
+        let after = b.solve_window_ms(5_000);
+        assert!(after - before > 0.7 && after - before < 0.8, "headroom 1.5 -> 0.75 ms: {before} -> {after}");
         assert!(!b.affords_solve(5_000), "a whole solve, 10.5 ms, does not fit in 9 ms");
         assert!(b.affords_solve(2_000), "a whole solve of 2,000 units, 4.2 ms, fits");
         // A solve stopped before its first iteration teaches nothing about an iteration.
@@ -276,6 +318,26 @@ mod tests {
         e.observe_solves(&b);
         let next = Budget::new(Instant::now(), Duration::from_millis(10), e);
         assert!(!next.affords_solve(5_000) && next.affords_solve(2_000));
+    }
+
+    /// Predicting the whole solve at the slowest recent cost starved MM: one slow solve kept
+    /// every later one from starting although they fitted.
+    #[test]
+    fn a_slow_solve_does_not_keep_the_typical_ones_from_starting() {
+        let mut e = IterationEstimate::default();
+        let mut b = Budget::new(Instant::now(), Duration::from_millis(10), e);
+        b.observe_solve(25.2, 20, 4_000); // 300 ns per unit and iteration
+        b.observe_solve(5.88, 20, 4_000); // 70 ns
+        e.observe_solves(&b);
+        let next = Budget::new(Instant::now(), Duration::from_millis(10), e);
+        // Setup at 300 ns: 3.6 ms; headroom 1.8 ms, so 7.2 ms of limit; the whole solve at the
+        // typical 70 ns: 5.9 ms (at the slowest it would be 25 ms).
+        assert!(next.affords_solve(4_000));
+        assert!(!next.affords_solve(8_000), "setup 7.2 ms and a whole solve of 11.8 ms do not fit");
+        // Replans that solve nothing let the typical cost decay, so MM is tried again.
+        let mut starved = e;
+        starved.observe_solves(&Budget::new(Instant::now(), Duration::from_millis(10), starved));
+        assert!((starved.rate_typical_ns - 56.0).abs() < 1e-9, "{}", starved.rate_typical_ns);
     }
 
     #[test]

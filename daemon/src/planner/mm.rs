@@ -218,7 +218,7 @@ struct Mm {
     any_solved: bool,
     infeasible: bool,
     /// The deadline stopped MM: an iteration was not started, its program not solved (predicted
-    /// not to fit), or Clarabel hit its time limit.
+    /// not to fit), or Clarabel was stopped at the deadline's instant.
     cut_short: bool,
 }
 
@@ -289,7 +289,7 @@ impl Mm {
                 if matches!(s.status, SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible) {
                     self.infeasible = true;
                 }
-                if s.status == SolverStatus::MaxTime {
+                if stopped_by_deadline(s.status) {
                     self.cut_short = true;
                 }
                 self.shrink();
@@ -373,19 +373,25 @@ fn stamp(ctx: &Context<'_>, stage: &Stage, program: &mut ProgramBuilder) -> (Lay
 
 /// Solves the program within what is left of the budget; a solve that stalls or ends without a
 /// usable point is retried once at a shorter step fraction (Clarabel sometimes stalls on this
-/// family at the default one), unless the first was stopped by the time limit. Returns the last
+/// family at the default one), unless the first was stopped for the deadline. Returns the last
 /// solve and Clarabel's time over both, milliseconds.
 fn solve(program: &ProgramBuilder, units: usize, budget: &mut Budget) -> (Result<ConicSolution, SolveError>, f64) {
-    let mut sol = program.solve(&clarabel_settings(0.99, budget.solver_time_limit_s(units)));
+    let mut sol = program.solve_until(&clarabel_settings(0.99), budget.solver_stop_at(units));
     observe_solve(budget, &sol, units);
     let mut solver_ms = sol.as_ref().map_or(0.0, |s| s.solver_ms);
     let retry = |s: &ConicSolution| s.status == SolverStatus::InsufficientProgress || !s.usable();
-    if sol.as_ref().is_ok_and(|s| retry(s) && s.status != SolverStatus::MaxTime) {
-        sol = program.solve(&clarabel_settings(0.9, budget.solver_time_limit_s(units)));
+    if sol.as_ref().is_ok_and(|s| retry(s) && !stopped_by_deadline(s.status)) {
+        sol = program.solve_until(&clarabel_settings(0.9), budget.solver_stop_at(units));
         observe_solve(budget, &sol, units);
         solver_ms += sol.as_ref().map_or(0.0, |s| s.solver_ms);
     }
     (sol, solver_ms)
+}
+
+/// Whether a solve was stopped for the deadline ([`Budget::solver_stop_at`]; `MaxTime` in
+/// traces written before the stop was a callback).
+fn stopped_by_deadline(status: SolverStatus) -> bool {
+    matches!(status, SolverStatus::CallbackTerminated | SolverStatus::MaxTime)
 }
 
 fn observe_solve(budget: &mut Budget, sol: &Result<ConicSolution, SolveError>, units: usize) {

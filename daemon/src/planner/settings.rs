@@ -266,7 +266,7 @@ impl PlannerSettings {
 const TOLERANCE: f64 = 1e-5;
 
 /// Clarabel's settings for the MM subproblems, at the given step fraction (0.99 first, 0.9 for
-/// the retry of a stalled solve) and time limit.
+/// the retry of a stalled solve).
 ///
 /// Ruiz equilibration and iterative refinement are off: on the programs of this family they
 /// cost solver time and retries without changing a status (docs/solver-settings.md has the
@@ -274,13 +274,12 @@ const TOLERANCE: f64 = 1e-5;
 /// Without equilibration the tolerances apply to the program as stamped, which the terms keep in
 /// metres, radians and normalised costs of order one.
 ///
-/// `time_limit_s` is Clarabel's own time limit (the replan's remaining budget): a solve it stops
-/// ends with `MaxTime` and is not used.
-pub(crate) fn clarabel_settings(max_step_fraction: f64, time_limit_s: f64) -> DefaultSettings<f64> {
+/// No time limit: the deadline stops a solve at an instant that covers its setup too
+/// (`ProgramBuilder::solve_until`, `planner::deadline`).
+pub(crate) fn clarabel_settings(max_step_fraction: f64) -> DefaultSettings<f64> {
     DefaultSettings {
         verbose: false,
         max_step_fraction,
-        time_limit: time_limit_s,
         max_iter: 100,
         tol_gap_abs: TOLERANCE,
         tol_gap_rel: TOLERANCE,

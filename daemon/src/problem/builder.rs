@@ -10,7 +10,7 @@
 //! - power cone with exponent `a` in (0, 1): `s_0^a s_1^(1-a) >= |s_2|`, `s_0, s_1 >= 0`.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{DefaultInfo, DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 /// A decision variable (its column in the program).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -297,6 +297,26 @@ impl ProgramBuilder {
 
     /// Solves the program with Clarabel.
     pub fn solve(&self, settings: &DefaultSettings<f64>) -> Result<ConicSolution, SolveError> {
+        self.solve_with(settings, None)
+    }
+
+    /// Solves the program with Clarabel, stopping it (status `CallbackTerminated`) after the
+    /// first interior-point iteration that ends at or after `stop_at`. Unlike Clarabel's own
+    /// time limit, which counts from the start of its iterations, the instant also covers the
+    /// setup (KKT assembly, ordering, symbolic factorization): what a deadline needs.
+    pub fn solve_until(
+        &self,
+        settings: &DefaultSettings<f64>,
+        stop_at: std::time::Instant,
+    ) -> Result<ConicSolution, SolveError> {
+        self.solve_with(settings, Some(stop_at))
+    }
+
+    fn solve_with(
+        &self,
+        settings: &DefaultSettings<f64>,
+        stop_at: Option<std::time::Instant>,
+    ) -> Result<ConicSolution, SolveError> {
         let (m, n) = (self.b.len(), self.n);
         let (pi, pj, pv) = split(&self.p);
         let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
@@ -316,6 +336,9 @@ impl ProgramBuilder {
         let started = std::time::Instant::now();
         let mut solver =
             DefaultSolver::new(&p, &self.q, &a, &self.b, &cones, settings.clone()).map_err(SolveError::Setup)?;
+        if let Some(stop_at) = stop_at {
+            solver.set_termination_callback(move |_: &DefaultInfo<f64>| std::time::Instant::now() >= stop_at);
+        }
         solver.solve();
         let solver_ms = started.elapsed().as_secs_f64() * 1e3;
         if let Some(dir) = &self.dump_dir {
@@ -422,6 +445,25 @@ mod tests {
         b.exponential(&Affine::var(g, 1.0), &Affine::constant(1.0), &Affine::var(w, 1.0).plus(1.0));
         let s = b.solve(&settings()).unwrap();
         assert!((s.x[0] - 4f64.ln()).abs() < 1e-6, "{:?}", s.x);
+    }
+
+    /// The deadline's stop: an instant already past stops Clarabel after its first iteration
+    /// (the callback is checked after each), one far off changes nothing.
+    #[test]
+    fn a_solve_stops_at_its_instant() {
+        let mut b = ProgramBuilder::new();
+        let (g, w) = (b.var(), b.var());
+        b.linear_cost(g, -1.0);
+        fix(&mut b, w, 3.0);
+        b.exponential(&Affine::var(g, 1.0), &Affine::constant(1.0), &Affine::var(w, 1.0).plus(1.0));
+        let now = std::time::Instant::now();
+        let stopped = b.solve_until(&settings(), now).unwrap();
+        assert_eq!(stopped.status, SolverStatus::CallbackTerminated);
+        assert!(stopped.iterations <= 1, "{}", stopped.iterations);
+        let later = now + std::time::Duration::from_secs(60);
+        let whole = b.solve_until(&settings(), later).unwrap();
+        assert_eq!(whole.status, SolverStatus::Solved);
+        assert_eq!(whole.x, b.solve(&settings()).unwrap().x);
     }
 
     #[test]

@@ -9,34 +9,37 @@
 //!   is left: Clarabel's setup and first factorization cannot be interrupted (it looks at its
 //!   clock only after each interior-point iteration), and on 64 octagons they alone took 5-7 ms,
 //!   so a solve started in the last few milliseconds overran the deadline and returned nothing
-//!   (measured: 7 of the first 21 replans of `deadline-grid64.toml` at 10 ms, issue 14). The
-//!   prediction is [`EXPECTED_IP_ITERATIONS`] + 1 interior-point iterations at a learned cost
-//!   per unit of program size ([`ProgramSize::work_units`]): on this project's machine 50-93 ns
-//!   per unit and iteration over every solve of the factory and 64-octagon runs, a spread of
-//!   2x between programs of 3,500 and 23,000 units. Before any solve has been seen the cost is
-//!   [`PRIOR_RATE_NS`], and only the setup ([`SETUP_IP_ITERATIONS`]) has to fit: the first
-//!   solve is then tried, stopped at the deadline's instant if need be, and teaches the cost.
+//!   (measured: 7 of the first 21 replans of `deadline-grid64.toml` at 10 ms, issue 14). Costs
+//!   are learned per interior-point iteration and unit of program size
+//!   ([`ProgramSize::work_units`]): on this project's machine 50-93 ns over every solve of the
+//!   factory and 64-octagon runs, a spread of 2x between programs of 3,500 and 23,000 units.
+//!   The setup ([`SETUP_IP_ITERATIONS`]) must fit at the slowest recent cost, the whole solve
+//!   ([`EXPECTED_IP_ITERATIONS`] + 1) at the typical one (the cheapest of the last replan that
+//!   solved): predicting the whole solve at the slowest starved MM (`affords_solve` says how
+//!   much). Before any solve has been seen the cost is [`PRIOR_RATE_NS`], and only the setup has
+//!   to fit: the first solve is then tried, stopped at the deadline's instant if need be, and
+//!   teaches the cost.
 //! - Clarabel is stopped at an instant (a termination callback, checked after each of its
 //!   interior-point iterations): what remains less one and a half interior-point iterations of
 //!   the program at hand (a solve stopped there ends up to one iteration late) and 1.25 times the
 //!   expected evaluation of its candidate (learned per unit of size like the solve: it grows
 //!   with the pairs, 0.1-0.2 ms on small programs, 0.7 ms on 64 octagons). Clarabel's own time
 //!   limit was used before; it counts from the start of its iterations and leaves out its setup,
-//!   and solves stopped by it ended 0.5-1.4 ms past the deadline when an iteration cost twice
+//!   and solves stopped by it ended up to 0.9 ms past the deadline when an iteration cost twice
 //!   what was learned (factory at 10 ms, 5 of 117 replans in one run).
 //! - The end of the budget is kept for verifying the final iterate: a tenth of the deadline, or
 //!   1.25 times the slowest recent verification when that is more.
 //!
-//! Every learned figure is the slowest recent one, and decays at every replan (by
-//! [`IterationEstimate::DECAY`]), also at one that ran no iteration or no solve: a replan
-//! starved by an estimate learns nothing new, so without that decay one slow replan (a load
-//! spike, one crowded scene) would keep every later replan from optimising at all (measured:
-//! on 64 octagons with a 10 ms deadline, one iteration in 111 replans; issue 14). The cost per
-//! unit of size decays no lower than the lowest a replan has shown: it is the machine's, not the
-//! scene's (the scene's size is counted apart), and decayed towards zero it let a program that
-//! could not finish be started every seventh replan or so, to overrun by 3 ms (cold replans of
-//! 64 octagons at 10 ms). Work before MM (pruning, the guide, the seeds) counts against the same
-//! deadline.
+//! Every learned figure but the typical cost is the slowest recent one, and each decays at
+//! every replan (by [`IterationEstimate::DECAY`]), also at one that ran no iteration or no
+//! solve: a replan starved by an estimate learns nothing new, so without that decay one slow
+//! replan (a load spike, one crowded scene) would keep every later replan from optimising at all
+//! (measured: on 64 octagons with a 10 ms deadline, one iteration in 111 replans; issue 14). The
+//! slowest cost per unit of size decays no lower than the lowest a replan has shown: it is the
+//! machine's, not the scene's (the scene's size is counted apart), and decayed towards zero it
+//! let a program that could not finish be started every seventh replan or so, to overrun by 3 ms
+//! (cold replans of 64 octagons at 10 ms). Work before MM (pruning, the guide, the seeds) counts
+//! against the same deadline.
 //!
 //! [`Planner::plan`]: super::Planner::plan
 //! [`Planner`]: super::Planner
@@ -47,8 +50,8 @@ use std::time::{Duration, Instant};
 use serde::{Deserialize, Serialize};
 
 /// Interior-point iterations a solve is predicted to take: the median over the factory and
-/// 64-octagon runs was 18-21 (the most 28-30). A solve that needs more is stopped by its time
-/// limit; a prediction is only to avoid starting solves that cannot finish.
+/// 64-octagon runs was 18-21 (the most 28-30). A solve that needs more is stopped at the
+/// deadline's instant; a prediction is only to avoid starting solves that cannot finish.
 pub(crate) const EXPECTED_IP_ITERATIONS: f64 = 20.0;
 /// Clarabel's setup and first factorization, in interior-point iterations (the setup alone was
 /// 12.5 % of a solve of 21 iterations, docs/solver-settings.md; one more for the factorization).

@@ -270,7 +270,9 @@ impl Budget {
     ///
     /// [`ProgramBuilder::solve_until`]: crate::problem::builder::ProgramBuilder::solve_until
     pub(crate) fn solver_stop_at(&self, units: usize) -> Instant {
-        Instant::now() + Duration::from_secs_f64(self.solve_window_ms(units) * 1e-3)
+        // The window is finite and not negative; were it not, stopping at once is the safe side.
+        let window = Duration::try_from_secs_f64(self.solve_window_ms(units) * 1e-3).unwrap_or(Duration::ZERO);
+        Instant::now() + window
     }
 
     /// Whether the whole replan, as of now, took longer than the deadline.

@@ -30,6 +30,15 @@ fn octagon_grid() -> (Vec<ConvexPolygon2>, Vec<String>) {
     (octagons, (0..64).map(|i| format!("oct{i}")).collect())
 }
 
+/// factory with its obstacles replaced by the 64 octagons, no pair cap, and `deadline_ms`.
+fn crowded(deadline_ms: f64) -> Scenario {
+    let mut sc = factory();
+    (sc.obstacles, sc.obstacle_names) = octagon_grid();
+    sc.mission.settings.max_pairs_per_step = 64;
+    sc.mission.settings.deadline_ms = Some(deadline_ms);
+    sc
+}
+
 /// Whether the outcome's plan keeps `d_min` from every obstacle at every step and between the
 /// steps (checked here, not taken from the plan's own clearances).
 fn verified(sc: &Scenario, out: &PlanOutcome) -> bool {
@@ -133,10 +142,7 @@ fn repeated_obstacles_are_planned_once() {
 /// is taken from the slow iteration measured here, so the test holds on any machine.
 #[test]
 fn one_slow_iteration_does_not_starve_the_following_replans() {
-    let mut crowded = factory();
-    (crowded.obstacles, crowded.obstacle_names) = octagon_grid();
-    crowded.mission.settings.max_pairs_per_step = 64;
-    crowded.mission.settings.deadline_ms = Some(60_000.0);
+    let crowded = crowded(60_000.0);
     let mut planner = Planner::new();
     let ledger = crowded.mission.empty_ledger();
     let snap = Snapshot::new(crowded.start_state(), &crowded.obstacles, &crowded.mission, &ledger);
@@ -160,10 +166,7 @@ fn one_slow_iteration_does_not_starve_the_following_replans() {
 /// solve yet predicts from the prior cost, whose setup alone does not fit here.
 #[test]
 fn a_solve_that_cannot_finish_in_time_is_not_started() {
-    let mut sc = factory();
-    (sc.obstacles, sc.obstacle_names) = octagon_grid();
-    sc.mission.settings.max_pairs_per_step = 64;
-    sc.mission.settings.deadline_ms = Some(10.0);
+    let sc = crowded(10.0);
     let out = plan_cold(&sc);
     let d = &out.diagnostics;
     assert!(d.iterations.is_empty(), "no program solved: {:?}", d.iterations);

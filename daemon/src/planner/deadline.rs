@@ -217,14 +217,14 @@ impl Budget {
         self.iteration_ms = self.iteration_ms.max(ms);
     }
 
-    /// The cost of an interior-point iteration, ns per unit of program size, and whether it was
-    /// learned (else it is the prior).
-    fn rate_ns(&self) -> (f64, bool) {
+    /// The slowest recent cost of an interior-point iteration, ns per unit of program size, or
+    /// the prior before any solve was seen.
+    fn rate_ns(&self) -> f64 {
         let learned = self.carried.rate_ns.max(self.rate_seen_ns);
         if learned > 0.0 {
-            (learned, true)
+            learned
         } else {
-            (PRIOR_RATE_NS, false)
+            PRIOR_RATE_NS
         }
     }
 
@@ -247,8 +247,7 @@ impl Budget {
     /// short only starts a solve that is then stopped at the deadline's instant.
     pub(crate) fn affords_solve(&self, units: usize) -> bool {
         let limit_ms = self.solve_window_ms(units);
-        let (slow, _) = self.rate_ns();
-        let setup_fits = SETUP_IP_ITERATIONS * slow * units as f64 * 1e-6 <= limit_ms;
+        let setup_fits = SETUP_IP_ITERATIONS * self.rate_ns() * units as f64 * 1e-6 <= limit_ms;
         let solve_fits = match self.typical_rate_ns() {
             Some(typical) => (EXPECTED_IP_ITERATIONS + 1.0) * typical * units as f64 * 1e-6 <= limit_ms,
             None => true,
@@ -261,7 +260,7 @@ impl Budget {
     /// looks at the clock only after each, so it may end that late) and the evaluation of its
     /// candidate.
     pub(crate) fn solve_window_ms(&self, units: usize) -> f64 {
-        let headroom_ms = 1.5 * self.rate_ns().0 * units as f64 * 1e-6 + self.evaluation_ms(units);
+        let headroom_ms = 1.5 * self.rate_ns() * units as f64 * 1e-6 + self.evaluation_ms(units);
         (self.remaining_ms() - headroom_ms).max(0.0)
     }
 

@@ -435,14 +435,19 @@ mod tests {
         assert!((s.x[0] - 6.25).abs() < 1e-6, "{:?}", s.x);
     }
 
-    #[test]
-    fn exponential_cone_is_a_logarithm() {
-        // max g  s.t. g <= ln(1 + w), w = 3  ->  g = ln 4.
+    /// max g  s.t. g <= ln(1 + w), w = 3  ->  g = ln 4 (the variable `g` is `x[0]`).
+    fn logarithm_program() -> ProgramBuilder {
         let mut b = ProgramBuilder::new();
         let (g, w) = (b.var(), b.var());
         b.linear_cost(g, -1.0);
         fix(&mut b, w, 3.0);
         b.exponential(&Affine::var(g, 1.0), &Affine::constant(1.0), &Affine::var(w, 1.0).plus(1.0));
+        b
+    }
+
+    #[test]
+    fn exponential_cone_is_a_logarithm() {
+        let b = logarithm_program();
         let s = b.solve(&settings()).unwrap();
         assert!((s.x[0] - 4f64.ln()).abs() < 1e-6, "{:?}", s.x);
     }
@@ -451,11 +456,7 @@ mod tests {
     /// (the callback is checked after each), one far off changes nothing.
     #[test]
     fn a_solve_stops_at_its_instant() {
-        let mut b = ProgramBuilder::new();
-        let (g, w) = (b.var(), b.var());
-        b.linear_cost(g, -1.0);
-        fix(&mut b, w, 3.0);
-        b.exponential(&Affine::var(g, 1.0), &Affine::constant(1.0), &Affine::var(w, 1.0).plus(1.0));
+        let b = logarithm_program();
         let now = std::time::Instant::now();
         let stopped = b.solve_until(&settings(), now).unwrap();
         assert_eq!(stopped.status, SolverStatus::CallbackTerminated);

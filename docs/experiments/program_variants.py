@@ -13,7 +13,12 @@ Variants:
   generalized power cone `(rho, 1, (x - a) / r*, (y - b) / r*)` with exponents `(a, 1 - a)`,
   `u` dropped;
 - bounds: a redundant row `g <= ln(k)` for each exponential cone `(g, 1, k - rho)`;
-- scaled: every column whose cost coefficient is at least 5 in magnitude scaled by its inverse.
+- scaled: every column whose cost coefficient is at least 5 in magnitude scaled by its inverse;
+- symmetric: a timing estimate of a rate surrogate without nonsymmetric cones. Each rate chain
+  (SOC, power, exponential cone) is replaced by one row `g <= g0 + dg u . (p - p0)`, the tangent
+  of `g = ln(k - (r / r*)^alpha)` at the as-dumped solution `p0`, and a curvature charge
+  `|g''| + |g'| / r` per coordinate on the cost's diagonal. The charge is a heuristic, not a
+  proven bound, so the variant is not a valid MM surrogate: it only says what the cones cost.
 """
 
 import json
@@ -145,14 +150,54 @@ def solve(P, q, A, b, cones):
     return sol, best * 1e3
 
 
+def symmetric(P, q, A, b, cones, x0):
+    ar, at = A.tocsr(), starts(cones)
+    rows, rhs, out, curvature = [], [], [], np.zeros(A.shape[1])
+    i = 0
+    while i < len(cones):
+        s = at[i]
+        chain = kind(cones[i]) == ("SecondOrderConeT", 3) and i + 2 < len(cones)
+        if chain and kind(cones[i + 1])[0] == "PowerConeT" and kind(cones[i + 2])[0] == "ExponentialConeT":
+            r0, r1, r2, e = ar.getrow(s), ar.getrow(s + 1), ar.getrow(s + 2), at[i + 2]
+            if r0.nnz == 1 and r1.nnz == 1 and r2.nnz == 1:
+                r_star, xi, yi = -r0.data[0], r1.indices[0], r2.indices[0]
+                ax, ay = -b[s + 1], -b[s + 2]
+                alpha, g, k = 1.0 / kind(cones[i + 1])[1], ar.getrow(e).indices[0], b[e + 2]
+                r = max(math.hypot(x0[xi] - ax, x0[yi] - ay), 1e-3)
+                t = (r / r_star) ** alpha
+                arg = max(k - t, 1e-6)
+                dg = -(alpha / r) * t / arg
+                d2 = abs(-(alpha * (alpha - 1) / r**2) * t / arg - dg**2) + abs(dg) / r
+                ux, uy = (x0[xi] - ax) / r, (x0[yi] - ay) / r
+                n = A.shape[1]
+                rows.append(sp.csr_matrix(([-dg * ux, -dg * uy, 1.0], ([0, 0, 0], [xi, yi, g])), shape=(1, n)))
+                rhs.append(math.log(arg) - dg * (ux * x0[xi] + uy * x0[yi]))
+                out.append({"NonnegativeConeT": 1})
+                curvature[[xi, yi]] += -q[g] * d2
+                i += 3
+                continue
+        for r in range(s, s + rows_of(cones[i])):
+            rows.append(ar.getrow(r))
+            rhs.append(b[r])
+        out.append(cones[i])
+        i += 1
+    return (P + sp.diags(curvature)).tocsc(), q, sp.vstack(rows).tocsc(), np.array(rhs), out
+
+
 def main(paths):
-    variants = {"as dumped": None, "genpow": genpow, "bounds": bounds, "scaled": scaled}
+    variants = {"as dumped": None, "genpow": genpow, "bounds": bounds, "scaled": scaled, "symmetric": symmetric}
     totals = {k: [0, 0.0, 0, 0.0] for k in variants}
     for path in paths:
         program = load(path)
-        reference = None
+        reference, x0 = None, None
         for name, transform in variants.items():
-            sol, ms = solve(*(transform(*program) if transform else program))
+            if transform is None:
+                sol, ms = solve(*program)
+                x0 = np.array(sol.x)
+            elif transform is symmetric:
+                sol, ms = solve(*symmetric(*program, x0))
+            else:
+                sol, ms = solve(*transform(*program))
             t = totals[name]
             t[0] += sol.iterations
             t[1] += ms

@@ -13,8 +13,12 @@
 //!   `w^T R(theta) y = (R*^T w + delta R*'^T w*)^T y
 //!                   + w*^T R* ((cos delta - 1) + i (sin delta - delta)) y
 //!                   + (w - w*)^T (R(theta) - R*) y`
-//!   (2-D rotations as complex numbers). The first part is at least `-g^T mu` whenever
-//!   `G^T mu + R*^T w + delta R*'^T w* = 0` (weak duality; linear in lambda, mu, theta). With
+//!   (2-D rotations as complex numbers). The first part is at least `s` whenever
+//!   `s <= v^T y_j` at every vertex `y_j` of the footprint, `v = R*^T w + delta R*'^T w*`
+//!   (a linear function's minimum over a polygon is at a vertex; linear in lambda, s, theta).
+//!   OBCA's dual form, `-g^T mu` with `G^T mu + v = 0`, `mu >= 0`, has the same optimum by LP
+//!   duality but a variable per face and two equalities more: per pair 3 variables and 2 rows
+//!   fewer here, 2-5 % less solver time on the factory loop (docs/replan-speed.md). With
 //!   `|y| <= r_max` on the footprint, `|e^(i delta) - 1 - i delta| <= delta^2 / 2` bounds the
 //!   second by `r_max delta^2 / 2`, and `|e^(i delta) - 1| <= |delta|` with
 //!   `ab <= (a^2 + b^2) / 2` bounds the third by `r_max (||w - w*||^2 + delta^2) / 2`.
@@ -23,7 +27,7 @@
 //! would make every turn look like lost clearance and freeze the heading near obstacles); only
 //! second-order terms are charged. The row per kept (obstacle m, step h), with
 //! `tau >= ||w - w*||^2 / 2`, `sigma_h >= ||p_h - p*_h||^2 / 2`, `eps_h >= delta_h^2 / 2`:
-//! `lambda^T (H p* - h) + w*^T (p - p*) - (1 + r_max) tau - sigma_h - g^T mu - 2 r_max eps_h
+//! `lambda^T (H p* - h) + w*^T (p - p*) - (1 + r_max) tau - sigma_h + s - 2 r_max eps_h
 //!   >= d_h + margin - zeta_h - xi_h`.
 //!
 //! Each row therefore implies `dist(true footprint at (p_h, theta_h), O_m) >= d_h + margin - zeta_h - xi_h`
@@ -59,7 +63,7 @@ impl Term for CollisionDual {
             let p_star = stage.local(nalgebra::Vector2::new(s_star[0], s_star[1]));
             let (sin, cos) = s_star[2].sin_cos();
             let lambdas: Vec<_> = obstacle.normals().iter().map(|_| program.var()).collect();
-            let mus: Vec<_> = fp.normals().iter().map(|_| program.var()).collect();
+            let support = program.var();
             let tau = program.var();
             let sigma = layout.position_error(stage, h, program);
             let eps = layout.heading_error(stage, h, program);
@@ -80,14 +84,14 @@ impl Term for CollisionDual {
                 let local_offset = off - n.dot(&stage.origin);
                 main.push(*l, n.dot(&p_star) - local_offset);
             }
-            for ((m, gn), goff) in mus.iter().zip(fp.normals()).zip(fp.offsets()) {
-                program.nonneg(&Affine::var(*m, 1.0));
-                rotated[0].push(*m, gn.x);
-                rotated[1].push(*m, gn.y);
-                main.push(*m, -goff);
+            // `support <= v^T y` at every vertex `y` of the footprint, `v = R*^T w + delta R*'^T w*`
+            // (the module documentation says why this and not OBCA's `mu`).
+            let v =
+                [rotated[0].clone().add_scaled(&delta, turned[0]), rotated[1].clone().add_scaled(&delta, turned[1])];
+            for y in fp.vertices() {
+                program.nonneg(&Affine::default().add_scaled(&v[0], y.x).add_scaled(&v[1], y.y).add(support, -1.0));
             }
-            program.zero(&rotated[0].clone().add_scaled(&delta, turned[0]));
-            program.zero(&rotated[1].clone().add_scaled(&delta, turned[1]));
+            main.push(support, 1.0);
             program.second_order(&[Affine::constant(1.0), w[0].clone(), w[1].clone()]);
             program.square_bound(
                 &Affine::var(tau, 2.0),

@@ -1,10 +1,23 @@
 //! Shape-accurate collision avoidance through the dual certificate of OBCA / RDA, convexified
 //! as an inner approximation that is tight at the iterate.
 //!
-//! For footprint `Z = {z : G z <= g}` at pose `(p, theta)` and obstacle `O = {z : H z <= h}`,
-//! any `lambda >= 0` with `||w|| <= 1`, `w = H^T lambda`, certify
-//! `dist >= w^T p - lambda^T h + min_{y in Z} w^T R(theta) y` (a separating direction). Two parts
-//! are not jointly convex:
+//! For footprint `Z` (body frame) at pose `(p, theta)` and obstacle `O`, any direction `w`
+//! with `||w|| <= 1` certifies
+//! `dist >= w^T p - max_{z in O} w^T z + min_{y in Z} w^T R(theta) y` (a separating direction).
+//! Both extremes are over polygons, so each is attained at a vertex: `r >= w^T o` at every vertex
+//! `o` of the obstacle and `s <= (R^T w)^T y` at every vertex `y` of the footprint state them
+//! exactly, linear in `w`, `r`, `s`.
+//!
+//! OBCA and the paper write the same certificate in dual form: `lambda >= 0` over the obstacle's
+//! faces with `w = H^T lambda` and `-lambda^T h` for the first extreme, `mu >= 0` over the
+//! footprint's faces with `G^T mu + R^T w = 0` and `-g^T mu` for the second; by LP duality the
+//! optimum is the same. The vertex form needs one variable per extreme (and `w`'s two) instead
+//! of one per face, and no equalities: per pair `m_O + m_Z - 4` variables and 2 rows fewer
+//! (`m` faces; 4 variables for two boxes), and every row that reads `w` reads 2 variables, not
+//! `m_O`. On the factory loop: a sixth fewer nonzeros, 6-7 % less solver time, 2.3 % fewer
+//! interior-point iterations, every replan with the same MM iterations (docs/replan-speed.md).
+//!
+//! Two parts are not jointly convex:
 //!
 //! - `w^T p`: for any iterate `(w*, p*)`,
 //!   `w^T p = w^T p* + w*^T (p - p*) + (w - w*)^T (p - p*)
@@ -14,11 +27,7 @@
 //!                   + w*^T R* ((cos delta - 1) + i (sin delta - delta)) y
 //!                   + (w - w*)^T (R(theta) - R*) y`
 //!   (2-D rotations as complex numbers). The first part is at least `s` whenever
-//!   `s <= v^T y_j` at every vertex `y_j` of the footprint, `v = R*^T w + delta R*'^T w*`
-//!   (a linear function's minimum over a polygon is at a vertex; linear in lambda, s, theta).
-//!   OBCA's dual form, `-g^T mu` with `G^T mu + v = 0`, `mu >= 0`, has the same optimum by LP
-//!   duality but a variable per face and two equalities more: per pair 3 variables and 2 rows
-//!   fewer here, 2-5 % less solver time on the factory loop (docs/replan-speed.md). With
+//!   `s <= v^T y` at every vertex `y` of the footprint, `v = R*^T w + delta R*'^T w*`. With
 //!   `|y| <= r_max` on the footprint, `|e^(i delta) - 1 - i delta| <= delta^2 / 2` bounds the
 //!   second by `r_max delta^2 / 2`, and `|e^(i delta) - 1| <= |delta|` with
 //!   `ab <= (a^2 + b^2) / 2` bounds the third by `r_max (||w - w*||^2 + delta^2) / 2`.
@@ -27,7 +36,7 @@
 //! would make every turn look like lost clearance and freeze the heading near obstacles); only
 //! second-order terms are charged. The row per kept (obstacle m, step h), with
 //! `tau >= ||w - w*||^2 / 2`, `sigma_h >= ||p_h - p*_h||^2 / 2`, `eps_h >= delta_h^2 / 2`:
-//! `lambda^T (H p* - h) + w*^T (p - p*) - (1 + r_max) tau - sigma_h + s - 2 r_max eps_h
+//! `w^T p* - r + w*^T (p - p*) - (1 + r_max) tau - sigma_h + s - 2 r_max eps_h
 //!   >= d_h + margin - zeta_h - xi_h`.
 //!
 //! Each row therefore implies `dist(true footprint at (p_h, theta_h), O_m) >= d_h + margin - zeta_h - xi_h`
@@ -62,7 +71,8 @@ impl Term for CollisionDual {
             let s_star = stage.iterate.states[h];
             let p_star = stage.local(nalgebra::Vector2::new(s_star[0], s_star[1]));
             let (sin, cos) = s_star[2].sin_cos();
-            let lambdas: Vec<_> = obstacle.normals().iter().map(|_| program.var()).collect();
+            let normal_vars = [program.var(), program.var()];
+            let reach = program.var();
             let support = program.var();
             let tau = program.var();
             let sigma = layout.position_error(stage, h, program);
@@ -72,20 +82,20 @@ impl Term for CollisionDual {
             let turned = [-sin * n.x + cos * n.y, -cos * n.x - sin * n.y];
             let delta = layout.state(h, 2).plus(-s_star[2]);
 
-            let mut w = [Affine::default(), Affine::default()];
-            let mut rotated = [Affine::default(), Affine::default()];
-            let mut main = Affine::default();
-            for ((l, n), off) in lambdas.iter().zip(obstacle.normals()).zip(obstacle.offsets()) {
-                program.nonneg(&Affine::var(*l, 1.0));
-                w[0].push(*l, n.x);
-                w[1].push(*l, n.y);
-                rotated[0].push(*l, cos * n.x + sin * n.y);
-                rotated[1].push(*l, -sin * n.x + cos * n.y);
-                let local_offset = off - n.dot(&stage.origin);
-                main.push(*l, n.dot(&p_star) - local_offset);
+            // `reach >= w^T o` at every vertex `o` of the obstacle (program coordinates), `r` of the
+            // module documentation (which says why this and not OBCA's `lambda`).
+            let w = normal_vars.map(|x| Affine::var(x, 1.0));
+            for o in obstacle.vertices() {
+                let o = stage.local(*o);
+                program.nonneg(&Affine::var(reach, 1.0).add_scaled(&w[0], -o.x).add_scaled(&w[1], -o.y));
             }
+            let rotated = [
+                Affine::default().add_scaled(&w[0], cos).add_scaled(&w[1], sin),
+                Affine::default().add_scaled(&w[0], -sin).add_scaled(&w[1], cos),
+            ];
+            let mut main = Affine::default().add_scaled(&w[0], p_star.x).add_scaled(&w[1], p_star.y).add(reach, -1.0);
             // `support <= v^T y` at every vertex `y` of the footprint, `v = R*^T w + delta R*'^T w*`
-            // (the module documentation says why this and not OBCA's `mu`).
+            // (`s` of the module documentation).
             let v =
                 [rotated[0].clone().add_scaled(&delta, turned[0]), rotated[1].clone().add_scaled(&delta, turned[1])];
             for y in fp.vertices() {

@@ -14,7 +14,7 @@
 //! optimum is the same. The vertex form needs one variable per extreme (and `w`'s two) instead
 //! of one per face, and no equalities: per pair `m_O + m_Z - 4` variables and 2 rows fewer
 //! (`m` faces; 4 variables for two boxes), and every row that reads `w` reads 2 variables, not
-//! `m_O`. On the factory loop: a sixth fewer nonzeros, 6-7 % less solver time, 2.3 % fewer
+//! `m_O`. On the factory loop: a sixth fewer nonzeros, 6-7 % less solver time, 3.3 % fewer
 //! interior-point iterations, every replan with the same MM iterations (docs/replan-speed.md).
 //!
 //! Two parts are not jointly convex:

@@ -318,7 +318,8 @@ proptest! {
                     prop_assert_eq!(r.plan_sequence, i as u64 + 1, "records in order, none invented");
                 }
                 if let Some(damage) = &t.damage {
-                    prop_assert!((damage.offset as usize) < b.len().max(9));
+                    // At most the file's end: a cut between two records is reported there.
+                    prop_assert!((damage.offset as usize) <= b.len().max(9));
                     prop_assert!(t.cut_short);
                     let expected = format!("at byte {}", damage.offset);
                     prop_assert!(t.cut_reason.as_deref().unwrap_or_default().contains(&expected));
@@ -334,6 +335,22 @@ proptest! {
             Err(e) => prop_assert!(false, "{e}"),
         }
     }
+}
+
+/// A cut exactly between two top-level records is reported at the cut, which is then the file's
+/// end, as a cut and not as damage (a case of the property test above: the boundary is hit by 1
+/// in some thousand random cuts, and CI hit it).
+#[test]
+fn a_cut_between_two_records_is_reported_at_the_end_of_the_file() {
+    let (bytes, _) = trace_bytes();
+    let fields = length_fields(bytes);
+    assert!(fields.len() >= 3, "the trace has too few records to cut between: {}", fields.len());
+    // A length field is one byte after its record's start.
+    let cut = fields[fields.len() / 2] - 1;
+    let t = read_bytes(&bytes[..cut], "cut").expect("a cut trace reads");
+    let damage = t.damage.as_ref().expect("a cut trace reports its cut");
+    assert_eq!(damage.offset as usize, cut);
+    assert!(t.cut_short && !t.damaged(), "{:?}", t.damage);
 }
 
 /// The two files of the issue: two flipped bits that asked for ~395 PB (a chunk's length fields),

@@ -353,6 +353,27 @@ fn a_cut_between_two_records_is_reported_at_the_end_of_the_file() {
     assert!(t.cut_short && !t.damaged(), "{:?}", t.damage);
 }
 
+/// A chunk whose opcode is damaged into one MCAP does not define (property-test case: 8 bytes of
+/// 0xff over a message index's tail and the next chunk's opcode): MCAP readers skip unknown
+/// records, which lost that chunk's solves unreported. It is reported as damage at the record.
+#[test]
+fn a_chunk_with_a_damaged_opcode_is_damage_not_a_gap() {
+    let (bytes, n) = trace_bytes();
+    let chunks: Vec<usize> = length_fields(bytes).into_iter().map(|f| f - 1).filter(|&p| bytes[p] == 0x06).collect();
+    assert!(chunks.len() >= 2, "the trace has {} chunks", chunks.len());
+    let at = chunks[chunks.len() / 2];
+    let mut b = bytes.clone();
+    b[at] = 0xff;
+    let t = read_bytes(&b, "damaged opcode").expect("a damaged trace reads");
+    let damage = t.damage.as_ref().expect("the damaged opcode is reported");
+    assert_eq!(damage.offset as usize, at);
+    assert!(t.damaged(), "{damage:?}");
+    assert!(!t.solves.is_empty() && t.solves.len() < *n);
+    for (i, r) in t.solves.iter().enumerate() {
+        assert_eq!(r.plan_sequence, i as u64 + 1, "records in order, none skipped");
+    }
+}
+
 /// The two files of the issue: two flipped bits that asked for ~395 PB (a chunk's length fields),
 /// and a length field overwritten: a clean, typed damage report with the offset.
 #[test]

@@ -142,6 +142,8 @@ const OP_FOOTER: u8 = 0x02;
 const OP_CHUNK: u8 = 0x06;
 const OP_CHANNEL: u8 = 0x04;
 const OP_MESSAGE: u8 = 0x05;
+/// The opcodes MCAP defines (header 0x01 to data end 0x0f); the mcap crate writes only these.
+const MCAP_OPCODES: std::ops::RangeInclusive<u8> = 0x01..=0x0f;
 /// Opcode and length in front of every record.
 const RECORD_HEADER: usize = 9;
 
@@ -193,6 +195,12 @@ fn walk(bytes: &[u8]) -> Walk {
             return Walk { records, end: pos, complete: false, stop: s };
         };
         let opcode = header[0];
+        if !MCAP_OPCODES.contains(&opcode) {
+            // MCAP readers skip records they do not know; our writer writes none, so here one is
+            // a damaged opcode, and skipping it would lose the records of a whole chunk unreported.
+            let kind = DamageKind::Malformed { what: "record", reason: format!("opcode {opcode:#04x} is not MCAP's") };
+            return Walk { records, end: pos, complete: false, stop: stop(pos, opcode, kind) };
+        }
         let len = le_u64(&header[1..]).unwrap_or(u64::MAX);
         let available = (n - pos - RECORD_HEADER) as u64;
         if len > available {

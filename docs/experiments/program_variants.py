@@ -84,6 +84,14 @@ def starts(cones):
     return out
 
 
+def copy_cone(ar, b, cone, start, rows, rhs, out):
+    """Appends one cone's rows of `ar` (CSR) and `b`, from row `start`, unchanged."""
+    for r in range(start, start + rows_of(cone)):
+        rows.append(ar.getrow(r))
+        rhs.append(b[r])
+    out.append(cone)
+
+
 def genpow(P, q, A, b, cones):
     ar, at = A.tocsr(), starts(cones)
     rows, rhs, out, drop = [], [], [], set()
@@ -108,10 +116,7 @@ def genpow(P, q, A, b, cones):
                 drop.add(u)
                 i += 2
                 continue
-        for r in range(s, s + rows_of(cones[i])):
-            rows.append(ar.getrow(r))
-            rhs.append(b[r])
-        out.append(cones[i])
+        copy_cone(ar, b, cones[i], s, rows, rhs, out)
         i += 1
     keep = [j for j in range(A.shape[1]) if j not in drop]
     a2 = sp.vstack(rows).tocsc()
@@ -176,10 +181,7 @@ def symmetric(P, q, A, b, cones, x0):
                 curvature[[xi, yi]] += -q[g] * d2
                 i += 3
                 continue
-        for r in range(s, s + rows_of(cones[i])):
-            rows.append(ar.getrow(r))
-            rhs.append(b[r])
-        out.append(cones[i])
+        copy_cone(ar, b, cones[i], s, rows, rhs, out)
         i += 1
     return (P + sp.diags(curvature)).tocsc(), q, sp.vstack(rows).tocsc(), np.array(rhs), out
 

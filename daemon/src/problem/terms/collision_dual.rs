@@ -89,17 +89,16 @@ impl Term for CollisionDual {
                 let o = stage.local(*o);
                 program.nonneg(&Affine::var(reach, 1.0).add_scaled(&w[0], -o.x).add_scaled(&w[1], -o.y));
             }
-            let rotated = [
-                Affine::default().add_scaled(&w[0], cos).add_scaled(&w[1], sin),
-                Affine::default().add_scaled(&w[0], -sin).add_scaled(&w[1], cos),
-            ];
             let mut main = Affine::default().add_scaled(&w[0], p_star.x).add_scaled(&w[1], p_star.y).add(reach, -1.0);
-            // `support <= v^T y` at every vertex `y` of the footprint, `v = R*^T w + delta R*'^T w*`
-            // (`s` of the module documentation).
-            let v =
-                [rotated[0].clone().add_scaled(&delta, turned[0]), rotated[1].clone().add_scaled(&delta, turned[1])];
+            // `support <= v^T y = w^T R* y + delta (R*'^T w*)^T y` at every vertex `y` of the
+            // footprint (`s` of the module documentation).
             for y in fp.vertices() {
-                program.nonneg(&Affine::default().add_scaled(&v[0], y.x).add_scaled(&v[1], y.y).add(support, -1.0));
+                let turned_y = turned[0] * y.x + turned[1] * y.y;
+                let row = Affine::var(normal_vars[0], cos * y.x - sin * y.y)
+                    .add(normal_vars[1], sin * y.x + cos * y.y)
+                    .add_scaled(&delta, turned_y)
+                    .add(support, -1.0);
+                program.nonneg(&row);
             }
             main.push(support, 1.0);
             program.second_order(&[Affine::constant(1.0), w[0].clone(), w[1].clone()]);

@@ -20,3 +20,13 @@ pub mod service;
 pub mod sim;
 pub mod stats;
 pub mod trace;
+
+// What a user of the library meets first: plan one replan from a scenario, read its outcome.
+pub use model::geometry::{ConvexPolygon2, Vec2};
+pub use model::motion::ObstacleMotion;
+pub use planner::limits::LimitError;
+pub use planner::mission::{Mission, Robot};
+pub use planner::scheme::Scheme;
+pub use planner::settings::{Deadline, PlannerSettings, Weights};
+pub use planner::{Plan, PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart};
+pub use scenario::{Scenario, ScenarioError};

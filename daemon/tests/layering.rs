@@ -105,6 +105,62 @@ fn no_module_imports_from_a_higher_floor() {
     assert!(violations.is_empty(), "imports against the floors:\n{}", violations.join("\n"));
 }
 
+/// The one door between wire and domain: `model/` and `planner/` name the schema crate only for
+/// the wire's acceptance rules, which the schema crate and the daemon must apply identically (a
+/// client that pre-checks with the schema crate must not be told "fine" and then refused): the
+/// polygon check (`model/geometry`), the motion limits and check (`model/motion.rs`) and the
+/// coordinate and obstacle capacities (`planner/limits.rs`). Every other conversion between
+/// schema and domain types lives in `service/wire.rs`.
+const SCHEMA_EXCEPTIONS: &[(&str, &str)] = &[
+    ("model/geometry", "validate::check_convex"),
+    ("model/geometry", "validate::PolygonIssue"),
+    ("model/geometry", "validate::{check_convex, PolygonIssue}"),
+    ("model/motion.rs", "motion::"),
+    ("planner/limits.rs", "capacity::MAX_COORDINATE"),
+    ("planner/limits.rs", "capacity::MAX_OBSTACLES"),
+];
+
+/// Every `cldnav_schema::` path in `text`, from the name after it to the end of the path.
+fn schema_paths(text: &str) -> Vec<String> {
+    text.match_indices("cldnav_schema::")
+        .map(|(i, m)| {
+            let rest = &text[i + m.len()..];
+            let end = rest.find(|c: char| c == ';' || c == '(' || c == ')' || c == '`' || c == '\n').unwrap_or(rest.len());
+            rest[..end].trim().to_string()
+        })
+        .collect()
+}
+
+#[test]
+fn model_and_planner_meet_the_wire_only_through_the_named_exception() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut violations = Vec::new();
+    for floor in ["model", "planner"] {
+        let mut files = Vec::new();
+        rust_files(&src.join(floor), &mut files);
+        for file in files {
+            let rel = file.strip_prefix(&src).expect("under src").to_string_lossy().replace('\\', "/");
+            let text = std::fs::read_to_string(&file).expect("source file");
+            let library = text.split("#[cfg(test)]").next().unwrap_or("");
+            let code: String = library.lines().filter(|l| !l.trim_start().starts_with("//")).collect::<Vec<_>>().join("\n");
+            for path in schema_paths(&code) {
+                let allowed = SCHEMA_EXCEPTIONS.iter().any(|(f, p)| rel.starts_with(f) && path.starts_with(p));
+                if !allowed {
+                    violations.push(format!("{rel}: cldnav_schema::{path}"));
+                }
+            }
+        }
+    }
+    assert!(violations.is_empty(), "schema imports outside the named exception:\n{}", violations.join("\n"));
+}
+
+#[test]
+fn the_schema_checker_sees_a_new_import() {
+    let found = schema_paths("use cldnav_schema::ProgressCode;\nlet x = cldnav_schema::MotionWire { vx: 0.0 };");
+    assert_eq!(found, ["ProgressCode", "MotionWire { vx: 0.0 }"]);
+    assert!(!SCHEMA_EXCEPTIONS.iter().any(|(f, p)| "planner/progress.rs".starts_with(f) && found[0].starts_with(p)));
+}
+
 #[test]
 fn the_checker_sees_grouped_and_inline_paths() {
     let found = crate_paths("use crate::{model::geometry::Vec2, planner::{Plan, mm}};\nlet x = crate::sim::f();");

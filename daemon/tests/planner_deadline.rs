@@ -4,6 +4,7 @@
 
 use cldnav::model::geometry::{ConvexPolygon2, Vec2};
 use cldnav::model::motion::ObstacleTrack;
+use cldnav::planner::settings::Deadline;
 use cldnav::planner::verify::verify;
 use cldnav::planner::{PlanOutcome, PlanStatus, Planner, Snapshot, WarmStart};
 use cldnav::scenario::Scenario;
@@ -35,7 +36,7 @@ fn crowded(deadline_ms: f64) -> Scenario {
     let mut sc = factory();
     (sc.obstacles, sc.obstacle_names) = octagon_grid();
     sc.mission.settings.max_pairs_per_step = 64;
-    sc.mission.settings.deadline_ms = Some(deadline_ms);
+    sc.mission.settings.deadline = Deadline::Millis(deadline_ms);
     sc
 }
 
@@ -50,7 +51,7 @@ fn verified(sc: &Scenario, out: &PlanOutcome) -> bool {
 #[test]
 fn a_deadline_too_short_for_mm_returns_a_verified_degraded_plan() {
     let mut sc = factory();
-    sc.mission.settings.deadline_ms = Some(0.1);
+    sc.mission.settings.deadline = Deadline::Millis(0.1);
     let out = plan_cold(&sc);
     assert_eq!(out.status, PlanStatus::Degraded, "{:?}", out.diagnostics);
     let d = &out.diagnostics;
@@ -68,10 +69,10 @@ fn a_deadline_too_short_for_mm_returns_a_verified_degraded_plan() {
 #[test]
 fn a_generous_deadline_changes_no_plan() {
     let mut sc = factory();
-    sc.mission.settings.deadline_ms = Some(30_000.0);
+    sc.mission.settings.deadline = Deadline::Millis(30_000.0);
     let free = plan_cold(&sc);
     let mut generous = sc.clone();
-    generous.mission.settings.deadline_ms = Some(60_000.0);
+    generous.mission.settings.deadline = Deadline::Millis(60_000.0);
     let out = plan_cold(&generous);
     assert!(!out.diagnostics.deadline.cut_short && !out.diagnostics.deadline.overran);
     assert_eq!(out.plan, free.plan);
@@ -90,7 +91,7 @@ fn with_nothing_verified_in_time_the_braking_plan_is_returned() {
     sc.obstacles =
         vec![wall(1.0, 0.0, 0.2, 2.2), wall(-1.0, 0.0, 0.2, 2.2), wall(0.0, 1.0, 1.8, 0.2), wall(0.0, -1.0, 1.8, 0.2)];
     sc.obstacle_names = (0..4).map(|i| format!("wall{i}")).collect();
-    sc.mission.settings.deadline_ms = Some(0.1);
+    sc.mission.settings.deadline = Deadline::Millis(0.1);
     let out = plan_cold(&sc);
     assert!(out.diagnostics.deadline.cut_short);
     assert_eq!(out.status, PlanStatus::Unsafe, "{:?}", out.diagnostics);
@@ -105,7 +106,7 @@ fn with_nothing_verified_in_time_the_braking_plan_is_returned() {
 fn many_obstacles_near_the_robot_are_capped_per_step_and_counted() {
     let mut sc = factory();
     (sc.obstacles, sc.obstacle_names) = octagon_grid();
-    sc.mission.settings.deadline_ms = Some(60_000.0);
+    sc.mission.settings.deadline = Deadline::Millis(60_000.0);
     let out = plan_cold(&sc);
     assert!(out.diagnostics.pairs_left_out > 0, "{:?}", out.diagnostics.pairs_left_out);
     let mut uncapped = sc.clone();
@@ -122,7 +123,7 @@ fn many_obstacles_near_the_robot_are_capped_per_step_and_counted() {
 #[test]
 fn repeated_obstacles_are_planned_once() {
     let mut one = factory();
-    one.mission.settings.deadline_ms = Some(60_000.0);
+    one.mission.settings.deadline = Deadline::Millis(60_000.0);
     let octagon = ConvexPolygon2::regular(Vec2::new(2.5, 5.6), 0.15, 8).expect("an octagon");
     one.obstacles = vec![octagon.clone()];
     one.obstacle_names = vec!["oct".into()];
@@ -150,7 +151,7 @@ fn one_slow_iteration_does_not_starve_the_following_replans() {
     let slow_ms = slow.diagnostics.iterations.first().expect("MM ran without a deadline").solve_ms;
 
     let mut sc = factory();
-    sc.mission.settings.deadline_ms = Some(0.5 * slow_ms);
+    sc.mission.settings.deadline = Deadline::Millis(0.5 * slow_ms);
     let ledger = sc.mission.empty_ledger();
     let snap = Snapshot::new(sc.start_state(), &sc.obstacles, &sc.mission, &ledger);
     let runs: Vec<usize> =

@@ -72,21 +72,6 @@ impl ObstacleMotion {
         })
     }
 
-    /// The motion a wire obstacle carries.
-    pub fn from_wire(m: &cldnav_schema::MotionWire) -> Self {
-        Self { velocity: Vec2::new(m.vx, m.vy), yaw_rate: m.yaw_rate, growth: m.growth }
-    }
-
-    /// The motion in its wire form (the inverse of [`ObstacleMotion::from_wire`]).
-    pub fn to_wire(&self) -> cldnav_schema::MotionWire {
-        cldnav_schema::MotionWire {
-            vx: self.velocity.x,
-            vy: self.velocity.y,
-            yaw_rate: self.yaw_rate,
-            growth: self.growth,
-        }
-    }
-
     /// The obstacle `shape` (as sampled) predicted `dt` seconds after its sample: turned by
     /// `yaw_rate * dt` about its vertex centroid, then moved by `velocity * dt`. A static
     /// motion returns the shape unchanged (bit for bit).

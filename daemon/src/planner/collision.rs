@@ -8,7 +8,7 @@ use super::settings::PlannerSettings;
 use crate::model::geometry::{separation, ConvexPolygon2, Pose2, Vec2};
 use crate::model::kinematics::{position, State};
 use crate::model::motion::ObstacleTrack;
-use crate::problem::terms::{collision_dual::CollisionDual, point_mass::PointMass};
+use crate::problem::terms::{CollisionDual, PointMass};
 use crate::problem::{CollisionPair, SafetySpec, Term};
 
 /// Clearance added to the required distance inside the program, so that the exact rollout of a

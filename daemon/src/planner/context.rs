@@ -3,6 +3,7 @@
 //! what is computed from it at an iterate: the stage a program is stamped from, the true values
 //! of a trajectory, and the surrogate gap.
 
+use super::mission::Mission;
 use super::reference::{Polyline, ReferenceWindow};
 use super::scheme::CollisionModel;
 use super::settings::PlannerSettings;
@@ -11,7 +12,10 @@ use super::{ObjectiveBreakdown, Snapshot};
 use crate::model::geometry::{distance, Pose2};
 use crate::model::kinematics::{angle_diff, position, Control};
 use crate::model::motion::{motion_of, ObstacleTrack};
-use crate::problem::terms::learning::learning_scale;
+use crate::problem::terms::{
+    learning_scale, Dynamics, InputBounds, Learning, LinkRate, Rate, SafetyDistance, Smoothness, Speed, Terminal,
+    Tracking, TrustRegionBox,
+};
 use crate::problem::{Evaluation, Iterate, LearningStage, SafetySpec, SensorStage, Stage, Term, TrustRegion};
 
 /// Per-replan constants.
@@ -247,8 +251,6 @@ pub(crate) fn predicted(snap: &Snapshot<'_>) -> Vec<ObstacleTrack> {
         .collect()
 }
 
-/// What the learning term needs of each model: its curve, the samples so far (historical plus
-/// collected on this mission) and the samples one unit of spectral efficiency brings per step.
 /// Whether obstacle `i` of the snapshot repeats an earlier one exactly (same vertices, same
 /// motion): a perception stack that reports one object twice, or a hostile client sending 64
 /// copies. A repeat adds nothing to the program or the guide but their cost, so it is planned
@@ -261,6 +263,8 @@ fn repeats_an_earlier(snap: &Snapshot<'_>, i: usize) -> bool {
     i < snap.obstacles.len() && (0..i).any(same)
 }
 
+/// What the learning term needs of each model: its curve, the samples so far (historical plus
+/// collected on this mission) and the samples one unit of spectral efficiency brings per step.
 fn learning_stages(snap: &Snapshot<'_>) -> Vec<LearningStage> {
     let m = snap.mission;
     let dt = m.settings.step_s;
@@ -288,10 +292,45 @@ fn mission_learning_scale(snap: &Snapshot<'_>) -> f64 {
     learning_scale(&scale_inputs, m.settings.horizon)
 }
 
+/// The terms of the mission's programs, in stamping order (the order fixes the program's
+/// variable order, and with it the solver's path): dynamics, input bounds, trust region, safety
+/// distance, the collision model's rows, tracking, speed, smoothness, and, when the scheme uses
+/// them and the mission has sensors (and models), the rate link, C1 and C2. The link comes
+/// before the terms that read it.
+///
+/// The weights go in divided by [`Weights::objective_scale`](super::settings::Weights::objective_scale)
+/// (1 for the defaults).
+pub(crate) fn term_table(m: &Mission) -> Vec<Box<dyn Term>> {
+    let w = &m.weights.scaled();
+    let scheme = m.scheme;
+    let mut terms: Vec<Box<dyn Term>> = vec![
+        Box::new(Dynamics),
+        Box::new(InputBounds),
+        Box::new(TrustRegionBox),
+        Box::new(SafetyDistance { reward: scheme.uses_safety_reward(), weight: w.safety }),
+        scheme.collision().term(),
+        Box::new(Tracking { weight: w.tracking, heading: w.heading }),
+        Box::new(Terminal { weight: w.tracking, tolerance: m.goal_tolerance }),
+        Box::new(Speed { weight: w.speed }),
+        Box::new(Smoothness { weight: w.smoothness }),
+    ];
+    let rate = scheme.uses_rate() && !m.sensors.is_empty();
+    let learning = scheme.uses_learning() && !m.sensors.is_empty() && !m.models.is_empty();
+    if rate || learning {
+        terms.push(Box::new(LinkRate));
+    }
+    if rate {
+        terms.push(Box::new(Rate { weight: w.rate }));
+    }
+    if learning {
+        terms.push(Box::new(Learning { weight: w.learning }));
+    }
+    terms
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::planner::scheme::term_table;
     use crate::problem::builder::{Affine, ProgramBuilder};
     use crate::problem::{CostSlot, Layout};
     use crate::scenario::Scenario;
@@ -352,5 +391,30 @@ mod tests {
         let named_slots = ObjectiveBreakdown { total: objective.total, other: 0.0, ..objective_ext };
         assert_eq!(named_slots, objective, "the named slots do not change");
         assert!(objective.c1 != 0.0 && objective.c2 != 0.0 && objective.c3 != 0.0, "{objective:?}");
+    }
+
+
+    #[test]
+    fn term_tables_keep_their_stamping_order() {
+        use crate::planner::scheme::Scheme;
+        let mut m = Scenario::load("factory").expect("the built-in scenario is valid").mission;
+        let base = ["dynamics", "input_bounds", "trust_region", "safety"];
+        let tail = ["tracking", "terminal", "speed", "smoothness"];
+        for (scheme, collision, extra) in [
+            (Scheme::PmmCommu, "point_mass", &["link_rate", "rate"][..]),
+            (Scheme::Obca, "collision_dual", &[][..]),
+            (Scheme::Rda, "collision_dual", &[][..]),
+            (Scheme::RdaCommu, "collision_dual", &["link_rate", "rate"][..]),
+            (Scheme::Cld, "collision_dual", &["link_rate", "rate", "learning"][..]),
+        ] {
+            m.scheme = scheme;
+            let names: Vec<&str> = term_table(&m).iter().map(|t| t.name()).collect();
+            let expected: Vec<&str> = base.iter().chain([&collision]).chain(&tail).chain(extra).copied().collect();
+            assert_eq!(names, expected, "{scheme}");
+        }
+        m.scheme = Scheme::Cld;
+        m.sensors.clear();
+        let names: Vec<&str> = term_table(&m).iter().map(|t| t.name()).collect();
+        assert!(!names.contains(&"link_rate"), "no link without sensors: {names:?}");
     }
 }

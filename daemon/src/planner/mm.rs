@@ -25,12 +25,11 @@ use std::time::Instant;
 
 use clarabel::solver::SolverStatus;
 
-use super::context::Context;
+use super::context::{term_table, Context};
 use super::deadline::Budget;
 use super::progress::{Judged, Progress};
 use super::recovery;
 use super::reference::Polyline;
-use super::scheme::term_table;
 use super::seeds;
 use super::settings::clarabel_settings;
 use super::verify::{braking_plan, clearance_now, required_clearance, verify};

@@ -18,6 +18,7 @@ mod collision;
 mod context;
 mod deadline;
 pub(crate) mod guide;
+pub mod limits;
 pub mod mission;
 mod mm;
 mod outcome;
@@ -34,7 +35,8 @@ pub use deadline::DeadlineReport;
 pub use recovery::CONTACT_TOLERANCE;
 
 pub use outcome::{
-    Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, SolverOutcome, UnknownSolverOutcome,
+    Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, SolverOutcome, StatusKind,
+    UnknownSolverOutcome,
 };
 
 use crate::model::geometry::ConvexPolygon2;

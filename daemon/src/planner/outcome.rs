@@ -38,18 +38,58 @@ pub enum PlanStatus {
     Stalled(String),
 }
 
+/// A plan status without its reason: what reports count and compare.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum StatusKind {
+    /// [`PlanStatus::Ok`].
+    Ok,
+    /// [`PlanStatus::Degraded`].
+    Degraded,
+    /// [`PlanStatus::Infeasible`].
+    Infeasible,
+    /// [`PlanStatus::Unsafe`].
+    Unsafe,
+    /// [`PlanStatus::InCollision`].
+    InCollision,
+    /// [`PlanStatus::BadInput`].
+    BadInput,
+    /// [`PlanStatus::Stalled`].
+    Stalled,
+}
+
+impl StatusKind {
+    /// Short lowercase name.
+    pub fn name(self) -> &'static str {
+        match self {
+            StatusKind::Ok => "ok",
+            StatusKind::Degraded => "degraded",
+            StatusKind::Infeasible => "infeasible",
+            StatusKind::Unsafe => "unsafe",
+            StatusKind::InCollision => "in_collision",
+            StatusKind::BadInput => "bad_input",
+            StatusKind::Stalled => "stalled",
+        }
+    }
+}
+
 impl PlanStatus {
+    /// The status without its reason.
+    pub fn kind(&self) -> StatusKind {
+        match self {
+            PlanStatus::Ok => StatusKind::Ok,
+            PlanStatus::Degraded => StatusKind::Degraded,
+            PlanStatus::Infeasible => StatusKind::Infeasible,
+            PlanStatus::Unsafe => StatusKind::Unsafe,
+            PlanStatus::InCollision => StatusKind::InCollision,
+            PlanStatus::BadInput(_) => StatusKind::BadInput,
+            PlanStatus::Stalled(_) => StatusKind::Stalled,
+        }
+    }
+
     /// Short lowercase name.
     pub fn name(&self) -> &'static str {
-        match self {
-            PlanStatus::Ok => "ok",
-            PlanStatus::Degraded => "degraded",
-            PlanStatus::Infeasible => "infeasible",
-            PlanStatus::Unsafe => "unsafe",
-            PlanStatus::InCollision => "in_collision",
-            PlanStatus::BadInput(_) => "bad_input",
-            PlanStatus::Stalled(_) => "stalled",
-        }
+        self.kind().name()
     }
 }
 

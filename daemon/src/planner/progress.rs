@@ -74,7 +74,7 @@ impl ProgressSample {
 }
 
 /// Whether the robot is getting anywhere (see the module documentation). Carried in the plan's
-/// diagnostics and, as a [`cldnav_schema::ProgressCode`], on the wire.
+/// diagnostics and, as a progress code, on the wire (`service::wire` converts it).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "state", rename_all = "snake_case")]
 pub enum Progress {
@@ -139,16 +139,44 @@ impl std::fmt::Display for StallCause {
     }
 }
 
-impl Progress {
-    /// The wire code.
-    pub fn code(&self) -> cldnav_schema::ProgressCode {
-        use cldnav_schema::ProgressCode;
+/// A progress state without its details: what reports count and compare.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ProgressKind {
+    /// [`Progress::Unknown`].
+    Unknown,
+    /// [`Progress::Advancing`].
+    Advancing,
+    /// [`Progress::Waiting`].
+    Waiting,
+    /// [`Progress::Stalled`].
+    Stalled,
+    /// [`Progress::AtGoal`].
+    AtGoal,
+}
+
+impl ProgressKind {
+    /// Lowercase name, as reports and the wire's code names spell it.
+    pub fn name(self) -> &'static str {
         match self {
-            Progress::Unknown => ProgressCode::Unknown,
-            Progress::Advancing => ProgressCode::Advancing,
-            Progress::Waiting { .. } => ProgressCode::Waiting,
-            Progress::Stalled { .. } => ProgressCode::Stalled,
-            Progress::AtGoal => ProgressCode::AtGoal,
+            ProgressKind::Unknown => "unknown",
+            ProgressKind::Advancing => "advancing",
+            ProgressKind::Waiting => "waiting",
+            ProgressKind::Stalled => "stalled",
+            ProgressKind::AtGoal => "at_goal",
+        }
+    }
+}
+
+impl Progress {
+    /// The state without its details.
+    pub fn kind(&self) -> ProgressKind {
+        match self {
+            Progress::Unknown => ProgressKind::Unknown,
+            Progress::Advancing => ProgressKind::Advancing,
+            Progress::Waiting { .. } => ProgressKind::Waiting,
+            Progress::Stalled { .. } => ProgressKind::Stalled,
+            Progress::AtGoal => ProgressKind::AtGoal,
         }
     }
 

@@ -1,15 +1,8 @@
-//! The five navigation schemes of the paper's comparison, as configurations of one machinery,
-//! and the term table that turns a mission's scheme into the terms of its programs.
+//! The five navigation schemes of the paper's comparison, as configurations of one machinery
+//! (the term table that turns a scheme into the terms of a program is `context::term_table`).
 
 use serde::{Deserialize, Serialize};
 
-use super::mission::Mission;
-use crate::problem::terms::{
-    dynamics::Dynamics, input_bounds::InputBounds, learning::Learning, link_rate::LinkRate, rate::Rate,
-    safety_distance::SafetyDistance, smoothness::Smoothness, speed::Speed, terminal::Terminal, tracking::Tracking,
-    trust_region::TrustRegionBox,
-};
-use crate::problem::Term;
 
 /// A navigation scheme: which collision model and which cost terms are active.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema)]
@@ -85,73 +78,8 @@ impl Scheme {
     }
 }
 
-/// The terms of the mission's programs, in stamping order (the order fixes the program's
-/// variable order, and with it the solver's path): dynamics, input bounds, trust region, safety
-/// distance, the collision model's rows, tracking, speed, smoothness, and, when the scheme uses
-/// them and the mission has sensors (and models), the rate link, C1 and C2. The link comes
-/// before the terms that read it.
-///
-/// The weights go in divided by [`Weights::objective_scale`](super::settings::Weights::objective_scale)
-/// (1 for the defaults).
-pub(crate) fn term_table(m: &Mission) -> Vec<Box<dyn Term>> {
-    let w = &m.weights.scaled();
-    let scheme = m.scheme;
-    let mut terms: Vec<Box<dyn Term>> = vec![
-        Box::new(Dynamics),
-        Box::new(InputBounds),
-        Box::new(TrustRegionBox),
-        Box::new(SafetyDistance { reward: scheme.uses_safety_reward(), weight: w.safety }),
-        scheme.collision().term(),
-        Box::new(Tracking { weight: w.tracking, heading: w.heading }),
-        Box::new(Terminal { weight: w.tracking, tolerance: m.goal_tolerance }),
-        Box::new(Speed { weight: w.speed }),
-        Box::new(Smoothness { weight: w.smoothness }),
-    ];
-    let rate = scheme.uses_rate() && !m.sensors.is_empty();
-    let learning = scheme.uses_learning() && !m.sensors.is_empty() && !m.models.is_empty();
-    if rate || learning {
-        terms.push(Box::new(LinkRate));
-    }
-    if rate {
-        terms.push(Box::new(Rate { weight: w.rate }));
-    }
-    if learning {
-        terms.push(Box::new(Learning { weight: w.learning }));
-    }
-    terms
-}
-
 impl std::fmt::Display for Scheme {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::scenario::Scenario;
-
-    #[test]
-    fn term_tables_keep_their_stamping_order() {
-        let mut m = Scenario::load("factory").expect("the built-in scenario is valid").mission;
-        let base = ["dynamics", "input_bounds", "trust_region", "safety"];
-        let tail = ["tracking", "terminal", "speed", "smoothness"];
-        for (scheme, collision, extra) in [
-            (Scheme::PmmCommu, "point_mass", &["link_rate", "rate"][..]),
-            (Scheme::Obca, "collision_dual", &[][..]),
-            (Scheme::Rda, "collision_dual", &[][..]),
-            (Scheme::RdaCommu, "collision_dual", &["link_rate", "rate"][..]),
-            (Scheme::Cld, "collision_dual", &["link_rate", "rate", "learning"][..]),
-        ] {
-            m.scheme = scheme;
-            let names: Vec<&str> = term_table(&m).iter().map(|t| t.name()).collect();
-            let expected: Vec<&str> = base.iter().chain([&collision]).chain(&tail).chain(extra).copied().collect();
-            assert_eq!(names, expected, "{scheme}");
-        }
-        m.scheme = Scheme::Cld;
-        m.sensors.clear();
-        let names: Vec<&str> = term_table(&m).iter().map(|t| t.name()).collect();
-        assert!(!names.contains(&"link_rate"), "no link without sensors: {names:?}");
     }
 }

@@ -4,6 +4,7 @@
 use clarabel::solver::DefaultSettings;
 use serde::{Deserialize, Serialize};
 
+use super::limits::{self, check_count, check_finite, check_range, LimitError};
 use crate::problem::TrustRegion;
 
 /// Weights of the objective's terms. Each term is normalised (see `problem::terms`) so that a
@@ -54,6 +55,16 @@ pub enum WeightError {
         /// The value refused.
         value: f64,
     },
+}
+
+impl From<WeightError> for LimitError {
+    /// The weight's field as a scenario file spells it (`weights.rate`).
+    fn from(e: WeightError) -> Self {
+        match e {
+            WeightError::OutOfRange { name, .. } => limits::out_of_limits(format!("weights.{name}"), e.to_string()),
+            WeightError::Unknown(name) => limits::out_of_limits(format!("weights.{name}"), "unknown weight"),
+        }
+    }
 }
 
 impl Weights {
@@ -160,9 +171,95 @@ fn check_weight(name: &'static str, value: f64) -> Result<(), WeightError> {
     }
 }
 
-/// The longest deadline a mission may set, milliseconds (one minute): what offline tools
-/// (the simulator, trace replay) set to plan as if there were no deadline.
+/// The longest deadline a mission may set, milliseconds (one minute). It is also what
+/// [`Deadline::Off`] budgets a replan with: no robot waits that long, so it binds only on a
+/// runaway program, and offline tools (the simulator, trace replay) plan as if there were none.
 pub const MAX_DEADLINE_MS: f64 = 60_000.0;
+
+/// How long one replan may take, counted from the call to `Planner::plan`.
+///
+/// In a scenario file and in a trace's mission, `planner.deadline_ms` is a number of
+/// milliseconds ([`Deadline::Millis`]), the word `"off"` ([`Deadline::Off`]), or absent
+/// ([`Deadline::HalfStep`]). [`PlannerSettings::set_deadline`] is the one place a deadline is
+/// checked, whichever way it comes in (file, control request, command line).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(from = "DeadlineText", into = "DeadlineText")]
+pub enum Deadline {
+    /// Half of T0 (the default; [`PlannerSettings::deadline`] says why).
+    #[default]
+    HalfStep,
+    /// This many milliseconds, in [`limits::DEADLINE_MS`](super::limits::DEADLINE_MS).
+    Millis(f64),
+    /// No deadline binds: the simulator in simulated time and trace replay, whose plans must
+    /// not depend on the machine's speed. A replan is still budgeted [`MAX_DEADLINE_MS`].
+    Off,
+}
+
+/// How a [`Deadline`] is written: milliseconds, or the word `"off"` (absent: half of T0).
+#[derive(Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(untagged)]
+enum DeadlineText {
+    /// Milliseconds.
+    Millis(f64),
+    /// The word `"off"`.
+    Word(DeadlineWord),
+}
+
+/// The one word a deadline may be.
+#[derive(Serialize, Deserialize, schemars::JsonSchema)]
+enum DeadlineWord {
+    /// No deadline.
+    #[serde(rename = "off")]
+    Off,
+}
+
+impl From<DeadlineText> for Deadline {
+    fn from(t: DeadlineText) -> Self {
+        match t {
+            DeadlineText::Millis(ms) => Deadline::Millis(ms),
+            DeadlineText::Word(DeadlineWord::Off) => Deadline::Off,
+        }
+    }
+}
+
+impl From<Deadline> for DeadlineText {
+    fn from(d: Deadline) -> Self {
+        match d {
+            // Never written: the field is skipped when it holds the default.
+            Deadline::HalfStep => DeadlineText::Millis(f64::NAN),
+            Deadline::Millis(ms) => DeadlineText::Millis(ms),
+            Deadline::Off => DeadlineText::Word(DeadlineWord::Off),
+        }
+    }
+}
+
+impl Deadline {
+    /// A control request's deadline in microseconds: 0 is the default (half of T0).
+    pub fn from_micros(us: u32) -> Self {
+        match us {
+            0 => Deadline::HalfStep,
+            us => Deadline::Millis(f64::from(us) * 1e-3),
+        }
+    }
+
+    /// Whether this is the default, [`Deadline::HalfStep`].
+    pub fn is_half_step(&self) -> bool {
+        *self == Deadline::HalfStep
+    }
+
+    /// Checks a deadline: milliseconds must be finite and in
+    /// [`limits::DEADLINE_MS`](super::limits::DEADLINE_MS).
+    pub fn validate(&self) -> Result<(), LimitError> {
+        let (lo, hi) = limits::DEADLINE_MS;
+        match *self {
+            Deadline::Millis(ms) if !(ms.is_finite() && (lo..=hi).contains(&ms)) => Err(limits::out_of_limits(
+                "planner.deadline_ms",
+                format!("a deadline must be {lo} to {hi} ms, or off (none), or left out (half of T0); got {ms} ms"),
+            )),
+            _ => Ok(()),
+        }
+    }
+}
 
 /// How the planner solves one replan. Defaults follow the paper's parameters where it has them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -207,10 +304,12 @@ pub struct PlannerSettings {
     /// built-in scene comes near it). The rest are left out of the program, not out of the
     /// verification; the diagnostics say how many.
     pub max_pairs_per_step: usize,
-    /// Time one replan may take, milliseconds, counted from the call (default: half of T0,
-    /// see [`PlannerSettings::deadline`]).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub deadline_ms: Option<f64>,
+    /// Time one replan may take, counted from the call (default: half of T0, see
+    /// [`PlannerSettings::deadline`]); set it with [`PlannerSettings::set_deadline`], which
+    /// checks it. Written `deadline_ms`: milliseconds, or `"off"`.
+    #[serde(rename = "deadline_ms", skip_serializing_if = "Deadline::is_half_step")]
+    #[schemars(with = "DeadlineText")]
+    pub deadline: Deadline,
 }
 
 impl Default for PlannerSettings {
@@ -232,7 +331,7 @@ impl Default for PlannerSettings {
             prune_margin: 0.3,
             stall_window_s: 3.0,
             max_pairs_per_step: 8,
-            deadline_ms: None,
+            deadline: Deadline::HalfStep,
         }
     }
 }
@@ -247,8 +346,57 @@ impl PlannerSettings {
     /// closed-loop replans on the built-in scenes stay well inside it, so the default changes no
     /// plan there; it bites on pathological input (very many obstacles near the robot).
     pub fn deadline(&self) -> std::time::Duration {
-        let ms = self.deadline_ms.unwrap_or(self.step_s * 1e3 / 2.0);
-        std::time::Duration::from_secs_f64((ms * 1e-3).clamp(0.0, 3600.0))
+        let ms = match self.deadline {
+            Deadline::HalfStep => self.step_s * 1e3 / 2.0,
+            Deadline::Millis(ms) => ms,
+            Deadline::Off => MAX_DEADLINE_MS,
+        };
+        // Validated settings never need the clamp; a NaN or a negative number stops at once.
+        std::time::Duration::try_from_secs_f64((ms * 1e-3).clamp(0.0, 3600.0)).unwrap_or_default()
+    }
+
+    /// Sets the deadline after checking it ([`Deadline::validate`]); nothing changes when it is
+    /// refused.
+    pub fn set_deadline(&mut self, deadline: Deadline) -> Result<(), LimitError> {
+        deadline.validate()?;
+        self.deadline = deadline;
+        Ok(())
+    }
+
+    /// Checks every setting against its range in [`limits`] and against the others (`d_max >=
+    /// d_min`, the stall window at least one step); the error names the first field outside,
+    /// as a scenario file spells it (`planner.horizon`).
+    pub fn validate(&self) -> Result<(), LimitError> {
+        check_count("planner.horizon", self.horizon, limits::HORIZON)?;
+        check_range("planner.step_s", self.step_s, limits::STEP_S)?;
+        check_range("planner.d_min", self.d_min, (0.0, limits::DISTANCE))?;
+        for (field, v) in [("planner.d_max", self.d_max), ("planner.fixed_distance", self.fixed_distance)] {
+            check_finite(field, &[v])?;
+            if v < self.d_min {
+                return Err(limits::out_of_limits(field, format!("must be >= d_min ({})", self.d_min)));
+            }
+            check_range(field, v, (0.0, limits::DISTANCE))?;
+        }
+        check_range("planner.pmm_margin", self.pmm_margin, (0.0, limits::DISTANCE))?;
+        check_count("planner.max_mm_iterations", self.max_mm_iterations, (1, limits::MM_ITERATIONS))?;
+        for (field, v, range) in [
+            ("planner.gap_tolerance", self.gap_tolerance, limits::TOLERANCE),
+            ("planner.objective_tolerance", self.objective_tolerance, limits::TOLERANCE),
+            ("planner.trust_position_m", self.trust_position_m, limits::TRUST_POSITION_M),
+            ("planner.trust_heading_rad", self.trust_heading_rad, limits::TRUST_HEADING_RAD),
+            ("planner.slack_penalty", self.slack_penalty, limits::SLACK_PENALTY),
+            ("planner.guide_margin", self.guide_margin, (0.0, limits::DISTANCE)),
+            ("planner.prune_margin", self.prune_margin, (0.0, limits::DISTANCE)),
+        ] {
+            check_range(field, v, range)?;
+        }
+        check_count("planner.max_pairs_per_step", self.max_pairs_per_step, (1, limits::PAIRS_PER_STEP))?;
+        self.deadline.validate()?;
+        check_range("planner.stall_window_s", self.stall_window_s, limits::STALL_WINDOW_S)?;
+        if self.stall_window_s < self.step_s {
+            return Err(limits::out_of_limits("planner.stall_window_s", format!("must be >= step_s ({})", self.step_s)));
+        }
+        Ok(())
     }
 
     /// The trust region every replan starts MM with.
@@ -306,6 +454,44 @@ mod tests {
         assert!(matches!(w.set("alpha4", 1.0), Err(WeightError::Unknown(_))));
         assert!(matches!(w.set("rate", -1.0), Err(WeightError::OutOfRange { name: "rate", .. })));
         assert!(matches!(w.set("rate", f64::NAN), Err(WeightError::OutOfRange { .. })));
+    }
+
+    #[test]
+    fn a_deadline_is_milliseconds_off_or_left_out() {
+        let parse = |text: &str| toml::from_str::<PlannerSettings>(text).map(|p| p.deadline);
+        assert_eq!(parse("deadline_ms = 10").unwrap(), Deadline::Millis(10.0));
+        assert_eq!(parse("deadline_ms = 2.5").unwrap(), Deadline::Millis(2.5));
+        assert_eq!(parse("deadline_ms = \"off\"").unwrap(), Deadline::Off);
+        assert_eq!(parse("").unwrap(), Deadline::HalfStep);
+        assert!(parse("deadline_ms = \"none\"").is_err(), "one word only");
+        for (d, json) in [(Deadline::Off, Some("\"off\"")), (Deadline::Millis(10.0), Some("10.0")), (Deadline::HalfStep, None)]
+        {
+            let settings = PlannerSettings { deadline: d, ..PlannerSettings::default() };
+            let text = serde_json::to_string(&settings).unwrap();
+            match json {
+                Some(j) => assert!(text.contains(&format!("\"deadline_ms\":{j}")), "{text}"),
+                None => assert!(!text.contains("deadline_ms"), "{text}"),
+            }
+            assert_eq!(serde_json::from_str::<PlannerSettings>(&text).unwrap().deadline, d);
+        }
+    }
+
+    #[test]
+    fn every_deadline_is_checked_in_one_place() {
+        let mut s = PlannerSettings::default();
+        assert_eq!(s.deadline(), std::time::Duration::from_millis(100), "half of T0");
+        s.set_deadline(Deadline::Millis(10.0)).unwrap();
+        assert_eq!(s.deadline(), std::time::Duration::from_millis(10));
+        for ms in [0.0, 0.09, -1.0, f64::NAN, f64::INFINITY, 60_000.5] {
+            let e = s.set_deadline(Deadline::Millis(ms)).unwrap_err();
+            assert_eq!(e.field, "planner.deadline_ms");
+            assert!(e.message.contains("0.1 to 60000 ms"), "{e}");
+            assert_eq!(s.deadline, Deadline::Millis(10.0), "nothing applied");
+        }
+        s.set_deadline(Deadline::Off).unwrap();
+        assert_eq!(s.deadline(), std::time::Duration::from_secs(60));
+        assert_eq!(Deadline::from_micros(0), Deadline::HalfStep);
+        assert_eq!(Deadline::from_micros(2500), Deadline::Millis(2.5));
     }
 
     #[test]

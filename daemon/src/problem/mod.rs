@@ -105,7 +105,7 @@ pub struct Stage {
     /// Models.
     pub models: Vec<LearningStage>,
     /// Scale `S2` that makes the learning term comparable to the rate term (see
-    /// `terms::learning`).
+    /// `terms/learning.rs`).
     pub learning_scale: f64,
     /// The clearance required and how shortfalls are charged.
     pub safety: SafetySpec,

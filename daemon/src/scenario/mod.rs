@@ -11,18 +11,16 @@ use thiserror::Error;
 use crate::model::channel::Sensor;
 use crate::model::geometry::ConvexPolygon2;
 use crate::model::kinematics::State;
+use crate::planner::limits::LimitError;
 use crate::planner::mission::Mission;
 use crate::planner::RobotState;
 
 mod file;
-mod mission_check;
 pub mod mover;
-pub mod ranges;
 mod validate;
 mod validate_motion;
 
 use file::ScenarioFile;
-pub use mission_check::check_mission;
 use mover::Mover;
 
 /// The built-in scenarios: name and TOML text.
@@ -55,6 +53,13 @@ pub enum ScenarioError {
         /// What is wrong.
         message: String,
     },
+}
+
+impl From<LimitError> for ScenarioError {
+    /// A value outside the planner's limits, with its field.
+    fn from(e: LimitError) -> Self {
+        ScenarioError::Invalid { field: e.field, message: e.message }
+    }
 }
 
 fn invalid(field: impl Into<String>, message: impl Into<String>) -> ScenarioError {

@@ -2,10 +2,11 @@
 //! Every error names the field it is about (`ScenarioError::Invalid`); the sections are checked
 //! in file order, so the first broken field of the file is the one reported.
 //!
-//! "Valid" means "the planner can use it": every number has a range ([`ranges`]) that the conic
-//! programs and the exact models take without losing precision or tripping an assertion (a
-//! power-cone exponent of exactly 1, a bound of zero width, an infinite scale). The ranges are
-//! wide (several orders of magnitude beyond any real robot or radio) and documented in
+//! "Valid" means "the planner can use it": the ranges and the checks of the domain types are the
+//! planner's ([`limits`], [`Robot::validate`], `PlannerSettings::validate`, the
+//! `planner::mission` checks); this file keeps what only the file knows (its units, dBm and dB,
+//! its names and cross-references, the polygons as vertex lists, where things stand against the
+//! obstacles) and calls those checks section by section. The ranges are documented in
 //! `docs/scenario-format.md`; each end is refused with the field named.
 
 use super::file::{
@@ -13,48 +14,19 @@ use super::file::{
     TruthSpec,
 };
 use super::mover::Mover;
-use super::ranges;
 use super::validate_motion::mover;
 use super::{invalid, Scenario, ScenarioError};
-use crate::model::channel::{
-    db_to_linear, dbm_to_watts, power_in_range, LinkBudget, PathLoss, Region, Sensor, POWER_RANGE_W,
-};
+use crate::model::channel::{db_to_linear, dbm_to_watts, LinkBudget, PathLoss, Region, Sensor};
 use crate::model::geometry::{separation, ConvexPolygon2, Pose2, Vec2};
 use crate::model::kinematics::{ControlLimits, Kinematics};
 use crate::model::learning::LearningModel;
-use crate::planner::mission::{Mission, Robot};
+use crate::planner::limits::{self, check_magnitude, check_range};
+use crate::planner::mission::{self as domain, Mission, Robot};
 use crate::planner::scheme::Scheme;
-use crate::planner::settings::{PlannerSettings, WeightError, Weights};
-
-pub(super) fn check_range(field: &str, v: f64, (lo, hi): (f64, f64)) -> Result<(), ScenarioError> {
-    check_finite(field, &[v])?;
-    if (lo..=hi).contains(&v) {
-        Ok(())
-    } else {
-        Err(invalid(field, format!("must be in [{lo:e}, {hi:e}], got {v:e}")))
-    }
-}
-
-/// Finite and within `limit` in magnitude (each value).
-pub(super) fn check_magnitude(field: &str, values: &[f64], limit: f64) -> Result<(), ScenarioError> {
-    check_finite(field, values)?;
-    match values.iter().find(|v| v.abs() > limit) {
-        None => Ok(()),
-        Some(v) => Err(invalid(field, format!("must be within {limit:e} in magnitude, got {v:e}"))),
-    }
-}
-
-fn check_finite(field: &str, values: &[f64]) -> Result<(), ScenarioError> {
-    if values.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(invalid(field, "must be a finite number (not NaN or infinite)"))
-    }
-}
 
 fn vec2s(field: &str, pts: &[[f64; 2]]) -> Result<Vec<Vec2>, ScenarioError> {
     for (i, p) in pts.iter().enumerate() {
-        check_magnitude(&format!("{field}[{i}]"), p, ranges::COORDINATE)?;
+        check_magnitude(&format!("{field}[{i}]"), p, limits::COORDINATE)?;
     }
     Ok(pts.iter().map(|p| Vec2::new(p[0], p[1])).collect())
 }
@@ -65,138 +37,45 @@ fn polygon(field: &str, pts: &[[f64; 2]]) -> Result<ConvexPolygon2, ScenarioErro
 }
 
 fn path_loss(field: &str, spec: &PathLossSpec) -> Result<PathLoss, ScenarioError> {
-    check_range(&format!("{field}.beta_db"), spec.beta_db, ranges::BETA_DB)?;
-    check_finite(&format!("{field}.alpha"), &[spec.alpha])?;
-    if !(ranges::ALPHA.0..=ranges::ALPHA.1).contains(&spec.alpha) {
-        return Err(invalid(
-            format!("{field}.alpha"),
-            format!("path-loss exponent must be in [1, 10], got {}", spec.alpha),
-        ));
-    }
-    Ok(PathLoss { beta: db_to_linear(spec.beta_db), alpha: spec.alpha })
+    check_range(&format!("{field}.beta_db"), spec.beta_db, limits::BETA_DB)?;
+    let loss = PathLoss { beta: db_to_linear(spec.beta_db), alpha: spec.alpha };
+    domain::validate_path_loss(field, &loss)?;
+    Ok(loss)
 }
 
-/// `[robot]`: kinematics, footprint (convex, around the body origin) and control limits.
+/// `[robot]`: kinematics and footprint as the file names them, then [`Robot::validate`].
 fn robot(r: &RobotSpec) -> Result<Robot, ScenarioError> {
     let kinematics = match r.kinematics.as_str() {
         "unicycle" => Kinematics::Unicycle,
         "ackermann" => {
             let l = r.wheelbase.ok_or_else(|| invalid("robot.wheelbase", "required for ackermann kinematics"))?;
-            check_range("robot.wheelbase", l, ranges::WHEELBASE)?;
+            check_range("robot.wheelbase", l, limits::WHEELBASE)?;
             Kinematics::Ackermann { wheelbase: l }
         }
         other => {
             return Err(invalid("robot.kinematics", format!("must be \"unicycle\" or \"ackermann\", got \"{other}\"")))
         }
     };
-    let footprint = polygon("robot.footprint", &r.footprint)?;
-    if !footprint.contains(Vec2::zeros()) {
-        return Err(invalid("robot.footprint", "must contain the body origin (0, 0)"));
-    }
-    check_magnitude("robot.speed", &r.speed, ranges::CONTROL)?;
-    check_magnitude("robot.turn", &r.turn, ranges::CONTROL)?;
-    if r.speed[0] > r.speed[1] {
-        return Err(invalid("robot.speed", "minimum above maximum"));
-    }
-    if r.speed[1] <= 0.0 {
-        return Err(invalid("robot.speed", "maximum speed must be positive"));
-    }
-    if r.turn[0] >= r.turn[1] {
-        return Err(invalid("robot.turn", "minimum must be below maximum"));
-    }
-    if matches!(kinematics, Kinematics::Ackermann { .. }) && r.turn.iter().any(|t| t.abs() >= 1.5) {
-        return Err(invalid("robot.turn", "steering angles must be within (-1.5, 1.5) rad"));
-    }
-    check_range("robot.acceleration", r.acceleration, ranges::RATE)?;
-    check_range("robot.turn_rate", r.turn_rate, ranges::RATE)?;
-    check_range("robot.nominal_speed", r.nominal_speed, ranges::NOMINAL_SPEED)?;
-    if r.nominal_speed > r.speed[1] {
-        return Err(invalid("robot.nominal_speed", format!("above the maximum speed {}", r.speed[1])));
-    }
-    Ok(Robot {
+    let robot = Robot {
         kinematics,
-        footprint,
+        footprint: polygon("robot.footprint", &r.footprint)?,
         limits: ControlLimits {
             min: [r.speed[0], r.turn[0]],
             max: [r.speed[1], r.turn[1]],
             rate: [r.acceleration, r.turn_rate],
         },
         nominal_speed: r.nominal_speed,
-    })
-}
-
-/// `[planner]`: horizon, step, distances, MM iteration cap, tolerances, margins.
-pub(super) fn planner(p: &PlannerSettings) -> Result<(), ScenarioError> {
-    if p.horizon == 0 {
-        return Err(invalid("planner.horizon", "must be at least 1"));
-    }
-    if p.horizon > 200 {
-        return Err(invalid("planner.horizon", format!("must be at most 200, got {}", p.horizon)));
-    }
-    check_range("planner.step_s", p.step_s, ranges::STEP_S)?;
-    check_range("planner.d_min", p.d_min, (0.0, ranges::DISTANCE))?;
-    check_finite("planner.d_max", &[p.d_max])?;
-    if p.d_max < p.d_min {
-        return Err(invalid("planner.d_max", format!("must be >= d_min ({})", p.d_min)));
-    }
-    check_range("planner.d_max", p.d_max, (0.0, ranges::DISTANCE))?;
-    check_finite("planner.fixed_distance", &[p.fixed_distance])?;
-    if p.fixed_distance < p.d_min {
-        return Err(invalid("planner.fixed_distance", format!("must be >= d_min ({})", p.d_min)));
-    }
-    check_range("planner.fixed_distance", p.fixed_distance, (0.0, ranges::DISTANCE))?;
-    check_range("planner.pmm_margin", p.pmm_margin, (0.0, ranges::DISTANCE))?;
-    if p.max_mm_iterations == 0 {
-        return Err(invalid("planner.max_mm_iterations", "must be at least 1"));
-    }
-    if p.max_mm_iterations > ranges::MM_ITERATIONS {
-        return Err(invalid(
-            "planner.max_mm_iterations",
-            format!("must be at most {}, got {}", ranges::MM_ITERATIONS, p.max_mm_iterations),
-        ));
-    }
-    for (f, v, range) in [
-        ("planner.gap_tolerance", p.gap_tolerance, ranges::TOLERANCE),
-        ("planner.objective_tolerance", p.objective_tolerance, ranges::TOLERANCE),
-        ("planner.trust_position_m", p.trust_position_m, ranges::TRUST_POSITION_M),
-        ("planner.trust_heading_rad", p.trust_heading_rad, ranges::TRUST_HEADING_RAD),
-        ("planner.slack_penalty", p.slack_penalty, ranges::SLACK_PENALTY),
-    ] {
-        check_range(f, v, range)?;
-    }
-    for (f, v) in [("planner.guide_margin", p.guide_margin), ("planner.prune_margin", p.prune_margin)] {
-        check_range(f, v, (0.0, ranges::DISTANCE))?;
-    }
-    if !(1..=ranges::PAIRS_PER_STEP).contains(&p.max_pairs_per_step) {
-        return Err(invalid(
-            "planner.max_pairs_per_step",
-            format!("must be 1 to {}, got {}", ranges::PAIRS_PER_STEP, p.max_pairs_per_step),
-        ));
-    }
-    if let Some(ms) = p.deadline_ms {
-        check_range("planner.deadline_ms", ms, ranges::DEADLINE_MS)?;
-    }
-    check_range("planner.stall_window_s", p.stall_window_s, ranges::STALL_WINDOW_S)?;
-    if p.stall_window_s < p.step_s {
-        return Err(invalid("planner.stall_window_s", format!("must be >= step_s ({})", p.step_s)));
-    }
-    Ok(())
-}
-
-/// `[weights]`: the one weight check, [`Weights::validate`], with the field named.
-pub(super) fn weights(w: &Weights) -> Result<(), ScenarioError> {
-    w.validate().map_err(|e| match e {
-        WeightError::OutOfRange { name, .. } => invalid(format!("weights.{name}"), e.to_string()),
-        WeightError::Unknown(name) => invalid(format!("weights.{name}"), "unknown weight"),
-    })
+    };
+    robot.validate()?;
+    Ok(robot)
 }
 
 /// `[mission]`: start, goal, tolerance and scheme; returns the scheme and the reference (start,
 /// waypoints, goal).
 fn mission(mi: &MissionSpec) -> Result<(Scheme, Vec<Vec2>), ScenarioError> {
-    check_magnitude("mission.start", &mi.start, ranges::COORDINATE)?;
-    check_magnitude("mission.goal", &mi.goal, ranges::COORDINATE)?;
-    check_range("mission.goal_tolerance", mi.goal_tolerance, ranges::GOAL_TOLERANCE)?;
+    check_magnitude("mission.start", &mi.start, limits::COORDINATE)?;
+    check_magnitude("mission.goal", &mi.goal, limits::COORDINATE)?;
+    check_range("mission.goal_tolerance", mi.goal_tolerance, limits::GOAL_TOLERANCE)?;
     let scheme = Scheme::parse(&mi.scheme).ok_or_else(|| {
         invalid("mission.scheme", format!("unknown scheme \"{}\" (pmm-commu, obca, rda, rda-commu, cld)", mi.scheme))
     })?;
@@ -211,10 +90,10 @@ fn mission(mi: &MissionSpec) -> Result<(Scheme, Vec<Vec2>), ScenarioError> {
 
 /// `[channel]`: the link budget.
 fn channel(c: &ChannelSpec) -> Result<LinkBudget, ScenarioError> {
-    check_range("channel.noise_dbm", c.noise_dbm, ranges::NOISE_DBM)?;
-    check_range("channel.bandwidth_hz", c.bandwidth_hz, ranges::BANDWIDTH_HZ)?;
-    check_range("channel.antennas", c.antennas, ranges::ANTENNAS)?;
-    Ok(LinkBudget { noise_w: dbm_to_watts(c.noise_dbm), bandwidth_hz: c.bandwidth_hz, array_gain: c.antennas })
+    check_range("channel.noise_dbm", c.noise_dbm, limits::NOISE_DBM)?;
+    let link = LinkBudget { noise_w: dbm_to_watts(c.noise_dbm), bandwidth_hz: c.bandwidth_hz, array_gain: c.antennas };
+    domain::validate_link(&link)?;
+    Ok(link)
 }
 
 /// The obstacles of a scenario: time-0 shapes, names, and the movers among them.
@@ -277,17 +156,15 @@ fn models(specs: &[ModelSpec]) -> Result<Vec<LearningModel>, ScenarioError> {
         if specs[..i].iter().any(|p| p.name == m.name) {
             return Err(invalid(format!("{f}.name"), format!("duplicate model name \"{}\"", m.name)));
         }
-        check_range(&format!("{f}.a"), m.a, ranges::CURVE_SCALE)?;
-        check_range(&format!("{f}.b"), m.b, ranges::CURVE_EXPONENT)?;
-        check_range(&format!("{f}.historical_samples"), m.historical_samples, ranges::HISTORICAL_SAMPLES)?;
-        check_range(&format!("{f}.bits_per_sample"), m.bits_per_sample, ranges::BITS_PER_SAMPLE)?;
-        models.push(LearningModel {
+        let model = LearningModel {
             name: m.name.clone(),
             a: m.a,
             b: m.b,
             historical_samples: m.historical_samples,
             bits_per_sample: m.bits_per_sample,
-        });
+        };
+        domain::validate_model(&f, &model)?;
+        models.push(model);
     }
     Ok(models)
 }
@@ -303,17 +180,14 @@ fn sensors(
     let mut sensors = Vec::with_capacity(specs.len());
     for (i, s) in specs.iter().enumerate() {
         let f = format!("sensors[{i}]");
-        check_magnitude(&format!("{f}.position"), &s.position, ranges::COORDINATE)?;
+        check_magnitude(&format!("{f}.position"), &s.position, limits::COORDINATE)?;
         let position = Vec2::new(s.position[0], s.position[1]);
         if let Some((j, name)) =
             obstacles.iter().zip(names).enumerate().find_map(|(j, (o, n))| o.contains(position).then_some((j, n)))
         {
             return Err(invalid(format!("{f}.position"), format!("inside obstacles[{j}] ({name})")));
         }
-        if !power_in_range(s.power_w) {
-            let (lo, hi) = POWER_RANGE_W;
-            return Err(invalid(format!("{f}.power_w"), format!("must be in [{lo:e}, {hi}] W, got {:e}", s.power_w)));
-        }
+        domain::validate_power(&format!("{f}.power_w"), s.power_w)?;
         let model = models
             .iter()
             .position(|m| m.name == s.model)
@@ -374,8 +248,8 @@ impl ScenarioFile {
     /// Validates every section, in file order, and builds the scenario.
     pub fn validate(&self) -> Result<Scenario, ScenarioError> {
         let robot = robot(&self.robot)?;
-        planner(&self.planner)?;
-        weights(&self.weights)?;
+        self.planner.validate()?;
+        self.weights.validate().map_err(limits::LimitError::from)?;
         let (scheme, reference) = mission(&self.mission)?;
         let link = channel(&self.channel)?;
         let (obstacles, obstacle_names, movers) = obstacles(&self.obstacles)?;

@@ -1,12 +1,11 @@
 //! `[obstacles.motion]`: a mover's script, delay, growth and velocity noise, each field in its
-//! range ([`ranges`]) with the field named.
+//! range ([`limits`]) with the field named.
 
 use super::file::MotionSpec;
 use super::mover::{Mover, PathMode, Script};
-use super::ranges;
-use super::validate::{check_magnitude, check_range};
 use super::{invalid, ScenarioError};
 use crate::model::geometry::{ConvexPolygon2, Vec2};
+use crate::planner::limits::{self, check_magnitude, check_range};
 
 /// The mover of obstacle `field` (`obstacles[i].motion`) whose time-0 shape is `shape`.
 pub(super) fn mover(field: &str, spec: &MotionSpec, shape: &ConvexPolygon2) -> Result<Mover, ScenarioError> {
@@ -20,30 +19,30 @@ pub(super) fn mover(field: &str, spec: &MotionSpec, shape: &ConvexPolygon2) -> R
                 }
             }
             let f = format!("{field}.twist");
-            check_magnitude(&format!("{f}.vx"), &[t.vx], ranges::MOVER_SPEED.1)?;
-            check_magnitude(&format!("{f}.vy"), &[t.vy], ranges::MOVER_SPEED.1)?;
+            check_magnitude(&format!("{f}.vx"), &[t.vx], limits::MOVER_SPEED.1)?;
+            check_magnitude(&format!("{f}.vy"), &[t.vy], limits::MOVER_SPEED.1)?;
             let velocity = Vec2::new(t.vx, t.vy);
-            if velocity.norm() > ranges::MOVER_SPEED.1 {
+            if velocity.norm() > limits::MOVER_SPEED.1 {
                 return Err(invalid(
                     f,
-                    format!("speed {:e} m/s exceeds {:e} m/s", velocity.norm(), ranges::MOVER_SPEED.1),
+                    format!("speed {:e} m/s exceeds {:e} m/s", velocity.norm(), limits::MOVER_SPEED.1),
                 ));
             }
-            check_magnitude(&format!("{f}.yaw_rate"), &[t.yaw_rate], ranges::MOVER_YAW_RATE)?;
+            check_magnitude(&format!("{f}.yaw_rate"), &[t.yaw_rate], limits::MOVER_YAW_RATE)?;
             Script::Twist { velocity, yaw_rate: t.yaw_rate }
         }
         (None, Some(points)) => path(field, spec, points, shape)?,
     };
-    check_range(&format!("{field}.start_delay_s"), spec.start_delay_s, ranges::MOVER_START_DELAY_S)?;
-    check_range(&format!("{field}.growth"), spec.growth, ranges::MOVER_GROWTH)?;
-    check_range(&format!("{field}.velocity_noise"), spec.velocity_noise, ranges::MOVER_VELOCITY_NOISE)?;
+    check_range(&format!("{field}.start_delay_s"), spec.start_delay_s, limits::MOVER_START_DELAY_S)?;
+    check_range(&format!("{field}.growth"), spec.growth, limits::MOVER_GROWTH)?;
+    check_range(&format!("{field}.velocity_noise"), spec.velocity_noise, limits::MOVER_VELOCITY_NOISE)?;
     Ok(Mover { script, start_delay_s: spec.start_delay_s, growth: spec.growth, velocity_noise: spec.velocity_noise })
 }
 
 /// A path script: the shape's vertex centroid, then the waypoints, at `speed`, per `mode`.
 fn path(field: &str, spec: &MotionSpec, points: &[[f64; 2]], shape: &ConvexPolygon2) -> Result<Script, ScenarioError> {
     let speed = spec.speed.ok_or_else(|| invalid(format!("{field}.speed"), "required with a `path`"))?;
-    check_range(&format!("{field}.speed"), speed, ranges::MOVER_SPEED)?;
+    check_range(&format!("{field}.speed"), speed, limits::MOVER_SPEED)?;
     let mode = match spec.mode.as_deref() {
         None | Some("back_and_forth") => PathMode::BackAndForth,
         Some("loop") => PathMode::Loop,
@@ -60,9 +59,9 @@ fn path(field: &str, spec: &MotionSpec, points: &[[f64; 2]], shape: &ConvexPolyg
     let mut waypoints = vec![shape.centroid()];
     for (i, p) in points.iter().enumerate() {
         let f = format!("{field}.path[{i}]");
-        check_magnitude(&f, p, ranges::COORDINATE)?;
+        check_magnitude(&f, p, limits::COORDINATE)?;
         let p = Vec2::new(p[0], p[1]);
-        if waypoints.last().is_some_and(|q| (p - q).norm() < ranges::MOVER_LEG_M) {
+        if waypoints.last().is_some_and(|q| (p - q).norm() < limits::MOVER_LEG_M) {
             return Err(invalid(f, "same as the waypoint before it (the first waypoint follows the vertex centroid)"));
         }
         waypoints.push(p);

@@ -238,7 +238,7 @@ fn robot_and_planner_within_what_the_solver_takes() {
     assert_eq!(refused(&f).0, "planner.slack_penalty");
     for ms in [0.0, -1.0, f64::NAN, 1e9] {
         let mut g = factory();
-        g.planner.deadline_ms = Some(ms);
+        g.planner.deadline = crate::planner::settings::Deadline::Millis(ms);
         assert_eq!(refused(&g).0, "planner.deadline_ms", "{ms}");
     }
     let mut f = factory();

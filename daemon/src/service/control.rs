@@ -8,8 +8,8 @@ use super::wire;
 use crate::model::channel::{power_in_range, POWER_RANGE_W};
 use crate::model::geometry::{ConvexPolygon2, Vec2};
 use crate::planner::mission::Mission;
-use crate::planner::settings::{WeightError, Weights};
-use crate::scenario::ranges;
+use crate::planner::limits::LimitError;
+use crate::planner::settings::{Deadline, WeightError, Weights};
 
 /// Why a control request was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -40,9 +40,9 @@ pub(crate) enum ControlRefusal {
     /// are checked against too: a power of 5e-324 W made every program infeasible).
     #[error("sensor {0}: power must be a finite number in [{lo:e}, {hi} W], got {1:e}", lo = POWER_RANGE_W.0, hi = POWER_RANGE_W.1)]
     BadPower(u32, f64),
-    /// A deadline outside [`ranges::DEADLINE_MS`].
-    #[error("deadline must be 0 (the default) or {lo} to {hi} ms, got {0} us", lo = ranges::DEADLINE_MS.0, hi = ranges::DEADLINE_MS.1)]
-    BadDeadline(u32),
+    /// A deadline that [`Deadline::validate`] refuses (0 us is the default, half of T0).
+    #[error("{0}")]
+    BadDeadline(LimitError),
 }
 
 /// The weights as `name=value` pairs, in [`Weights::NAMES`] order (the control response's
@@ -116,13 +116,7 @@ pub(crate) fn apply(
         }
         ControlKind::SetDeadline => {
             let settings = &mut mission.settings;
-            settings.deadline_ms = match r.deadline_us {
-                0 => None,
-                us if (ranges::DEADLINE_MS.0..=ranges::DEADLINE_MS.1).contains(&(f64::from(us) * 1e-3)) => {
-                    Some(f64::from(us) * 1e-3)
-                }
-                us => return Err(ControlRefusal::BadDeadline(us)),
-            };
+            settings.set_deadline(Deadline::from_micros(r.deadline_us)).map_err(ControlRefusal::BadDeadline)?;
             Ok(format!("deadline set to {} ms", settings.deadline().as_secs_f64() * 1e3))
         }
     }
@@ -152,16 +146,16 @@ mod tests {
         let mut r = request(ControlKind::SetDeadline);
         r.deadline_us = 10_000;
         assert_eq!(apply(&r, &mut mission, Vec2::new(1.0, 5.0), &sc.obstacles).unwrap(), "deadline set to 10 ms");
-        assert_eq!(mission.settings.deadline_ms, Some(10.0));
+        assert_eq!(mission.settings.deadline, Deadline::Millis(10.0));
         for us in [1, 99, 60_000_001, u32::MAX] {
             r.deadline_us = us;
             let refusal = apply(&r, &mut mission, Vec2::new(1.0, 5.0), &sc.obstacles).unwrap_err();
             assert!(refusal.to_string().contains("0.1 to 60000 ms"), "{refusal}");
-            assert_eq!(mission.settings.deadline_ms, Some(10.0), "nothing applied");
+            assert_eq!(mission.settings.deadline, Deadline::Millis(10.0), "nothing applied");
         }
         r.deadline_us = 0;
         assert_eq!(apply(&r, &mut mission, Vec2::new(1.0, 5.0), &sc.obstacles).unwrap(), "deadline set to 100 ms");
-        assert_eq!(mission.settings.deadline_ms, None);
+        assert_eq!(mission.settings.deadline, Deadline::HalfStep);
     }
 
     fn factory() -> Scenario {

@@ -114,7 +114,7 @@ fn obstacles(sample: &ObstacleSample, stale_after: Duration) -> Result<ObstacleS
         reason: format!("obstacle sample {} refused: {e}", sample.sequence),
     })?;
     stamp("obstacle sample", sample.sequence, sample.stamp_ns, stale_after)?;
-    let motions: Vec<ObstacleMotion> = sample.used().iter().map(|p| ObstacleMotion::from_wire(&p.motion)).collect();
+    let motions: Vec<ObstacleMotion> = sample.used().iter().map(|p| wire::motion(&p.motion)).collect();
     let motions = if motions.iter().all(ObstacleMotion::is_static) { Vec::new() } else { motions };
     Ok(ObstacleSet { polygons, motions, stamp_ns: sample.stamp_ns })
 }

@@ -5,11 +5,13 @@
 
 use cldnav_schema::validate::{self, InputError, PolygonIssue};
 use cldnav_schema::{
-    write_text, ControlResponse, ObjectiveWire, ObstacleSample, PlanSample, PlanStatusCode, SchemeCode, WeightsWire,
+    write_text, ControlResponse, MotionWire, ObjectiveWire, ObstacleSample, PlanSample, PlanStatusCode, ProgressCode, SchemeCode, WeightsWire,
     DEADLINE_CUT_SHORT, DEADLINE_OVERRAN, MAX_HORIZON, MAX_SENSORS, TEXT_LEN,
 };
 
 use crate::model::geometry::{ConvexPolygon2, Vec2};
+use crate::model::motion::ObstacleMotion;
+use crate::planner::progress::{Progress, ProgressKind};
 use crate::planner::mission::Mission;
 use crate::planner::scheme::Scheme;
 use crate::planner::settings::Weights;
@@ -53,6 +55,22 @@ pub(crate) struct PlanHeader {
     pub(crate) config_version: u64,
 }
 
+/// The wire code of a progress state.
+pub(crate) fn progress_code(p: &Progress) -> ProgressCode {
+    match p.kind() {
+        ProgressKind::Unknown => ProgressCode::Unknown,
+        ProgressKind::Advancing => ProgressCode::Advancing,
+        ProgressKind::Waiting => ProgressCode::Waiting,
+        ProgressKind::Stalled => ProgressCode::Stalled,
+        ProgressKind::AtGoal => ProgressCode::AtGoal,
+    }
+}
+
+/// The motion a wire obstacle carries.
+pub(crate) fn motion(m: &MotionWire) -> ObstacleMotion {
+    ObstacleMotion { velocity: Vec2::new(m.vx, m.vy), yaw_rate: m.yaw_rate, growth: m.growth }
+}
+
 /// Writes `outcome` into a plan sample in place (no intermediate copy of the sample).
 pub(crate) fn fill_plan(p: &mut PlanSample, h: &PlanHeader, code: PlanStatusCode, reason: &str, outcome: &PlanOutcome) {
     p.epoch = h.epoch;
@@ -62,7 +80,7 @@ pub(crate) fn fill_plan(p: &mut PlanSample, h: &PlanHeader, code: PlanStatusCode
     p.config_version = h.config_version;
     p.received_ns = h.received_ns;
     p.status = code as u8;
-    p.progress = outcome.diagnostics.progress.code() as u8;
+    p.progress = progress_code(&outcome.diagnostics.progress) as u8;
     p.reason_len = write_text(&mut p.reason, reason);
     let d = &outcome.diagnostics;
     p.solve_us = (d.solve_ms * 1e3) as u64;

@@ -24,10 +24,10 @@ use serde::Serialize;
 use super::world::{deepest_contact, Approach, World};
 use crate::model::kinematics::{position, Control, State};
 use crate::model::learning::DataLedger;
-use crate::planner::progress::Progress;
+use crate::planner::progress::ProgressKind;
 use crate::planner::reference::Polyline;
-use crate::planner::settings::MAX_DEADLINE_MS;
-use crate::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart};
+use crate::planner::settings::Deadline;
+use crate::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, StatusKind, WarmStart};
 use crate::scenario::Scenario;
 use crate::trace::{ConfigRecord, SolveEvent, SolveRecord, TraceWriter};
 
@@ -98,15 +98,15 @@ pub struct StepRecord {
     /// Control applied for the step.
     pub control: Control,
     /// The plan's status.
-    pub status: String,
+    pub status: StatusKind,
     /// Replan wall time, ms.
     pub solve_ms: f64,
     /// MM iterations of the replan.
     pub mm_iterations: usize,
     /// Exact clearance of the state after the step to the nearest obstacle, metres.
     pub clearance: f64,
-    /// The progress monitor's state at the replan (`advancing`, `waiting`, `stalled`, ...).
-    pub progress: String,
+    /// The progress monitor's state at the replan.
+    pub progress: ProgressKind,
     /// Simulated time at the start of the step, seconds.
     pub time_s: f64,
     /// Closest approach to a static obstacle over the step (continuous check).
@@ -158,7 +158,7 @@ pub fn run_traced(
 ) -> Run {
     let mut mission = scenario.mission.clone();
     if !limits.wall_clock_deadline {
-        mission.settings.deadline_ms = Some(MAX_DEADLINE_MS);
+        mission.settings.deadline = Deadline::Off;
     }
     let m = &mission;
     let dt = m.settings.step_s;
@@ -212,11 +212,11 @@ pub fn run_traced(
         let record = StepRecord {
             state,
             control,
-            status: outcome.status.name().to_string(),
+            status: outcome.status.kind(),
             solve_ms: outcome.diagnostics.solve_ms,
             mm_iterations: outcome.diagnostics.iterations.len(),
             clearance: next.clearance,
-            progress: progress_name(&outcome.diagnostics.progress).to_string(),
+            progress: outcome.diagnostics.progress.kind(),
             time_s: t,
             closest_static: next.closest_static,
             closest_moving: next.closest_moving,
@@ -232,7 +232,8 @@ pub fn run_traced(
             let recent = steps.len().saturating_sub(deadlock.window);
             // Reported: a `Stalled` plan, or a worse status (`Unsafe`, `Infeasible`) whose progress
             // byte says stalled: either way the robot stack was told.
-            let reported = steps[recent..].iter().any(|s| s.status == STALLED || s.progress == STALLED);
+            let reported =
+                steps[recent..].iter().any(|s| s.status == StatusKind::Stalled || s.progress == ProgressKind::Stalled);
             end = if reported { EndReason::Stalled } else { EndReason::Deadlock };
             break;
         }
@@ -241,14 +242,6 @@ pub fn run_traced(
         end = EndReason::Goal;
     }
     Run { steps, final_state: state, ledger, end, prediction: limits.prediction }
-}
-
-/// The name of [`PlanStatus::Stalled`] and of the progress state `Stalled`.
-const STALLED: &str = "stalled";
-
-/// The progress state's name.
-fn progress_name(p: &Progress) -> &'static str {
-    p.code().name()
 }
 
 /// Progress along the reference over the run, for the deadlock end: the robot's projection onto

@@ -267,7 +267,12 @@ impl DemoSummary {
 fn publish_scene(client: &mut Client, world: &World<'_>, t: f64, stamp_ns: u64) -> Result<u64, DemoError> {
     let polygons: Vec<Vec<[f64; 2]>> =
         world.obstacles_at(t).iter().map(|o| o.vertices().iter().map(|v| [v.x, v.y]).collect()).collect();
-    let motions: Vec<cldnav_schema::MotionWire> = world.reported_motions(t).iter().map(|m| m.to_wire()).collect();
+    // The demo's robot is a client: it writes its samples as any robot stack would.
+    let motions: Vec<cldnav_schema::MotionWire> = world
+        .reported_motions(t)
+        .iter()
+        .map(|m| cldnav_schema::MotionWire { vx: m.velocity.x, vy: m.velocity.y, yaw_rate: m.yaw_rate, growth: m.growth })
+        .collect();
     client.publish_obstacles_at(&polygons, &motions, stamp_ns).map_err(publish_error("obstacles"))
 }
 

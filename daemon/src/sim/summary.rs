@@ -23,7 +23,8 @@ use serde::Serialize;
 use super::closed_loop::{EndReason, Run, StepRecord};
 use super::world::Approach;
 use crate::model::kinematics::{position, State};
-use crate::planner::progress::stall_threshold_m;
+use crate::planner::progress::{stall_threshold_m, ProgressKind};
+use crate::planner::StatusKind;
 use crate::planner::reference::Polyline;
 use crate::planner::scheme::Scheme;
 use crate::scenario::Scenario;
@@ -176,7 +177,7 @@ impl RunSummary {
             .collect();
         let solve: Vec<f64> = run.steps.iter().map(|s| s.solve_ms).collect();
         let statuses = run.steps.iter().fold(BTreeMap::new(), |mut acc, s| {
-            *acc.entry(s.status.clone()).or_insert(0) += 1;
+            *acc.entry(s.status.name().to_string()).or_insert(0) += 1;
             acc
         });
         Self {
@@ -207,7 +208,7 @@ impl RunSummary {
             classification_error,
             solve_ms: Percentiles::of(&solve),
             statuses,
-            stalled_plans: run.steps.iter().filter(|s| s.status == "stalled").count(),
+            stalled_plans: run.steps.iter().filter(|s| s.status == StatusKind::Stalled).count(),
             stall_report_delay_s: stall_report_delay(scenario, run),
         }
     }
@@ -216,7 +217,7 @@ impl RunSummary {
 /// Seconds from the standstill that ended in the first `Stalled` plan to that plan (see the
 /// module documentation); `None` without a `Stalled` plan.
 pub fn stall_report_delay(scenario: &Scenario, run: &Run) -> Option<f64> {
-    let first = run.steps.iter().position(|s| s.status == "stalled")?;
+    let first = run.steps.iter().position(|s| s.status == StatusKind::Stalled)?;
     let still = Stillness::of(scenario, &run.steps[..=first]);
     Some((first - still.since(first)) as f64 * scenario.mission.settings.step_s)
 }
@@ -234,7 +235,7 @@ pub fn silent_standstill(scenario: &Scenario, run: &Run) -> Option<(usize, f64)>
         let stood = (k - since) as f64 * dt;
         let reported = run.steps[since..=k]
             .iter()
-            .any(|s| s.status == "stalled" || matches!(s.progress.as_str(), "stalled" | "waiting"));
+            .any(|s| s.status == StatusKind::Stalled || matches!(s.progress, ProgressKind::Stalled | ProgressKind::Waiting));
         if stood > m.settings.stall_window_s + dt + 1e-9 && !reported && still.to_goal[k] > m.goal_tolerance {
             return Some((k, stood));
         }
@@ -300,11 +301,11 @@ mod tests {
         let step = |v: f64| StepRecord {
             state: sc.start,
             control: [v, 0.0],
-            status: "ok".into(),
+            status: StatusKind::Ok,
             solve_ms: 1.0,
             mm_iterations: 1,
             clearance: 1.0,
-            progress: "advancing".into(),
+            progress: ProgressKind::Advancing,
             time_s: 0.0,
             closest_static: None,
             closest_moving: None,

@@ -5,9 +5,8 @@ use serde::Serialize;
 
 use super::reader::Trace;
 use crate::planner::mission::Mission;
-use crate::planner::settings::MAX_DEADLINE_MS;
+use crate::planner::settings::Deadline;
 use crate::planner::{Planner, Snapshot, WarmStart};
-use crate::scenario::check_mission;
 
 /// How one record's re-solve compares.
 #[derive(Debug, Clone, Serialize)]
@@ -72,7 +71,7 @@ pub fn replay(trace: &Trace, change: impl Fn(&mut Mission)) -> ReplayReport {
             mission.settings.max_mm_iterations = mission.settings.max_mm_iterations.min(ran);
         }
         // Replay reproduces plans, not timing: no deadline binds on a re-solve.
-        mission.settings.deadline_ms = Some(MAX_DEADLINE_MS);
+        mission.settings.deadline = Deadline::Off;
         if let Err(why) = usable(&mission, rec) {
             refused += 1;
             if refusals.len() < 10 {
@@ -117,7 +116,7 @@ pub fn replay(trace: &Trace, change: impl Fn(&mut Mission)) -> ReplayReport {
 
 /// Whether a record (with its mission, changes applied) is input the planner takes.
 fn usable(mission: &Mission, rec: &super::record::SolveRecord) -> Result<(), String> {
-    check_mission(mission).map_err(|e| e.to_string())?;
+    mission.validate().map_err(|e| e.to_string())?;
     let Some(state) = rec.state else { return Err("no state".into()) };
     if !state.pose.iter().chain(&state.control).chain([&state.time_s]).all(|v| v.is_finite()) {
         return Err("the recorded state is not finite".into());

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 
 use anyhow::{anyhow, Context, Result};
 use cldnav::bench::{ipc, profile, replan, solver_settings};
+use cldnav::planner::settings::Deadline;
 use cldnav::planner::Planner;
-use cldnav::scenario::ranges;
 
 use crate::{edge, BenchArgs, BenchCommand, SchemeArg};
 
@@ -38,10 +38,9 @@ fn replan_report(args: &BenchArgs, out: &mut dyn Write) -> Result<bool> {
     let (names, repeats) = (&args.scenarios, args.repeats);
     let mut scenarios = names.iter().map(|n| Ok((n.clone(), edge::load(n)?))).collect::<Result<Vec<_>>>()?;
     if let Some(ms) = args.deadline_ms {
-        if !(ranges::DEADLINE_MS.0..=ranges::DEADLINE_MS.1).contains(&ms) {
-            return Err(anyhow!("--deadline-ms must lie in {:?} ms, got {ms}", ranges::DEADLINE_MS));
+        for (_, sc) in &mut scenarios {
+            sc.mission.settings.set_deadline(Deadline::Millis(ms)).context("--deadline-ms")?;
         }
-        scenarios.iter_mut().for_each(|(_, sc)| sc.mission.settings.deadline_ms = Some(ms));
     }
     eprintln!("benchmarking (closed loop on {}, cold replans x{repeats}, scaling) ...", names.join(" and "));
     let report = replan::report(repeats.max(1), &scenarios);

@@ -4,9 +4,10 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::{anyhow, Result};
+use anyhow::{anyhow, Context, Result};
 use cldnav::planner::scheme::Scheme;
-use cldnav::scenario::{ranges, Scenario};
+use cldnav::planner::settings::Deadline;
+use cldnav::scenario::Scenario;
 use cldnav::sim::closed_loop::{self, RunLimits};
 use cldnav::sim::report::{self, SchemeRun, SweepRun};
 use cldnav::sim::summary::{trajectory, RunSummary};
@@ -20,10 +21,7 @@ use crate::{edge, SimArgs};
 pub fn sim(args: SimArgs, out: &mut dyn Write) -> Result<bool> {
     let mut base = edge::load(&args.scenario)?;
     if let Some(ms) = args.deadline_ms {
-        if !(ranges::DEADLINE_MS.0..=ranges::DEADLINE_MS.1).contains(&ms) {
-            return Err(anyhow!("--deadline-ms must lie in {:?} ms, got {ms}", ranges::DEADLINE_MS));
-        }
-        base.mission.settings.deadline_ms = Some(ms);
+        base.mission.settings.set_deadline(Deadline::Millis(ms)).context("--deadline-ms")?;
     }
     let single = args.scheme.single();
     let trace = args.trace.as_deref();
@@ -104,7 +102,7 @@ fn run_with_progress(
         bar.set_message(format!(
             "step {step}, {:.1} s, {} ({:.0} ms)",
             step as f64 * m.settings.step_s,
-            rec.status,
+            rec.status.name(),
             rec.solve_ms
         ));
     });

@@ -50,6 +50,13 @@ pub enum ConnectError {
     /// A service could not be opened.
     #[error(transparent)]
     Service(#[from] services::OpenServiceError),
+    /// Another live process already publishes states on this prefix: one robot per prefix (the
+    /// daemon plans only the first robot's states; a second one's would be dropped).
+    #[error("another robot is connected to prefix \"{prefix}\" (a live process publishes its states there); one robot per prefix: stop it, or use another prefix")]
+    RobotConnected {
+        /// The prefix.
+        prefix: String,
+    },
     /// A port could not be created (for example the service's client capacity is exhausted).
     #[error("cannot create a port on {service}")]
     Port {
@@ -161,6 +168,17 @@ pub struct Client {
     obstacle_sequence: u64,
 }
 
+/// Removes the resources of dead iceoryx2 processes (a robot killed with SIGKILL leaves its
+/// ports registered until somebody does).
+fn remove_dead_nodes() {
+    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::<ipc::Service>::Dead(view) = state {
+            let _ = view.try_remove_stale_resources();
+        }
+        CallbackProgression::Continue
+    });
+}
+
 fn port_error(prefix: &str, s: Service, source: PortError) -> ConnectError {
     ConnectError::Port { service: s.name(prefix), source }
 }
@@ -168,12 +186,24 @@ fn port_error(prefix: &str, s: Service, source: PortError) -> ConnectError {
 impl Client {
     /// Opens the daemon's services under `prefix` (default [`schema::DEFAULT_PREFIX`]). The
     /// daemon need not run yet: samples published before it starts reach it as history.
+    ///
+    /// One robot per prefix: when another live process already publishes states there, this
+    /// fails with [`ConnectError::RobotConnected`] (resources of dead processes, a robot killed
+    /// earlier, are cleaned first). The daemon enforces the same on its side: it plans only the
+    /// first state publisher's states while that one is connected.
     pub fn connect(prefix: &str) -> Result<Self, ConnectError> {
         let node = NodeBuilder::new().create::<ipc::Service>().map_err(ConnectError::Node)?;
-        let state = services::state(&node, prefix)?
+        let state_service = services::state(&node, prefix)?;
+        let state = state_service
             .publisher_builder()
             .create()
             .map_err(|e| port_error(prefix, Service::State, PortError::Publisher(e)))?;
+        if state_service.dynamic_config().number_of_publishers() > 1 {
+            remove_dead_nodes();
+            if state_service.dynamic_config().number_of_publishers() > 1 {
+                return Err(ConnectError::RobotConnected { prefix: prefix.to_string() });
+            }
+        }
         let obstacles = services::obstacles(&node, prefix)?
             .publisher_builder()
             .create()

@@ -125,7 +125,8 @@ fn schema_paths(text: &str) -> Vec<String> {
     text.match_indices("cldnav_schema::")
         .map(|(i, m)| {
             let rest = &text[i + m.len()..];
-            let end = rest.find(|c: char| c == ';' || c == '(' || c == ')' || c == '`' || c == '\n').unwrap_or(rest.len());
+            let end =
+                rest.find(|c: char| c == ';' || c == '(' || c == ')' || c == '`' || c == '\n').unwrap_or(rest.len());
             rest[..end].trim().to_string()
         })
         .collect()
@@ -142,7 +143,8 @@ fn model_and_planner_meet_the_wire_only_through_the_named_exception() {
             let rel = file.strip_prefix(&src).expect("under src").to_string_lossy().replace('\\', "/");
             let text = std::fs::read_to_string(&file).expect("source file");
             let library = text.split("#[cfg(test)]").next().unwrap_or("");
-            let code: String = library.lines().filter(|l| !l.trim_start().starts_with("//")).collect::<Vec<_>>().join("\n");
+            let code: String =
+                library.lines().filter(|l| !l.trim_start().starts_with("//")).collect::<Vec<_>>().join("\n");
             for path in schema_paths(&code) {
                 let allowed = SCHEMA_EXCEPTIONS.iter().any(|(f, p)| rel.starts_with(f) && path.starts_with(p));
                 if !allowed {

@@ -226,11 +226,28 @@ fn a_refused_obstacle_set_answers_the_robots_next_states_until_a_usable_set_arri
 }
 
 #[test]
-fn a_killed_client_disturbs_neither_the_daemon_nor_another_client() {
-    let prefix = unique_prefix("killclient");
+fn a_second_robot_fails_at_connect_and_disturbs_nothing() {
+    let prefix = unique_prefix("second-robot");
     let _daemon = Daemon::start(&prefix);
     let mut client = Client::connect(&prefix).unwrap();
     plan_for(&mut client, START, Duration::from_secs(20));
+    // In this process and in another one (the example robot loop): refused at connect, loudly.
+    assert!(matches!(Client::connect(&prefix), Err(cldnav_client::ConnectError::RobotConnected { .. })));
+    let other =
+        std::process::Command::new(example_bin("robot_loop")).args([prefix.as_str(), "100000"]).output().unwrap();
+    assert!(!other.status.success(), "the second robot must not drive");
+    let stderr = String::from_utf8_lossy(&other.stderr);
+    assert!(stderr.contains("RobotConnected"), "{stderr}");
+    for _ in 0..5 {
+        let (seq, plan) = plan_for(&mut client, START, Duration::from_secs(10));
+        assert_eq!(plan.state_sequence, seq);
+    }
+}
+
+#[test]
+fn a_killed_robot_leaves_the_prefix_to_the_next_one() {
+    let prefix = unique_prefix("killclient");
+    let _daemon = Daemon::start(&prefix);
     let mut other = std::process::Command::new(example_bin("robot_loop"))
         .args([prefix.as_str(), "100000"])
         .stdout(std::process::Stdio::null())
@@ -240,10 +257,60 @@ fn a_killed_client_disturbs_neither_the_daemon_nor_another_client() {
     std::thread::sleep(Duration::from_millis(800));
     other.kill().unwrap();
     other.wait().unwrap();
+    let mut client = Client::connect(&prefix).expect("a killed robot's ports are cleaned at connect");
     for _ in 0..5 {
         let (seq, plan) = plan_for(&mut client, START, Duration::from_secs(10));
         assert_eq!(plan.state_sequence, seq);
     }
+}
+
+/// Issue 23, finding 2: a second process that copies the robot's epoch and next sequence
+/// numbers had 141 of 369 of the robot's plans computed from its fake pose. Its states are now
+/// refused: every plan the robot reads answers the robot's own pose.
+#[test]
+fn a_second_state_publisher_cannot_change_a_plan_of_the_robot() {
+    use cldnav_client::schema::{services, StateSample};
+    use iceoryx2::prelude::*;
+    let prefix = unique_prefix("impostor");
+    let _daemon = Daemon::start(&prefix);
+    let mut client = Client::connect(&prefix).unwrap();
+    plan_for(&mut client, START, Duration::from_secs(20));
+    let node = NodeBuilder::new().create::<ipc::Service>().unwrap();
+    let impostor = services::state(&node, &prefix).unwrap().publisher_builder().create().unwrap();
+    let wake = services::event(&node, &prefix, services::Service::Wake).unwrap().notifier_builder().create().unwrap();
+    let fake = [15.0, 8.0, 1.0];
+    let epoch = client.epoch();
+    for _ in 0..60 {
+        let seq = client.publish_state(START, [0.0, 0.0]).unwrap();
+        // The impostor copies the robot's epoch and sequence number, at another pose.
+        let s = StateSample {
+            epoch,
+            sequence: seq,
+            pose: fake,
+            stamp_ns: cldnav_client::schema::now_ns(),
+            ..client_state()
+        };
+        impostor.send_copy(s).unwrap();
+        let _ = wake.notify_with_custom_event_id(EventId::new(services::WAKE_STATE));
+        let deadline = Instant::now() + Duration::from_secs(10);
+        loop {
+            let plan = client.next_plan(Duration::from_secs(1)).unwrap();
+            if let Some(plan) = plan.filter(|p| p.state_epoch == epoch && p.state_sequence == seq) {
+                let first = plan.states()[0];
+                assert!(
+                    (first[0] - START[0]).abs() < 1e-9 && (first[1] - START[1]).abs() < 1e-9,
+                    "planned from {first:?}"
+                );
+                break;
+            }
+            assert!(Instant::now() < deadline, "no plan for state {seq}");
+        }
+    }
+}
+
+/// A state sample with every field but the ones the test sets at its default.
+fn client_state() -> cldnav_client::schema::StateSample {
+    cldnav_client::schema::StateSample::default()
 }
 
 #[test]
@@ -254,8 +321,8 @@ fn a_daemon_killed_with_sigkill_restarts_at_once_on_the_same_prefix() {
     plan_for(&mut client, START, Duration::from_secs(20));
     first.kill_hard();
     let _second = Daemon::start(&prefix);
-    let mut fresh = Client::connect(&prefix).unwrap();
-    let (seq, plan) = plan_for(&mut fresh, START, Duration::from_secs(20));
+    // The same robot drives on with the restarted daemon.
+    let (seq, plan) = plan_for(&mut client, START, Duration::from_secs(20));
     assert_eq!(plan.state_sequence, seq);
 }
 
@@ -339,6 +406,7 @@ fn the_daemon_shuts_down_on_sigint_while_a_client_floods_it() {
     let mut daemon = Daemon::start(&prefix);
     let mut client = Client::connect(&prefix).unwrap();
     plan_for(&mut client, START, Duration::from_secs(20));
+    drop(client);
     // States faster than the daemon can plan: it is served from its spin every round and never
     // blocks, so only its in-loop termination check can stop it.
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));

@@ -4,6 +4,7 @@
 //! of a trajectory, and the surrogate gap.
 
 use super::mission::Mission;
+use super::reach::in_reach;
 use super::reference::{Polyline, ReferenceWindow};
 use super::scheme::CollisionModel;
 use super::settings::PlannerSettings;
@@ -22,9 +23,11 @@ use crate::problem::{Evaluation, Iterate, LearningStage, SafetySpec, SensorStage
 pub(crate) struct Context<'a> {
     /// The snapshot planned from (its control already inside the box).
     pub(crate) snap: &'a Snapshot<'a>,
-    /// Every obstacle of the snapshot, predicted along the horizon (what the plan is verified
-    /// against).
+    /// Every obstacle of the snapshot not out of reach (`reach.rs`), predicted along the horizon:
+    /// what the plan is verified against.
     pub(crate) all: Vec<ObstacleTrack>,
+    /// A lower bound on the clearance to the obstacles out of reach (infinite: none).
+    pub(crate) far_clearance: f64,
     /// The obstacles that can matter within the horizon.
     pub(crate) obstacles: Vec<ObstacleTrack>,
     /// For each of `obstacles`, its index in `all`.
@@ -63,11 +66,12 @@ impl<'a> Context<'a> {
 
         let v_reach = robot.limits.max[0].abs().max(robot.limits.min[0].abs()) * horizon as f64 * dt;
         let reach = v_reach + st.d_max.max(st.pmm_margin) + robot.radius() + st.prune_margin;
-        let all = predicted(snap);
+        let near = in_reach(snap, reach);
+        let all = predicted(snap, &near.indices);
         let kept: Vec<usize> = (0..all.len())
-            .filter(|&i| {
-                let (swept, extra) = all[i].swept();
-                !repeats_an_earlier(snap, i) && distance(&robot.footprint, pose0, &swept) <= reach + extra
+            .filter(|&j| {
+                let (swept, extra) = all[j].swept();
+                !near.repeats[j] && distance(&robot.footprint, pose0, &swept) <= reach + extra
             })
             .collect();
         let obstacles: Vec<ObstacleTrack> = kept.iter().map(|&i| all[i].clone()).collect();
@@ -78,6 +82,7 @@ impl<'a> Context<'a> {
             ReferenceWindow::sample(&path, position(&s0), progress - 0.5, horizon, dt, robot.nominal_speed, decel);
         Context {
             snap,
+            far_clearance: near.far_clearance,
             all,
             obstacles,
             kept,
@@ -90,6 +95,12 @@ impl<'a> Context<'a> {
             collision,
             pairs_left_out: std::cell::Cell::new(0),
         }
+    }
+
+    /// `plan` with its clearances no higher than the bound on the obstacles out of reach.
+    pub(crate) fn counting_the_far(&self, mut plan: super::Plan) -> super::Plan {
+        plan.clearance.iter_mut().for_each(|c| *c = c.min(self.far_clearance));
+        plan
     }
 
     /// Tracks `path` (the guide's) instead of the reference in this replan: the window's poses
@@ -239,28 +250,16 @@ impl<'a> Context<'a> {
     }
 }
 
-/// Every obstacle of the snapshot with its motion, predicted to the steps `0..=H`: step `h` is
-/// `state.time_s + h T0 - obstacles_time_s` after the obstacles' sample.
-pub(crate) fn predicted(snap: &Snapshot<'_>) -> Vec<ObstacleTrack> {
+/// The obstacles `indices` of the snapshot with their motions, predicted to the steps `0..=H`:
+/// step `h` is `state.time_s + h T0 - obstacles_time_s` after the obstacles' sample.
+fn predicted(snap: &Snapshot<'_>, indices: &[usize]) -> Vec<ObstacleTrack> {
     let st = &snap.mission.settings;
     let lead = snap.state.time_s - snap.obstacles_time_s;
-    snap.obstacles
-        .iter()
-        .enumerate()
-        .map(|(i, o)| ObstacleTrack::new(o, motion_of(snap.motions, i), lead, st.step_s, st.horizon))
-        .collect()
-}
-
-/// Whether obstacle `i` of the snapshot repeats an earlier one exactly (same vertices, same
-/// motion): a perception stack that reports one object twice, or a hostile client sending 64
-/// copies. A repeat adds nothing to the program or the guide but their cost, so it is planned
-/// once; verification still checks every obstacle as sent.
-fn repeats_an_earlier(snap: &Snapshot<'_>, i: usize) -> bool {
-    let same = |j: usize| {
-        snap.obstacles[j].vertices() == snap.obstacles[i].vertices()
-            && motion_of(snap.motions, j) == motion_of(snap.motions, i)
+    let track = |i: usize| {
+        let o = snap.obstacles.get(i)?;
+        Some(ObstacleTrack::new(o, motion_of(snap.motions, i), lead, st.step_s, st.horizon))
     };
-    i < snap.obstacles.len() && (0..i).any(same)
+    indices.iter().filter_map(|&i| track(i)).collect()
 }
 
 /// What the learning term needs of each model: its curve, the samples so far (historical plus
@@ -392,7 +391,6 @@ mod tests {
         assert_eq!(named_slots, objective, "the named slots do not change");
         assert!(objective.c1 != 0.0 && objective.c2 != 0.0 && objective.c3 != 0.0, "{objective:?}");
     }
-
 
     #[test]
     fn term_tables_keep_their_stamping_order() {

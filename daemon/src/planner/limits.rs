@@ -59,6 +59,9 @@ pub const TRUST_POSITION_M: (f64, f64) = (1e-6, 1e3);
 pub const TRUST_HEADING_RAD: (f64, f64) = (1e-6, 10.0);
 /// Most (obstacle, step) pairs per step in the program: up to every obstacle the wire carries.
 pub const PAIRS_PER_STEP: usize = cldnav_schema::capacity::MAX_OBSTACLES;
+/// Obstacles a scenario may list (a site map's racks and walls; the wire carries at most 64 at a
+/// time, the nearest). Every replan looks at each once, so the bound keeps that cheap.
+pub const SCENARIO_OBSTACLES: usize = 10_000;
 /// Replan deadline, ms ([`super::settings::Deadline::Millis`]).
 pub const DEADLINE_MS: (f64, f64) = (0.1, super::settings::MAX_DEADLINE_MS);
 /// Penalty on clearance slack.

@@ -54,8 +54,13 @@ impl Robot {
             return Err(out_of_limits("robot.turn", "minimum must be below maximum"));
         }
         let steering = limits::STEERING_RAD;
-        if matches!(self.kinematics, Kinematics::Ackermann { .. }) && (l.min[1].abs() >= steering || l.max[1].abs() >= steering) {
-            return Err(out_of_limits("robot.turn", format!("steering angles must be within (-{steering}, {steering}) rad")));
+        if matches!(self.kinematics, Kinematics::Ackermann { .. })
+            && (l.min[1].abs() >= steering || l.max[1].abs() >= steering)
+        {
+            return Err(out_of_limits(
+                "robot.turn",
+                format!("steering angles must be within (-{steering}, {steering}) rad"),
+            ));
         }
         check_range("robot.acceleration", l.rate[0], limits::RATE)?;
         check_range("robot.turn_rate", l.rate[1], limits::RATE)?;

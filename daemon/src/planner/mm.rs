@@ -28,6 +28,7 @@ use clarabel::solver::SolverStatus;
 use super::context::{term_table, Context};
 use super::deadline::Budget;
 use super::progress::{Judged, Progress};
+use super::reach::in_reach;
 use super::recovery;
 use super::reference::Polyline;
 use super::seeds;
@@ -79,7 +80,7 @@ pub(crate) fn replan(
         ..Default::default()
     };
     if seed.name == "reverse" {
-        if let Some(plan) = scripted(&ctx, &seed.controls) {
+        if let Some(plan) = scripted(&ctx, &seed.controls).map(|p| ctx.counting_the_far(p)) {
             warm.previous = Some((snap.state.time_s, plan.controls.clone()));
             warm.progress = ctx.window.progress;
             diag.progress = warm.monitor.judge(snap, &Judged { along_m: ctx.window.progress, route_to_go_m, routed });
@@ -107,6 +108,7 @@ pub(crate) fn replan(
         Verdict::Final(status, plan) => (status, plan),
         Verdict::Dips(mm, dips) => repair(&mut ctx, *mm, dips, program, &mut diag, budget),
     };
+    let plan = ctx.counting_the_far(plan);
     diag.pairs_left_out = ctx.pairs_left_out.get();
     warm.previous = Some((snap.state.time_s, plan.controls.clone()));
     warm.progress = ctx.window.progress;
@@ -187,14 +189,16 @@ fn admit_motions(snap: &Snapshot<'_>) -> Result<(), String> {
     Ok(())
 }
 
-/// The obstacles at the state's time: the snapshot's own when none moves, else each predicted
-/// to `state.time_s`.
+/// The obstacles not out of reach (`reach.rs`) at the state's time: the snapshot's own when
+/// every obstacle is in reach and none moves, else each predicted to `state.time_s`.
 fn obstacles_now<'a>(snap: &Snapshot<'a>) -> Cow<'a, [ConvexPolygon2]> {
-    if snap.motions.iter().all(|m| !m.moves()) {
+    let near = in_reach(snap, 0.0).indices;
+    if near.len() == snap.obstacles.len() && snap.motions.iter().all(|m| !m.moves()) {
         return Cow::Borrowed(snap.obstacles);
     }
     let lead = snap.state.time_s - snap.obstacles_time_s;
-    Cow::Owned(snap.obstacles.iter().enumerate().map(|(i, o)| motion_of(snap.motions, i).predict(o, lead)).collect())
+    let at = |i: usize| snap.obstacles.get(i).map(|o| motion_of(snap.motions, i).predict(o, lead));
+    Cow::Owned(near.into_iter().filter_map(at).collect())
 }
 
 fn finite_state(s: &RobotState) -> bool {

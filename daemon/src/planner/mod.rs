@@ -23,6 +23,7 @@ pub mod mission;
 mod mm;
 mod outcome;
 pub mod progress;
+mod reach;
 mod recovery;
 pub mod reference;
 mod reverse;

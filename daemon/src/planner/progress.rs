@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 
 use super::mission::Mission;
 use super::Snapshot;
-use crate::model::geometry::{separation, Pose2, Vec2};
+use crate::model::geometry::{separation, ConvexPolygon2, Pose2, Vec2};
 use crate::model::kinematics::{position, Kinematics, State};
 use crate::model::motion::motion_of;
 
@@ -277,19 +277,27 @@ impl Monitor {
 fn nearby_mover(snap: &Snapshot<'_>) -> Option<usize> {
     let m = snap.mission;
     let near = m.settings.d_max + m.robot.radius() + m.robot.nominal_speed.abs() * m.settings.stall_window_s;
-    nearest(snap, |i| motion_of(snap.motions, i).moves()).filter(|(_, c)| *c <= near).map(|(i, _)| i)
+    nearest(snap, near, |i| motion_of(snap.motions, i).moves()).map(|(i, _)| i)
 }
 
-/// The obstacle nearest to the footprint among those `keep` admits, with its clearance.
-fn nearest(snap: &Snapshot<'_>, keep: impl Fn(usize) -> bool) -> Option<(usize, f64)> {
+/// The obstacle nearest to the footprint among those `keep` admits and within `within` metres,
+/// with its clearance. Obstacles whose bounding circle is farther are passed over without an
+/// exact query.
+fn nearest(snap: &Snapshot<'_>, within: f64, keep: impl Fn(usize) -> bool) -> Option<(usize, f64)> {
     let s = snap.state.pose;
     let pose = Pose2::new(s[0], s[1], s[2]);
+    let robot = &snap.mission.robot;
+    let (here, body) = (Vec2::new(s[0], s[1]), robot.radius());
+    let close = |o: &ConvexPolygon2| {
+        let c = o.centroid();
+        !((c - here).norm() - o.radius_about(c) - body > within)
+    };
     snap.obstacles
         .iter()
         .enumerate()
-        .filter(|(i, _)| keep(*i))
-        .map(|(i, o)| (i, separation(&snap.mission.robot.footprint, pose, o).distance))
-        .filter(|(_, c)| c.is_finite())
+        .filter(|(i, o)| keep(*i) && close(o))
+        .map(|(i, o)| (i, separation(&robot.footprint, pose, o).distance))
+        .filter(|(_, c)| c.is_finite() && *c <= within)
         .min_by(|a, b| a.1.total_cmp(&b.1))
 }
 
@@ -299,7 +307,7 @@ fn cause(snap: &Snapshot<'_>, judged: &Judged, to_goal_m: f64) -> StallCause {
     if let Some(turning_radius_m) = goal_in_turning_circle(snap) {
         return StallCause::GoalUnreachable { distance_m: to_goal_m, turning_radius_m };
     }
-    if let Some((obstacle, clearance_m)) = nearest(snap, |_| true).filter(|(_, c)| *c <= m.settings.d_max) {
+    if let Some((obstacle, clearance_m)) = nearest(snap, m.settings.d_max, |_| true) {
         return StallCause::Blocked { obstacle, clearance_m };
     }
     if !judged.routed {

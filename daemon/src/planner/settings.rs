@@ -394,7 +394,10 @@ impl PlannerSettings {
         self.deadline.validate()?;
         check_range("planner.stall_window_s", self.stall_window_s, limits::STALL_WINDOW_S)?;
         if self.stall_window_s < self.step_s {
-            return Err(limits::out_of_limits("planner.stall_window_s", format!("must be >= step_s ({})", self.step_s)));
+            return Err(limits::out_of_limits(
+                "planner.stall_window_s",
+                format!("must be >= step_s ({})", self.step_s),
+            ));
         }
         Ok(())
     }
@@ -464,7 +467,8 @@ mod tests {
         assert_eq!(parse("deadline_ms = \"off\"").unwrap(), Deadline::Off);
         assert_eq!(parse("").unwrap(), Deadline::HalfStep);
         assert!(parse("deadline_ms = \"none\"").is_err(), "one word only");
-        for (d, json) in [(Deadline::Off, Some("\"off\"")), (Deadline::Millis(10.0), Some("10.0")), (Deadline::HalfStep, None)]
+        for (d, json) in
+            [(Deadline::Off, Some("\"off\"")), (Deadline::Millis(10.0), Some("10.0")), (Deadline::HalfStep, None)]
         {
             let settings = PlannerSettings { deadline: d, ..PlannerSettings::default() };
             let text = serde_json::to_string(&settings).unwrap();

@@ -101,6 +101,7 @@ type Obstacles = (Vec<ConvexPolygon2>, Vec<String>, Vec<Option<Mover>>);
 
 /// `[[obstacles]]`: convex polygons, their names (default `obstacle<i>`) and motions.
 fn obstacles(specs: &[ObstacleSpec]) -> Result<Obstacles, ScenarioError> {
+    limits::check_count("obstacles", specs.len(), (0, limits::SCENARIO_OBSTACLES))?;
     let mut obstacles = Vec::with_capacity(specs.len());
     let mut names = Vec::with_capacity(specs.len());
     let mut movers = Vec::with_capacity(specs.len());

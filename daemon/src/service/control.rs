@@ -7,8 +7,8 @@ use cldnav_schema::{ControlKind, ControlRequest, SchemeCode, MAX_WAYPOINTS};
 use super::wire;
 use crate::model::channel::{power_in_range, POWER_RANGE_W};
 use crate::model::geometry::{ConvexPolygon2, Vec2};
-use crate::planner::mission::Mission;
 use crate::planner::limits::LimitError;
+use crate::planner::mission::Mission;
 use crate::planner::settings::{Deadline, WeightError, Weights};
 
 /// Why a control request was refused.

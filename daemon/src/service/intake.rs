@@ -10,6 +10,7 @@ use cldnav_schema::{now_ns, ObstacleSample, PlanStatusCode, StateSample};
 
 use super::pacing::Pacer;
 use super::ports::{Ports, ReceiveError};
+use super::robot_binding::Binding;
 use super::wire;
 use crate::model::geometry::ConvexPolygon2;
 use crate::model::motion::ObstacleMotion;
@@ -85,8 +86,12 @@ pub(crate) struct ObstacleSet {
 
 /// Takes the newest obstacle sample, validated and converted to polygons, its stamp checked
 /// like a state's (not older than `stale_after`, not more than [`FUTURE_TOLERANCE`] ahead).
-pub(crate) fn take_obstacles(ports: &Ports, stale_after: Duration) -> Result<ObstacleIntake, ReceiveError> {
-    let Some(sample) = ports.newest_obstacles()? else { return Ok(ObstacleIntake::Nothing) };
+pub(crate) fn take_obstacles(
+    ports: &Ports,
+    perception: &mut Binding,
+    stale_after: Duration,
+) -> Result<ObstacleIntake, ReceiveError> {
+    let Some(sample) = ports.newest_obstacles(perception, stale_after)? else { return Ok(ObstacleIntake::Nothing) };
     Ok(match obstacles(&sample, stale_after) {
         Ok(set) => ObstacleIntake::Accepted(set),
         Err(refusal) => ObstacleIntake::Refused(refusal),
@@ -95,8 +100,13 @@ pub(crate) fn take_obstacles(ports: &Ports, stale_after: Duration) -> Result<Obs
 
 /// Takes the newest state: its arrival goes to the pacer's forecast, its receipt is stamped,
 /// then it is validated and its stamp checked against `stale_after` and [`FUTURE_TOLERANCE`].
-pub(crate) fn take_state(ports: &Ports, pacer: &mut Pacer, stale_after: Duration) -> Result<StateIntake, ReceiveError> {
-    let Some(sample) = ports.newest_state()? else { return Ok(StateIntake::Nothing) };
+pub(crate) fn take_state(
+    ports: &Ports,
+    robot: &mut Binding,
+    pacer: &mut Pacer,
+    stale_after: Duration,
+) -> Result<StateIntake, ReceiveError> {
+    let Some(sample) = ports.newest_state(robot, stale_after)? else { return Ok(StateIntake::Nothing) };
     pacer.state_arrived(Instant::now());
     let taken = Taken { sample, received_ns: now_ns() };
     Ok(match state(&sample, stale_after) {

@@ -19,6 +19,8 @@ mod intake;
 pub mod notify;
 mod pacing;
 mod ports;
+mod prefix_lock;
+mod robot_binding;
 mod wire;
 
 use std::time::Duration;
@@ -38,6 +40,9 @@ use wire::PlanHeader;
 
 pub use crate::trace::SolveEvent;
 pub use ports::{Instance, OpenError, PublishError, ReceiveError, WaitError};
+pub use prefix_lock::LockError;
+use prefix_lock::{Attempt, PrefixLock};
+use robot_binding::Binding;
 pub use wire::CapacityError;
 
 /// The default service prefix.
@@ -90,6 +95,9 @@ pub enum DaemonError {
     /// An endpoint could not be opened.
     #[error(transparent)]
     Open(#[from] OpenError),
+    /// The prefix's lock file could not be used.
+    #[error(transparent)]
+    Lock(#[from] LockError),
     /// Another daemon serves the prefix (two would both answer every state, from two planners
     /// with separate warm starts, ledgers and configurations).
     #[error(
@@ -128,6 +136,8 @@ pub enum DaemonError {
 pub struct Claim {
     node: iceoryx2::prelude::Node<iceoryx2::prelude::ipc::Service>,
     prefix: String,
+    /// Held until the daemon ends (the kernel releases it if the process dies).
+    _lock: PrefixLock,
 }
 
 /// Claims `settings.prefix` for this process: removes what dead nodes left behind, creates the
@@ -135,19 +145,35 @@ pub struct Claim {
 /// [`DaemonError::AlreadyServing`] when a live daemon came first, or stops it
 /// (`settings.takeover`: SIGTERM, then SIGKILL after [`TAKEOVER_WAIT`]).
 pub fn claim(settings: &DaemonSettings) -> Result<Claim, DaemonError> {
+    let prefix = settings.prefix.as_str();
+    let lock = match take_or_name_the_holder(prefix)? {
+        Attempt::Taken(lock) => lock,
+        Attempt::Held(pid) => {
+            let instance = ports::running_instance(prefix, pid);
+            if !settings.takeover {
+                return Err(DaemonError::AlreadyServing { prefix: prefix.to_string(), instance });
+            }
+            let mut lock = None;
+            stop(prefix, instance, |within| {
+                lock = PrefixLock::take_within(prefix, within)?;
+                Ok(lock.is_some())
+            })?;
+            lock.ok_or(DaemonError::Takeover { prefix: prefix.to_string(), instance })?
+        }
+    };
     let cleaned = ports::clean_dead_nodes();
     if cleaned > 0 {
         info!(cleaned, "removed resources of dead iceoryx2 nodes");
     }
-    let prefix = settings.prefix.as_str();
     let node = ports::create_node(prefix)?;
+    // A daemon of an earlier release takes no lock: its node is the only sign of it.
     for instance in ports::earlier_instances(&node) {
         if !settings.takeover {
             return Err(DaemonError::AlreadyServing { prefix: prefix.to_string(), instance });
         }
-        take_over(prefix, instance)?;
+        stop(prefix, instance, |within| Ok(ports::gone_within(&instance, within)))?;
     }
-    Ok(Claim { node, prefix: prefix.to_string() })
+    Ok(Claim { node, prefix: prefix.to_string(), _lock: lock })
 }
 
 /// Runs the daemon until SIGINT or SIGTERM: claims the prefix ([`claim`]) and serves it
@@ -173,7 +199,8 @@ pub fn serve(
     observe: impl FnMut(&SolveEvent<'_>),
 ) -> Result<(), DaemonError> {
     wire::check_capacity(&mission)?;
-    let Claim { node, prefix } = claimed;
+    // The lock is held (bound, not dropped) until the daemon returns.
+    let Claim { node, prefix, _lock } = claimed;
     let prefix = prefix.as_str();
     let ports = Ports::open(node, prefix)?;
     let _guard = ports.attach()?;
@@ -206,36 +233,48 @@ pub fn serve(
             }
         }
     }
-    info!(plans = daemon.plan_sequence, "cldnav daemon stopping");
+    info!(
+        plans = daemon.plan_sequence,
+        states_refused = daemon.robot.refused(),
+        obstacle_sets_refused = daemon.perception.refused(),
+        "cldnav daemon stopping"
+    );
     notify::tell(notify_socket, "STOPPING=1");
     Ok(())
 }
 
-/// Stops the daemon `instance` serving `prefix`: SIGTERM (it shuts down cleanly: trace
-/// finished, services removed), up to [`TAKEOVER_WAIT`] for its node to go, then SIGKILL and the
-/// removal of what it left. A clean stop first, because a killed daemon's trace loses its open
-/// chunk and its index; and the new daemon opens its ports only after the old one is gone, so
-/// that no state is ever answered by both.
-fn take_over(prefix: &str, instance: Instance) -> Result<(), DaemonError> {
-    let gone = |within: Duration| {
-        let deadline = std::time::Instant::now() + within;
-        while ports::alive(&instance) {
-            if std::time::Instant::now() >= deadline {
-                return false;
-            }
-            std::thread::sleep(Duration::from_millis(20));
+/// Takes the prefix's lock, or names its holder: a holder that has not written its process id
+/// yet (it does right after taking the lock) is given up to 200 ms to.
+fn take_or_name_the_holder(prefix: &str) -> Result<Attempt, LockError> {
+    for _ in 0..40 {
+        match PrefixLock::try_take(prefix)? {
+            Attempt::Held(None) => std::thread::sleep(Duration::from_millis(5)),
+            attempt => return Ok(attempt),
         }
-        true
-    };
+    }
+    PrefixLock::try_take(prefix)
+}
+
+/// Stops the daemon `instance` serving `prefix` (`--takeover`): SIGTERM (it shuts down cleanly:
+/// trace finished, services removed), up to [`TAKEOVER_WAIT`] for `gone` to see it end, then
+/// SIGKILL, two more seconds and the removal of what it left. A clean stop first, because a
+/// killed daemon's trace loses its open chunk and its index; and the new daemon opens its ports
+/// only after the old one is gone, so that no state is ever answered by both.
+fn stop(
+    prefix: &str,
+    instance: Instance,
+    mut gone: impl FnMut(Duration) -> Result<bool, DaemonError>,
+) -> Result<(), DaemonError> {
+    use iceoryx2_bb_posix::signal::Signal;
     warn!(prefix, %instance, "taking over: stopping the running daemon (SIGTERM)");
-    let sent = ports::signal(&instance, iceoryx2_bb_posix::signal::Signal::Terminate);
-    if sent && gone(TAKEOVER_WAIT) {
+    let sent = ports::signal(&instance, Signal::Terminate);
+    if gone(if sent { TAKEOVER_WAIT } else { Duration::ZERO })? {
         info!(%instance, "the running daemon has stopped");
         return Ok(());
     }
     warn!(%instance, "the running daemon did not stop; SIGKILL");
-    ports::signal(&instance, iceoryx2_bb_posix::signal::Signal::Kill);
-    if gone(Duration::from_secs(2)) {
+    ports::signal(&instance, Signal::Kill);
+    if gone(Duration::from_secs(2))? {
         let cleaned = ports::clean_dead_nodes();
         info!(cleaned, "removed resources of the killed daemon");
         Ok(())
@@ -273,6 +312,10 @@ struct Daemon<'a, O> {
     /// advances or arrives) has been logged.
     stall_logged: bool,
     pacer: Pacer,
+    /// The robot whose states are planned, and the perception whose obstacles are used: the
+    /// first publisher of each (`robot_binding.rs`).
+    robot: Binding,
+    perception: Binding,
 }
 
 impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
@@ -305,6 +348,8 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
             obstacle_refusal: None,
             stall_logged: false,
             pacer: Pacer::default(),
+            robot: Binding::new("state"),
+            perception: Binding::new("obstacles"),
         }
     }
 
@@ -339,7 +384,7 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
     /// refusal), or its refusal is kept to answer states with; true when a sample was refused
     /// just now.
     fn take_obstacles(&mut self) -> Result<bool, DaemonError> {
-        Ok(match intake::take_obstacles(self.ports, self.stale_after)? {
+        Ok(match intake::take_obstacles(self.ports, &mut self.perception, self.stale_after)? {
             ObstacleIntake::Nothing => false,
             ObstacleIntake::Accepted(set) => {
                 if self.obstacle_refusal.take().is_some() {
@@ -368,7 +413,7 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
     /// Takes the newest state: nothing, a state to plan from, or a state to answer with its
     /// refusal.
     fn take_state(&mut self) -> Result<StateIntake, DaemonError> {
-        Ok(intake::take_state(self.ports, &mut self.pacer, self.stale_after)?)
+        Ok(intake::take_state(self.ports, &mut self.robot, &mut self.pacer, self.stale_after)?)
     }
 
     /// Credits the ledger with the data collected since the last state, plans from `taken`,

@@ -4,7 +4,7 @@
 //! behind; the daemon's node, named by its prefix, and the other daemons serving that prefix;
 //! and one typed error per kind of operation, with iceoryx2's error as the source.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use cldnav_schema::services::{self, Service};
 use cldnav_schema::{now_ns, ControlRequest, ControlResponse, ObstacleSample, PlanSample, StateSample};
@@ -18,10 +18,13 @@ use iceoryx2::port::subscriber::{Subscriber, SubscriberCreateError};
 use iceoryx2::port::{LoanError, SendError};
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use iceoryx2::service::port_factory::server::ServerCreateError;
 use iceoryx2::waitset::{WaitSetAttachmentError, WaitSetCreateError, WaitSetGuard, WaitSetRunError, WaitSetRunResult};
 use iceoryx2_bb_posix::process::{Process, ProcessId};
 use iceoryx2_bb_posix::signal::Signal;
+
+use super::robot_binding::{Binding, PublisherId};
 
 /// Why the daemon's endpoints could not be opened.
 #[derive(Debug, thiserror::Error)]
@@ -115,11 +118,14 @@ pub(crate) struct Ports {
     control: Server<ipc::Service, ControlRequest, (), ControlResponse, ()>,
     plans: Publisher<ipc::Service, PlanSample, ()>,
     obstacles: Subscriber<ipc::Service, ObstacleSample, ()>,
+    obstacle_service: PortFactory<ipc::Service, ObstacleSample, ()>,
     states: Subscriber<ipc::Service, StateSample, ()>,
+    state_service: PortFactory<ipc::Service, StateSample, ()>,
     _node: Node<ipc::Service>,
 }
 
-/// Another daemon serving the same prefix, found through its node's name.
+/// Another daemon serving the same prefix: the prefix lock's holder, with its node when it has
+/// one (found through the node's name).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Instance {
     /// Its process id, when iceoryx2 recorded it (always on Linux).
@@ -130,9 +136,11 @@ pub struct Instance {
 
 impl std::fmt::Display for Instance {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self.pid {
-            Some(pid) => write!(f, "process {pid}, iceoryx2 node {:x}", self.node),
-            None => write!(f, "process unknown, iceoryx2 node {:x}", self.node),
+        match (self.pid, self.node) {
+            (Some(pid), 0) => write!(f, "process {pid}"),
+            (Some(pid), node) => write!(f, "process {pid}, iceoryx2 node {node:x}"),
+            (None, 0) => write!(f, "process unknown"),
+            (None, node) => write!(f, "process unknown, iceoryx2 node {node:x}"),
         }
     }
 }
@@ -178,8 +186,37 @@ pub(crate) fn earlier_instances(node: &Node<ipc::Service>) -> Vec<Instance> {
     found
 }
 
+/// The daemon serving `prefix` as its node shows it (the first alive node of the prefix's name),
+/// or else the process `pid` (the prefix lock's holder, which may not have created its node yet).
+pub(crate) fn running_instance(prefix: &str, pid: Option<i32>) -> Instance {
+    let name = NodeName::new(&node_name(prefix)).ok();
+    let mut found = None;
+    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::<ipc::Service>::Alive(view) = &state {
+            if found.is_none() && view.details().as_ref().is_some_and(|d| Some(d.name()) == name.as_ref()) {
+                let node_pid = view.details().as_ref().map(|d| d.process_id().value());
+                found = Some(Instance { pid: pid.or(node_pid), node: view.id().value() });
+            }
+        }
+        CallbackProgression::Continue
+    });
+    found.unwrap_or(Instance { pid, node: 0 })
+}
+
+/// Whether the node of `instance` is gone within `within` (polled every 20 ms).
+pub(crate) fn gone_within(instance: &Instance, within: Duration) -> bool {
+    let deadline = std::time::Instant::now() + within;
+    while alive(instance) {
+        if std::time::Instant::now() >= deadline {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    true
+}
+
 /// Whether the node of `instance` is still alive.
-pub(crate) fn alive(instance: &Instance) -> bool {
+fn alive(instance: &Instance) -> bool {
     let mut alive = false;
     let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
         if let NodeState::<ipc::Service>::Alive(view) = &state {
@@ -211,14 +248,34 @@ pub(crate) fn clean_dead_nodes() -> usize {
     cleaned
 }
 
+/// Whether iceoryx2 lists the publisher `id` on `service` (a closed port is not listed; a dead process's is, until its resources are removed).
+fn listed<T: std::fmt::Debug + ZeroCopySend + 'static>(
+    service: &PortFactory<ipc::Service, T, ()>,
+    id: PublisherId,
+) -> bool {
+    use iceoryx2::service::port_factory::PortFactory as _;
+    let mut found = false;
+    service.dynamic_config().list_publishers(|d| {
+        found = d.publisher_id.value() == id;
+        if found {
+            CallbackProgression::Stop
+        } else {
+            CallbackProgression::Continue
+        }
+    });
+    found
+}
+
 impl Ports {
     /// Opens every endpoint of the daemon under `prefix` on `node`.
     pub(crate) fn open(node: Node<ipc::Service>, prefix: &str) -> Result<Self, OpenError> {
-        let states = services::state(&node, prefix)?
+        let state_service = services::state(&node, prefix)?;
+        let states = state_service
             .subscriber_builder()
             .create()
             .map_err(|source| OpenError::Subscriber { service: Service::State, source })?;
-        let obstacles = services::obstacles(&node, prefix)?
+        let obstacle_service = services::obstacles(&node, prefix)?;
+        let obstacles = obstacle_service
             .subscriber_builder()
             .create()
             .map_err(|source| OpenError::Subscriber { service: Service::Obstacles, source })?;
@@ -231,7 +288,18 @@ impl Ports {
             .create()
             .map_err(OpenError::Notifier)?;
         let waitset = WaitSetBuilder::new().create::<ipc::Service>().map_err(OpenError::WaitSet)?;
-        Ok(Self { waitset, plan_ready, wake, control, plans, obstacles, states, _node: node })
+        Ok(Self {
+            waitset,
+            plan_ready,
+            wake,
+            control,
+            plans,
+            obstacles,
+            obstacle_service,
+            states,
+            state_service,
+            _node: node,
+        })
     }
 
     /// Attaches the wake listener to the WaitSet; the attachment lasts as long as the guard.
@@ -268,19 +336,34 @@ impl Ports {
     }
 
     /// The newest obstacle sample, read in place; older ones in the buffer are dropped.
-    pub(crate) fn newest_obstacles(&self) -> Result<Option<Sample<ipc::Service, ObstacleSample, ()>>, ReceiveError> {
+    pub(crate) fn newest_obstacles(
+        &self,
+        binding: &mut Binding,
+        gone_after: Duration,
+    ) -> Result<Option<Sample<ipc::Service, ObstacleSample, ()>>, ReceiveError> {
         let mut newest = None;
         while let Some(sample) = self.obstacles.receive().map_err(ReceiveError::Obstacles)? {
-            newest = Some(sample);
+            let from = sample.header().publisher_id().value();
+            if binding.admit(from, Instant::now(), gone_after, |id| listed(&self.obstacle_service, id)) {
+                newest = Some(sample);
+            }
         }
         Ok(newest)
     }
 
-    /// The newest state sample; older ones in the buffer are dropped.
-    pub(crate) fn newest_state(&self) -> Result<Option<StateSample>, ReceiveError> {
+    /// The newest state sample of the bound robot ([`Binding`]); older ones in the buffer, and
+    /// every other publisher's, are dropped.
+    pub(crate) fn newest_state(
+        &self,
+        binding: &mut Binding,
+        gone_after: Duration,
+    ) -> Result<Option<StateSample>, ReceiveError> {
         let mut newest = None;
         while let Some(sample) = self.states.receive().map_err(ReceiveError::State)? {
-            newest = Some(*sample);
+            let from = sample.header().publisher_id().value();
+            if binding.admit(from, Instant::now(), gone_after, |id| listed(&self.state_service, id)) {
+                newest = Some(*sample);
+            }
         }
         Ok(newest)
     }

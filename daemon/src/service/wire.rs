@@ -5,14 +5,14 @@
 
 use cldnav_schema::validate::{self, InputError, PolygonIssue};
 use cldnav_schema::{
-    write_text, ControlResponse, MotionWire, ObjectiveWire, ObstacleSample, PlanSample, PlanStatusCode, ProgressCode, SchemeCode, WeightsWire,
-    DEADLINE_CUT_SHORT, DEADLINE_OVERRAN, MAX_HORIZON, MAX_SENSORS, TEXT_LEN,
+    write_text, ControlResponse, MotionWire, ObjectiveWire, ObstacleSample, PlanSample, PlanStatusCode, ProgressCode,
+    SchemeCode, WeightsWire, DEADLINE_CUT_SHORT, DEADLINE_OVERRAN, MAX_HORIZON, MAX_SENSORS, TEXT_LEN,
 };
 
 use crate::model::geometry::{ConvexPolygon2, Vec2};
 use crate::model::motion::ObstacleMotion;
-use crate::planner::progress::{Progress, ProgressKind};
 use crate::planner::mission::Mission;
+use crate::planner::progress::{Progress, ProgressKind};
 use crate::planner::scheme::Scheme;
 use crate::planner::settings::Weights;
 use crate::planner::{DeadlineReport, PlanOutcome, PlanStatus};

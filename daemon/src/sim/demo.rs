@@ -271,7 +271,12 @@ fn publish_scene(client: &mut Client, world: &World<'_>, t: f64, stamp_ns: u64) 
     let motions: Vec<cldnav_schema::MotionWire> = world
         .reported_motions(t)
         .iter()
-        .map(|m| cldnav_schema::MotionWire { vx: m.velocity.x, vy: m.velocity.y, yaw_rate: m.yaw_rate, growth: m.growth })
+        .map(|m| cldnav_schema::MotionWire {
+            vx: m.velocity.x,
+            vy: m.velocity.y,
+            yaw_rate: m.yaw_rate,
+            growth: m.growth,
+        })
         .collect();
     client.publish_obstacles_at(&polygons, &motions, stamp_ns).map_err(publish_error("obstacles"))
 }

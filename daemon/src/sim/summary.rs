@@ -24,9 +24,9 @@ use super::closed_loop::{EndReason, Run, StepRecord};
 use super::world::Approach;
 use crate::model::kinematics::{position, State};
 use crate::planner::progress::{stall_threshold_m, ProgressKind};
-use crate::planner::StatusKind;
 use crate::planner::reference::Polyline;
 use crate::planner::scheme::Scheme;
+use crate::planner::StatusKind;
 use crate::scenario::Scenario;
 use crate::stats::Percentiles;
 
@@ -233,9 +233,9 @@ pub fn silent_standstill(scenario: &Scenario, run: &Run) -> Option<(usize, f64)>
     for k in 0..run.steps.len() {
         let since = still.since(k);
         let stood = (k - since) as f64 * dt;
-        let reported = run.steps[since..=k]
-            .iter()
-            .any(|s| s.status == StatusKind::Stalled || matches!(s.progress, ProgressKind::Stalled | ProgressKind::Waiting));
+        let reported = run.steps[since..=k].iter().any(|s| {
+            s.status == StatusKind::Stalled || matches!(s.progress, ProgressKind::Stalled | ProgressKind::Waiting)
+        });
         if stood > m.settings.stall_window_s + dt + 1e-9 && !reported && still.to_goal[k] > m.goal_tolerance {
             return Some((k, stood));
         }

@@ -105,29 +105,45 @@ struct Channels {
     stats: u16,
 }
 
-/// Creates (or truncates) the file with exactly `mode` as its permissions.
+/// Creates a new file with exactly `mode` as its permissions and moves it to `path`.
+///
+/// Whatever stood at `path` is never opened: the file is created new (`O_EXCL`, not following a
+/// symbolic link) beside it under a temporary name, then renamed over `path`, which replaces a
+/// symbolic link or an earlier trace as a directory entry and leaves what it pointed to, or any
+/// other hard link of it, untouched. A daemon running as root with its trace in a shared
+/// directory can therefore not be made to truncate another file.
 fn create_file(path: &Path, mode: u32) -> Result<std::fs::File, TraceError> {
+    use std::os::unix::fs::{OpenOptionsExt, PermissionsExt};
     let err = |source| TraceError::Create { path: path.to_path_buf(), source };
-    let mut options = std::fs::OpenOptions::new();
-    options.write(true).create(true).truncate(true);
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::{OpenOptionsExt, PermissionsExt};
-        // Created with the mode (so it is never readable by others, not even for a moment),
-        // then set exactly: the umask may have removed bits, and an existing file keeps its own.
-        let file = options.mode(mode).open(path).map_err(err)?;
-        file.set_permissions(std::fs::Permissions::from_mode(mode)).map_err(err)?;
-        Ok(file)
+    let name = path.file_name().ok_or_else(|| err(std::io::Error::other("the path names no file")))?;
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let mut attempt = 0u32;
+    let (temp, file) = loop {
+        let temp = dir.join(format!(".{}.{}-{attempt}.tmp", name.to_string_lossy(), std::process::id()));
+        // Created with the mode, so it is never readable by others, not even for a moment.
+        let opened = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .mode(mode)
+            .custom_flags(libc::O_NOFOLLOW)
+            .open(&temp);
+        match opened {
+            Ok(file) => break (temp, file),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && attempt < 16 => attempt += 1,
+            Err(e) => return Err(err(e)),
+        }
+    };
+    // Set exactly: the umask may have removed bits.
+    let placed =
+        file.set_permissions(std::fs::Permissions::from_mode(mode)).and_then(|()| std::fs::rename(&temp, path));
+    if let Err(e) = placed {
+        let _ = std::fs::remove_file(&temp);
+        return Err(err(e));
     }
-    #[cfg(not(unix))]
-    {
-        let _ = mode;
-        options.open(path).map_err(err)
-    }
+    Ok(file)
 }
 
-fn open(path: &Path, mode: u32) -> Result<(mcap::Writer<BufWriter<std::fs::File>>, Channels), TraceError> {
-    let file = create_file(path, mode)?;
+fn open(file: std::fs::File) -> Result<(mcap::Writer<BufWriter<std::fs::File>>, Channels), TraceError> {
     let mut w = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Lz4))
         .chunk_size(Some(256 * 1024))
@@ -169,13 +185,12 @@ fn write_json<W: std::io::Write + std::io::Seek>(
 }
 
 fn run_thread(
-    path: PathBuf,
-    mode: u32,
+    file: std::fs::File,
     solves: Receiver<Box<SolveRecord>>,
     configs: Receiver<Box<ConfigRecord>>,
     dropped: Arc<AtomicU64>,
 ) -> Result<TraceStats, TraceError> {
-    let (mut w, ch) = open(&path, mode)?;
+    let (mut w, ch) = open(file)?;
     let mut stats = TraceStats::default();
     let mut missions: BTreeMap<u64, Mission> = BTreeMap::new();
     let mut last_flush = Instant::now();
@@ -232,8 +247,8 @@ fn run_thread(
     stats.solves_dropped = dropped.load(Ordering::Relaxed);
     write_json(&mut w, ch.stats, 0, last_time, &stats)?;
     w.finish().map_err(mcap_err)?;
-    drop(w);
-    stats.bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
+    let file = w.into_inner().into_inner().map_err(|e| mcap_err(e.error()))?;
+    stats.bytes = file.metadata().map_or(0, |m| m.len());
     Ok(stats)
 }
 
@@ -255,15 +270,14 @@ impl TraceWriter {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|source| TraceError::Create { path: path.to_path_buf(), source })?;
         }
-        create_file(path, mode)?;
+        let file = create_file(path, mode)?;
         let (solve_tx, solve_rx) = mpsc::sync_channel(options.queue.max(1));
         let (config_tx, config_rx) = mpsc::channel();
         let dropped = Arc::new(AtomicU64::new(0));
         let d = dropped.clone();
-        let p = path.to_path_buf();
         let handle = std::thread::Builder::new()
             .name("cldnav-trace".into())
-            .spawn(move || run_thread(p, mode, solve_rx, config_rx, d))
+            .spawn(move || run_thread(file, solve_rx, config_rx, d))
             .map_err(|e| TraceError::Mcap(format!("cannot start the writer thread: {e}")))?;
         Ok(Self { solves: Some(solve_tx), configs: Some(config_tx), dropped, handle: Some(handle) })
     }
@@ -312,5 +326,72 @@ impl Drop for TraceWriter {
         if let Some(h) = self.handle.take() {
             let _ = h.join();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(tag: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("cldnav-writer-{tag}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    /// A symbolic link planted at the trace path is replaced, not followed: its target keeps
+    /// its bytes and its permissions.
+    #[test]
+    fn a_symbolic_link_at_the_trace_path_leaves_its_target_untouched() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = scratch("link");
+        let target = dir.join("precious");
+        std::fs::write(&target, b"not a trace").unwrap();
+        std::fs::set_permissions(&target, std::fs::Permissions::from_mode(0o644)).unwrap();
+        let path = dir.join("run.mcap");
+        std::os::unix::fs::symlink(&target, &path).unwrap();
+        let writer = TraceWriter::create_with(&path, &TraceOptions::default()).unwrap();
+        writer.finish().unwrap();
+        assert_eq!(std::fs::read(&target).unwrap(), b"not a trace");
+        assert_eq!(std::fs::metadata(&target).unwrap().permissions().mode() & 0o777, 0o644);
+        let meta = std::fs::symlink_metadata(&path).unwrap();
+        assert!(meta.file_type().is_file(), "the link was replaced by the trace");
+        assert_eq!(meta.permissions().mode() & 0o777, 0o600);
+        assert!(std::fs::read(&path).unwrap().starts_with(b"\x89MCAP"), "an MCAP file");
+        let leftovers: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+            .collect();
+        assert!(leftovers.is_empty(), "no temporary file left: {leftovers:?}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A hard link to another file at the trace path is not truncated through.
+    #[test]
+    fn a_hard_link_at_the_trace_path_is_not_written_through() {
+        let dir = scratch("hard");
+        let other = dir.join("other");
+        std::fs::write(&other, b"keep me").unwrap();
+        let path = dir.join("run.mcap");
+        std::fs::hard_link(&other, &path).unwrap();
+        TraceWriter::create_with(&path, &TraceOptions::default()).unwrap().finish().unwrap();
+        assert_eq!(std::fs::read(&other).unwrap(), b"keep me");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A directory at the trace path is refused with the path named, and left as it was.
+    #[test]
+    fn a_directory_at_the_trace_path_is_refused() {
+        let dir = scratch("dir");
+        let path = dir.join("run.mcap");
+        std::fs::create_dir(&path).unwrap();
+        std::fs::write(path.join("inside"), b"x").unwrap();
+        match TraceWriter::create_with(&path, &TraceOptions::default()) {
+            Err(TraceError::Create { path: p, .. }) => assert_eq!(p, path),
+            other => panic!("must be refused: {:?}", other.err()),
+        }
+        assert_eq!(std::fs::read(path.join("inside")).unwrap(), b"x");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

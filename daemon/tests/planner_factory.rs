@@ -5,7 +5,7 @@ use cldnav::model::geometry::{ConvexPolygon2, Vec2};
 use cldnav::model::motion::ObstacleTrack;
 use cldnav::planner::scheme::Scheme;
 use cldnav::planner::verify::verify;
-use cldnav::planner::{PlanOutcome, PlanStatus, Planner, RobotState, Snapshot, WarmStart};
+use cldnav::planner::{PlanOutcome, PlanStatus, Planner, RobotState, SeedKind, Snapshot, WarmStart};
 use cldnav::scenario::Scenario;
 
 fn factory() -> Scenario {
@@ -218,9 +218,9 @@ fn a_robot_in_collision_gets_a_recovery_plan() {
         ConvexPolygon2::new(&[at(x1 - 1.0, -0.3), at(x1, -0.3), at(x1, 0.3), at(x1 - 1.0, 0.3)]).unwrap()
     };
     let cases = [
-        (behind(0.05), [0.0, 1.0], "recovery-forward"),
-        (box_ahead(pose, -0.05, 1.0), [0.0, 1.0], "recovery-brake"),
-        (box_ahead(pose, -0.05, 1.0), [-0.5, 1.0], "recovery-reverse"),
+        (behind(0.05), [0.0, 1.0], SeedKind::RecoveryForward),
+        (box_ahead(pose, -0.05, 1.0), [0.0, 1.0], SeedKind::RecoveryBrake),
+        (box_ahead(pose, -0.05, 1.0), [-0.5, 1.0], SeedKind::RecoveryReverse),
     ];
     for (obstacle, speed, expected) in cases {
         let mut sc = sc.clone();
@@ -229,21 +229,21 @@ fn a_robot_in_collision_gets_a_recovery_plan() {
         let obstacles = [obstacle];
         let state = RobotState { pose, control: [0.0, 0.0], time_s: 0.0 };
         let out = plan_from(&sc, state, &obstacles);
-        assert_eq!(out.status, PlanStatus::InCollision, "{expected}");
+        assert_eq!(out.status, PlanStatus::InCollision, "{expected:?}");
         assert_eq!(out.diagnostics.seed, expected);
         let now =
             verify(&sc.mission.robot, &[pose, pose], &[[0.0, 0.0]], 0.2, &ObstacleTrack::all_fixed(&obstacles), 0.0)
                 .clearance[0];
         assert!((now + 0.05).abs() < 1e-9, "{now}");
         let clearance = &out.plan.clearance;
-        assert!(clearance.iter().all(|c| *c >= now - 1e-9), "{expected}: never deeper: {clearance:?}");
-        if expected != "recovery-brake" {
+        assert!(clearance.iter().all(|c| *c >= now - 1e-9), "{expected:?}: never deeper: {clearance:?}");
+        if expected != SeedKind::RecoveryBrake {
             assert!(
                 clearance.last().unwrap() >= &sc.mission.settings.d_min,
-                "{expected}: out and clear: {clearance:?}"
+                "{expected:?}: out and clear: {clearance:?}"
             );
         }
-        assert!(out.plan.controls.last().unwrap()[0] == 0.0, "{expected}: ends stopped: {:?}", out.plan.controls);
+        assert!(out.plan.controls.last().unwrap()[0] == 0.0, "{expected:?}: ends stopped: {:?}", out.plan.controls);
     }
 }
 

@@ -43,7 +43,7 @@ impl ProfiledReplan {
             self.case,
             d.solve_ms,
             self.outcome.status.name(),
-            d.seed,
+            d.seed.name(),
             d.converged,
             its.join(" ")
         )

@@ -34,7 +34,9 @@ use super::scheme::term_table;
 use super::seeds;
 use super::settings::clarabel_settings;
 use super::verify::{braking_plan, clearance_now, required_clearance, verify};
-use super::{Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, Snapshot, SolverOutcome};
+use super::{
+    Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, SeedKind, Snapshot, SolverOutcome,
+};
 use super::{RobotState, WarmStart};
 use crate::model::geometry::ConvexPolygon2;
 use crate::model::kinematics::{position, Control};
@@ -66,20 +68,20 @@ pub(crate) fn replan(
         warm.previous = Some((snap.state.time_s, plan.controls.clone()));
         let along_m = Polyline::new(&snap.mission.reference).project(position(&snap.state.pose), warm.progress - 0.5);
         let progress = warm.monitor.judge(snap, &Judged { along_m, route_to_go_m: None, routed: true });
-        let diagnostics = Diagnostics { seed: name.to_string(), progress, ..Default::default() };
+        let diagnostics = Diagnostics { seed: name, progress, ..Default::default() };
         return PlanOutcome { status: PlanStatus::InCollision, plan, diagnostics };
     }
     let mut ctx = Context::new(snap, warm.progress, term_table(snap.mission));
     let seed = seeds::choose(&mut ctx, warm);
     let (routed, route_to_go_m) = (seed.routed, seed.route_to_go_m);
     let mut diag = Diagnostics {
-        seed: seed.name.to_string(),
+        seed: seed.name,
         seeds: seed.merits,
         obstacles_in_reach: ctx.obstacles.len(),
         detour: seed.detour,
         ..Default::default()
     };
-    if seed.name == "reverse" {
+    if seed.name == SeedKind::Reverse {
         if let Some(plan) = scripted(&ctx, &seed.controls) {
             warm.previous = Some((snap.state.time_s, plan.controls.clone()));
             warm.progress = ctx.window.progress;

@@ -34,7 +34,8 @@ pub use deadline::DeadlineReport;
 pub use recovery::CONTACT_TOLERANCE;
 
 pub use outcome::{
-    Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, SolverOutcome, UnknownSolverOutcome,
+    Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, SeedKind, SolverOutcome,
+    UnknownSolverOutcome,
 };
 
 use crate::model::geometry::ConvexPolygon2;

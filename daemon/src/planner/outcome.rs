@@ -168,13 +168,82 @@ pub struct MmIteration {
     pub size: ProgramSize,
 }
 
+/// Which seed started MM (`planner::seeds`), or which recovery plan an `InCollision` replan
+/// took (`planner::recovery`).
+///
+/// Serialized as its name, the string traces have always held for it ([`SeedKind::name`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize, schemars::JsonSchema)]
+pub enum SeedKind {
+    /// No seed: the replan ended before choosing one (bad input, or the service's stale
+    /// input); written as the empty string.
+    #[default]
+    #[serde(rename = "")]
+    NotChosen,
+    /// A pure-pursuit rollout of the guide's collision-free path (always built).
+    #[serde(rename = "guide")]
+    Guide,
+    /// A rollout of the guide's way round the other side of the first obstacle it bends around,
+    /// built when the guide seed makes no progress or the robot has stood still for half the
+    /// stall window.
+    #[serde(rename = "guide-alt")]
+    GuideAlt,
+    /// The previous plan shifted by the elapsed steps, its tail continued along the guide
+    /// (while the previous plan still covers the present).
+    #[serde(rename = "warm")]
+    Warm,
+    /// The previous plan shifted by the elapsed steps, its tail braking (often the safe choice
+    /// when what lies beyond the previous horizon is blocked).
+    #[serde(rename = "warm-brake")]
+    WarmBrake,
+    /// The guide followed at half the nominal speed (built when a moving obstacle is within
+    /// reach).
+    #[serde(rename = "guide-slow")]
+    GuideSlow,
+    /// Braking from the applied control, that is waiting (built when a moving obstacle is
+    /// within reach).
+    #[serde(rename = "brake")]
+    Brake,
+    /// The reverse manoeuvre of a car that can reverse with its goal inside a turning circle
+    /// (`planner::reverse`): preferred while it is safe, and published as it is when it verifies.
+    #[serde(rename = "reverse")]
+    Reverse,
+    /// Recovery from inside an obstacle: driving straight forward out of it.
+    #[serde(rename = "recovery-forward")]
+    RecoveryForward,
+    /// Recovery from inside an obstacle: reversing straight out of it.
+    #[serde(rename = "recovery-reverse")]
+    RecoveryReverse,
+    /// Recovery from inside an obstacle when neither drive gets out: braking.
+    #[serde(rename = "recovery-brake")]
+    RecoveryBrake,
+}
+
+impl SeedKind {
+    /// The name traces and reports write (`"warm-brake"`; empty for [`SeedKind::NotChosen`]).
+    pub fn name(self) -> &'static str {
+        match self {
+            SeedKind::NotChosen => "",
+            SeedKind::Guide => "guide",
+            SeedKind::GuideAlt => "guide-alt",
+            SeedKind::Warm => "warm",
+            SeedKind::WarmBrake => "warm-brake",
+            SeedKind::GuideSlow => "guide-slow",
+            SeedKind::Brake => "brake",
+            SeedKind::Reverse => "reverse",
+            SeedKind::RecoveryForward => "recovery-forward",
+            SeedKind::RecoveryReverse => "recovery-reverse",
+            SeedKind::RecoveryBrake => "recovery-brake",
+        }
+    }
+}
+
 /// Why and how the plan came out as it did.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct Diagnostics {
-    /// Which seed started MM: `"warm"`, `"warm-brake"` or `"guide"`.
-    pub seed: String,
+    /// Which seed started MM (or which recovery plan was taken).
+    pub seed: SeedKind,
     /// Every seed considered, with its true merit.
-    pub seeds: Vec<(String, f64)>,
+    pub seeds: Vec<(SeedKind, f64)>,
     /// Every MM iteration.
     pub iterations: Vec<MmIteration>,
     /// Whether MM met its stopping rule.
@@ -332,6 +401,41 @@ mod tests {
         assert!("Sloved".parse::<SolverOutcome>().is_err());
     }
 
+    /// Every seed serializes as the name traces have always held, and reads back.
+    #[test]
+    fn seed_kinds_read_and_write_their_names() {
+        let kinds = [
+            (SeedKind::NotChosen, ""),
+            (SeedKind::Guide, "guide"),
+            (SeedKind::GuideAlt, "guide-alt"),
+            (SeedKind::Warm, "warm"),
+            (SeedKind::WarmBrake, "warm-brake"),
+            (SeedKind::GuideSlow, "guide-slow"),
+            (SeedKind::Brake, "brake"),
+            (SeedKind::Reverse, "reverse"),
+            (SeedKind::RecoveryForward, "recovery-forward"),
+            (SeedKind::RecoveryReverse, "recovery-reverse"),
+            (SeedKind::RecoveryBrake, "recovery-brake"),
+        ];
+        for (kind, name) in kinds {
+            assert_eq!(kind.name(), name);
+            let json = serde_json::to_string(&kind).unwrap();
+            assert_eq!(json, format!("\"{name}\""));
+            assert_eq!(serde_json::from_str::<SeedKind>(&json).unwrap(), kind);
+        }
+        assert_eq!(SeedKind::default(), SeedKind::NotChosen);
+        assert!(serde_json::from_str::<SeedKind>("\"wram\"").is_err());
+        let d = Diagnostics {
+            seed: SeedKind::Warm,
+            seeds: vec![(SeedKind::Guide, 1.5), (SeedKind::Warm, 0.5)],
+            ..Default::default()
+        };
+        let json = serde_json::to_string(&d).unwrap();
+        assert!(json.starts_with(r#"{"seed":"warm","seeds":[["guide",1.5],["warm",0.5]],"#), "{json}");
+        assert_eq!(serde_json::from_str::<Diagnostics>(&json).unwrap(), d);
+        assert!(serde_json::to_string(&Diagnostics::default()).unwrap().starts_with(r#"{"seed":"","seeds":[],"#));
+    }
+
     #[test]
     fn stalled_reads_and_writes_like_the_other_statuses_and_old_diagnostics_still_read() {
         let s = PlanStatus::Stalled("no progress towards the goal: no descent".into());
@@ -342,6 +446,7 @@ mod tests {
         let old = r#"{"seed":"warm","seeds":[],"iterations":[],"converged":true,"objective":{"c0":0.0,"c1":0.0,"c2":0.0,"c3":0.0,"speed":0.0,"smoothness":0.0,"total":0.0},"obstacles_in_reach":0,"solve_ms":1.0}"#;
         let d: Diagnostics = serde_json::from_str(old).unwrap();
         assert_eq!((d.progress, d.detour), (Progress::Unknown, false));
+        assert_eq!(d.seed, SeedKind::Warm);
         let stalled = Progress::Stalled { cause: super::super::progress::StallCause::NoDescent };
         let json = serde_json::to_string(&stalled).unwrap();
         assert_eq!(json, r#"{"state":"stalled","cause":{"kind":"no_descent"}}"#);

@@ -27,7 +27,7 @@
 
 use super::mission::Robot;
 use super::verify::braking_controls;
-use super::{Plan, Snapshot};
+use super::{Plan, SeedKind, Snapshot};
 use crate::model::geometry::{separation, ConvexPolygon2, Pose2};
 use crate::model::kinematics::{position, Control, State};
 
@@ -55,9 +55,10 @@ pub(crate) fn in_collision(robot: &Robot, pose: State, obstacles: &[ConvexPolygo
     clearance_at(robot, pose, obstacles) <= CONTACT_TOLERANCE
 }
 
-/// The recovery plan from the snapshot's state (see the module documentation) and the name of
-/// the candidate taken: `"recovery-forward"`, `"recovery-reverse"` or `"recovery-brake"`.
-pub(crate) fn recovery_plan(snap: &Snapshot<'_>) -> (&'static str, Plan) {
+/// The recovery plan from the snapshot's state (see the module documentation) and the
+/// candidate taken: [`SeedKind::RecoveryForward`], [`SeedKind::RecoveryReverse`] or
+/// [`SeedKind::RecoveryBrake`].
+pub(crate) fn recovery_plan(snap: &Snapshot<'_>) -> (SeedKind, Plan) {
     let m = snap.mission;
     let robot = &m.robot;
     let (horizon, dt, d_min) = (m.settings.horizon, m.settings.step_s, m.settings.d_min);
@@ -66,15 +67,15 @@ pub(crate) fn recovery_plan(snap: &Snapshot<'_>) -> (&'static str, Plan) {
     let now = floors.iter().copied().fold(f64::INFINITY, f64::min);
     let lim = &robot.limits;
     let speed = RECOVERY_SPEED_FRACTION * robot.nominal_speed.abs();
-    let mut directions: Vec<(&'static str, f64)> = Vec::new();
+    let mut directions: Vec<(SeedKind, f64)> = Vec::new();
     if lim.max[0] > 0.0 {
-        directions.push(("recovery-forward", speed.min(lim.max[0])));
+        directions.push((SeedKind::RecoveryForward, speed.min(lim.max[0])));
     }
     if lim.min[0] < 0.0 {
-        directions.push(("recovery-reverse", (-speed).max(lim.min[0])));
+        directions.push((SeedKind::RecoveryReverse, (-speed).max(lim.min[0])));
     }
     // (steps until free, final clearance, name, controls) of the best admissible drive.
-    let mut best: Option<(usize, f64, &'static str, Vec<Control>)> = None;
+    let mut best: Option<(usize, f64, SeedKind, Vec<Control>)> = None;
     for (name, v) in directions {
         if v == 0.0 {
             continue;
@@ -97,7 +98,7 @@ pub(crate) fn recovery_plan(snap: &Snapshot<'_>) -> (&'static str, Plan) {
     }
     let (name, controls) = match best {
         Some((_, _, name, controls)) => (name, controls),
-        None => ("recovery-brake", braking_controls(robot, snap.state.control, horizon, dt)),
+        None => (SeedKind::RecoveryBrake, braking_controls(robot, snap.state.control, horizon, dt)),
     };
     (name, plan_of(snap, controls))
 }

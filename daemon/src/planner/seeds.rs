@@ -44,7 +44,7 @@ use super::guide::{fingerprint, follow, Follower, Guide};
 use super::progress::{stall_threshold_m, ProgressSample};
 use super::reference::Polyline;
 use super::verify::braking_controls;
-use super::WarmStart;
+use super::{SeedKind, WarmStart};
 use crate::model::geometry::Vec2;
 use crate::model::kinematics::{position, Control};
 use crate::problem::Iterate;
@@ -52,11 +52,11 @@ use crate::problem::Iterate;
 /// The seed MM starts from, and every seed considered.
 pub(crate) struct Choice {
     /// Which seed won.
-    pub(crate) name: &'static str,
+    pub(crate) name: SeedKind,
     /// Its controls.
     pub(crate) controls: Vec<Control>,
     /// Every seed considered, in order, with its true merit.
-    pub(crate) merits: Vec<(String, f64)>,
+    pub(crate) merits: Vec<(SeedKind, f64)>,
     /// Whether the guide found a route for every leg it routes.
     pub(crate) routed: bool,
     /// Whether the replan tracks the guide's path (a detour) instead of the reference.
@@ -95,7 +95,7 @@ pub(crate) fn choose(ctx: &mut Context<'_>, warm: &mut WarmStart) -> Choice {
     let follower = follower(ctx);
     let snap = ctx.snap;
     let (s0, u0, horizon) = (snap.state.pose, snap.state.control, ctx.horizon());
-    let mut seeds = vec![("guide", follow(&follower, &route.path, s0, u0, horizon))];
+    let mut seeds = vec![(SeedKind::Guide, follow(&follower, &route.path, s0, u0, horizon))];
     let guide = warm.guide.as_ref();
     let to_go = |p: Vec2| guide.map_or(f64::INFINITY, |g| distance_to_go(g, p, route.target));
     let progress_of = |controls: &[Control]| {
@@ -106,7 +106,7 @@ pub(crate) fn choose(ctx: &mut Context<'_>, warm: &mut WarmStart) -> Choice {
     let needed = min_progress(ctx, to_go_here);
     if let Some(alt) = &route.alternative {
         if progress_of(&seeds[0].1) < needed || stood_still {
-            seeds.push(("guide-alt", follow(&follower, alt, s0, u0, horizon)));
+            seeds.push((SeedKind::GuideAlt, follow(&follower, alt, s0, u0, horizon)));
         }
     }
     if let Some((t_prev, prev)) = &warm.previous {
@@ -116,7 +116,7 @@ pub(crate) fn choose(ctx: &mut Context<'_>, warm: &mut WarmStart) -> Choice {
         seeds.extend(yielding_seeds(ctx, &follower, &route.path));
     }
     let forced = super::reverse::manoeuvre(ctx, &follower).map(|c| {
-        seeds.push(("reverse", c));
+        seeds.push((SeedKind::Reverse, c));
         seeds.len() - 1
     });
     let progress: Vec<f64> = seeds.iter().map(|(_, c)| progress_of(c)).collect();
@@ -157,12 +157,12 @@ fn distance_to_go(guide: &Guide, p: Vec2, (target, beyond): (Vec2, f64)) -> f64 
 }
 
 /// The seeds that yield to movers: the guide followed at half the nominal speed, and braking.
-fn yielding_seeds(ctx: &Context<'_>, follower: &Follower, guide_path: &Polyline) -> Vec<(&'static str, Vec<Control>)> {
+fn yielding_seeds(ctx: &Context<'_>, follower: &Follower, guide_path: &Polyline) -> Vec<(SeedKind, Vec<Control>)> {
     let snap = ctx.snap;
     let slow = Follower { nominal_speed: 0.5 * follower.nominal_speed, ..*follower };
     let slow_controls = follow(&slow, guide_path, snap.state.pose, snap.state.control, ctx.horizon());
     let brake = braking_controls(&snap.mission.robot, snap.state.control, ctx.horizon(), ctx.dt());
-    vec![("guide-slow", slow_controls), ("brake", brake)]
+    vec![(SeedKind::GuideSlow, slow_controls), (SeedKind::Brake, brake)]
 }
 
 /// The path follower of the seeds, with the robot's limits.
@@ -245,7 +245,7 @@ fn warm_seeds(
     guide_path: &Polyline,
     t_prev: f64,
     prev: &[Control],
-) -> Vec<(&'static str, Vec<Control>)> {
+) -> Vec<(SeedKind, Vec<Control>)> {
     let snap = ctx.snap;
     let (robot, dt) = (&snap.mission.robot, ctx.dt());
     let shift = ((snap.state.time_s - t_prev) / dt).round().max(0.0) as usize;
@@ -262,7 +262,7 @@ fn warm_seeds(
     let mut braking = c.clone();
     braking.extend(braking_controls(robot, last, missing, dt));
     c.extend(follow(follower, guide_path, end, last, missing));
-    vec![("warm", c), ("warm-brake", braking)]
+    vec![(SeedKind::Warm, c), (SeedKind::WarmBrake, braking)]
 }
 
 /// Scores every seed by its true merit (at the stage of the robot standing still with the
@@ -271,7 +271,7 @@ fn warm_seeds(
 /// seeds that do. A `forced` seed (the reverse manoeuvre) wins when it has no safety violation.
 fn pick(
     ctx: &Context<'_>,
-    seeds: Vec<(&'static str, Vec<Control>)>,
+    seeds: Vec<(SeedKind, Vec<Control>)>,
     progress: &[f64],
     needed: f64,
     forced: Option<usize>,
@@ -280,7 +280,7 @@ fn pick(
     let horizon = ctx.horizon();
     let standing = Iterate { states: vec![s0; horizon + 1], controls: vec![[0.0; 2]; horizon] };
     let probe = ctx.stage(&standing, ctx.settings().initial_trust());
-    let scored: Vec<(&'static str, Vec<Control>, f64, bool)> = seeds
+    let scored: Vec<(SeedKind, Vec<Control>, f64, bool)> = seeds
         .into_iter()
         .map(|(name, controls)| {
             let (eval, _, merit) = ctx.evaluate(&probe, &controls);
@@ -288,7 +288,7 @@ fn pick(
             (name, controls, merit, safe)
         })
         .collect();
-    let merits = scored.iter().map(|(name, _, merit, _)| (name.to_string(), *merit)).collect();
+    let merits = scored.iter().map(|(name, _, merit, _)| (*name, *merit)).collect();
     let progresses = |k: usize| progress.get(k).is_some_and(|p| *p >= needed);
     let any_progress = scored.iter().enumerate().any(|(k, seed)| seed.3 && progresses(k));
     let mut best: Option<(usize, f64)> = None;

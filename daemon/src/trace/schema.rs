@@ -76,6 +76,23 @@ mod tests {
         serde_json::from_slice(&bytes.unwrap()).unwrap()
     }
 
+    /// The string constants a schema admits (its `const`s and `enum`s, at any depth).
+    fn names(schema: &Value) -> Vec<String> {
+        let mut out = Vec::new();
+        match schema {
+            Value::Object(map) => {
+                out.extend(map.get("const").and_then(Value::as_str).map(str::to_string));
+                if let Some(Value::Array(values)) = map.get("enum") {
+                    out.extend(values.iter().filter_map(Value::as_str).map(str::to_string));
+                }
+                map.iter().filter(|(k, _)| *k != "const" && *k != "enum").for_each(|(_, v)| out.extend(names(v)));
+            }
+            Value::Array(items) => items.iter().for_each(|v| out.extend(names(v))),
+            _ => {}
+        }
+        out
+    }
+
     #[test]
     fn solve_schema_states_the_serialized_form() {
         let s = parsed(solve());
@@ -95,6 +112,15 @@ mod tests {
         let objective = &s["properties"]["outcome"]["properties"]["diagnostics"]["properties"]["objective"];
         let required: Vec<&str> = objective["required"].as_array().unwrap().iter().filter_map(Value::as_str).collect();
         assert!(required.contains(&"total") && !required.contains(&"other"), "other is skipped while zero");
+        // The seed is one of its names, in `seed` and in every entry of `seeds`.
+        let diagnostics = &s["properties"]["outcome"]["properties"]["diagnostics"]["properties"];
+        let seed_names = names(&diagnostics["seed"]);
+        assert!(
+            seed_names.contains(&"warm-brake".to_string()) && seed_names.contains(&String::new()),
+            "{seed_names:?}"
+        );
+        assert_eq!(seed_names.len(), 11, "{seed_names:?}");
+        assert_eq!(names(&diagnostics["seeds"]["items"]["items"][0]), seed_names);
         let obstacle = &s["properties"]["obstacles"]["items"];
         assert_eq!(obstacle["minItems"], 3);
         assert_eq!(obstacle["items"]["minItems"], 2);

@@ -64,7 +64,7 @@ fn write_human(out: &mut dyn Write, sc: &Scenario, o: &PlanOutcome) -> Result<()
         d.solve_ms,
         d.iterations.len(),
         if d.converged { "converged" } else { "not converged" },
-        d.seed
+        d.seed.name()
     )?;
     for (i, it) in d.iterations.iter().enumerate() {
         writeln!(

@@ -13,6 +13,8 @@ use std::path::{Path, PathBuf};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverError, SolverStatus, SupportedConeT};
 
+use crate::planner::SolverOutcome;
+
 /// Solves of each program under each variant; the fastest counts.
 const SOLVES: usize = 3;
 
@@ -213,7 +215,7 @@ pub fn compare(programs: &[Program]) -> Result<Vec<VariantTotals>, SolverSetting
             t.setup_ms += timed.setup_ms;
             t.updated_ms = t.updated_ms.zip(timed.updated_ms).map(|(a, b)| a + b);
             t.ip_iterations += timed.iterations;
-            let solved = status == SolverStatus::Solved;
+            let solved = SolverOutcome::Status(status).is_solved();
             if !solved {
                 t.unsolved += 1;
             }

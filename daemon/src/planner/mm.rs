@@ -23,8 +23,6 @@
 
 use std::time::Instant;
 
-use clarabel::solver::SolverStatus;
-
 use super::context::Context;
 use super::deadline::Budget;
 use super::progress::{Judged, Progress};
@@ -287,11 +285,11 @@ impl Mm {
         };
         match sol {
             Ok(s) if s.usable() => self.step(ctx, &layout, &s, &mut record),
-            Ok(s) => {
-                if matches!(s.status, SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible) {
+            Ok(_) => {
+                if record.solver_status.is_infeasible() {
                     self.infeasible = true;
                 }
-                if stopped_by_deadline(s.status) {
+                if record.solver_status.stopped_by_deadline() {
                     self.cut_short = true;
                 }
                 self.shrink();
@@ -381,19 +379,14 @@ fn solve(program: &ProgramBuilder, units: usize, budget: &mut Budget) -> (Result
     let mut sol = program.solve_until(&clarabel_settings(0.99), budget.solver_stop_at(units));
     observe_solve(budget, &sol, units);
     let mut solver_ms = sol.as_ref().map_or(0.0, |s| s.solver_ms);
-    let retry = |s: &ConicSolution| s.status == SolverStatus::InsufficientProgress || !s.usable();
-    if sol.as_ref().is_ok_and(|s| retry(s) && !stopped_by_deadline(s.status)) {
+    let outcome = |s: &ConicSolution| SolverOutcome::Status(s.status);
+    let retry = |s: &ConicSolution| outcome(s).made_insufficient_progress() || !s.usable();
+    if sol.as_ref().is_ok_and(|s| retry(s) && !outcome(s).stopped_by_deadline()) {
         sol = program.solve_until(&clarabel_settings(0.9), budget.solver_stop_at(units));
         observe_solve(budget, &sol, units);
         solver_ms += sol.as_ref().map_or(0.0, |s| s.solver_ms);
     }
     (sol, solver_ms)
-}
-
-/// Whether a solve was stopped for the deadline ([`Budget::solver_stop_at`]; `MaxTime` in
-/// traces written before the stop was a callback).
-fn stopped_by_deadline(status: SolverStatus) -> bool {
-    matches!(status, SolverStatus::CallbackTerminated | SolverStatus::MaxTime)
 }
 
 fn observe_solve(budget: &mut Budget, sol: &Result<ConicSolution, SolveError>, units: usize) {

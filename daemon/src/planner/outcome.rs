@@ -318,6 +318,22 @@ impl SolverOutcome {
     pub fn is_solved(&self) -> bool {
         matches!(self, SolverOutcome::Status(SolverStatus::Solved))
     }
+
+    /// Whether Clarabel found the program primal infeasible (or almost).
+    pub fn is_infeasible(&self) -> bool {
+        matches!(self, SolverOutcome::Status(SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible))
+    }
+
+    /// Whether the solve was stopped for the deadline (`Budget::solver_stop_at` in
+    /// `planner::deadline`; `MaxTime` in traces written before the stop was a callback).
+    pub fn stopped_by_deadline(&self) -> bool {
+        matches!(self, SolverOutcome::Status(SolverStatus::CallbackTerminated | SolverStatus::MaxTime))
+    }
+
+    /// Whether Clarabel gave up for insufficient progress.
+    pub fn made_insufficient_progress(&self) -> bool {
+        matches!(self, SolverOutcome::Status(SolverStatus::InsufficientProgress))
+    }
 }
 
 impl std::fmt::Display for SolverOutcome {
@@ -399,6 +415,20 @@ mod tests {
         assert!(!SolverOutcome::Status(SolverStatus::AlmostSolved).is_solved());
         assert!(!error.is_solved());
         assert!("Sloved".parse::<SolverOutcome>().is_err());
+        let class = |s: SolverStatus| {
+            let o = SolverOutcome::Status(s);
+            (o.is_infeasible(), o.stopped_by_deadline(), o.made_insufficient_progress())
+        };
+        for status in STATUSES {
+            let expected = match status {
+                SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => (true, false, false),
+                SolverStatus::CallbackTerminated | SolverStatus::MaxTime => (false, true, false),
+                SolverStatus::InsufficientProgress => (false, false, true),
+                _ => (false, false, false),
+            };
+            assert_eq!(class(status), expected, "{status:?}");
+        }
+        assert!(!error.is_infeasible() && !error.stopped_by_deadline() && !error.made_insufficient_progress());
     }
 
     /// Every seed serializes as the name traces have always held, and reads back.

@@ -23,8 +23,6 @@
 
 use std::time::Instant;
 
-use clarabel::solver::SolverStatus;
-
 use super::context::{term_table, Context};
 use super::deadline::Budget;
 use super::progress::{Judged, Progress};
@@ -34,7 +32,9 @@ use super::reference::Polyline;
 use super::seeds;
 use super::settings::clarabel_settings;
 use super::verify::{braking_plan, clearance_now, required_clearance, verify};
-use super::{Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, Snapshot, SolverOutcome};
+use super::{
+    Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, SeedKind, Snapshot, SolverOutcome,
+};
 use super::{RobotState, WarmStart};
 use crate::model::geometry::ConvexPolygon2;
 use crate::model::kinematics::{position, Control};
@@ -66,20 +66,20 @@ pub(crate) fn replan(
         warm.previous = Some((snap.state.time_s, plan.controls.clone()));
         let along_m = Polyline::new(&snap.mission.reference).project(position(&snap.state.pose), warm.progress - 0.5);
         let progress = warm.monitor.judge(snap, &Judged { along_m, route_to_go_m: None, routed: true });
-        let diagnostics = Diagnostics { seed: name.to_string(), progress, ..Default::default() };
+        let diagnostics = Diagnostics { seed: name, progress, ..Default::default() };
         return PlanOutcome { status: PlanStatus::InCollision, plan, diagnostics };
     }
     let mut ctx = Context::new(snap, warm.progress, term_table(snap.mission));
     let seed = seeds::choose(&mut ctx, warm);
     let (routed, route_to_go_m) = (seed.routed, seed.route_to_go_m);
     let mut diag = Diagnostics {
-        seed: seed.name.to_string(),
+        seed: seed.name,
         seeds: seed.merits,
         obstacles_in_reach: ctx.obstacles.len(),
         detour: seed.detour,
         ..Default::default()
     };
-    if seed.name == "reverse" {
+    if seed.name == SeedKind::Reverse {
         if let Some(plan) = scripted(&ctx, &seed.controls).map(|p| ctx.counting_the_far(p)) {
             warm.previous = Some((snap.state.time_s, plan.controls.clone()));
             warm.progress = ctx.window.progress;
@@ -288,11 +288,11 @@ impl Mm {
         };
         match sol {
             Ok(s) if s.usable() => self.step(ctx, &layout, &s, &mut record),
-            Ok(s) => {
-                if matches!(s.status, SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible) {
+            Ok(_) => {
+                if record.solver_status.is_infeasible() {
                     self.infeasible = true;
                 }
-                if stopped_by_deadline(s.status) {
+                if record.solver_status.stopped_by_deadline() {
                     self.cut_short = true;
                 }
                 self.shrink();
@@ -382,19 +382,14 @@ fn solve(program: &ProgramBuilder, units: usize, budget: &mut Budget) -> (Result
     let mut sol = program.solve_until(&clarabel_settings(0.99), budget.solver_stop_at(units));
     observe_solve(budget, &sol, units);
     let mut solver_ms = sol.as_ref().map_or(0.0, |s| s.solver_ms);
-    let retry = |s: &ConicSolution| s.status == SolverStatus::InsufficientProgress || !s.usable();
-    if sol.as_ref().is_ok_and(|s| retry(s) && !stopped_by_deadline(s.status)) {
+    let outcome = |s: &ConicSolution| SolverOutcome::Status(s.status);
+    let retry = |s: &ConicSolution| outcome(s).made_insufficient_progress() || !s.usable();
+    if sol.as_ref().is_ok_and(|s| retry(s) && !outcome(s).stopped_by_deadline()) {
         sol = program.solve_until(&clarabel_settings(0.9), budget.solver_stop_at(units));
         observe_solve(budget, &sol, units);
         solver_ms += sol.as_ref().map_or(0.0, |s| s.solver_ms);
     }
     (sol, solver_ms)
-}
-
-/// Whether a solve was stopped for the deadline ([`Budget::solver_stop_at`]; `MaxTime` in
-/// traces written before the stop was a callback).
-fn stopped_by_deadline(status: SolverStatus) -> bool {
-    matches!(status, SolverStatus::CallbackTerminated | SolverStatus::MaxTime)
 }
 
 fn observe_solve(budget: &mut Budget, sol: &Result<ConicSolution, SolveError>, units: usize) {

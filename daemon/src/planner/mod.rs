@@ -36,7 +36,7 @@ pub use deadline::DeadlineReport;
 pub use recovery::CONTACT_TOLERANCE;
 
 pub use outcome::{
-    Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, SolverOutcome, StatusKind,
+    Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, SeedKind, SolverOutcome, StatusKind,
     UnknownSolverOutcome,
 };
 

@@ -8,18 +8,26 @@
 //! against the JSON. Listing a wire type's fields is exhaustive by construction: each listing
 //! destructures the struct without `..`, so a field added to a wire type and not listed here
 //! does not compile.
+//!
+//! The service settings are read back in `service_settings`, the header rendered in `header`;
+//! both are re-exported here.
 
-use std::fmt::Write as _;
 use std::mem::{align_of, offset_of, size_of};
 
 use iceoryx2::prelude::*;
 
 use crate::capacity::{MAX_COORDINATE, MAX_HORIZON, MAX_OBSTACLES, MAX_SENSORS, MAX_VERTICES, MAX_WAYPOINTS, TEXT_LEN};
-use crate::services::{self, Service, MAX_CLIENTS, WAKE_CONTROL, WAKE_OBSTACLES, WAKE_STATE};
+use crate::services::{MAX_CLIENTS, WAKE_CONTROL, WAKE_OBSTACLES, WAKE_STATE};
 use crate::{
     ControlKind, ControlRequest, ControlResponse, MotionWire, ObjectiveWire, ObstacleSample, PlanSample,
     PlanStatusCode, PolygonWire, ProgressCode, SchemeCode, StateSample, WeightsWire,
 };
+
+mod header;
+mod service_settings;
+
+pub use header::c_header;
+pub use service_settings::{service_layouts, LayoutError, Pattern, ServiceLayout};
 
 /// A scalar element of a wire field.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -302,137 +310,9 @@ pub fn capacities() -> Vec<(&'static str, Constant)> {
     ]
 }
 
-/// The event ids a client notifies on [`Service::Wake`].
+/// The event ids a client notifies on [`Service::Wake`](crate::Service::Wake).
 pub fn wake_events() -> Vec<(&'static str, usize)> {
     vec![("WAKE_STATE", WAKE_STATE), ("WAKE_OBSTACLES", WAKE_OBSTACLES), ("WAKE_CONTROL", WAKE_CONTROL)]
-}
-
-/// The messaging pattern of a service.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Pattern {
-    /// Publish-subscribe.
-    PublishSubscribe,
-    /// Request-response.
-    RequestResponse,
-    /// Event.
-    Event,
-}
-
-impl Pattern {
-    /// Lowercase name with underscores.
-    pub fn name(self) -> &'static str {
-        match self {
-            Pattern::PublishSubscribe => "publish_subscribe",
-            Pattern::RequestResponse => "request_response",
-            Pattern::Event => "event",
-        }
-    }
-}
-
-/// One service: its name under the prefix, pattern, payload types and settings.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ServiceLayout {
-    /// The name after `<prefix>/` (`plan-ready`).
-    pub leaf: String,
-    /// The messaging pattern.
-    pub pattern: Pattern,
-    /// Payload type names (Rust): one for publish-subscribe, request then response for
-    /// request-response, none for events.
-    pub payloads: Vec<&'static str>,
-    /// Every setting a builder can set, as iceoryx2 recorded it in the service's static
-    /// configuration, sorted by name (booleans as 0 or 1).
-    pub settings: Vec<(&'static str, usize)>,
-}
-
-/// Why the service settings could not be read.
-#[derive(Debug, thiserror::Error)]
-pub enum LayoutError {
-    /// The process-local iceoryx2 node could not be created.
-    #[error("cannot create a process-local iceoryx2 node")]
-    Node(#[source] iceoryx2::node::NodeCreationFailure),
-    /// A service could not be opened through `services.rs`.
-    #[error(transparent)]
-    Service(#[from] services::OpenServiceError),
-}
-
-fn leaf(s: Service) -> String {
-    s.name("").trim_start_matches('/').to_string()
-}
-
-/// Every service, with its settings read back from iceoryx2: each is opened through the
-/// functions of `services.rs` (the ones every process uses) on a process-local node under a
-/// throwaway prefix, so what is reported is what those functions set, not a copy of it.
-pub fn service_layouts() -> Result<Vec<ServiceLayout>, LayoutError> {
-    let node = NodeBuilder::new().create::<local::Service>().map_err(LayoutError::Node)?;
-    let prefix = format!("cldnav-layout-{}-{}", std::process::id(), crate::now_ns());
-    let mut out = Vec::new();
-    let pub_sub = |c: &iceoryx2::service::static_config::publish_subscribe::StaticConfig| {
-        vec![
-            ("history_size", c.history_size()),
-            ("max_nodes", c.max_nodes()),
-            ("max_publishers", c.max_publishers()),
-            ("max_subscribers", c.max_subscribers()),
-            ("safe_overflow", usize::from(c.has_safe_overflow())),
-            ("subscriber_max_borrowed_samples", c.subscriber_max_borrowed_samples()),
-            ("subscriber_max_buffer_size", c.subscriber_max_buffer_size()),
-        ]
-    };
-    let state = services::state(&node, &prefix)?;
-    out.push(ServiceLayout {
-        leaf: leaf(Service::State),
-        pattern: Pattern::PublishSubscribe,
-        payloads: vec!["StateSample"],
-        settings: pub_sub(state.static_config()),
-    });
-    let obstacles = services::obstacles(&node, &prefix)?;
-    out.push(ServiceLayout {
-        leaf: leaf(Service::Obstacles),
-        pattern: Pattern::PublishSubscribe,
-        payloads: vec!["ObstacleSample"],
-        settings: pub_sub(obstacles.static_config()),
-    });
-    let plan = services::plan(&node, &prefix)?;
-    out.push(ServiceLayout {
-        leaf: leaf(Service::Plan),
-        pattern: Pattern::PublishSubscribe,
-        payloads: vec!["PlanSample"],
-        settings: pub_sub(plan.static_config()),
-    });
-    let control = services::control(&node, &prefix)?;
-    let c = control.static_config();
-    out.push(ServiceLayout {
-        leaf: leaf(Service::Control),
-        pattern: Pattern::RequestResponse,
-        payloads: vec!["ControlRequest", "ControlResponse"],
-        settings: vec![
-            ("fire_and_forget_requests", usize::from(c.does_support_fire_and_forget_requests())),
-            ("max_active_requests_per_client", c.max_active_requests_per_client()),
-            ("max_borrowed_responses_per_pending_response", c.max_borrowed_responses_per_pending_response()),
-            ("max_clients", c.max_clients()),
-            ("max_loaned_requests", c.max_loaned_requests()),
-            ("max_nodes", c.max_nodes()),
-            ("max_response_buffer_size", c.max_response_buffer_size()),
-            ("max_servers", c.max_servers()),
-            ("safe_overflow_for_requests", usize::from(c.has_safe_overflow_for_requests())),
-            ("safe_overflow_for_responses", usize::from(c.has_safe_overflow_for_responses())),
-        ],
-    });
-    for which in [Service::Wake, Service::PlanReady] {
-        let event = services::event(&node, &prefix, which)?;
-        let c = event.static_config();
-        out.push(ServiceLayout {
-            leaf: leaf(which),
-            pattern: Pattern::Event,
-            payloads: Vec::new(),
-            settings: vec![
-                ("event_id_max_value", c.event_id_max_value()),
-                ("max_listeners", c.max_listeners()),
-                ("max_nodes", c.max_nodes()),
-                ("max_notifiers", c.max_notifiers()),
-            ],
-        });
-    }
-    Ok(out)
 }
 
 /// The whole description.
@@ -493,105 +373,6 @@ pub fn upper_snake(name: &str) -> String {
     out
 }
 
-fn c_enum(out: &mut String, c_name: &str, prefix: &str, what: &str, codes: &[Code]) {
-    let _ = writeln!(out, "/** {what} (one byte on the wire). */");
-    let _ = writeln!(out, "typedef enum {c_name} {{");
-    for c in codes {
-        let _ = writeln!(out, "    {prefix}_{} = {},", upper_snake(&c.name), c.value);
-    }
-    let _ = writeln!(out, "}} {c_name};\n");
-}
-
-/// Renders the C11 header (`schema/include/cldnav.h`): capacities, codes, type names, service
-/// names and settings, the structs, and static assertions of every size and offset.
-pub fn c_header(layout: &Layout) -> String {
-    let mut out = String::new();
-    let preamble = [
-        "/* cldnav wire types for C11 and C++.",
-        " *",
-        " * GENERATED by `cldnav schema header` from schema/src/layout.rs: do not edit; regenerate",
-        " * with `cargo run -- schema header > schema/include/cldnav.h` (tests/tests/c_header.rs",
-        " * compares). Every struct has the layout of the Rust #[repr(C)] type of the same name; the",
-        " * static assertions at the end stop a compiler that lays one out differently. Strings are",
-        " * UTF-8 with an explicit length, not NUL-terminated. */",
-        "#ifndef CLDNAV_H",
-        "#define CLDNAV_H",
-        "",
-        "#include <stddef.h>",
-        "#include <stdint.h>",
-        "",
-        "#ifdef __cplusplus",
-        "#define CLDNAV_STATIC_ASSERT(c, m) static_assert(c, m)",
-        "#define CLDNAV_ALIGNOF(t) alignof(t)",
-        "extern \"C\" {",
-        "#else",
-        "#define CLDNAV_STATIC_ASSERT(c, m) _Static_assert(c, m)",
-        "#define CLDNAV_ALIGNOF(t) _Alignof(t)",
-        "#endif",
-        "",
-    ];
-    for line in preamble {
-        out.push_str(line);
-        out.push('\n');
-    }
-    out.push_str("/* Capacities. */\n");
-    for (name, value) in &layout.capacities {
-        match value {
-            Constant::Count(v) => {
-                let _ = writeln!(out, "#define CLDNAV_{name} {v}u");
-            }
-            Constant::Real(v) => {
-                let _ = writeln!(out, "#define CLDNAV_{name} {v:e}");
-            }
-        }
-    }
-    out.push_str("\n/* Event ids a client notifies on the wake service after sending. */\n");
-    for (name, value) in &layout.wake_events {
-        let _ = writeln!(out, "#define CLDNAV_{name} {value}u");
-    }
-    out.push_str("\n/* Services: the name is \"<prefix>/<leaf>\" (default prefix \"cldnav\"). Open them with\n * exactly these settings: iceoryx2 refuses, or later processes fail, otherwise. */\n");
-    out.push_str("#define CLDNAV_DEFAULT_PREFIX \"cldnav\"\n");
-    for s in &layout.services {
-        let tag = upper_snake(&s.leaf);
-        let _ = writeln!(out, "#define CLDNAV_SERVICE_{tag} \"{}\" /* {} */", s.leaf, s.pattern.name());
-        for (k, v) in &s.settings {
-            let _ = writeln!(out, "#define CLDNAV_SERVICE_{tag}_{} {v}u", k.to_ascii_uppercase());
-        }
-    }
-    out.push('\n');
-    c_enum(&mut out, "cldnav_PlanStatusCode", "CLDNAV_STATUS", "PlanSample.status", &layout.status_codes);
-    c_enum(&mut out, "cldnav_ProgressCode", "CLDNAV_PROGRESS", "PlanSample.progress", &layout.progress_codes);
-    c_enum(&mut out, "cldnav_ControlKind", "CLDNAV_CONTROL", "ControlRequest.kind", &layout.control_kinds);
-    c_enum(&mut out, "cldnav_SchemeCode", "CLDNAV_SCHEME", "ControlRequest.scheme", &layout.scheme_codes);
-    for t in &layout.types {
-        let c_name = c_struct_name(t.name);
-        let _ = writeln!(out, "/** iceoryx2 type name of {c_name}: the payload's type name on every service. */");
-        let _ = writeln!(out, "#define CLDNAV_{}_TYPE_NAME \"{}\"", upper_snake(t.name), t.type_name);
-        let _ = writeln!(out, "typedef struct {c_name} {{");
-        for f in &t.fields {
-            let dims: String = f.ty.shape.iter().map(|n| format!("[{n}]")).collect();
-            let _ = writeln!(out, "    {} {}{dims}; /* offset {} */", f.ty.element.c(), f.name, f.offset);
-        }
-        let _ = writeln!(out, "}} {c_name};\n");
-    }
-    out.push_str("/* The layout, checked by the compiler. */\n");
-    for t in &layout.types {
-        let c_name = c_struct_name(t.name);
-        let _ = writeln!(out, "CLDNAV_STATIC_ASSERT(sizeof({c_name}) == {}, \"size of {c_name}\");", t.size);
-        let _ =
-            writeln!(out, "CLDNAV_STATIC_ASSERT(CLDNAV_ALIGNOF({c_name}) == {}, \"alignment of {c_name}\");", t.align);
-        for f in &t.fields {
-            let _ = writeln!(
-                out,
-                "CLDNAV_STATIC_ASSERT(offsetof({c_name}, {}) == {}, \"offset of {c_name}.{}\");",
-                f.name, f.offset, f.name
-            );
-        }
-    }
-    out.push_str("\n#ifdef __cplusplus\n} /* extern \"C\" */\n#endif\n\n#endif /* CLDNAV_H */\n");
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -620,15 +401,10 @@ mod tests {
     }
 
     #[test]
-    fn codes_and_services_are_complete() {
+    fn codes_are_complete() {
         assert_eq!(status_codes().first().map(|c| c.name.as_str()), Some("Ok"));
         assert_eq!(scheme_codes().len(), 5);
         assert_eq!(status_codes().last().map(|c| (c.name.as_str(), c.value)), Some(("Stalled", 7)));
         assert_eq!(progress_codes().len(), 5);
-        let services = service_layouts().unwrap();
-        assert_eq!(services.len(), 6);
-        let state = &services[0];
-        assert_eq!(state.leaf, "state");
-        assert!(state.settings.contains(&("history_size", 1)));
     }
 }

@@ -374,12 +374,12 @@ impl Client {
     /// between polls with `sched_yield`), then blocks on the daemon's plan-ready event for the
     /// rest.
     ///
-    /// Blocking costs a wake-up once the plan is sent: a few microseconds when this process
-    /// slept only briefly, but 100-150 us after sleeping through a solve on the 2-core virtual
-    /// machines we measure on (an idle virtual CPU is halted at once and woken by an
-    /// inter-processor interrupt through the host). Spinning removes that wake-up at the price
-    /// of a busy core while the plan is computed: use it when the robot has a core to spare and
-    /// waits for its plan anyway (`cldnav demo --fast --spin` measures both).
+    /// Blocking costs a wake-up once the plan is sent, small when this process slept only
+    /// briefly, large after sleeping through a solve on a virtual machine that halts an idle
+    /// CPU at once and wakes it by an inter-processor interrupt through the host (figures:
+    /// docs/latency.md). Spinning removes that wake-up at the price of a busy core while the
+    /// plan is computed: use it when the robot has a core to spare and waits for its plan
+    /// anyway (`cldnav demo --fast --spin` measures both).
     pub fn next_plan_spin(&mut self, timeout: Duration, spin: Duration) -> Result<Option<PlanView>, ReceiveError> {
         let started = Instant::now();
         let spin_until = started + spin.min(timeout);

@@ -1,45 +1,40 @@
 //! The replan's time budget: a deadline counted from the moment [`Planner::plan`] was called,
 //! what is left of it, and whether one more MM iteration, and its solve, fit.
 //!
-//! The rules:
+//! The rules (the measurements behind each: docs/replan-speed.md, section "The deadline's
+//! rules: the figures behind them"):
 //! - MM does not start an iteration that its running estimate says will overrun. The estimate
 //!   is the slowest iteration of this replan so far, and before the first one the slowest first
 //!   iteration the planner has seen recently (kept in the [`Planner`], decaying).
 //! - A stamped program is not handed to Clarabel unless its solve is predicted to fit in what
 //!   is left: Clarabel's setup and first factorization cannot be interrupted (it looks at its
-//!   clock only after each interior-point iteration), and on 64 octagons they alone took 5-7 ms,
-//!   so a solve started in the last few milliseconds overran the deadline and returned nothing
-//!   (measured: 7 of the first 21 replans of `deadline-grid64.toml` at 10 ms, issue 14). Costs
-//!   are learned per interior-point iteration and unit of program size
-//!   ([`ProgramSize::work_units`]): on this project's machine 50-93 ns over every solve of the
-//!   factory and 64-octagon runs, a spread of 2x between programs of 3,500 and 23,000 units.
-//!   The setup ([`SETUP_IP_ITERATIONS`]) must fit at the slowest recent cost, the whole solve
+//!   clock only after each interior-point iteration) and take milliseconds on a large program,
+//!   so a solve started too late overruns the deadline and returns nothing. Costs are learned
+//!   per interior-point iteration and unit of program size ([`ProgramSize::work_units`]), so
+//!   that one learned figure holds for programs of very different sizes. The setup
+//!   ([`SETUP_IP_ITERATIONS`]) must fit at the slowest recent cost, the whole solve
 //!   ([`EXPECTED_IP_ITERATIONS`] + 1) at the typical one (the cheapest of the last replan that
-//!   solved): predicting the whole solve at the slowest starved MM (`affords_solve` says how
-//!   much). Before any solve has been seen the cost is [`PRIOR_RATE_NS`], and only the setup has
-//!   to fit: the first solve is then tried, stopped at the deadline's instant if need be, and
+//!   solved): predicting the whole solve at the slowest starves MM (`affords_solve` says why).
+//!   Before any solve has been seen the cost is [`PRIOR_RATE_NS`], and only the setup has to
+//!   fit: the first solve is then tried, stopped at the deadline's instant if need be, and
 //!   teaches the cost.
 //! - Clarabel is stopped at an instant (a termination callback, checked after each of its
 //!   interior-point iterations): what remains less one and a half interior-point iterations of
 //!   the program at hand (a solve stopped there ends up to one iteration late) and 1.25 times the
 //!   expected evaluation of its candidate (learned per unit of size like the solve: it grows
-//!   with the pairs, 0.1-0.2 ms on small programs, 0.7 ms on 64 octagons). Clarabel's own time
-//!   limit was used before; it counts from the start of its iterations and leaves out its setup,
-//!   and solves stopped by it ended up to 0.9 ms past the deadline when an iteration cost twice
-//!   what was learned (factory at 10 ms, 5 of 117 replans in one run).
+//!   with the pairs). Not Clarabel's own time limit: it counts from the start of its iterations
+//!   and leaves out its setup, so a solve it stops can end past the deadline.
 //! - The end of the budget is kept for verifying the final iterate: a tenth of the deadline, or
 //!   1.25 times the slowest recent verification when that is more.
 //!
 //! Every learned figure but the typical cost is the slowest recent one, and each decays at
 //! every replan (by [`IterationEstimate::DECAY`]), also at one that ran no iteration or no
 //! solve: a replan starved by an estimate learns nothing new, so without that decay one slow
-//! replan (a load spike, one crowded scene) would keep every later replan from optimising at all
-//! (measured: on 64 octagons with a 10 ms deadline, one iteration in 111 replans; issue 14). The
-//! slowest cost per unit of size decays no lower than the lowest a replan has shown: it is the
-//! machine's, not the scene's (the scene's size is counted apart), and decayed towards zero it
-//! let a program that could not finish be started every seventh replan or so, to overrun by 3 ms
-//! (cold replans of 64 octagons at 10 ms). Work before MM (pruning, the guide, the seeds) counts
-//! against the same deadline.
+//! replan (a load spike, one crowded scene) would keep every later replan from optimising at
+//! all. The slowest cost per unit of size decays no lower than the lowest a replan has shown:
+//! it is the machine's, not the scene's (the scene's size is counted apart), and decayed
+//! towards zero it lets programs that cannot finish be started again, to overrun. Work before
+//! MM (pruning, the guide, the seeds) counts against the same deadline.
 //!
 //! [`Planner::plan`]: super::Planner::plan
 //! [`Planner`]: super::Planner
@@ -49,16 +44,18 @@ use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
 
-/// Interior-point iterations a solve is predicted to take: the median over the factory and
-/// 64-octagon runs was 18-21 (the most 28-30). A solve that needs more is stopped at the
-/// deadline's instant; a prediction is only to avoid starting solves that cannot finish.
+/// Interior-point iterations a solve is predicted to take: about the median of the factory and
+/// 64-octagon runs (docs/replan-speed.md, section "The deadline's rules: the figures behind
+/// them"). A solve that needs more is stopped at the deadline's instant; a prediction is only to
+/// avoid starting solves that cannot finish.
 pub(crate) const EXPECTED_IP_ITERATIONS: f64 = 20.0;
 /// Clarabel's setup and first factorization, in interior-point iterations (the setup alone was
 /// 12.5 % of a solve of 21 iterations, docs/solver-settings.md; one more for the factorization).
 pub(crate) const SETUP_IP_ITERATIONS: f64 = 3.0;
 /// The cost of an interior-point iteration per unit of program size, nanoseconds, assumed
-/// before any solve was seen: about twice the slowest measured on this project's machine
-/// (93 ns), so that a machine twice as slow is still not surprised by its first solve.
+/// before any solve was seen: about twice the slowest seen on the project's machine
+/// (docs/replan-speed.md, section "The deadline's rules: the figures behind them"), so that a
+/// machine twice as slow is still not surprised by its first solve.
 pub(crate) const PRIOR_RATE_NS: f64 = 200.0;
 
 /// What the deadline did to one replan (recorded in its diagnostics and carried on the wire).
@@ -242,9 +239,10 @@ impl Budget {
     /// limit at the slowest recent cost (the setup cannot be interrupted), and, once a cost has
     /// been learned, the whole solve fits at the typical one (the cheapest of the last replan
     /// that solved). The whole solve is predicted at the typical cost, not the slowest: a
-    /// prediction that errs long starves MM on a history of slow solves (measured: a 10 ms
-    /// deadline on factory left MM out of 64-116 of 117 replans in 4 of 10 runs), one that errs
-    /// short only starts a solve that is then stopped at the deadline's instant.
+    /// prediction that errs long starves MM on a history of slow solves (evidence:
+    /// docs/replan-speed.md, the table "Kept", row "the whole solve predicted at the typical
+    /// cost"), one that errs short only starts a solve that is then stopped at the deadline's
+    /// instant.
     pub(crate) fn affords_solve(&self, units: usize) -> bool {
         let limit_ms = self.solve_window_ms(units);
         let setup_fits = SETUP_IP_ITERATIONS * self.rate_ns() * units as f64 * 1e-6 <= limit_ms;

@@ -5,8 +5,9 @@
 //! The forecast: robots publish their state periodically; once the daemon has seen two equal
 //! gaps between states it expects the next one a gap after the last, blocks until shortly
 //! before that and polls through it, so that a state arriving on time finds the daemon awake
-//! instead of paying a blocked process's wake-up (100-150 us on the 2-core virtual machines we
-//! measure on, against a few microseconds when polled).
+//! instead of paying a blocked process's wake-up, which on virtual machines that halt an idle
+//! CPU costs far more than a poll (evidence: docs/latency.md, section "What costs what on these
+//! machines").
 
 use std::time::{Duration, Instant};
 
@@ -96,9 +97,9 @@ impl Pacer {
             return Ok(Woken::Stop);
         }
         // A short spin before blocking: a robot in lockstep publishes its next state a few
-        // hundred microseconds after its plan, and waking a blocked process costs ~100 us on
-        // these machines (measured with `cldnav demo --fast`). At 5 Hz the spin costs 0.5 % of
-        // a core. A sample found here is served at once, with no system call on its way.
+        // hundred microseconds after its plan, and waking a blocked process costs more than
+        // that spin (docs/latency.md). At 5 Hz the spin costs 0.5 % of a core. A sample found
+        // here is served at once, with no system call on its way.
         let mut ready = poll_until(ports, Instant::now() + SPIN_BEFORE_BLOCKING);
         if !ready {
             ready = clear_and_look(ports)?;
@@ -144,8 +145,8 @@ fn sleep_then_poll(ports: &Ports, from: Instant, until: Instant) -> Result<Optio
 
 /// Polls until a sample is pending or `deadline`, giving the core to a runnable thread
 /// between polls: a robot process woken by the plan just sent may have been placed on
-/// this core, and would otherwise wait for the poll to end (measured: ~1 ms deliveries in
-/// 40 % of paced demo steps before the yield).
+/// this core, and would otherwise wait for the poll to end (evidence: docs/latency.md,
+/// section "What the daemon does about it").
 fn poll_until(ports: &Ports, deadline: Instant) -> bool {
     loop {
         if ports.pending() {

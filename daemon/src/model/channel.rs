@@ -6,9 +6,10 @@
 //! server's antennas (maximum-ratio combining over N antennas multiplies the SNR by N; set it
 //! to 1 for the single-antenna formula).
 //!
-//! Surrogate (DESIGN.md section 2): with `x = r^alpha`, `y = r*^alpha` and `1/x >= 2/y - x/y^2`,
-//! `Gamma >= Gamma~ = log2(1 + c (2 - rho))`, `c = N beta p / (sigma^2 r*^alpha)`,
-//! `rho = (r / r*)^alpha`, tight in value and gradient at `r = r*`. It is evaluated as
+//! Surrogate (docs/design.md, section 2): with `x = r^alpha`, `y = r*^alpha` and
+//! `1/x >= 2/y - x/y^2`, `Gamma >= Gamma~ = log2(1 + c (2 - rho))`,
+//! `c = N beta p / (sigma^2 r*^alpha)`, `rho = (r / r*)^alpha`, tight in value and gradient at
+//! `r = r*`. It is evaluated as
 //! `log2(c) + log2(k - rho)` with `k = 2 + 1/c`, which keeps the exponential cone's argument
 //! near 1 instead of near the SNR.
 //!

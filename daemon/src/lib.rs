@@ -7,7 +7,7 @@
 //! TOML format and the built-in scenes); above them the wings: [`service`] (the daemon over
 //! iceoryx2), [`trace`] (MCAP records, reader, replay), [`sim`] (the simulated world, the
 //! closed-loop simulator, the demo's robot, the comparison's reports), [`fit`] (models from
-//! data) and [`bench`]. Nothing below imports upward; `tests/layering.rs` checks it.
+//! data) and [`bench`](mod@bench). Nothing below imports upward; `tests/layering.rs` checks it.
 #![deny(missing_docs)]
 
 pub mod bench;

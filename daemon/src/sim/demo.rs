@@ -1,7 +1,7 @@
 //! The simulated robot of `cldnav demo`: a separate process from the daemon, talking to it only
 //! through the client crate (shared memory). It publishes the scene's obstacles (in a scene with
-//! movers, every tick where they are then, with their velocities) and its state,
-//! drives with the plans it receives in the simulated [`World`] (exact robot model, data
+//! movers, every tick where they are then, with their velocities) and its state, drives with
+//! the plans it receives in the simulated `World` (`sim/world.rs`: exact robot model, data
 //! credited on the scenario's true channel, exact clearance), and reports latency percentiles.
 //!
 //! At `rate_hz = 1 / T0` (the paper's 5 Hz) it runs in lockstep: publish the state, wait for the

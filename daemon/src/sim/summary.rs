@@ -221,7 +221,7 @@ pub fn stall_report_delay(scenario: &Scenario, run: &Run) -> Option<f64> {
     Some((first - still.since(first)) as f64 * scenario.mission.settings.step_s)
 }
 
-/// The first step at which the robot had stood still (see [`Stillness`]) for longer than the
+/// The first step at which the robot had stood still (see `Stillness`) for longer than the
 /// stall window plus one step, short of the goal, while no plan since the standstill began said
 /// `stalled` or `waiting`; with how long it had stood. `None` for a run that never stood still
 /// in silence.

@@ -168,6 +168,39 @@ fn port_error(prefix: &str, s: Service, source: PortError) -> ConnectError {
 impl Client {
     /// Opens the daemon's services under `prefix` (default [`schema::DEFAULT_PREFIX`]). The
     /// daemon need not run yet: samples published before it starts reach it as history.
+    ///
+    /// One round trip (it needs a running daemon, `cldnav daemon --scenario factory`):
+    ///
+    /// ```no_run
+    /// use std::time::Duration;
+    ///
+    /// use cldnav_client::schema::{PlanStatusCode, DEFAULT_PREFIX};
+    /// use cldnav_client::{Client, MotionWire};
+    ///
+    /// fn main() -> Result<(), Box<dyn std::error::Error>> {
+    ///     let mut client = Client::connect(DEFAULT_PREFIX)?;
+    ///     // What perception sees (convex polygons, world frame): a crate, and a cart moving
+    ///     // at 0.5 m/s along y.
+    ///     let crate_box = vec![[3.4, 4.7], [4.6, 4.7], [4.6, 5.7], [3.4, 5.7]];
+    ///     let cart = vec![[6.5, 2.0], [7.5, 2.0], [7.5, 2.6], [6.5, 2.6]];
+    ///     client.publish_obstacles(&[crate_box, cart], &[MotionWire::STATIC, MotionWire::velocity(0.0, 0.5)])?;
+    ///     // The state measured now: pose (x, y, theta) and the control being applied (v, omega).
+    ///     let sequence = client.publish_state([1.0, 5.0, 0.0], [0.0, 0.0])?;
+    ///
+    ///     let plan = client.next_plan(Duration::from_millis(500))?.ok_or("no plan within 500 ms")?;
+    ///     if plan.state_sequence != sequence {
+    ///         return Err(format!("the plan answers state {}, not {sequence}", plan.state_sequence).into());
+    ///     }
+    ///     match plan.status_code() {
+    ///         Some(PlanStatusCode::Ok | PlanStatusCode::Degraded) => {
+    ///             let [v, omega] = plan.controls()[0];
+    ///             println!("apply v = {v:.2} m/s, omega = {omega:.2} rad/s for one step");
+    ///         }
+    ///         other => println!("no plan to follow ({other:?}): {}; stop the robot", plan.reason()),
+    ///     }
+    ///     Ok(())
+    /// }
+    /// ```
     pub fn connect(prefix: &str) -> Result<Self, ConnectError> {
         let node = NodeBuilder::new().create::<ipc::Service>().map_err(ConnectError::Node)?;
         let state = services::state(&node, prefix)?

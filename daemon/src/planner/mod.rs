@@ -179,6 +179,31 @@ impl Planner {
     /// `diagnostics.solve_ms` is the wall time of the whole call, releasing the replan's
     /// working memory included; `diagnostics.deadline` says whether the deadline cut MM short
     /// and whether the call overran it.
+    ///
+    /// One cold replan from the start of the built-in `factory` scene:
+    ///
+    /// ```
+    /// use cldnav::planner::{PlanStatus, Planner, Snapshot, WarmStart};
+    /// use cldnav::scenario::Scenario;
+    ///
+    /// let sc = Scenario::load("factory")?;
+    /// let ledger = sc.mission.empty_ledger(); // nothing collected yet
+    /// let snapshot = Snapshot::new(sc.start_state(), &sc.obstacles, &sc.mission, &ledger);
+    /// let mut planner = Planner::new();
+    /// let mut warm = WarmStart::default(); // no previous plan
+    /// let outcome = planner.plan(&snapshot, &mut warm);
+    ///
+    /// // A plan to follow (`Degraded` if MM stopped early), verified against the true shapes.
+    /// assert!(matches!(outcome.status, PlanStatus::Ok | PlanStatus::Degraded), "{:?}", outcome.status);
+    /// let h = sc.mission.settings.horizon;
+    /// assert_eq!(outcome.plan.controls.len(), h);
+    /// assert_eq!(outcome.plan.states.len(), h + 1);
+    /// assert!(outcome.plan.clearance.iter().all(|c| *c >= sc.mission.settings.d_min));
+    /// let [v, omega] = outcome.plan.controls[0]; // what the robot applies for one step T0
+    /// assert!(v > 0.0 && omega.is_finite(), "it drives off towards the goal");
+    /// // The next replan, from the next state, is warm-started from `warm`.
+    /// # Ok::<(), cldnav::scenario::ScenarioError>(())
+    /// ```
     pub fn plan(&mut self, snapshot: &Snapshot<'_>, warm: &mut WarmStart) -> PlanOutcome {
         let started = std::time::Instant::now();
         let mut budget = deadline::Budget::new(started, snapshot.mission.settings.deadline(), self.estimate);

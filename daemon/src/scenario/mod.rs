@@ -98,6 +98,30 @@ impl Scenario {
     }
 
     /// Loads a built-in scenario by name, or else a TOML file at that path.
+    ///
+    /// ```
+    /// use cldnav::scenario::{load_text, Scenario, ScenarioError};
+    ///
+    /// let factory = Scenario::load("factory")?;
+    /// assert_eq!(factory.start, [1.0, 5.0, 0.0]); // x, y (m), heading (rad)
+    /// assert_eq!(factory.obstacles.len(), 8);
+    /// assert_eq!(factory.obstacle_names[0], "crate");
+    ///
+    /// // A path that is no built-in name and no file: `Io`, with the path.
+    /// let missing = Scenario::load("no/such/scene.toml");
+    /// assert!(matches!(missing, Err(ScenarioError::Io { ref path, .. }) if path == "no/such/scene.toml"));
+    ///
+    /// // A value out of its domain: `Invalid`, naming the field.
+    /// let text = load_text("factory")?.replace(r#"kinematics = "unicycle""#, r#"kinematics = "tank""#);
+    /// match Scenario::from_toml(&text) {
+    ///     Err(ScenarioError::Invalid { field, message }) => {
+    ///         assert_eq!(field, "robot.kinematics");
+    ///         assert!(message.contains("tank"), "{message}");
+    ///     }
+    ///     other => panic!("expected a field error, got {other:?}"),
+    /// }
+    /// # Ok::<(), ScenarioError>(())
+    /// ```
     pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
         Self::from_toml(&load_text(name_or_path)?)
     }

@@ -191,6 +191,39 @@ impl Client {
     /// fails with [`ConnectError::RobotConnected`] (resources of dead processes, a robot killed
     /// earlier, are cleaned first). The daemon enforces the same on its side: it plans only the
     /// first state publisher's states while that one is connected.
+    ///
+    /// One round trip (it needs a running daemon, `cldnav daemon --scenario factory`):
+    ///
+    /// ```no_run
+    /// use std::time::Duration;
+    ///
+    /// use cldnav_client::schema::{PlanStatusCode, DEFAULT_PREFIX};
+    /// use cldnav_client::{Client, MotionWire};
+    ///
+    /// fn main() -> Result<(), Box<dyn std::error::Error>> {
+    ///     let mut client = Client::connect(DEFAULT_PREFIX)?;
+    ///     // What perception sees (convex polygons, world frame): a crate, and a cart moving
+    ///     // at 0.5 m/s along y.
+    ///     let crate_box = vec![[3.4, 4.7], [4.6, 4.7], [4.6, 5.7], [3.4, 5.7]];
+    ///     let cart = vec![[6.5, 2.0], [7.5, 2.0], [7.5, 2.6], [6.5, 2.6]];
+    ///     client.publish_obstacles(&[crate_box, cart], &[MotionWire::STATIC, MotionWire::velocity(0.0, 0.5)])?;
+    ///     // The state measured now: pose (x, y, theta) and the control being applied (v, omega).
+    ///     let sequence = client.publish_state([1.0, 5.0, 0.0], [0.0, 0.0])?;
+    ///
+    ///     let plan = client.next_plan(Duration::from_millis(500))?.ok_or("no plan within 500 ms")?;
+    ///     if plan.state_sequence != sequence {
+    ///         return Err(format!("the plan answers state {}, not {sequence}", plan.state_sequence).into());
+    ///     }
+    ///     match plan.status_code() {
+    ///         Some(PlanStatusCode::Ok | PlanStatusCode::Degraded) => {
+    ///             let [v, omega] = plan.controls()[0];
+    ///             println!("apply v = {v:.2} m/s, omega = {omega:.2} rad/s for one step");
+    ///         }
+    ///         other => println!("no plan to follow ({other:?}): {}; stop the robot", plan.reason()),
+    ///     }
+    ///     Ok(())
+    /// }
+    /// ```
     pub fn connect(prefix: &str) -> Result<Self, ConnectError> {
         let node = NodeBuilder::new().create::<ipc::Service>().map_err(ConnectError::Node)?;
         let state_service = services::state(&node, prefix)?;
@@ -404,12 +437,12 @@ impl Client {
     /// between polls with `sched_yield`), then blocks on the daemon's plan-ready event for the
     /// rest.
     ///
-    /// Blocking costs a wake-up once the plan is sent: a few microseconds when this process
-    /// slept only briefly, but 100-150 us after sleeping through a solve on the 2-core virtual
-    /// machines we measure on (an idle virtual CPU is halted at once and woken by an
-    /// inter-processor interrupt through the host). Spinning removes that wake-up at the price
-    /// of a busy core while the plan is computed: use it when the robot has a core to spare and
-    /// waits for its plan anyway (`cldnav demo --fast --spin` measures both).
+    /// Blocking costs a wake-up once the plan is sent, small when this process slept only
+    /// briefly, large after sleeping through a solve on a virtual machine that halts an idle
+    /// CPU at once and wakes it by an inter-processor interrupt through the host (figures:
+    /// docs/latency.md). Spinning removes that wake-up at the price of a busy core while the
+    /// plan is computed: use it when the robot has a core to spare and waits for its plan
+    /// anyway (`cldnav demo --fast --spin` measures both).
     pub fn next_plan_spin(&mut self, timeout: Duration, spin: Duration) -> Result<Option<PlanView>, ReceiveError> {
         let started = Instant::now();
         let spin_until = started + spin.min(timeout);

@@ -9,7 +9,7 @@ use cldnav_schema::{
     SchemeCode, WeightsWire, DEADLINE_CUT_SHORT, DEADLINE_OVERRAN, MAX_HORIZON, MAX_SENSORS, TEXT_LEN,
 };
 
-use crate::model::geometry::{ConvexPolygon2, Vec2};
+use crate::model::geometry::{ConvexPolygon2, PolygonError, Vec2};
 use crate::model::motion::ObstacleMotion;
 use crate::planner::mission::Mission;
 use crate::planner::progress::{Progress, ProgressKind};
@@ -174,8 +174,9 @@ pub(crate) fn scheme(code: SchemeCode) -> Scheme {
     }
 }
 
-/// Validates an obstacle sample and converts its polygons; a polygon the geometry refuses
-/// after validation is reported as degenerate.
+/// Validates an obstacle sample and converts its polygons. The polygon type runs the wire's own
+/// check (`check_convex`), so what validation passed it builds; should it refuse one all the
+/// same, its refusal is reported as it is, with its vertex.
 pub(crate) fn polygons(sample: &ObstacleSample) -> Result<Vec<ConvexPolygon2>, InputError> {
     validate::obstacles(sample)?;
     sample
@@ -184,8 +185,14 @@ pub(crate) fn polygons(sample: &ObstacleSample) -> Result<Vec<ConvexPolygon2>, I
         .enumerate()
         .map(|(i, p)| {
             let v: Vec<Vec2> = p.used().iter().map(|v| Vec2::new(v[0], v[1])).collect();
-            ConvexPolygon2::new(&v)
-                .map_err(|_| InputError::BadPolygon { obstacle: i, issue: PolygonIssue::Degenerate(0) })
+            ConvexPolygon2::new(&v).map_err(|e| {
+                let issue = match e {
+                    PolygonError::NotConvex(j) => PolygonIssue::NotConvex(j),
+                    PolygonError::Degenerate(j) | PolygonError::NotFinite(j) => PolygonIssue::Degenerate(j),
+                    PolygonError::TooFewVertices(_) => PolygonIssue::Degenerate(0),
+                };
+                InputError::BadPolygon { obstacle: i, issue }
+            })
         })
         .collect()
 }

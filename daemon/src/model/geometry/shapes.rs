@@ -88,7 +88,10 @@ impl ConvexPolygon2 {
         if let Some(i) = vertices.iter().position(|v| !v.x.is_finite() || !v.y.is_finite()) {
             return Err(PolygonError::NotFinite(i));
         }
-        let area2: f64 = (0..n).map(|i| vertices[i].perp(&vertices[(i + 1) % n])).sum();
+        // Relative to the first vertex, as the wire's check sums it: far from the origin the
+        // absolute cross products of a tiny polygon cancel to nothing, or to the wrong sign.
+        let origin = vertices[0];
+        let area2: f64 = (0..n).map(|i| (vertices[i] - origin).perp(&(vertices[(i + 1) % n] - origin))).sum();
         if !area2.is_finite() || area2 == 0.0 {
             return Err(PolygonError::Degenerate(0));
         }

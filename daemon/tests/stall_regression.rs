@@ -103,3 +103,44 @@ fn a_car_that_can_reverse_backs_up_to_reach_a_goal_beside_it() {
     assert_eq!(silent_standstill(&sc, &r), None);
     assert_ne!(r.end, EndReason::Deadlock, "a deadlock without a report");
 }
+
+/// Issue 23, finding 6: `demo --rate-hz 50` in soak mode published about 144 `Stalled` plans
+/// ("no descent") per lap on a robot that finished every lap. At the goal the demo puts the
+/// robot back at the start; the progress monitor's window then still held the previous lap's
+/// samples at the goal, so the robot seemed to have lost the whole lap. A robot moved farther
+/// than it could drive is a new start for the monitor: no `Stalled` plan until a window of the
+/// new lap says so.
+#[test]
+fn a_robot_put_back_at_the_start_after_a_lap_is_not_reported_stalled() {
+    use cldnav::planner::{PlanStatus, Planner, RobotState, Snapshot, WarmStart};
+    let sc = Scenario::load("factory").expect("built in");
+    let m = &sc.mission;
+    let ledger = m.empty_ledger();
+    let (mut planner, mut warm) = (Planner::new(), WarmStart::default());
+    let dt = 0.02; // 50 Hz, as the soak publishes states
+                   // The first lap from near the goal, the second from the start for 5 s (the window is 3 s).
+    let (mut pose, mut control, mut laps) = ([17.0, 5.0, 0.0], [0.0, 0.0], 0);
+    let (mut stalled, mut second_lap_steps) = (Vec::new(), 0);
+    for k in 0..2000 {
+        let time_s = k as f64 * dt;
+        let snap = Snapshot::new(RobotState { pose, control, time_s }, &sc.obstacles, m, &ledger);
+        let out = planner.plan(&snap, &mut warm);
+        if let PlanStatus::Stalled(reason) = &out.status {
+            stalled.push(format!("{time_s:.2} s, lap {laps}: {reason}"));
+        }
+        control = out.plan.controls.first().copied().unwrap_or([0.0, 0.0]);
+        pose = *m.robot.kinematics.rollout(pose, &[control], dt).last().expect("a state");
+        let goal = m.goal();
+        if laps == 0 && (pose[0] - goal.x).hypot(pose[1] - goal.y) <= m.goal_tolerance {
+            laps = 1;
+            (pose, control) = (sc.start, [0.0, 0.0]);
+        }
+        second_lap_steps += usize::from(laps == 1);
+        if second_lap_steps * 20 >= 5000 {
+            break;
+        }
+    }
+    assert_eq!(second_lap_steps, 250, "the first lap ended and the second ran 5 s");
+    assert!(pose[0] > sc.start[0] + 2.0, "the second lap advances: {pose:?}");
+    assert!(stalled.is_empty(), "{} Stalled plans: {:?}", stalled.len(), &stalled[..stalled.len().min(3)]);
+}

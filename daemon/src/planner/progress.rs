@@ -73,6 +73,11 @@ impl ProgressSample {
     }
 }
 
+/// How much farther than it can drive a robot may seem to move between two states before the
+/// progress monitor takes it as moved (put back, relocalised), metres: well above a
+/// localisation's correction, well below a lap.
+pub const MOVED_M: f64 = 0.5;
+
 /// Whether the robot is getting anywhere (see the module documentation). Carried in the plan's
 /// diagnostics and, as a progress code, on the wire (`service::wire` converts it).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
@@ -233,7 +238,8 @@ impl Monitor {
             to_goal_m: (here - m.goal()).norm(),
             route_to_go_m: judged.route_to_go_m,
         };
-        let anchor = self.record(now, m.settings.stall_window_s, m.settings.step_s);
+        let top_speed = m.robot.limits.max[0].abs().max(m.robot.limits.min[0].abs());
+        let anchor = self.record(now, m.settings.stall_window_s, m.settings.step_s, top_speed);
         if now.to_goal_m <= m.goal_tolerance {
             return Progress::AtGoal;
         }
@@ -252,10 +258,18 @@ impl Monitor {
     /// Adds `now` (unless the newest sample is less than half a step old), drops what lies
     /// before the window's anchor, and returns the anchor: the newest sample at least a window
     /// old.
-    fn record(&mut self, now: ProgressSample, window: f64, step: f64) -> Option<ProgressSample> {
+    ///
+    /// The log starts anew when time runs backwards or skips more than a window, and when the
+    /// robot was moved: its distance to the goal changed by more than it can drive at
+    /// `top_speed` in the time since the newest sample, plus [`MOVED_M`]. A robot put back at the
+    /// start (the demo's next lap), relocalised or carried has not stalled over the window
+    /// before; until a window of the new samples says so it is not judged (issue 23: 148
+    /// `Stalled` plans a lap at 50 Hz).
+    fn record(&mut self, now: ProgressSample, window: f64, step: f64, top_speed: f64) -> Option<ProgressSample> {
         if let Some(last) = self.samples.last() {
             let dt = now.time_s - last.time_s;
-            if !(0.0..=window + step).contains(&dt) || !dt.is_finite() {
+            let moved = (now.to_goal_m - last.to_goal_m).abs() > top_speed * dt.max(0.0) + MOVED_M;
+            if !(0.0..=window + step).contains(&dt) || !dt.is_finite() || moved {
                 self.samples.clear();
             }
         }

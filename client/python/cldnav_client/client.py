@@ -53,6 +53,18 @@ class ConnectError(CldnavError):
         self.cause = cause
 
 
+class RobotConnectedError(CldnavError):
+    """Another live process already publishes states on ``prefix``: one robot per prefix (the
+    daemon plans only the first robot's states; a second one's would be dropped)."""
+
+    def __init__(self, prefix: str):
+        super().__init__(
+            f'another robot is connected to prefix "{prefix}" (a live process publishes its states there); '
+            "one robot per prefix: stop it, or use another prefix"
+        )
+        self.prefix = prefix
+
+
 class InvalidSampleError(CldnavError, ValueError):
     """A sample refused before sending; ``field`` names the offending field (as the daemon would)."""
 
@@ -329,7 +341,13 @@ class Client:
     def __init__(self, prefix: str, node):
         self.prefix = prefix
         self._node = node
-        self._state = _port(f"{prefix}/state", "a publisher", _open_pub_sub(node, prefix, "state", StateSample).publisher_builder().create)
+        state_service = _open_pub_sub(node, prefix, "state", StateSample)
+        self._state = _port(f"{prefix}/state", "a publisher", state_service.publisher_builder().create)
+        # One robot per prefix, as the Rust client: dead processes' ports are removed first.
+        if state_service.dynamic_config.number_of_publishers > 1:
+            state_service.try_cleanup_dead_nodes()
+            if state_service.dynamic_config.number_of_publishers > 1:
+                raise RobotConnectedError(prefix)
         self._obstacles = _port(
             f"{prefix}/obstacles", "a publisher", _open_pub_sub(node, prefix, "obstacles", ObstacleSample).publisher_builder().create
         )

@@ -4,11 +4,12 @@ requests and responses both ways."""
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
 
-from cldnav_client import ControlKind, InvalidSampleError, PlanStatus, SchemeCode, control_request, set_deadline_request
+from cldnav_client import Client, ControlKind, InvalidSampleError, RobotConnectedError, PlanStatus, SchemeCode, control_request, set_deadline_request
 from cldnav_client import set_reference_request, set_scheme_request, set_sensor_request, set_weights_request
 from cldnav_client.geometry import clearance, unicycle_step
 
@@ -87,3 +88,18 @@ def test_a_deadline_set_over_the_control_channel_reaches_the_plan(client):
     assert r.accepted and "deadline set to 100 ms" in r.message, r.message
     with pytest.raises(InvalidSampleError, match="control.deadline_us"):
         set_deadline_request(0.01)
+
+
+def test_a_second_robot_on_the_prefix_fails_at_connect(client):
+    """One robot per prefix (as the Rust client): a second connect fails loudly, the first one
+    keeps being planned."""
+    with pytest.raises(RobotConnectedError, match="another robot is connected"):
+        Client.connect(client.prefix)
+    seq = client.publish_state((1.0, 5.0, 0.0), (0.0, 0.0))
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline:
+        plan = client.next_plan(timeout=0.5)
+        if plan is not None and plan.state_sequence == seq:
+            break
+    else:
+        pytest.fail("no plan for the first robot's state")

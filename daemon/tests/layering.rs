@@ -125,8 +125,7 @@ fn schema_paths(text: &str) -> Vec<String> {
     text.match_indices("cldnav_schema::")
         .map(|(i, m)| {
             let rest = &text[i + m.len()..];
-            let end =
-                rest.find(|c: char| c == ';' || c == '(' || c == ')' || c == '`' || c == '\n').unwrap_or(rest.len());
+            let end = rest.find([';', '(', ')', '`', '\n']).unwrap_or(rest.len());
             rest[..end].trim().to_string()
         })
         .collect()

@@ -62,8 +62,10 @@ pub const PAIRS_PER_STEP: usize = cldnav_schema::capacity::MAX_OBSTACLES;
 /// Obstacles a scenario may list (a site map's racks and walls; the wire carries at most 64 at a
 /// time, the nearest). Every replan looks at each once, so the bound keeps that cheap.
 pub const SCENARIO_OBSTACLES: usize = 10_000;
-/// Replan deadline, ms ([`super::settings::Deadline::Millis`]).
-pub const DEADLINE_MS: (f64, f64) = (0.1, super::settings::MAX_DEADLINE_MS);
+/// Replan deadline, ms ([`Deadline::Millis`](super::settings::Deadline::Millis)); the top, one
+/// minute, is also what [`Deadline::Off`](super::settings::Deadline::Off) budgets a replan
+/// with: no robot waits that long, so it binds only on a runaway program.
+pub const DEADLINE_MS: (f64, f64) = (0.1, 60_000.0);
 /// Penalty on clearance slack.
 pub const SLACK_PENALTY: (f64, f64) = (1e-3, 1e9);
 /// Goal tolerance, m.

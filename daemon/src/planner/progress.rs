@@ -304,7 +304,8 @@ fn nearest(snap: &Snapshot<'_>, within: f64, keep: impl Fn(usize) -> bool) -> Op
     let (here, body) = (Vec2::new(s[0], s[1]), robot.radius());
     let close = |o: &ConvexPolygon2| {
         let c = o.centroid();
-        !((c - here).norm() - o.radius_about(c) - body > within)
+        // A NaN bound keeps the obstacle: the exact query decides.
+        ((c - here).norm() - o.radius_about(c) - body).partial_cmp(&within) != Some(std::cmp::Ordering::Greater)
     };
     snap.obstacles
         .iter()

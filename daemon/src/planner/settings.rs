@@ -171,10 +171,9 @@ fn check_weight(name: &'static str, value: f64) -> Result<(), WeightError> {
     }
 }
 
-/// The longest deadline a mission may set, milliseconds (one minute). It is also what
-/// [`Deadline::Off`] budgets a replan with: no robot waits that long, so it binds only on a
-/// runaway program, and offline tools (the simulator, trace replay) plan as if there were none.
-pub const MAX_DEADLINE_MS: f64 = 60_000.0;
+/// The longest deadline a mission may set, milliseconds (one minute): the top of
+/// [`limits::DEADLINE_MS`], and what [`Deadline::Off`] budgets a replan with.
+pub const MAX_DEADLINE_MS: f64 = limits::DEADLINE_MS.1;
 
 /// How long one replan may take, counted from the call to `Planner::plan`.
 ///

@@ -21,7 +21,9 @@ fn far_squares(n: usize) -> Vec<ConvexPolygon2> {
 
 #[test]
 fn a_hundred_thousand_far_obstacles_change_no_plan_and_cost_one_pass() {
-    let sc = Scenario::load("factory").expect("built in");
+    let mut sc = Scenario::load("factory").expect("built in");
+    // The plans are compared, not the machine's speed: no wall-clock deadline cuts MM short.
+    sc.mission.settings.deadline = cldnav::Deadline::Off;
     let ledger = sc.mission.empty_ledger();
     let plan = |obstacles: &[ConvexPolygon2]| {
         let snap = Snapshot::new(sc.start_state(), obstacles, &sc.mission, &ledger);
@@ -33,6 +35,7 @@ fn a_hundred_thousand_far_obstacles_change_no_plan_and_cost_one_pass() {
     let mut crowded = sc.obstacles.clone();
     crowded.extend(far_squares(100_000));
     let (far, far_time) = plan(&crowded);
+    println!("replan: {near_time:?} on the factory, {far_time:?} with 100,000 far obstacles added");
     assert_eq!(far.status, near.status);
     assert_eq!(far.plan, near.plan, "the far obstacles change nothing, not even a clearance");
     assert_eq!(far.diagnostics.obstacles_in_reach, near.diagnostics.obstacles_in_reach);

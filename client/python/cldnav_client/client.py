@@ -347,6 +347,7 @@ class Client:
         if state_service.dynamic_config.number_of_publishers > 1:
             state_service.try_cleanup_dead_nodes()
             if state_service.dynamic_config.number_of_publishers > 1:
+                self._state.delete()
                 raise RobotConnectedError(prefix)
         self._obstacles = _port(
             f"{prefix}/obstacles", "a publisher", _open_pub_sub(node, prefix, "obstacles", ObstacleSample).publisher_builder().create

@@ -66,6 +66,21 @@ fn trial(trial: usize, prefix: &str) -> (Vec<String>, Reaped) {
     (texts, running)
 }
 
+/// Publishes a state on `prefix` until a plan answers it (up to 20 s).
+fn answered(prefix: &str, trial: usize) {
+    let mut client = cldnav_client::Client::connect(prefix).expect("connect");
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        let seq = client.publish_state([1.0, 5.0, 0.0], [0.0, 0.0]).expect("publish");
+        if let Some(plan) = client.next_plan(Duration::from_millis(200)).expect("receive") {
+            if plan.state_sequence == seq {
+                return;
+            }
+        }
+        assert!(Instant::now() < deadline, "trial {trial}: no daemon answers on the prefix");
+    }
+}
+
 #[test]
 fn daemons_started_at_the_same_instant_leave_exactly_one_serving() {
     for t in 0..TRIALS {
@@ -76,8 +91,9 @@ fn daemons_started_at_the_same_instant_leave_exactly_one_serving() {
             assert!(text.contains("another cldnav daemon already serves prefix"), "trial {t}: {text}");
             assert!(text.contains(&format!("process {}", survivor.id())), "trial {t}: names the one serving: {text}");
         }
-        // The survivor serves on: it has not exited a moment later.
-        std::thread::sleep(Duration::from_millis(50));
+        // The survivor serves: it answers a state (and only then is SIGTERM a clean stop: a
+        // daemon that has not yet installed its signal handling dies by the signal).
+        answered(&prefix, t);
         assert!(matches!(survivor.try_wait(), Ok(None)), "trial {t}: the survivor stopped");
         let _ = Command::new("kill").args(["-TERM", &survivor.id().to_string()]).status();
         let status = survivor.wait().expect("reaped");

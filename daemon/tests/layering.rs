@@ -106,18 +106,17 @@ fn no_module_imports_from_a_higher_floor() {
 }
 
 /// The one door between wire and domain: `model/` and `planner/` name the schema crate only for
-/// the wire's acceptance rules, which the schema crate and the daemon must apply identically (a
+/// the wire's acceptance checks, which the schema crate and the daemon must apply identically (a
 /// client that pre-checks with the schema crate must not be told "fine" and then refused): the
-/// polygon check (`model/geometry`), the motion limits and check (`model/motion.rs`) and the
-/// coordinate and obstacle capacities (`planner/limits.rs`). Every other conversion between
-/// schema and domain types lives in `service/wire.rs`.
+/// polygon check (`model/geometry`) and the motion limits and check (`model/motion.rs`). The
+/// planner names no schema path at all; its copies of the wire's capacities are tested against
+/// the schema's in `service/wire.rs`. Every other conversion between schema and domain types
+/// lives in `service/wire.rs`.
 const SCHEMA_EXCEPTIONS: &[(&str, &str)] = &[
     ("model/geometry", "validate::check_convex"),
     ("model/geometry", "validate::PolygonIssue"),
     ("model/geometry", "validate::{check_convex, PolygonIssue}"),
     ("model/motion.rs", "motion::"),
-    ("planner/limits.rs", "capacity::MAX_COORDINATE"),
-    ("planner/limits.rs", "capacity::MAX_OBSTACLES"),
 ];
 
 /// Every `cldnav_schema::` path in `text`, from the name after it to the end of the path.

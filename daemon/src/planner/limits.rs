@@ -28,9 +28,10 @@ pub fn out_of_limits(field: impl Into<String>, message: impl Into<String>) -> Li
     LimitError { field: field.into(), message: message.into() }
 }
 
-/// Any coordinate, length or heading, metres or radians: the wire's bound
-/// (`cldnav_schema::capacity::MAX_COORDINATE`), so whatever the planner takes can be sent.
-pub const COORDINATE: f64 = cldnav_schema::capacity::MAX_COORDINATE;
+/// Any coordinate, length or heading, metres or radians: the wire's bound (the schema crate's
+/// `capacity::MAX_COORDINATE`, which `service/wire.rs` tests this against), so whatever the
+/// planner takes can be sent.
+pub const COORDINATE: f64 = 1e6;
 /// Speeds and turn controls (m/s, rad/s or rad), in magnitude.
 pub const CONTROL: f64 = 100.0;
 /// Acceleration and turn-rate limits, per second.
@@ -57,8 +58,9 @@ pub const TOLERANCE: (f64, f64) = (1e-12, 1e3);
 pub const TRUST_POSITION_M: (f64, f64) = (1e-6, 1e3);
 /// Trust region in heading, rad.
 pub const TRUST_HEADING_RAD: (f64, f64) = (1e-6, 10.0);
-/// Most (obstacle, step) pairs per step in the program: up to every obstacle the wire carries.
-pub const PAIRS_PER_STEP: usize = cldnav_schema::capacity::MAX_OBSTACLES;
+/// Most (obstacle, step) pairs per step in the program: up to every obstacle the wire carries
+/// (the schema crate's `capacity::MAX_OBSTACLES`, tested against in `service/wire.rs`).
+pub const PAIRS_PER_STEP: usize = 64;
 /// Obstacles a scenario may list (a site map's racks and walls; the wire carries at most 64 at a
 /// time, the nearest). Every replan looks at each once, so the bound keeps that cheap.
 pub const SCENARIO_OBSTACLES: usize = 10_000;

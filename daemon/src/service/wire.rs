@@ -215,6 +215,14 @@ pub(crate) fn control_response(accepted: bool, config_version: u64, message: &st
 mod tests {
     use super::*;
 
+    /// The planner's copies of the wire's capacities (the planner does not import the schema).
+    #[test]
+    fn the_planners_limits_are_the_wires_capacities() {
+        use crate::planner::limits;
+        assert_eq!(limits::COORDINATE, cldnav_schema::capacity::MAX_COORDINATE);
+        assert_eq!(limits::PAIRS_PER_STEP, cldnav_schema::capacity::MAX_OBSTACLES);
+    }
+
     #[test]
     fn scheme_codes_keep_their_bytes() {
         for (i, expected) in Scheme::ALL.into_iter().enumerate() {

@@ -172,19 +172,27 @@ fn models(specs: &[ModelSpec]) -> Result<Vec<LearningModel>, ScenarioError> {
 
 /// `[[sensors]]`: position outside every obstacle, power, the model fed (by name in
 /// `[[models]]`), path loss and regions.
+///
+/// Only a static obstacle may not contain a sensor: a mover that stands over one at time 0 is
+/// no different from one that passes over it later (floor sensors; issue 28).
 fn sensors(
     specs: &[SensorSpec],
     models: &[ModelSpec],
     obstacles: &[ConvexPolygon2],
     names: &[String],
+    movers: &[Option<Mover>],
 ) -> Result<Vec<Sensor>, ScenarioError> {
     let mut sensors = Vec::with_capacity(specs.len());
     for (i, s) in specs.iter().enumerate() {
         let f = format!("sensors[{i}]");
         check_magnitude(&format!("{f}.position"), &s.position, limits::COORDINATE)?;
         let position = Vec2::new(s.position[0], s.position[1]);
-        if let Some((j, name)) =
-            obstacles.iter().zip(names).enumerate().find_map(|(j, (o, n))| o.contains(position).then_some((j, n)))
+        let standing = |j: usize| movers.get(j).is_none_or(Option::is_none);
+        if let Some((j, name)) = obstacles
+            .iter()
+            .zip(names)
+            .enumerate()
+            .find_map(|(j, (o, n))| (standing(j) && o.contains(position)).then_some((j, n)))
         {
             return Err(invalid(format!("{f}.position"), format!("inside obstacles[{j}] ({name})")));
         }
@@ -256,7 +264,7 @@ impl ScenarioFile {
         let (obstacles, obstacle_names, movers) = obstacles(&self.obstacles)?;
         placement(&robot, &self.mission, &obstacles, &obstacle_names)?;
         let models = models(&self.models)?;
-        let sensors = sensors(&self.sensors, &self.models, &obstacles, &obstacle_names)?;
+        let sensors = sensors(&self.sensors, &self.models, &obstacles, &obstacle_names, &movers)?;
         let truth_sensors = truth(&self.truth, &sensors)?;
         let mission = Mission {
             name: self.name.clone(),

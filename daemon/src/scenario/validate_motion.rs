@@ -169,6 +169,30 @@ mod tests {
         assert!(matches!(with_mover("twist = { vx = 1.0 }\nacceleration = 1.0"), Err(ScenarioError::Parse(_))));
     }
 
+    /// A mover standing over a floor sensor at time 0 is allowed (it would pass over it later
+    /// anyway); a static obstacle there is refused as before.
+    #[test]
+    fn a_mover_may_start_over_a_sensor_a_static_obstacle_may_not() {
+        let (_, text) = BUILT_IN.iter().find(|(n, _)| *n == "factory").expect("built in");
+        let cut = text.find("[[models]]").expect("models section");
+        // Sensor s1 stands at (7.0, 8.6).
+        let over = |motion: &str| {
+            let o = format!(
+                "[[obstacles]]\nname = \"cart\"\nvertices = [[6.8, 8.4], [7.2, 8.4], [7.2, 8.8], [6.8, 8.8]]\n{motion}\n"
+            );
+            Scenario::from_toml(&format!("{}{o}{}", &text[..cut], &text[cut..]))
+        };
+        let sc = over("[obstacles.motion]\ntwist = { vx = 0.5 }\n").expect("a mover over a sensor is allowed");
+        assert!(sc.movers[8].is_some());
+        match over("") {
+            Err(ScenarioError::Invalid { field, message }) => {
+                assert_eq!(field, "sensors[0].position");
+                assert!(message.contains("cart"), "{message}");
+            }
+            other => panic!("a static obstacle over a sensor must be refused: {:?}", other.map(|_| ())),
+        }
+    }
+
     #[test]
     fn a_mover_may_not_start_on_the_robot() {
         let (_, text) = BUILT_IN.iter().find(|(n, _)| *n == "factory").expect("built in");

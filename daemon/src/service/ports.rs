@@ -266,6 +266,24 @@ fn listed<T: std::fmt::Debug + ZeroCopySend + 'static>(
     found
 }
 
+/// The newest sample in `subscriber`'s buffer that `binding` admits from its publisher; the
+/// others are dropped.
+fn newest_admitted<T: std::fmt::Debug + ZeroCopySend + 'static>(
+    subscriber: &Subscriber<ipc::Service, T, ()>,
+    service: &PortFactory<ipc::Service, T, ()>,
+    binding: &mut Binding,
+    gone_after: Duration,
+) -> Result<Option<Sample<ipc::Service, T, ()>>, iceoryx2::port::ReceiveError> {
+    let mut newest = None;
+    while let Some(sample) = subscriber.receive()? {
+        let from = sample.header().publisher_id().value();
+        if binding.admit(from, Instant::now(), gone_after, |id| listed(service, id)) {
+            newest = Some(sample);
+        }
+    }
+    Ok(newest)
+}
+
 impl Ports {
     /// Opens every endpoint of the daemon under `prefix` on `node`.
     pub(crate) fn open(node: Node<ipc::Service>, prefix: &str) -> Result<Self, OpenError> {
@@ -335,20 +353,14 @@ impl Ports {
         self.control.receive().map_err(ReceiveError::Control)
     }
 
-    /// The newest obstacle sample, read in place; older ones in the buffer are dropped.
+    /// The newest obstacle sample of the bound perception ([`Binding`]), read in place; older
+    /// ones in the buffer, and every other publisher's, are dropped.
     pub(crate) fn newest_obstacles(
         &self,
         binding: &mut Binding,
         gone_after: Duration,
     ) -> Result<Option<Sample<ipc::Service, ObstacleSample, ()>>, ReceiveError> {
-        let mut newest = None;
-        while let Some(sample) = self.obstacles.receive().map_err(ReceiveError::Obstacles)? {
-            let from = sample.header().publisher_id().value();
-            if binding.admit(from, Instant::now(), gone_after, |id| listed(&self.obstacle_service, id)) {
-                newest = Some(sample);
-            }
-        }
-        Ok(newest)
+        newest_admitted(&self.obstacles, &self.obstacle_service, binding, gone_after).map_err(ReceiveError::Obstacles)
     }
 
     /// The newest state sample of the bound robot ([`Binding`]); older ones in the buffer, and
@@ -358,14 +370,8 @@ impl Ports {
         binding: &mut Binding,
         gone_after: Duration,
     ) -> Result<Option<StateSample>, ReceiveError> {
-        let mut newest = None;
-        while let Some(sample) = self.states.receive().map_err(ReceiveError::State)? {
-            let from = sample.header().publisher_id().value();
-            if binding.admit(from, Instant::now(), gone_after, |id| listed(&self.state_service, id)) {
-                newest = Some(*sample);
-            }
-        }
-        Ok(newest)
+        let newest = newest_admitted(&self.states, &self.state_service, binding, gone_after);
+        Ok(newest.map_err(ReceiveError::State)?.map(|sample| *sample))
     }
 
     /// Loans a plan sample, initialises it in place, lets `fill` write it, stamps it with the

@@ -166,7 +166,8 @@ pub struct MotionSpec {
     /// Speed along `path`, m/s.
     #[serde(default)]
     pub speed: Option<f64>,
-    /// `"back_and_forth"` (default) or `"loop"` (back to the start from the last waypoint).
+    /// `"back_and_forth"` (default), `"loop"` (back to the start from the last waypoint) or
+    /// `"once"` (it stops at the last waypoint and stays there).
     #[serde(default)]
     pub mode: Option<String>,
     /// Seconds standing still before it starts (default 0).

@@ -18,6 +18,8 @@ pub enum PathMode {
     BackAndForth,
     /// To the last waypoint, straight back to the start, and again.
     Loop,
+    /// To the last waypoint, and it stays there (its reported velocity zero from then on).
+    Once,
 }
 
 /// A mover's script.
@@ -141,6 +143,12 @@ fn along(waypoints: &[Vec2], mode: PathMode, s: f64) -> (Vec2, Vec2) {
                 }
             }
         }
+        PathMode::Once => {
+            let length: f64 = legs.iter().map(|(a, b)| (b - a).norm()).sum();
+            if s >= length {
+                return (waypoints.last().copied().unwrap_or_else(Vec2::zeros), Vec2::zeros());
+            }
+        }
     }
     let period: f64 = legs.iter().map(|(a, b)| (b - a).norm()).sum();
     if legs.is_empty() || period.is_nan() || period <= 0.0 || !s.is_finite() {
@@ -228,6 +236,18 @@ mod tests {
         let (v, w) = m.velocity(4.75);
         assert!(close(v, Vec2::new(-1.6, -1.2)) && w == 0.0);
         assert!(close(m.displacement(6.5).offset, Vec2::new(1.0, 0.0)), "periodic");
+    }
+
+    #[test]
+    fn a_path_once_stops_at_its_last_waypoint() {
+        let m = path(PathMode::Once, 1.0);
+        // 7 m at 2 m/s after a 1 s delay: it arrives at 4.5 s and stays.
+        assert!(close(m.displacement(3.5).offset, Vec2::new(4.0, 1.0)));
+        assert_eq!(m.velocity(3.5).0, Vec2::new(0.0, 2.0));
+        for t in [4.5, 5.0, 100.0] {
+            assert!(close(m.displacement(t).offset, Vec2::new(4.0, 3.0)), "parked at {t} s");
+            assert_eq!(m.velocity(t).0, Vec2::zeros(), "standing at {t} s");
+        }
     }
 
     #[test]

@@ -46,10 +46,11 @@ fn path(field: &str, spec: &MotionSpec, points: &[[f64; 2]], shape: &ConvexPolyg
     let mode = match spec.mode.as_deref() {
         None | Some("back_and_forth") => PathMode::BackAndForth,
         Some("loop") => PathMode::Loop,
+        Some("once") => PathMode::Once,
         Some(other) => {
             return Err(invalid(
                 format!("{field}.mode"),
-                format!("must be \"back_and_forth\" or \"loop\", got \"{other}\""),
+                format!("must be \"back_and_forth\", \"loop\" or \"once\", got \"{other}\""),
             ))
         }
     };

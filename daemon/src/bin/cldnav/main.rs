@@ -14,6 +14,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use cldnav::planner::scheme::Scheme;
 
 mod bench;
+mod campaign;
 mod edge;
 mod fit;
 mod schema;
@@ -42,6 +43,10 @@ enum Command {
     /// statements checked (DIR/summary.json, summary.md, trajectories.svg/.png, data.png,
     /// errors.png); with --sweep, one scheme's run repeated per value of a weight (DIR/sweep.*).
     Sim(SimArgs),
+    /// Every scheme on random timed traffic (docs/moving-obstacles.md): the scenes written as
+    /// scenario files (DIR/scenes), every contact judged in hindsight, the runs in
+    /// DIR/campaign.json and the table per class and scheme in DIR/campaign.md.
+    Campaign(CampaignArgs),
     /// Replan timing with the machine it ran on: closed loop on factory (or the scenarios given,
     /// side by side), the cold replan and its growth with the horizon and the obstacles; a table,
     /// or with --json the whole report (percentiles, MM iterations, Clarabel's share, deadline
@@ -252,6 +257,31 @@ struct SimArgs {
 }
 
 #[derive(Args)]
+struct CampaignArgs {
+    /// Scenes per class.
+    #[arg(long, default_value_t = 50)]
+    seeds: u64,
+    /// The first scene's seed (the scenes are seeds FIRST .. FIRST + SEEDS).
+    #[arg(long, default_value_t = 0)]
+    first_seed: u64,
+    /// Traffic classes, comma-separated: crossing, shuttle, delayed, head-on, mixed (default all).
+    #[arg(long, value_delimiter = ',')]
+    classes: Vec<String>,
+    /// Scheme, or all.
+    #[arg(long, default_value = "all", value_parser = SchemeParser::<SimScheme>::new())]
+    scheme: SimScheme,
+    /// Runs at once (default: the number of cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Directory to write into (created if needed).
+    #[arg(long, default_value = "out/campaign")]
+    out: PathBuf,
+    /// Tell the planner nothing about how the obstacles move.
+    #[arg(long)]
+    no_prediction: bool,
+}
+
+#[derive(Args)]
 #[command(args_conflicts_with_subcommands = true)]
 struct BenchArgs {
     /// Repetitions of each cold replan.
@@ -420,6 +450,7 @@ fn dispatch(command: Command, out: &mut dyn Write) -> anyhow::Result<bool> {
         Command::Daemon(args) => serve::daemon(args),
         Command::Demo(args) => serve::demo(args, out),
         Command::Sim(args) => sim::sim(args, out),
+        Command::Campaign(args) => campaign::campaign(args, out),
         Command::Bench(args) => bench::bench(args, out),
         Command::Trace { what } => trace::trace(what, out),
         Command::Fit { what } => fit::fit(what, out),

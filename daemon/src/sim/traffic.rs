@@ -1,0 +1,343 @@
+//! Random timed traffic on a factory aisle: the scenes of the movers' campaign (`campaign.rs`).
+//!
+//! Every scene is the same aisle: the robot of `factory-traffic` (a unicycle, 0.6 m x 0.4 m,
+//! speed [0, 1] m/s, or [-0.5, 1] m/s on odd seeds: robots with and without reverse) drives from
+//! (1, 5) to (19, 5) past the factory's two sensors. Static boxes stand off a 1.6 m corridor
+//! around y = 5 and off every mover's lane, so that the static world is easy and what a run
+//! shows is the traffic. The movers of a class, each timed against the robot's arrival at its
+//! lane (driving at the nominal 0.8 m/s) with a random offset of a few seconds, so some meet it
+//! early, some late and some exactly:
+//!
+//! - `crossing`: a person (an octagon, 0.25 to 0.35 m) crosses the aisle once at 0.8 to 1.6 m/s,
+//!   with uncertainty growth and noise on the velocity the planner is told;
+//! - `shuttle`: a forklift (1 m x 2 m) shuttles across the aisle between y = 1.2 and 8.8 m at 0.8
+//!   to 1.4 m/s, without end;
+//! - `delayed`: a forklift stands beside the aisle, then starts across it once, timed to the
+//!   robot's arrival;
+//! - `head-on`: a cart (0.8 m x 0.5 m) comes down the aisle towards the robot at 0.3 to 0.6 m/s
+//!   and turns off it into a side lane;
+//! - `mixed`: two or three movers of the classes above at once.
+//!
+//! A scene is written as a scenario file (TOML), so that every run of the campaign can be
+//! replayed with `cldnav sim --scenario FILE`. The draws are fixed by the class and the seed.
+
+use std::fmt::Write;
+
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::{RngExt, SeedableRng};
+
+use crate::model::geometry::Vec2;
+
+/// A class of random traffic (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TrafficClass {
+    /// A person crossing once.
+    Crossing,
+    /// A forklift shuttling across the aisle.
+    Shuttle,
+    /// A forklift that waits beside the aisle, then crosses it.
+    Delayed,
+    /// A cart coming head-on down the aisle that turns off it.
+    HeadOn,
+    /// Two or three movers of the other classes.
+    Mixed,
+}
+
+impl TrafficClass {
+    /// Every class, in report order.
+    pub const ALL: [TrafficClass; 5] = [
+        TrafficClass::Crossing,
+        TrafficClass::Shuttle,
+        TrafficClass::Delayed,
+        TrafficClass::HeadOn,
+        TrafficClass::Mixed,
+    ];
+
+    /// The name the command line and the reports use.
+    pub fn name(self) -> &'static str {
+        match self {
+            TrafficClass::Crossing => "crossing",
+            TrafficClass::Shuttle => "shuttle",
+            TrafficClass::Delayed => "delayed",
+            TrafficClass::HeadOn => "head-on",
+            TrafficClass::Mixed => "mixed",
+        }
+    }
+
+    /// The class of a name.
+    pub fn parse(s: &str) -> Option<TrafficClass> {
+        Self::ALL.into_iter().find(|c| c.name() == s)
+    }
+}
+
+/// The aisle's centre line, the robot's start and goal x, and the corridor kept free of statics.
+const AISLE_Y: f64 = 5.0;
+const START_X: f64 = 1.0;
+const GOAL_X: f64 = 19.0;
+const CORRIDOR_HALF_M: f64 = 0.8;
+/// The robot's speed when it is timed against (nominal speed), and its start-up, seconds.
+const TIMING_SPEED: f64 = 0.8;
+const TIMING_LAG_S: f64 = 0.5;
+/// The sensors' positions (the factory's).
+const SENSORS: [[f64; 2]; 2] = [[7.0, 8.6], [12.0, 1.2]];
+
+/// A mover as drawn: its vertices at time 0 and its motion table.
+struct Drawn {
+    name: String,
+    vertices: Vec<Vec2>,
+    motion: String,
+    /// The x-interval of the lane it crosses the aisle in, if it does (kept free of statics).
+    lane: Option<(f64, f64)>,
+}
+
+/// The scenario file of one scene: `class` drawn with `seed`.
+pub fn scene_toml(class: TrafficClass, seed: u64) -> String {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ class as u64);
+    let reverse = seed % 2 == 1;
+    let movers = draw_movers(class, &mut rng);
+    let statics = draw_statics(&movers, &mut rng);
+    let mut s = header(class, seed, reverse);
+    for (k, v) in statics.iter().enumerate() {
+        let _ = write!(s, "\n[[obstacles]]\nname = \"box{k}\"\nvertices = {}\n", vertices(v));
+    }
+    for m in &movers {
+        let _ = write!(s, "\n[[obstacles]]\nname = \"{}\"\nvertices = {}\n{}", m.name, vertices(&m.vertices), m.motion);
+    }
+    s.push_str(TAIL);
+    s
+}
+
+fn draw_movers(class: TrafficClass, rng: &mut Xoshiro256PlusPlus) -> Vec<Drawn> {
+    let one = |c: TrafficClass, rng: &mut Xoshiro256PlusPlus, k: usize| match c {
+        TrafficClass::Crossing => crossing(rng, k),
+        TrafficClass::Shuttle => shuttle(rng, k),
+        TrafficClass::Delayed => delayed(rng, k),
+        _ => head_on(rng, k),
+    };
+    match class {
+        TrafficClass::Mixed => {
+            let n = rng.random_range(2..=3);
+            let kinds = [TrafficClass::Crossing, TrafficClass::Shuttle, TrafficClass::Delayed, TrafficClass::HeadOn];
+            let mut out: Vec<Drawn> = Vec::with_capacity(n);
+            while out.len() < n {
+                let c = kinds[rng.random_range(0..kinds.len())];
+                let m = one(c, rng, out.len());
+                // Two lanes closer than 2.5 m would put one mover through the other.
+                let apart = |a: &Drawn| match (a.lane, m.lane) {
+                    (Some(p), Some(q)) => (0.5 * (p.0 + p.1) - 0.5 * (q.0 + q.1)).abs() > 2.5,
+                    _ => true,
+                };
+                let head_ons = out.iter().chain([&m]).filter(|d| d.name.starts_with("cart")).count();
+                if out.iter().all(apart) && head_ons <= 1 {
+                    out.push(m);
+                }
+            }
+            out
+        }
+        c => vec![one(c, rng, 0)],
+    }
+}
+
+/// When the robot, driving at the timing speed, reaches `x`, seconds.
+fn robot_at(x: f64) -> f64 {
+    (x - START_X) / TIMING_SPEED + TIMING_LAG_S
+}
+
+/// A start delay that brings a mover `distance` metres from the aisle at `speed` to the aisle
+/// `offset` seconds after the robot reaches `x` (at least 0).
+fn timed(x: f64, distance: f64, speed: f64, offset: f64) -> f64 {
+    (robot_at(x) + offset - distance / speed).max(0.0)
+}
+
+fn crossing(rng: &mut Xoshiro256PlusPlus, k: usize) -> Drawn {
+    let x = rng.random_range(4.0..16.0);
+    let side = if rng.random::<bool>() { 1.0 } else { -1.0 };
+    let (from, to) = (AISLE_Y + side * rng.random_range(3.5..4.5), AISLE_Y - side * rng.random_range(3.5..5.0));
+    let speed = rng.random_range(0.8..1.6);
+    let r = rng.random_range(0.25..0.35);
+    let delay = timed(x, (from - AISLE_Y).abs(), speed, rng.random_range(-2.5..2.5));
+    let growth = rng.random_range(0.1..0.3);
+    let noise = rng.random_range(0.0..0.05);
+    let octagon = (0..8)
+        .map(|i| {
+            let a = i as f64 * std::f64::consts::FRAC_PI_4;
+            Vec2::new(x + r * a.cos(), from + r * a.sin())
+        })
+        .collect();
+    Drawn {
+        name: format!("person{k}"),
+        vertices: octagon,
+        motion: format!(
+            "[obstacles.motion]\npath = [[{x:.3}, {to:.3}]]\nspeed = {speed:.3}\nmode = \"once\"\nstart_delay_s = \
+             {delay:.3}\ngrowth = {growth:.3}\nvelocity_noise = {noise:.3}\n"
+        ),
+        lane: Some((x - r, x + r)),
+    }
+}
+
+fn shuttle(rng: &mut Xoshiro256PlusPlus, k: usize) -> Drawn {
+    let x = rng.random_range(4.0..16.0);
+    let (from, to) = if rng.random::<bool>() { (1.2, 8.8) } else { (8.8, 1.2) };
+    let speed = rng.random_range(0.8..1.4);
+    let delay = rng.random_range(0.0..4.0);
+    Drawn {
+        name: format!("shuttle{k}"),
+        vertices: rectangle(Vec2::new(x, from), 0.5, 1.0),
+        motion: format!(
+            "[obstacles.motion]\npath = [[{x:.3}, {to:.3}]]\nspeed = {speed:.3}\nmode = \"back_and_forth\"\n\
+             start_delay_s = {delay:.3}\n"
+        ),
+        lane: Some((x - 0.5, x + 0.5)),
+    }
+}
+
+fn delayed(rng: &mut Xoshiro256PlusPlus, k: usize) -> Drawn {
+    let x = rng.random_range(4.0..16.0);
+    let side = if rng.random::<bool>() { 1.0 } else { -1.0 };
+    let from = AISLE_Y + side * rng.random_range(2.8..3.8);
+    let to = AISLE_Y - side * 4.2;
+    let speed = rng.random_range(0.6..1.2);
+    let delay = timed(x, (from - AISLE_Y).abs(), speed, rng.random_range(-3.0..1.5));
+    Drawn {
+        name: format!("forklift{k}"),
+        vertices: rectangle(Vec2::new(x, from), 0.5, 1.0),
+        motion: format!(
+            "[obstacles.motion]\npath = [[{x:.3}, {to:.3}]]\nspeed = {speed:.3}\nmode = \"once\"\nstart_delay_s = \
+             {delay:.3}\n"
+        ),
+        lane: Some((x - 0.5, x + 0.5)),
+    }
+}
+
+fn head_on(rng: &mut Xoshiro256PlusPlus, k: usize) -> Drawn {
+    let x0 = rng.random_range(12.0..18.0);
+    let y = AISLE_Y + rng.random_range(-0.4..0.4);
+    let turn = rng.random_range(4.0..(x0 - 3.0));
+    let side = if rng.random::<bool>() { 1.0 } else { -1.0 };
+    let speed = rng.random_range(0.3..0.6);
+    let delay = rng.random_range(0.0..6.0);
+    Drawn {
+        name: format!("cart{k}"),
+        vertices: rectangle(Vec2::new(x0, y), 0.4, 0.25),
+        motion: format!(
+            "[obstacles.motion]\npath = [[{turn:.3}, {y:.3}], [{turn:.3}, {:.3}]]\nspeed = {speed:.3}\nmode = \
+             \"once\"\nstart_delay_s = {delay:.3}\n",
+            AISLE_Y + side * 4.0
+        ),
+        lane: Some((turn - 0.4, turn + 0.4)),
+    }
+}
+
+/// Four to seven static boxes beside the corridor, off every mover's lane (and its start), off
+/// the sensors, apart from each other.
+fn draw_statics(movers: &[Drawn], rng: &mut Xoshiro256PlusPlus) -> Vec<Vec<Vec2>> {
+    let n = rng.random_range(4..=7);
+    let mut out: Vec<(Vec2, f64, f64)> = Vec::new();
+    for _ in 0..200 {
+        if out.len() == n {
+            break;
+        }
+        let (hx, hy) = (rng.random_range(0.3..0.8), rng.random_range(0.3..0.8));
+        let side = if rng.random::<bool>() { 1.0 } else { -1.0 };
+        let gap = rng.random_range(0.0..2.0);
+        let c = Vec2::new(rng.random_range(2.5..17.5), AISLE_Y + side * (CORRIDOR_HALF_M + hy + gap));
+        let off_lanes = movers.iter().filter_map(|m| m.lane).all(|(a, b)| c.x + hx < a - 0.5 || c.x - hx > b + 0.5);
+        let off_starts = movers
+            .iter()
+            .all(|m| m.vertices.iter().all(|v| (v.x - c.x).abs() > hx + 0.5 || (v.y - c.y).abs() > hy + 0.5));
+        let off_sensors = SENSORS.iter().all(|p| (p[0] - c.x).abs() > hx + 0.5 || (p[1] - c.y).abs() > hy + 0.5);
+        let apart =
+            out.iter().all(|(d, ex, ey)| (d.x - c.x).abs() > hx + ex + 0.6 || (d.y - c.y).abs() > hy + ey + 0.6);
+        if off_lanes && off_starts && off_sensors && apart {
+            out.push((c, hx, hy));
+        }
+    }
+    out.into_iter().map(|(c, hx, hy)| rectangle(c, hx, hy)).collect()
+}
+
+fn rectangle(c: Vec2, hx: f64, hy: f64) -> Vec<Vec2> {
+    vec![
+        Vec2::new(c.x - hx, c.y - hy),
+        Vec2::new(c.x + hx, c.y - hy),
+        Vec2::new(c.x + hx, c.y + hy),
+        Vec2::new(c.x - hx, c.y + hy),
+    ]
+}
+
+fn vertices(v: &[Vec2]) -> String {
+    let points: Vec<String> = v.iter().map(|p| format!("[{:.3}, {:.3}]", p.x, p.y)).collect();
+    format!("[{}]", points.join(", "))
+}
+
+fn header(class: TrafficClass, seed: u64, reverse: bool) -> String {
+    let speed = if reverse { "[-0.5, 1.0]" } else { "[0.0, 1.0]" };
+    format!(
+        "# Random traffic: class {class}, seed {seed} (`cldnav campaign`, sim/traffic.rs).\nname = \
+         \"traffic-{class}-{seed}\"\nseed = {seed}\n\n[robot]\nkinematics = \"unicycle\"\nfootprint = [[-0.3, -0.2], \
+         [0.3, -0.2], [0.3, 0.2], [-0.3, 0.2]]\nspeed = {speed}\nturn = [-1.5, 1.5]\nacceleration = 1.0\nturn_rate = \
+         3.0\nnominal_speed = 0.8\n\n[planner]\nhorizon = 20\nstep_s = 0.2\nd_min = 0.1\nd_max = 0.5\n\n[mission]\nstart \
+         = [{START_X}, {AISLE_Y}, 0.0]\ngoal = [{GOAL_X}, {AISLE_Y}]\ngoal_tolerance = 0.3\nscheme = \"cld\"\n\n\
+         [channel]\nnoise_dbm = -70.0\nbandwidth_hz = 1.0e5\nantennas = 16\n",
+        class = class.name()
+    )
+}
+
+const TAIL: &str = r#"
+[[models]]
+name = "cnn"
+a = 1.718
+b = 0.3781
+historical_samples = 100
+bits_per_sample = 2.0e4
+
+[[models]]
+name = "svm"
+a = 4.55
+b = 0.7268
+historical_samples = 100
+bits_per_sample = 2.0e4
+
+[[sensors]]
+name = "s1"
+position = [7.0, 8.6]
+power_w = 0.02
+model = "cnn"
+loss = { beta_db = -30.0, alpha = 2.2 }
+
+[[sensors]]
+name = "s2"
+position = [12.0, 1.2]
+power_w = 0.02
+model = "svm"
+loss = { beta_db = -30.0, alpha = 2.2 }
+"#;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    /// Every class draws valid scenes on many seeds, the same scene for the same seed, movers
+    /// clear of the robot's start, and statics off the corridor.
+    #[test]
+    fn every_class_draws_valid_scenes() {
+        for class in TrafficClass::ALL {
+            for seed in 0..40 {
+                let text = scene_toml(class, seed);
+                assert_eq!(text, scene_toml(class, seed), "deterministic");
+                let sc = Scenario::from_toml(&text).unwrap_or_else(|e| panic!("{class:?} {seed}: {e}\n{text}"));
+                assert!(sc.movers.iter().any(Option::is_some), "{class:?} {seed} has a mover");
+                let start = crate::sim::world::World::new(&sc).clearance(&sc.start, 0.0);
+                assert!(start > 0.5, "{class:?} {seed}: the start is {start} m from an obstacle");
+                for (o, m) in sc.obstacles.iter().zip(&sc.movers) {
+                    if m.is_none() {
+                        let near = o.vertices().iter().map(|v| (v.y - AISLE_Y).abs()).fold(f64::INFINITY, f64::min);
+                        assert!(near >= CORRIDOR_HALF_M - 1e-9, "{class:?} {seed}: a static box in the corridor");
+                    }
+                }
+                assert_eq!(sc.mission.robot.limits.min[0] < 0.0, seed % 2 == 1);
+            }
+        }
+    }
+}

@@ -66,6 +66,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Some(plan) if plan.state_sequence == sequence => {
                 match plan.status_code() {
                     Some(PlanStatusCode::Ok | PlanStatusCode::Degraded) => control = plan.controls()[0],
+                    Some(PlanStatusCode::Escape) => {
+                        // Braking would be struck by a mover: the plan is the escape; follow it.
+                        eprintln!("step {step}: escape: {}", plan.reason());
+                        control = plan.controls()[0];
+                    }
                     Some(PlanStatusCode::Unsafe | PlanStatusCode::Infeasible) => {
                         control = plan.controls().first().copied().unwrap_or([0.0, 0.0]);
                         // a braking plan

@@ -26,6 +26,11 @@ pub enum PlanStatusCode {
     /// it waits for moves: `reason` names the cause; the plan attached is the one the planner
     /// still recommends. A robot stack should report it and intervene (a person, a new goal).
     Stalled = 7,
+    /// The plan failed verification and braking is predicted to be struck by a moving obstacle:
+    /// the plan attached is the escape that keeps the most predicted clearance (driving on,
+    /// turning away, reversing). `reason` names the mover and the escape, or says that no
+    /// candidate is safe. Follow it: standing still is the predicted contact.
+    Escape = 8,
 }
 
 impl PlanStatusCode {
@@ -40,6 +45,7 @@ impl PlanStatusCode {
             5 => Self::BadInput,
             6 => Self::InCollision,
             7 => Self::Stalled,
+            8 => Self::Escape,
             _ => return None,
         })
     }
@@ -55,6 +61,7 @@ impl PlanStatusCode {
             Self::BadInput => "bad_input",
             Self::InCollision => "in_collision",
             Self::Stalled => "stalled",
+            Self::Escape => "escape",
         }
     }
 }

@@ -72,6 +72,11 @@ class PlanStatus(enum.IntEnum):
     """No progress towards the goal over the planner's stall window and nothing to wait for:
     ``reason`` names the cause; the plan attached is the one the planner still recommends.
     Report it and intervene."""
+    ESCAPE = 8
+    """The plan failed verification and braking is predicted to be struck by a moving obstacle:
+    the plan attached is the escape that keeps the most predicted clearance; ``reason`` names the
+    mover and the escape, or says that no candidate is safe. Follow it: standing still is the
+    predicted contact."""
 
 
 class Progress(enum.IntEnum):

@@ -42,6 +42,22 @@ pub struct ControlLimits {
     pub rate: Control,
 }
 
+impl ControlLimits {
+    /// The control one step of `dt` from `u` towards `target`: each component moves by at most
+    /// its rate limit (landing on the target when it is within reach, to a relative 1e-9), then
+    /// is clamped into the box. Braking, the recovery drives, the escapes and the hindsight
+    /// check's continuations all approach their controls this way.
+    pub fn step_towards(&self, mut u: Control, target: Control, dt: f64) -> Control {
+        for i in 0..2 {
+            let step = self.rate[i] * dt;
+            let change = target[i] - u[i];
+            u[i] = if change.abs() <= step * (1.0 + 1e-9) { target[i] } else { u[i] + step.copysign(change) };
+            u[i] = u[i].clamp(self.min[i], self.max[i]);
+        }
+        u
+    }
+}
+
 /// The position `(x, y)` of a state.
 pub fn position(s: &State) -> crate::model::geometry::Vec2 {
     crate::model::geometry::Vec2::new(s[0], s[1])

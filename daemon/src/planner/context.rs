@@ -26,6 +26,8 @@ pub(crate) struct Context<'a> {
     /// Every obstacle of the snapshot not out of reach (`reach.rs`), predicted along the horizon:
     /// what the plan is verified against.
     pub(crate) all: Vec<ObstacleTrack>,
+    /// For each of `all`, its index in the snapshot (what statuses and reasons name).
+    pub(crate) all_index: Vec<usize>,
     /// A lower bound on the clearance to the obstacles out of reach (infinite: none).
     pub(crate) far_clearance: f64,
     /// The obstacles that can matter within the horizon.
@@ -83,6 +85,7 @@ impl<'a> Context<'a> {
         Context {
             snap,
             far_clearance: near.far_clearance,
+            all_index: near.indices.clone(),
             all,
             obstacles,
             kept,

@@ -16,7 +16,8 @@
 //!    far, the seed itself if no iteration ran, when it verifies).
 //! 5. Verify the final rollout against every obstacle of the snapshot with parry, each as
 //!    predicted to each step's time, at the steps and between them ([`super::between_steps`]);
-//!    a plan that fails, or a replan without any solved program, publishes the braking plan.
+//!    a plan that fails, or a replan without any solved program, publishes the braking plan, or
+//!    an escape when a mover is predicted to strike the braking plan ([`super::fallback`]).
 //!
 //! A robot that touches or overlaps an obstacle at the measured state skips 2 to 5: it gets
 //! `InCollision` and a recovery plan ([`super::recovery`]).
@@ -31,7 +32,8 @@ use super::recovery;
 use super::reference::Polyline;
 use super::seeds;
 use super::settings::clarabel_settings;
-use super::verify::{braking_plan, clearance_now, required_clearance, verify};
+use super::fallback::fallback;
+use super::verify::{clearance_now, required_clearance, verify};
 use super::{
     Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, SeedKind, Snapshot, SolverOutcome,
 };
@@ -453,7 +455,9 @@ fn conclude(ctx: &Context<'_>, mm: Mm, repair: bool, budget: &mut Budget) -> Ver
     // then it is the seed that failed verification (`Unsafe`).
     let unsolved = !mm.any_solved && !mm.cut_short;
     let status = if unsolved || mm.infeasible { PlanStatus::Infeasible } else { PlanStatus::Unsafe };
-    Verdict::Final(status, braking_plan(snap, &ctx.all))
+    let optimised = mm.any_solved.then_some(mm.iterate.controls.as_slice());
+    let (status, plan) = fallback(ctx, status, optimised);
+    Verdict::Final(status, plan)
 }
 
 /// A plan that keeps `d_min` at every step but dips below it between two (the program
@@ -502,7 +506,7 @@ fn repair(
             Verdict::Dips(next, more) => (mm, dips) = (*next, more),
         }
     }
-    (PlanStatus::Unsafe, braking_plan(ctx.snap, &ctx.all))
+    fallback(ctx, PlanStatus::Unsafe, Some(&mm.iterate.controls))
 }
 
 fn bad_input(reason: &str) -> PlanOutcome {

@@ -8,7 +8,8 @@
 //! replan), asks `seeds` for its starting point (guide path in `guide`, reference in
 //! [`reference`](mod@reference)), stamps the [`scheme`]'s terms at each iterate, with
 //! `collision` deciding what the collision model keeps, and checks the result with [`verify`]
-//! (at the steps) and [`between_steps`] (between them). Every obstacle is seen as predicted to
+//! (at the steps) and [`between_steps`] (between them); a plan that fails gives way to braking
+//! or, when a mover is predicted to strike the braking plan, an escape (`fallback`). Every obstacle is seen as predicted to
 //! each step's time from its motion (`model::motion::ObstacleTrack`; docs/moving-obstacles.md).
 //! `outcome` holds what it returns, [`settings`] the knobs. A robot that already touches an
 //! obstacle skips MM: `recovery` plans its way out ([`PlanStatus::InCollision`]).
@@ -17,6 +18,7 @@ pub mod between_steps;
 mod collision;
 mod context;
 mod deadline;
+mod fallback;
 pub(crate) mod guide;
 pub mod limits;
 pub mod mission;
@@ -124,6 +126,7 @@ impl WarmStart {
             progress: self.progress,
             progress_log: self.monitor.samples().to_vec(),
             detour: self.detour,
+            waiting_since_s: self.monitor.waiting_since_s(),
         }
     }
 
@@ -132,7 +135,7 @@ impl WarmStart {
         Self {
             previous: s.previous_time_s.map(|t| (t, s.previous_controls.clone())),
             progress: s.progress,
-            monitor: progress::Monitor::from_samples(&s.progress_log),
+            monitor: progress::Monitor::from_samples(&s.progress_log, s.waiting_since_s),
             detour: s.detour,
             guide: None,
         }
@@ -155,6 +158,10 @@ pub struct WarmState {
     /// standstill; false in traces written before it).
     #[serde(default)]
     pub detour: bool,
+    /// Since when the robot has waited for movers, seconds (absent while it does not, and in
+    /// traces written before the wait had a cap).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub waiting_since_s: Option<f64>,
 }
 
 /// Solves replans; keeps the program builder's allocations between them, and the estimate of

@@ -36,6 +36,11 @@ pub enum PlanStatus {
     /// the reason names the cause. The plan attached is the one the planner still recommends
     /// (it verified; MM converged or not).
     Stalled(String),
+    /// MM's plan did not verify and braking is predicted to be struck by a moving obstacle: the
+    /// plan attached is the escape that keeps the most predicted clearance (`planner::fallback`:
+    /// driving on, turning away, reversing, or MM's own plan). The reason names the mover, the
+    /// escape and the clearance it keeps, or says that no candidate is safe.
+    Escape(String),
 }
 
 /// A plan status without its reason: what reports count and compare.
@@ -56,6 +61,8 @@ pub enum StatusKind {
     BadInput,
     /// [`PlanStatus::Stalled`].
     Stalled,
+    /// [`PlanStatus::Escape`].
+    Escape,
 }
 
 impl StatusKind {
@@ -69,6 +76,7 @@ impl StatusKind {
             StatusKind::InCollision => "in_collision",
             StatusKind::BadInput => "bad_input",
             StatusKind::Stalled => "stalled",
+            StatusKind::Escape => "escape",
         }
     }
 }
@@ -84,6 +92,7 @@ impl PlanStatus {
             PlanStatus::InCollision => StatusKind::InCollision,
             PlanStatus::BadInput(_) => StatusKind::BadInput,
             PlanStatus::Stalled(_) => StatusKind::Stalled,
+            PlanStatus::Escape(_) => StatusKind::Escape,
         }
     }
 
@@ -243,6 +252,14 @@ pub enum SeedKind {
     /// within reach).
     #[serde(rename = "brake")]
     Brake,
+    /// The guide followed to a stop short of the movers' predicted sweeps (built when a moving
+    /// obstacle's sweep meets the guide's path within reach).
+    #[serde(rename = "yield")]
+    Yield,
+    /// The route of a second guide round the predicted sweeps of the movers that block the
+    /// guide's path moving along it or slowly (built when one does).
+    #[serde(rename = "pass")]
+    Pass,
     /// The reverse manoeuvre of a car that can reverse with its goal inside a turning circle
     /// (`planner::reverse`): preferred while it is safe, and published as it is when it verifies.
     #[serde(rename = "reverse")]
@@ -269,6 +286,8 @@ impl SeedKind {
             SeedKind::WarmBrake => "warm-brake",
             SeedKind::GuideSlow => "guide-slow",
             SeedKind::Brake => "brake",
+            SeedKind::Yield => "yield",
+            SeedKind::Pass => "pass",
             SeedKind::Reverse => "reverse",
             SeedKind::RecoveryForward => "recovery-forward",
             SeedKind::RecoveryReverse => "recovery-reverse",
@@ -315,8 +334,8 @@ pub struct Diagnostics {
 pub struct PlanOutcome {
     /// How it ended.
     pub status: PlanStatus,
-    /// The plan to follow (a braking plan when the status is `Unsafe` or `Infeasible`, a
-    /// recovery plan when it is `InCollision`).
+    /// The plan to follow (a braking plan when the status is `Unsafe` or `Infeasible`, an escape
+    /// when it is `Escape`, a recovery plan when it is `InCollision`).
     pub plan: Plan,
     /// Numbers for logs, traces and benchmarks.
     pub diagnostics: Diagnostics,
@@ -482,6 +501,8 @@ mod tests {
             (SeedKind::WarmBrake, "warm-brake"),
             (SeedKind::GuideSlow, "guide-slow"),
             (SeedKind::Brake, "brake"),
+            (SeedKind::Yield, "yield"),
+            (SeedKind::Pass, "pass"),
             (SeedKind::Reverse, "reverse"),
             (SeedKind::RecoveryForward, "recovery-forward"),
             (SeedKind::RecoveryReverse, "recovery-reverse"),

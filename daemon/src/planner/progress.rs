@@ -118,6 +118,13 @@ pub enum StallCause {
     NoRoute,
     /// Free space ahead and the cost stationary where the robot stands.
     NoDescent,
+    /// The robot has waited for a moving obstacle longer than `planner.max_wait_s`.
+    WaitedTooLong {
+        /// The mover it waits for (index in the snapshot).
+        obstacle: usize,
+        /// How long it has waited, seconds.
+        waited_s: f64,
+    },
     /// The goal lies inside a turning circle of a robot that cannot reverse.
     GoalUnreachable {
         /// Distance to the goal, metres.
@@ -135,6 +142,10 @@ impl std::fmt::Display for StallCause {
             }
             StallCause::NoRoute => f.write_str("no route through gaps of robot width + 2 d_min to the next waypoint"),
             StallCause::NoDescent => f.write_str("no descent: cost stationary with free space ahead"),
+            StallCause::WaitedTooLong { obstacle, waited_s } => write!(
+                f,
+                "waited {waited_s:.1} s for moving obstacle {obstacle}, longer than planner.max_wait_s"
+            ),
             StallCause::GoalUnreachable { distance_m, turning_radius_m } => write!(
                 f,
                 "goal not reachable with these kinematics from here: {distance_m:.2} m away, inside the \
@@ -206,12 +217,20 @@ pub(crate) struct Judged {
 #[derive(Debug, Clone, PartialEq, Default)]
 pub(crate) struct Monitor {
     samples: Vec<ProgressSample>,
+    /// Since when the robot has been waiting for movers (the anchor of its first `Waiting`
+    /// judgement), seconds; `None` while it is not waiting.
+    waiting_since_s: Option<f64>,
 }
 
 impl Monitor {
     /// A monitor with recorded samples.
-    pub(crate) fn from_samples(samples: &[ProgressSample]) -> Self {
-        Self { samples: samples.to_vec() }
+    pub(crate) fn from_samples(samples: &[ProgressSample], waiting_since_s: Option<f64>) -> Self {
+        Self { samples: samples.to_vec(), waiting_since_s }
+    }
+
+    /// Since when the robot has been waiting for movers, if it is.
+    pub(crate) fn waiting_since_s(&self) -> Option<f64> {
+        self.waiting_since_s
     }
 
     /// The recorded samples, oldest first.
@@ -228,8 +247,25 @@ impl Monitor {
         since.map_or(0.0, |s| (now.time_s - s.time_s).max(0.0))
     }
 
-    /// Records the snapshot's state and judges its progress.
+    /// Records the snapshot's state and judges its progress; a wait for movers longer than
+    /// `planner.max_wait_s` is a stall ([`StallCause::WaitedTooLong`]).
     pub(crate) fn judge(&mut self, snap: &Snapshot<'_>, judged: &Judged) -> Progress {
+        let progress = self.judge_motion(snap, judged);
+        let Progress::Waiting { obstacle } = progress else {
+            self.waiting_since_s = None;
+            return progress;
+        };
+        let anchor = self.samples.first().map_or(snap.state.time_s, |s| s.time_s);
+        let since = *self.waiting_since_s.get_or_insert(anchor);
+        let waited_s = snap.state.time_s - since;
+        if waited_s > snap.mission.settings.max_wait_s {
+            return Progress::Stalled { cause: StallCause::WaitedTooLong { obstacle, waited_s } };
+        }
+        progress
+    }
+
+    /// The judgement of the robot's motion over the window (waits not capped).
+    fn judge_motion(&mut self, snap: &Snapshot<'_>, judged: &Judged) -> Progress {
         let m = snap.mission;
         let here = position(&snap.state.pose);
         let now = ProgressSample {
@@ -428,6 +464,45 @@ mod tests {
         let snap = Snapshot::new(state, &sc.obstacles, &sc.mission, &ledger).with_motions(&motions, 4.0);
         let p = monitor.judge(&snap, &Judged { along_m: 1.0, route_to_go_m: None, routed: true });
         assert_eq!(p, Progress::Waiting { obstacle: 0 });
+    }
+
+    /// Waiting beside a mover is waiting until `max_wait_s`, then a stall that names the mover;
+    /// the wait survives a round trip through the recorded warm state, and ends when the robot
+    /// moves on.
+    #[test]
+    fn a_wait_longer_than_the_cap_is_a_stall() {
+        let mut sc = Scenario::load("factory").expect("built in");
+        sc.obstacles.truncate(1);
+        sc.mission.settings.max_wait_s = 8.0;
+        let motions = [crate::model::motion::ObstacleMotion { velocity: Vec2::new(0.0, 0.5), ..Default::default() }];
+        let ledger = sc.mission.empty_ledger();
+        let judge = |monitor: &mut Monitor, x: f64, t: f64| {
+            let mut state = sc.start_state();
+            state.pose[0] = x;
+            state.time_s = t;
+            let snap = Snapshot::new(state, &sc.obstacles, &sc.mission, &ledger).with_motions(&motions, t);
+            monitor.judge(&snap, &Judged { along_m: x - sc.start[0], route_to_go_m: None, routed: true })
+        };
+        let mut monitor = Monitor::default();
+        let mut verdicts = Vec::new();
+        for k in 0..=60 {
+            let t = k as f64 * 0.2;
+            verdicts.push((t, judge(&mut monitor, 2.0, t)));
+            monitor = Monitor::from_samples(monitor.samples(), monitor.waiting_since_s());
+        }
+        let first_wait = verdicts.iter().find(|(_, p)| p.kind() == ProgressKind::Waiting).map(|v| v.0);
+        assert_eq!(first_wait, Some(3.0), "waiting once a window shows no progress");
+        let stalled = verdicts.iter().find(|(_, p)| p.is_stalled()).expect("a stall");
+        assert!((stalled.0 - 8.2).abs() < 1e-9, "8 s after the anchor at 0: {stalled:?}");
+        let Progress::Stalled { cause: StallCause::WaitedTooLong { obstacle, waited_s } } = &stalled.1 else {
+            panic!("{stalled:?}")
+        };
+        assert_eq!(*obstacle, 0);
+        assert!(*waited_s > 8.0);
+        assert!(verdicts.iter().filter(|(t, _)| *t > 8.1).all(|(_, p)| p.is_stalled()));
+        // Driving on ends the wait: advancing, and the next wait starts from nothing.
+        assert_eq!(judge(&mut monitor, 3.5, 12.2), Progress::Advancing);
+        assert_eq!(monitor.waiting_since_s(), None);
     }
 
     #[test]

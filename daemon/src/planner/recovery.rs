@@ -126,12 +126,7 @@ fn straight_drive(snap: &Snapshot<'_>, v: f64, horizon: usize, dt: f64) -> Vec<C
     let mut s = snap.state.pose;
     let mut controls = Vec::with_capacity(horizon);
     while controls.len() < horizon {
-        for i in 0..2 {
-            let step = lim.rate[i] * dt;
-            let change = target[i] - u[i];
-            u[i] = if change.abs() <= step * (1.0 + 1e-9) { target[i] } else { u[i] + step.copysign(change) };
-            u[i] = u[i].clamp(lim.min[i], lim.max[i]);
-        }
+        u = lim.step_towards(u, target, dt);
         controls.push(u);
         s = robot.kinematics.step(s, u, dt);
         if clearance_at(robot, s, snap.obstacles) >= m.settings.d_min {

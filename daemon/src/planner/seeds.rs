@@ -32,8 +32,11 @@
 //! to the crossing); its swept area would wall off an aisle it only crosses for a second. The
 //! timing is the seeds' and MM's business instead, both of which see every mover at each
 //! step's predicted time: when a mover is within reach, two more seeds go in, the guide
-//! followed at half the nominal speed (`guide-slow`) and braking from the applied control
-//! (`brake`: waiting). Every seed is scored by its true merit against the predicted movers, so
+//! followed at half the nominal speed (`guide-slow`), braking from the applied control
+//! (`brake`: waiting), and the guide followed to a stop short of the first point where its path
+//! meets a mover's predicted sweep (`yield`: waiting outside a crossing, not inside it); and, for
+//! a mover that blocks the path moving along it or slowly (a cart coming head-on), the route of a
+//! second guide that goes round its predicted sweep (`pass`). Every seed is scored by its true merit against the predicted movers, so
 //! a guide rollout that would meet a mover loses to waiting, and MM, started from waiting,
 //! moves on behind the mover once the rows of later steps allow (passing behind is reachable
 //! because the guide's path through the crossing stays the reference of the follower). On a
@@ -45,7 +48,7 @@ use super::progress::{stall_threshold_m, ProgressSample};
 use super::reference::Polyline;
 use super::verify::braking_controls;
 use super::{SeedKind, WarmStart};
-use crate::model::geometry::Vec2;
+use crate::model::geometry::{ConvexPolygon2, Vec2};
 use crate::model::kinematics::{position, Control};
 use crate::problem::Iterate;
 
@@ -114,6 +117,7 @@ pub(crate) fn choose(ctx: &mut Context<'_>, warm: &mut WarmStart) -> Choice {
     }
     if ctx.obstacles.iter().any(|t| t.moves()) {
         seeds.extend(yielding_seeds(ctx, &follower, &route.path));
+        seeds.extend(passing_seed(ctx, &follower, &route).map(|c| (SeedKind::Pass, c)));
     }
     let forced = super::reverse::manoeuvre(ctx, &follower).map(|c| {
         seeds.push((SeedKind::Reverse, c));
@@ -156,13 +160,103 @@ fn distance_to_go(guide: &Guide, p: Vec2, (target, beyond): (Vec2, f64)) -> f64 
     path.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<f64>() + beyond
 }
 
-/// The seeds that yield to movers: the guide followed at half the nominal speed, and braking.
+/// The seeds that yield to movers: the guide followed at half the nominal speed, braking, and
+/// the guide followed to a stop short of the movers' predicted sweeps ([`yield_seed`]).
 fn yielding_seeds(ctx: &Context<'_>, follower: &Follower, guide_path: &Polyline) -> Vec<(SeedKind, Vec<Control>)> {
     let snap = ctx.snap;
     let slow = Follower { nominal_speed: 0.5 * follower.nominal_speed, ..*follower };
     let slow_controls = follow(&slow, guide_path, snap.state.pose, snap.state.control, ctx.horizon());
     let brake = braking_controls(&snap.mission.robot, snap.state.control, ctx.horizon(), ctx.dt());
-    vec![(SeedKind::GuideSlow, slow_controls), (SeedKind::Brake, brake)]
+    let mut seeds = vec![(SeedKind::GuideSlow, slow_controls), (SeedKind::Brake, brake)];
+    seeds.extend(yield_seed(ctx, follower, guide_path).map(|c| (SeedKind::Yield, c)));
+    seeds
+}
+
+/// Spacing of the points at which the guide's path is tested against the movers' sweeps, metres.
+const YIELD_SAMPLE_M: f64 = 0.1;
+
+/// The guide followed to a stop short of the first point of its path (within what the nominal
+/// speed covers over the horizon) where the footprint, headed along the path, would come within
+/// `d_min` of a mover's predicted sweep over the horizon (its uncertainty margin included): the
+/// robot waits outside a crossing instead of braking inside it. `None` when the path meets no
+/// sweep within that distance, or meets one before the robot has room to stop short of it
+/// (braking is then the seed that waits).
+fn yield_seed(ctx: &Context<'_>, follower: &Follower, guide_path: &Polyline) -> Option<Vec<Control>> {
+    let snap = ctx.snap;
+    let m = snap.mission;
+    let sweeps: Vec<_> = ctx.obstacles.iter().filter(|t| t.moves()).map(|t| t.swept()).collect();
+    if sweeps.is_empty() {
+        return None;
+    }
+    let start = guide_path.project(position(&snap.state.pose), 0.0);
+    let reach = m.robot.nominal_speed.abs() * ctx.horizon() as f64 * ctx.dt();
+    let first = sweeps
+        .iter()
+        .filter_map(|(shape, margin)| first_meeting(ctx, guide_path, start, reach, shape, *margin))
+        .min_by(f64::total_cmp)?;
+    let stop = first - YIELD_SAMPLE_M;
+    if stop <= start + YIELD_SAMPLE_M {
+        return None;
+    }
+    let mut points: Vec<Vec2> = vec![position(&snap.state.pose)];
+    let samples_to_stop = ((stop - start) / YIELD_SAMPLE_M).round() as usize;
+    points.extend((1..=samples_to_stop).map(|k| guide_path.at(start + k as f64 * YIELD_SAMPLE_M).0));
+    Some(follow(follower, &Polyline::new(&points), snap.state.pose, snap.state.control, ctx.horizon()))
+}
+
+/// Share of a mover's speed along the guide's path (head-on or ahead) from which it is passed.
+const ALONG_PATH_COSINE: f64 = 0.7;
+/// Share of the nominal speed under which a mover is passed whichever way it goes.
+const SLOW_MOVER_FRACTION: f64 = 0.5;
+
+/// The first arc length, after `start` and within `reach`, at which the footprint headed along
+/// `path` comes within `d_min + margin` of `shape`.
+fn first_meeting(ctx: &Context<'_>, path: &Polyline, start: f64, reach: f64, shape: &ConvexPolygon2, margin: f64) -> Option<f64> {
+    let m = ctx.snap.mission;
+    let samples = (reach / YIELD_SAMPLE_M).ceil() as usize;
+    (1..=samples).map(|k| start + k as f64 * YIELD_SAMPLE_M).find(|&s| {
+        let (p, heading) = path.at(s);
+        let pose = crate::model::geometry::Pose2::new(p.x, p.y, heading);
+        crate::model::geometry::distance(&m.robot.footprint, pose, shape) < m.settings.d_min + margin
+    })
+}
+
+/// A rollout of the way round the movers that block the guide's path (`pass`): a mover whose
+/// predicted sweep over the horizon meets the path within the context's reach, and which moves
+/// along the path there (head-on or ahead: the cosine between its velocity and the path at least
+/// [`ALONG_PATH_COSINE`]) or slowly (under [`SLOW_MOVER_FRACTION`] of the nominal speed), joins
+/// the still obstacles as its sweep (grown by its uncertainty margin) in a second guide, whose
+/// route to the next waypoint is followed. A slow cart coming down a wide aisle is passed on the
+/// side instead of waited for; a mover that only crosses the path quickly is left to the timing
+/// of the other seeds (its sweep would wall the aisle off). `None` when no mover blocks the path
+/// or the second guide finds no route (the robot inside a sweep, or no gap beside it).
+fn passing_seed(ctx: &Context<'_>, follower: &Follower, route: &Route) -> Option<Vec<Control>> {
+    let snap = ctx.snap;
+    let m = snap.mission;
+    let here = position(&snap.state.pose);
+    let start = route.path.project(here, 0.0);
+    let blockers: Vec<ConvexPolygon2> = ctx
+        .obstacles
+        .iter()
+        .filter(|t| t.moves())
+        .filter_map(|t| {
+            let (sweep, margin) = t.swept();
+            let s = first_meeting(ctx, &route.path, start, ctx.reach, &sweep, margin)?;
+            let (_, heading) = route.path.at(s);
+            let v = t.motion().velocity;
+            let along = (v.x * heading.cos() + v.y * heading.sin()).abs() / v.norm().max(1e-9);
+            let slow = v.norm() < SLOW_MOVER_FRACTION * m.robot.nominal_speed.abs();
+            (slow || along >= ALONG_PATH_COSINE).then(|| if margin > 0.0 { sweep.inflated(margin) } else { sweep.into_owned() })
+        })
+        .collect();
+    if blockers.is_empty() {
+        return None;
+    }
+    let mut obstacles = ctx.collision.guide_obstacles(&ctx.obstacles);
+    obstacles.extend(blockers);
+    let guide = Guide::build(&obstacles, ctx.collision.guide_inflation(&m.robot, &m.settings));
+    let path = guide.route(here, route.target.0)?;
+    Some(follow(follower, &Polyline::new(&path), snap.state.pose, snap.state.control, ctx.horizon()))
 }
 
 /// The path follower of the seeds, with the robot's limits.

@@ -299,6 +299,11 @@ pub struct PlannerSettings {
     /// `planner::progress::stall_threshold_m` over it, short of the goal and with no mover near,
     /// gets `Stalled` plans.
     pub stall_window_s: f64,
+    /// Longest a robot may wait for a moving obstacle before its plans turn `Stalled`, seconds
+    /// (default 30): the progress monitor's `waiting` has an end, so a robot that waits at a
+    /// crossing with no gap (or behind a mover that parked) is reported, not left waiting in
+    /// silence.
+    pub max_wait_s: f64,
     /// Most (obstacle, step) pairs the program holds per step, the nearest (default 8; no
     /// built-in scene comes near it). The rest are left out of the program, not out of the
     /// verification; the diagnostics say how many.
@@ -329,6 +334,7 @@ impl Default for PlannerSettings {
             guide_margin: 0.1,
             prune_margin: 0.3,
             stall_window_s: 3.0,
+            max_wait_s: 30.0,
             max_pairs_per_step: 8,
             deadline: Deadline::HalfStep,
         }
@@ -392,6 +398,7 @@ impl PlannerSettings {
         check_count("planner.max_pairs_per_step", self.max_pairs_per_step, (1, limits::PAIRS_PER_STEP))?;
         self.deadline.validate()?;
         check_range("planner.stall_window_s", self.stall_window_s, limits::STALL_WINDOW_S)?;
+        check_range("planner.max_wait_s", self.max_wait_s, limits::STALL_WINDOW_S)?;
         if self.stall_window_s < self.step_s {
             return Err(limits::out_of_limits(
                 "planner.stall_window_s",

@@ -1,4 +1,5 @@
-//! Verification against the true shapes, and the braking plan published when a plan fails it.
+//! Verification against the true shapes, and the braking controls of the plan published when a
+//! plan fails it (`super::fallback`).
 //!
 //! Every obstacle is checked as predicted ([`ObstacleTrack`]): at each plan step against its
 //! shape at that step's time, and between consecutive steps against its own motion over the
@@ -8,9 +9,8 @@
 
 use super::between_steps::{lower_bound, shortfall, Interval};
 use super::mission::Robot;
-use super::{Plan, Snapshot};
 use crate::model::geometry::{separation, Pose2};
-use crate::model::kinematics::{position, Control, State};
+use crate::model::kinematics::{Control, State};
 use crate::model::motion::ObstacleTrack;
 
 /// The clearance of the footprint at `s` to `track` at step `h`: exact signed distance minus the
@@ -76,6 +76,20 @@ impl Verification {
     /// The smallest clearance over the horizon's steps.
     pub fn min_clearance(&self) -> f64 {
         self.clearance.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    /// The smallest clearance of steps `1..=H` to the obstacles `keep` admits (by index into the
+    /// tracks verified against): `(obstacle, step, clearance)`.
+    pub(crate) fn closest(&self, keep: impl Fn(usize) -> bool) -> Option<(usize, usize, f64)> {
+        let mut best: Option<(usize, usize, f64)> = None;
+        for (i, v) in self.per_obstacle.iter().enumerate().filter(|(i, _)| keep(*i)) {
+            for (h, c) in v.iter().enumerate().skip(1) {
+                if best.is_none_or(|b| c.total_cmp(&b.2).is_lt()) {
+                    best = Some((i, h, *c));
+                }
+            }
+        }
+        best
     }
 
     /// The (obstacle, interval) pairs of the plan this verified (the same `states`, `controls`,
@@ -150,26 +164,8 @@ pub(crate) fn braking_controls(robot: &Robot, u_prev: Control, horizon: usize, d
     let mut u = u_prev;
     (0..horizon)
         .map(|_| {
-            for i in 0..2 {
-                let step = lim.rate[i] * dt;
-                let change = target[i] - u[i];
-                u[i] = if change.abs() <= step * (1.0 + 1e-9) { target[i] } else { u[i] + step.copysign(change) };
-                u[i] = u[i].clamp(lim.min[i], lim.max[i]);
-            }
+            u = lim.step_towards(u, target, dt);
             u
         })
         .collect()
-}
-
-/// The plan published when no verified plan exists: [`braking_controls`] from the applied
-/// control over the horizon, its exact rollout, clearance to the snapshot's obstacles as
-/// predicted (`tracks`) and rates.
-pub(crate) fn braking_plan(snap: &Snapshot<'_>, tracks: &[ObstacleTrack]) -> Plan {
-    let m = snap.mission;
-    let (horizon, dt) = (m.settings.horizon, m.settings.step_s);
-    let controls = braking_controls(&m.robot, snap.state.control, horizon, dt);
-    let states: Vec<State> = m.robot.kinematics.rollout(snap.state.pose, &controls, dt);
-    let clearance = clearances(&m.robot, &states, tracks);
-    let rates = m.sensors.iter().map(|s| states[1..].iter().map(|x| s.rate(position(x), &m.link)).collect()).collect();
-    Plan { states, controls, clearance, rates }
 }

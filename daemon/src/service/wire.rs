@@ -126,6 +126,7 @@ pub(crate) fn status_code(s: &PlanStatus) -> PlanStatusCode {
         PlanStatus::InCollision => PlanStatusCode::InCollision,
         PlanStatus::BadInput(_) => PlanStatusCode::BadInput,
         PlanStatus::Stalled(_) => PlanStatusCode::Stalled,
+        PlanStatus::Escape(_) => PlanStatusCode::Escape,
     }
 }
 
@@ -134,7 +135,7 @@ pub(crate) fn status_code(s: &PlanStatus) -> PlanStatusCode {
 pub(crate) fn status_reason(s: &PlanStatus, deadline: &DeadlineReport) -> String {
     let cut = if deadline.cut_short { "deadline" } else { "" };
     match s {
-        PlanStatus::BadInput(r) | PlanStatus::Stalled(r) => r.clone(),
+        PlanStatus::BadInput(r) | PlanStatus::Stalled(r) | PlanStatus::Escape(r) => r.clone(),
         PlanStatus::Unsafe if deadline.cut_short => "deadline: plan failed verification; braking plan".to_string(),
         PlanStatus::Unsafe => "plan failed verification; braking plan".to_string(),
         PlanStatus::Infeasible => "no convex program could be solved; braking plan".to_string(),

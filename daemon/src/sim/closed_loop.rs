@@ -17,7 +17,9 @@
 //! window (issue 11's narrow gap). A robot that drives for ever without arriving ends at the
 //! step cap instead, which is reported as such. A deadlock the planner reported (a
 //! `Stalled` plan within the deadlock window) ends the run as `stalled`; one only the simulator
-//! noticed as `deadlock`: the planner stood still in silence.
+//! noticed as `deadlock`: the planner stood still in silence. A robot whose newest plan says it
+//! is `waiting` for a mover is not deadlocked: the world runs on, and a wait longer than the
+//! planner's `max_wait_s` ends as a reported stall.
 
 use serde::Serialize;
 
@@ -228,7 +230,11 @@ pub fn run_traced(
             end = EndReason::Collision;
             break;
         }
-        if deadlock.stalled(&state) {
+        // A robot whose planner says it waits for a mover is not deadlocked: the world runs on (a
+        // stopped run would hide a contact a second later) until the wait ends or the planner's
+        // wait cap (`planner.max_wait_s`) turns it into a reported stall.
+        let waiting = steps.last().is_some_and(|s: &StepRecord| s.progress == ProgressKind::Waiting);
+        if deadlock.stalled(&state) && !waiting {
             let recent = steps.len().saturating_sub(deadlock.window);
             // Reported: a `Stalled` plan, or a worse status (`Unsafe`, `Infeasible`) whose progress
             // byte says stalled: either way the robot stack was told.

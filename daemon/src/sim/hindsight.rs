@@ -163,7 +163,7 @@ impl Family {
     ) -> bool {
         let mut ledger = world.empty_ledger();
         for k in 0..steps {
-            u = toward(&self.limits, u, target(k), self.dt);
+            u = self.limits.step_towards(u, target(k), self.dt);
             let next = world.step(&mut ledger, &s, u, t + k as f64 * self.dt, self.dt);
             if next.collided() {
                 return false;
@@ -172,17 +172,6 @@ impl Family {
         }
         true
     }
-}
-
-/// The control one step from `u` towards `target`, within the rate limits and the box.
-fn toward(lim: &crate::model::kinematics::ControlLimits, mut u: Control, target: Control, dt: f64) -> Control {
-    for i in 0..2 {
-        let step = lim.rate[i] * dt;
-        let change = target[i] - u[i];
-        u[i] = if change.abs() <= step { target[i] } else { u[i] + step.copysign(change) };
-        u[i] = u[i].clamp(lim.min[i], lim.max[i]);
-    }
-    u
 }
 
 #[cfg(test)]

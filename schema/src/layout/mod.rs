@@ -404,7 +404,7 @@ mod tests {
     fn codes_are_complete() {
         assert_eq!(status_codes().first().map(|c| c.name.as_str()), Some("Ok"));
         assert_eq!(scheme_codes().len(), 5);
-        assert_eq!(status_codes().last().map(|c| (c.name.as_str(), c.value)), Some(("Stalled", 7)));
+        assert_eq!(status_codes().last().map(|c| (c.name.as_str(), c.value)), Some(("Escape", 8)));
         assert_eq!(progress_codes().len(), 5);
     }
 }

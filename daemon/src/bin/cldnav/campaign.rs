@@ -77,8 +77,20 @@ fn run_all(jobs: &[(TrafficClass, u64, Scheme)], limits: &RunLimits, threads: us
                 let Some(&(class, seed, scheme)) = jobs.get(k) else { break };
                 let r = run_scene(class, seed, scheme, limits).map_err(|e| format!("{}-{seed}: {e}", class.name()));
                 if let Ok(run) = &r {
-                    if run.contact.is_some() {
-                        bar.println(format!("{} {}-{seed}: contact {:?}", scheme.name(), class.name(), run.contact));
+                    if let Some(c) = &run.contact {
+                        let line = format!(
+                            "{} {}-{seed}: contact with obstacle {} at {:.1} s, {}",
+                            scheme.name(),
+                            class.name(),
+                            c.obstacle,
+                            c.contact_time_s,
+                            if c.avoidable { "avoidable" } else { "unavoidable" }
+                        );
+                        if bar.is_hidden() {
+                            eprintln!("{line}");
+                        } else {
+                            bar.println(line);
+                        }
                     }
                 }
                 if let Ok(mut all) = results.lock() {

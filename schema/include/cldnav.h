@@ -96,6 +96,7 @@ typedef enum cldnav_PlanStatusCode {
     CLDNAV_STATUS_BAD_INPUT = 5,
     CLDNAV_STATUS_IN_COLLISION = 6,
     CLDNAV_STATUS_STALLED = 7,
+    CLDNAV_STATUS_ESCAPE = 8,
 } cldnav_PlanStatusCode;
 
 /** PlanSample.progress (one byte on the wire). */

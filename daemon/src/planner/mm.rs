@@ -26,13 +26,13 @@ use std::time::Instant;
 
 use super::context::{term_table, Context};
 use super::deadline::Budget;
+use super::fallback::fallback;
 use super::progress::{Judged, Progress};
 use super::reach::in_reach;
 use super::recovery;
 use super::reference::Polyline;
 use super::seeds;
 use super::settings::clarabel_settings;
-use super::fallback::fallback;
 use super::verify::{clearance_now, required_clearance, verify};
 use super::{
     Diagnostics, MmIteration, ObjectiveBreakdown, Plan, PlanOutcome, PlanStatus, SeedKind, Snapshot, SolverOutcome,

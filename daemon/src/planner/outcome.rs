@@ -256,10 +256,7 @@ pub enum SeedKind {
     /// obstacle's sweep meets the guide's path within reach).
     #[serde(rename = "yield")]
     Yield,
-    /// The route of a second guide round the predicted sweeps of the movers that block the
-    /// guide's path moving along it or slowly (built when one does).
-    #[serde(rename = "pass")]
-    Pass,
+
     /// The reverse manoeuvre of a car that can reverse with its goal inside a turning circle
     /// (`planner::reverse`): preferred while it is safe, and published as it is when it verifies.
     #[serde(rename = "reverse")]
@@ -287,7 +284,6 @@ impl SeedKind {
             SeedKind::GuideSlow => "guide-slow",
             SeedKind::Brake => "brake",
             SeedKind::Yield => "yield",
-            SeedKind::Pass => "pass",
             SeedKind::Reverse => "reverse",
             SeedKind::RecoveryForward => "recovery-forward",
             SeedKind::RecoveryReverse => "recovery-reverse",
@@ -502,7 +498,6 @@ mod tests {
             (SeedKind::GuideSlow, "guide-slow"),
             (SeedKind::Brake, "brake"),
             (SeedKind::Yield, "yield"),
-            (SeedKind::Pass, "pass"),
             (SeedKind::Reverse, "reverse"),
             (SeedKind::RecoveryForward, "recovery-forward"),
             (SeedKind::RecoveryReverse, "recovery-reverse"),

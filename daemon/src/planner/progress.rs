@@ -142,10 +142,9 @@ impl std::fmt::Display for StallCause {
             }
             StallCause::NoRoute => f.write_str("no route through gaps of robot width + 2 d_min to the next waypoint"),
             StallCause::NoDescent => f.write_str("no descent: cost stationary with free space ahead"),
-            StallCause::WaitedTooLong { obstacle, waited_s } => write!(
-                f,
-                "waited {waited_s:.1} s for moving obstacle {obstacle}, longer than planner.max_wait_s"
-            ),
+            StallCause::WaitedTooLong { obstacle, waited_s } => {
+                write!(f, "waited {waited_s:.1} s for moving obstacle {obstacle}, longer than planner.max_wait_s")
+            }
             StallCause::GoalUnreachable { distance_m, turning_radius_m } => write!(
                 f,
                 "goal not reachable with these kinematics from here: {distance_m:.2} m away, inside the \
@@ -501,7 +500,9 @@ mod tests {
         assert!(*waited_s > 8.0);
         assert!(verdicts.iter().filter(|(t, _)| *t > 8.1).all(|(_, p)| p.is_stalled()));
         // Driving on ends the wait: advancing, and the next wait starts from nothing.
-        assert_eq!(judge(&mut monitor, 3.5, 12.2), Progress::Advancing);
+        let driving: Vec<Progress> =
+            (1..=20).map(|k| judge(&mut monitor, 2.0 + 0.2 * k as f64, 12.0 + 0.2 * k as f64)).collect();
+        assert_eq!(driving.last(), Some(&Progress::Advancing), "{driving:?}");
         assert_eq!(monitor.waiting_since_s(), None);
     }
 

@@ -34,9 +34,7 @@
 //! step's predicted time: when a mover is within reach, two more seeds go in, the guide
 //! followed at half the nominal speed (`guide-slow`), braking from the applied control
 //! (`brake`: waiting), and the guide followed to a stop short of the first point where its path
-//! meets a mover's predicted sweep (`yield`: waiting outside a crossing, not inside it); and, for
-//! a mover that blocks the path moving along it or slowly (a cart coming head-on), the route of a
-//! second guide that goes round its predicted sweep (`pass`). Every seed is scored by its true merit against the predicted movers, so
+//! meets a mover's predicted sweep (`yield`: waiting outside a crossing, not inside it). Every seed is scored by its true merit against the predicted movers, so
 //! a guide rollout that would meet a mover loses to waiting, and MM, started from waiting,
 //! moves on behind the mover once the rows of later steps allow (passing behind is reachable
 //! because the guide's path through the crossing stays the reference of the follower). On a
@@ -117,7 +115,6 @@ pub(crate) fn choose(ctx: &mut Context<'_>, warm: &mut WarmStart) -> Choice {
     }
     if ctx.obstacles.iter().any(|t| t.moves()) {
         seeds.extend(yielding_seeds(ctx, &follower, &route.path));
-        seeds.extend(passing_seed(ctx, &follower, &route).map(|c| (SeedKind::Pass, c)));
     }
     let forced = super::reverse::manoeuvre(ctx, &follower).map(|c| {
         seeds.push((SeedKind::Reverse, c));
@@ -204,14 +201,16 @@ fn yield_seed(ctx: &Context<'_>, follower: &Follower, guide_path: &Polyline) -> 
     Some(follow(follower, &Polyline::new(&points), snap.state.pose, snap.state.control, ctx.horizon()))
 }
 
-/// Share of a mover's speed along the guide's path (head-on or ahead) from which it is passed.
-const ALONG_PATH_COSINE: f64 = 0.7;
-/// Share of the nominal speed under which a mover is passed whichever way it goes.
-const SLOW_MOVER_FRACTION: f64 = 0.5;
-
 /// The first arc length, after `start` and within `reach`, at which the footprint headed along
 /// `path` comes within `d_min + margin` of `shape`.
-fn first_meeting(ctx: &Context<'_>, path: &Polyline, start: f64, reach: f64, shape: &ConvexPolygon2, margin: f64) -> Option<f64> {
+fn first_meeting(
+    ctx: &Context<'_>,
+    path: &Polyline,
+    start: f64,
+    reach: f64,
+    shape: &ConvexPolygon2,
+    margin: f64,
+) -> Option<f64> {
     let m = ctx.snap.mission;
     let samples = (reach / YIELD_SAMPLE_M).ceil() as usize;
     (1..=samples).map(|k| start + k as f64 * YIELD_SAMPLE_M).find(|&s| {
@@ -219,44 +218,6 @@ fn first_meeting(ctx: &Context<'_>, path: &Polyline, start: f64, reach: f64, sha
         let pose = crate::model::geometry::Pose2::new(p.x, p.y, heading);
         crate::model::geometry::distance(&m.robot.footprint, pose, shape) < m.settings.d_min + margin
     })
-}
-
-/// A rollout of the way round the movers that block the guide's path (`pass`): a mover whose
-/// predicted sweep over the horizon meets the path within the context's reach, and which moves
-/// along the path there (head-on or ahead: the cosine between its velocity and the path at least
-/// [`ALONG_PATH_COSINE`]) or slowly (under [`SLOW_MOVER_FRACTION`] of the nominal speed), joins
-/// the still obstacles as its sweep (grown by its uncertainty margin) in a second guide, whose
-/// route to the next waypoint is followed. A slow cart coming down a wide aisle is passed on the
-/// side instead of waited for; a mover that only crosses the path quickly is left to the timing
-/// of the other seeds (its sweep would wall the aisle off). `None` when no mover blocks the path
-/// or the second guide finds no route (the robot inside a sweep, or no gap beside it).
-fn passing_seed(ctx: &Context<'_>, follower: &Follower, route: &Route) -> Option<Vec<Control>> {
-    let snap = ctx.snap;
-    let m = snap.mission;
-    let here = position(&snap.state.pose);
-    let start = route.path.project(here, 0.0);
-    let blockers: Vec<ConvexPolygon2> = ctx
-        .obstacles
-        .iter()
-        .filter(|t| t.moves())
-        .filter_map(|t| {
-            let (sweep, margin) = t.swept();
-            let s = first_meeting(ctx, &route.path, start, ctx.reach, &sweep, margin)?;
-            let (_, heading) = route.path.at(s);
-            let v = t.motion().velocity;
-            let along = (v.x * heading.cos() + v.y * heading.sin()).abs() / v.norm().max(1e-9);
-            let slow = v.norm() < SLOW_MOVER_FRACTION * m.robot.nominal_speed.abs();
-            (slow || along >= ALONG_PATH_COSINE).then(|| if margin > 0.0 { sweep.inflated(margin) } else { sweep.into_owned() })
-        })
-        .collect();
-    if blockers.is_empty() {
-        return None;
-    }
-    let mut obstacles = ctx.collision.guide_obstacles(&ctx.obstacles);
-    obstacles.extend(blockers);
-    let guide = Guide::build(&obstacles, ctx.collision.guide_inflation(&m.robot, &m.settings));
-    let path = guide.route(here, route.target.0)?;
-    Some(follow(follower, &Polyline::new(&path), snap.state.pose, snap.state.control, ctx.horizon()))
 }
 
 /// The path follower of the seeds, with the robot's limits.

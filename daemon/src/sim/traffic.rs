@@ -16,7 +16,10 @@
 //!   robot's arrival;
 //! - `head-on`: a cart (0.8 m x 0.5 m) comes down the aisle towards the robot at 0.3 to 0.6 m/s
 //!   and turns off it into a side lane;
-//! - `mixed`: two or three movers of the classes above at once.
+//! - `mixed`: two or three movers of the classes above at once;
+//! - `close-call`: a person steps out 1.2 to 2.5 m from the aisle's centre (from behind a box,
+//!   as it were) at 0.8 to 1.8 m/s, timed within 1.5 s of the robot's arrival: little time to
+//!   react, and some of these are unavoidable for this robot.
 //!
 //! A scene is written as a scenario file (TOML), so that every run of the campaign can be
 //! replayed with `cldnav sim --scenario FILE`. The draws are fixed by the class and the seed.
@@ -42,6 +45,8 @@ pub enum TrafficClass {
     HeadOn,
     /// Two or three movers of the other classes.
     Mixed,
+    /// A person stepping out close to the aisle, timed to the robot.
+    CloseCall,
 }
 
 impl TrafficClass {
@@ -62,6 +67,7 @@ impl TrafficClass {
             TrafficClass::Delayed => "delayed",
             TrafficClass::HeadOn => "head-on",
             TrafficClass::Mixed => "mixed",
+            TrafficClass::CloseCall => "close-call",
         }
     }
 
@@ -110,7 +116,8 @@ pub fn scene_toml(class: TrafficClass, seed: u64) -> String {
 
 fn draw_movers(class: TrafficClass, rng: &mut Xoshiro256PlusPlus) -> Vec<Drawn> {
     let one = |c: TrafficClass, rng: &mut Xoshiro256PlusPlus, k: usize| match c {
-        TrafficClass::Crossing => crossing(rng, k),
+        TrafficClass::Crossing => crossing(rng, k, (3.5, 4.5), (0.8, 1.6), 2.5),
+        TrafficClass::CloseCall => crossing(rng, k, (1.2, 2.5), (0.8, 1.8), 1.5),
         TrafficClass::Shuttle => shuttle(rng, k),
         TrafficClass::Delayed => delayed(rng, k),
         _ => head_on(rng, k),
@@ -150,13 +157,15 @@ fn timed(x: f64, distance: f64, speed: f64, offset: f64) -> f64 {
     (robot_at(x) + offset - distance / speed).max(0.0)
 }
 
-fn crossing(rng: &mut Xoshiro256PlusPlus, k: usize) -> Drawn {
+/// A person crossing once at `x`, starting `from` metres from the aisle's centre at `speed`,
+/// timed within `offset` seconds of the robot.
+fn crossing(rng: &mut Xoshiro256PlusPlus, k: usize, from: (f64, f64), speed: (f64, f64), offset: f64) -> Drawn {
     let x = rng.random_range(4.0..16.0);
     let side = if rng.random::<bool>() { 1.0 } else { -1.0 };
-    let (from, to) = (AISLE_Y + side * rng.random_range(3.5..4.5), AISLE_Y - side * rng.random_range(3.5..5.0));
-    let speed = rng.random_range(0.8..1.6);
+    let (from, to) = (AISLE_Y + side * rng.random_range(from.0..from.1), AISLE_Y - side * rng.random_range(3.5..5.0));
+    let speed = rng.random_range(speed.0..speed.1);
     let r = rng.random_range(0.25..0.35);
-    let delay = timed(x, (from - AISLE_Y).abs(), speed, rng.random_range(-2.5..2.5));
+    let delay = timed(x, (from - AISLE_Y).abs(), speed, rng.random_range(-offset..offset));
     let growth = rng.random_range(0.1..0.3);
     let noise = rng.random_range(0.0..0.05);
     let octagon = (0..8)

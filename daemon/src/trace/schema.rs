@@ -106,7 +106,7 @@ mod tests {
             assert!(required.contains(&field), "{field} is always written");
         }
         // Every status name appears as a constant of the tagged enum.
-        for status in ["Ok", "Degraded", "Infeasible", "Unsafe", "InCollision", "BadInput"] {
+        for status in ["Ok", "Degraded", "Infeasible", "Unsafe", "InCollision", "BadInput", "Stalled", "Escape"] {
             assert!(text.contains(&format!("\"{status}\"")), "{status} missing");
         }
         let objective = &s["properties"]["outcome"]["properties"]["diagnostics"]["properties"]["objective"];
@@ -119,7 +119,7 @@ mod tests {
             seed_names.contains(&"warm-brake".to_string()) && seed_names.contains(&String::new()),
             "{seed_names:?}"
         );
-        assert_eq!(seed_names.len(), 11, "{seed_names:?}");
+        assert_eq!(seed_names.len(), 12, "{seed_names:?}");
         assert_eq!(names(&diagnostics["seeds"]["items"]["items"][0]), seed_names);
         let obstacle = &s["properties"]["obstacles"]["items"];
         assert_eq!(obstacle["minItems"], 3);

@@ -10,8 +10,9 @@
 //! a static obstacle is the most the robot can do about it, and no rollout is better informed).
 //!
 //! When a moving obstacle's prediction reaches the braking plan, escapes are rolled out: every
-//! target control of a grid (the top speed and half of it forward, and reverse where the box
-//! allows; each straight and turning either way at half and full rate), approached at the rate
+//! target control of a grid (the top speed and half of it forward, reverse where the box allows,
+//! and stopping while turning; each straight and turning either way at half and full rate: a
+//! stopped robot that turns in place swings its corners out of a sweep), approached at the rate
 //! limits and held over the horizon, or held for half of it and then braking; and MM's own last
 //! plan. Each is verified like any plan and scored: one that verifies beats one that does not,
 //! then the larger smallest clearance over the horizon's steps wins, a tie going to the earlier
@@ -91,7 +92,8 @@ fn escape_controls(ctx: &Context<'_>) -> Vec<(String, Vec<Control>)> {
     let robot = &ctx.snap.mission.robot;
     let lim = &robot.limits;
     let (horizon, dt) = (ctx.horizon(), ctx.dt());
-    let mut speeds = vec![("full", lim.max[0]), ("half", 0.5 * lim.max[0])];
+    let stop = lim.min[0].max(0.0);
+    let mut speeds = vec![("full", lim.max[0]), ("half", 0.5 * lim.max[0]), ("stop", stop)];
     if lim.min[0] < 0.0 {
         speeds.push(("reverse", lim.min[0]));
     }
@@ -104,8 +106,9 @@ fn escape_controls(ctx: &Context<'_>) -> Vec<(String, Vec<Control>)> {
         ("hard-right", lim.min[1]),
     ];
     let mut out = Vec::with_capacity(2 * speeds.len() * turns.len());
-    for (speed_name, v) in speeds.iter().filter(|(_, v)| *v != 0.0) {
-        for (turn_name, w) in turns {
+    for (speed_name, v) in &speeds {
+        // Stopping straight is braking, the first candidate.
+        for (turn_name, w) in turns.into_iter().filter(|(_, w)| *v != stop || *w != centre) {
             let mut u = ctx.snap.state.control;
             let held: Vec<Control> = (0..horizon)
                 .map(|_| {

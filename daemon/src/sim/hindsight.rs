@@ -9,7 +9,8 @@
 //! simulator's own check). A continuation counts when it touches nothing from its start until
 //! [`AFTER_CONTACT_S`] past the contact's time. The latest start from which one exists is
 //! reported. A contact is *unavoidable* when no start since the mover came within
-//! [`SENSING_RANGE_M`] of the robot has one; every other contact is the planner's fault.
+//! [`SENSING_RANGE_M`] of the robot, moving, has one (a mover that has not started yet is a
+//! static obstacle to any planner); every other contact is the planner's fault.
 //!
 //! The family (at most 820 continuations a start): every target control of a grid (speeds
 //! `v_min`, 0, `v_max / 2`, `v_max`; turns `-w_max .. w_max` in five), approached at the rate
@@ -95,19 +96,30 @@ pub fn check(scenario: &Scenario, run: &Run) -> Option<Hindsight> {
     })
 }
 
-/// The first step at which obstacle `i` was within [`SENSING_RANGE_M`] of the footprint (0 for
-/// an unknown obstacle).
+/// The first step at which obstacle `i` was within [`SENSING_RANGE_M`] of the footprint and, for
+/// a mover, moving (the last step when it never was before the contact; 0 for an unknown
+/// obstacle). A mover that stands still before its start delay
+/// is, to any planner, a static obstacle: that a person standing beside the aisle will step out is
+/// not something a robot can sense, so the search starts when it does.
 fn sensed_at(scenario: &Scenario, run: &Run, i: usize) -> usize {
     let world = World::new(scenario);
     let footprint = &scenario.mission.robot.footprint;
+    let moving = |t: f64| {
+        world.mover(i).is_none_or(|m| {
+            let (v, w) = m.velocity(t);
+            v.norm() > 0.0 || w != 0.0
+        })
+    };
     run.steps
         .iter()
         .position(|s| {
-            world.obstacle_at(i, s.time_s).is_none_or(|o| {
-                separation(footprint, Pose2::new(s.state[0], s.state[1], s.state[2]), &o).distance <= SENSING_RANGE_M
-            })
+            moving(s.time_s)
+                && world.obstacle_at(i, s.time_s).is_none_or(|o| {
+                    separation(footprint, Pose2::new(s.state[0], s.state[1], s.state[2]), &o).distance
+                        <= SENSING_RANGE_M
+                })
         })
-        .unwrap_or(0)
+        .unwrap_or(run.steps.len().saturating_sub(1))
 }
 
 /// The continuations tried from every start (see the module documentation).
@@ -254,6 +266,22 @@ mod tests {
         assert!(!h.avoidable, "{h:?}");
         assert_eq!(h.latest_escape_s, None);
         assert!(h.continuations_tried > 800, "every start was searched: {h:?}");
+    }
+
+    /// A person standing 0.6 m beside the robot for 5 s who then steps into it at 1.8 m/s: the
+    /// robot could have driven off at any time while the person stood, but a standing person is
+    /// a static obstacle to any planner; from the moment it moves there is no way out.
+    #[test]
+    fn a_person_who_steps_out_without_warning_is_unavoidable() {
+        let sc = hall(
+            "[0.0, 1.0]",
+            "[[obstacles]]\nname = \"person\"\nvertices = [[-0.3, 0.8], [0.3, 0.8], [0.3, 1.4], [-0.3, 1.4]]\n\
+             [obstacles.motion]\npath = [[0.0, -6.0]]\nspeed = 1.8\nmode = \"once\"\nstart_delay_s = 5.0\n",
+        );
+        let run = stand_until_hit(&sc);
+        let h = check(&sc, &run).expect("a contact");
+        assert!((h.sensed_at_s - 5.0).abs() < 1e-9, "{h:?}");
+        assert!(!h.avoidable && h.latest_escape_s.is_none(), "{h:?}");
     }
 
     #[test]

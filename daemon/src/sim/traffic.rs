@@ -51,12 +51,13 @@ pub enum TrafficClass {
 
 impl TrafficClass {
     /// Every class, in report order.
-    pub const ALL: [TrafficClass; 5] = [
+    pub const ALL: [TrafficClass; 6] = [
         TrafficClass::Crossing,
         TrafficClass::Shuttle,
         TrafficClass::Delayed,
         TrafficClass::HeadOn,
         TrafficClass::Mixed,
+        TrafficClass::CloseCall,
     ];
 
     /// The name the command line and the reports use.

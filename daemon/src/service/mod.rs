@@ -311,6 +311,8 @@ struct Daemon<'a, O> {
     /// Whether the current stall episode (from the first `Stalled` plan until the robot
     /// advances or arrives) has been logged.
     stall_logged: bool,
+    /// Whether the current escape episode (consecutive `Escape` plans) has been logged.
+    escape_logged: bool,
     pacer: Pacer,
     /// The robot whose states are planned, and the perception whose obstacles are used: the
     /// first publisher of each (`robot_binding.rs`).
@@ -347,6 +349,7 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
             last_answered: None,
             obstacle_refusal: None,
             stall_logged: false,
+            escape_logged: false,
             pacer: Pacer::default(),
             robot: Binding::new("state"),
             perception: Binding::new("obstacles"),
@@ -447,6 +450,7 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
         let seq = self.publish(&outcome, code, &reason, &state, taken.received_ns)?;
         tracing::debug!(plan = seq, "published");
         self.log_stall(&outcome, seq);
+        self.log_escape(&outcome, seq);
         self.observe(Some(robot), warm_before, &outcome, seq, state.sequence);
         Ok(())
     }
@@ -465,6 +469,19 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
                 self.stall_logged = false;
             }
             _ => {}
+        }
+    }
+
+    /// Logs an escape once per episode (consecutive `Escape` plans), at its first plan, with the
+    /// reason: which mover threatened the braking plan and what the robot does instead.
+    fn log_escape(&mut self, outcome: &PlanOutcome, plan: u64) {
+        match &outcome.status {
+            PlanStatus::Escape(reason) if !self.escape_logged => {
+                warn!(plan, %reason, "escape: braking is predicted to be struck by a moving obstacle");
+                self.escape_logged = true;
+            }
+            PlanStatus::Escape(_) => {}
+            _ => self.escape_logged = false,
         }
     }
 

@@ -13,8 +13,8 @@
 //! target control of a grid (the top speed and half of it forward, reverse where the box allows,
 //! and stopping while turning; each straight and turning either way at half and full rate: a
 //! stopped robot that turns in place swings its corners out of a sweep), approached at the rate
-//! limits and held over the horizon, or held for half of it and then braking; and MM's own last
-//! plan. Each is verified like any plan and scored: one that verifies beats one that does not,
+//! limits and held over the horizon, or held for half of it and then braking; a swerve at the
+//! top speed for three steps followed by any other target; and MM's own last plan. Each is verified like any plan and scored: one that verifies beats one that does not,
 //! then the larger smallest clearance over the horizon's steps wins, a tie going to the earlier
 //! candidate (braking first). A plan that drives into a predicted contact is thus never chosen
 //! over one that keeps clear. The winner is published as [`PlanStatus::Escape`], its reason
@@ -87,6 +87,9 @@ pub(crate) fn fallback(ctx: &Context<'_>, status: PlanStatus, optimised: Option<
     (PlanStatus::Escape(reason), plan_of(ctx, best))
 }
 
+/// Steps the first part of a two-part escape is held.
+const FIRST_PART_STEPS: usize = 3;
+
 /// The escapes' controls (see the module documentation), named.
 fn escape_controls(ctx: &Context<'_>) -> Vec<(String, Vec<Control>)> {
     let robot = &ctx.snap.mission.robot;
@@ -105,23 +108,37 @@ fn escape_controls(ctx: &Context<'_>) -> Vec<(String, Vec<Control>)> {
         ("right", 0.5 * lim.min[1]),
         ("hard-right", lim.min[1]),
     ];
-    let mut out = Vec::with_capacity(2 * speeds.len() * turns.len());
-    for (speed_name, v) in &speeds {
-        // Stopping straight is braking, the first candidate.
-        for (turn_name, w) in turns.into_iter().filter(|(_, w)| *v != stop || *w != centre) {
-            let mut u = ctx.snap.state.control;
-            let held: Vec<Control> = (0..horizon)
-                .map(|_| {
-                    u = lim.step_towards(u, [*v, w], dt);
-                    u
-                })
-                .collect();
-            let half = horizon / 2;
-            let mut then_brake: Vec<Control> = held.iter().take(half).copied().collect();
-            let last = then_brake.last().copied().unwrap_or(ctx.snap.state.control);
-            then_brake.extend(braking_controls(robot, last, horizon - then_brake.len(), dt));
-            out.push((format!("{speed_name} {turn_name}"), held));
-            out.push((format!("{speed_name} {turn_name}, then braking"), then_brake));
+    // Stopping straight is braking, the first candidate.
+    let targets: Vec<(String, Control)> = speeds
+        .iter()
+        .flat_map(|(sn, v)| turns.iter().map(move |(tn, w)| (format!("{sn} {tn}"), [*v, *w])))
+        .filter(|(_, t)| t[0] != stop || t[1] != centre)
+        .collect();
+    let u0 = ctx.snap.state.control;
+    let rollout = |parts: &[(Control, usize)]| {
+        let mut u = u0;
+        let mut out = Vec::with_capacity(horizon);
+        for &(target, steps) in parts {
+            for _ in 0..steps.min(horizon - out.len()) {
+                u = lim.step_towards(u, target, dt);
+                out.push(u);
+            }
+        }
+        out
+    };
+    let mut out = Vec::new();
+    for (name, t) in &targets {
+        out.push((name.clone(), rollout(&[(*t, horizon)])));
+        let mut then_brake = rollout(&[(*t, horizon / 2)]);
+        let last = then_brake.last().copied().unwrap_or(u0);
+        then_brake.extend(braking_controls(robot, last, horizon - then_brake.len(), dt));
+        out.push((format!("{name}, then braking"), then_brake));
+    }
+    // Two parts: turning away at the top speed for a few steps, then any other target (swerve
+    // and straighten, swerve and back off).
+    for (first, a) in targets.iter().filter(|(_, t)| t[0] == lim.max[0] && t[1] != centre) {
+        for (second, b) in targets.iter().filter(|(n, _)| n.as_str() != first.as_str()) {
+            out.push((format!("{first}, then {second}"), rollout(&[(*a, FIRST_PART_STEPS), (*b, horizon)])));
         }
     }
     out

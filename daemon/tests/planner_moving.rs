@@ -250,3 +250,23 @@ mod random_movers {
         }
     }
 }
+
+/// A person about to cross 1.6 m ahead of a robot driving at 0.8 m/s: the `yield` seed is
+/// scored, and the published plan keeps `d_min` to the predicted person; a robot with nothing
+/// in its way gets no `yield` seed.
+#[test]
+fn a_crossing_ahead_brings_the_yield_seed() {
+    use cldnav::planner::SeedKind;
+    let mut sc = factory();
+    sc.obstacles.clear();
+    let state = RobotState { pose: [5.0, 5.0, 0.0], control: [0.8, 0.0], time_s: 0.0 };
+    let person = [ConvexPolygon2::rectangle(Vec2::new(6.9, 7.5), Vec2::new(0.6, 0.6), 0.0).unwrap()];
+    let crossing = [ObstacleMotion { velocity: Vec2::new(0.0, -1.2), yaw_rate: 0.0, growth: 0.1 }];
+    let out = plan(&sc, state, &person, &crossing, 0.0);
+    assert!(out.diagnostics.seeds.iter().any(|(k, _)| *k == SeedKind::Yield), "{:?}", out.diagnostics.seeds);
+    assert!(matches!(out.status, PlanStatus::Ok | PlanStatus::Degraded), "{:?}", out.status);
+    assert!(out.plan.clearance.iter().all(|c| *c >= sc.mission.settings.d_min), "{:?}", out.plan.clearance);
+    let away = [ObstacleMotion { velocity: Vec2::new(0.0, 1.2), yaw_rate: 0.0, growth: 0.1 }];
+    let out = plan(&sc, state, &person, &away, 0.0);
+    assert!(!out.diagnostics.seeds.iter().any(|(k, _)| *k == SeedKind::Yield), "{:?}", out.diagnostics.seeds);
+}

@@ -178,9 +178,12 @@ fn crossing(rng: &mut Xoshiro256PlusPlus, k: usize, from: (f64, f64), speed: (f6
     Drawn {
         name: format!("person{k}"),
         vertices: octagon,
-        motion: format!(
-            "[obstacles.motion]\npath = [[{x:.3}, {to:.3}]]\nspeed = {speed:.3}\nmode = \"once\"\nstart_delay_s = \
-             {delay:.3}\ngrowth = {growth:.3}\nvelocity_noise = {noise:.3}\n"
+        motion: motion_table(
+            &[Vec2::new(x, to)],
+            speed,
+            "once",
+            delay,
+            &format!("growth = {growth:.3}\nvelocity_noise = {noise:.3}\n"),
         ),
         lane: Some((x - r, x + r)),
     }
@@ -194,10 +197,7 @@ fn shuttle(rng: &mut Xoshiro256PlusPlus, k: usize) -> Drawn {
     Drawn {
         name: format!("shuttle{k}"),
         vertices: rectangle(Vec2::new(x, from), 0.5, 1.0),
-        motion: format!(
-            "[obstacles.motion]\npath = [[{x:.3}, {to:.3}]]\nspeed = {speed:.3}\nmode = \"back_and_forth\"\n\
-             start_delay_s = {delay:.3}\n"
-        ),
+        motion: motion_table(&[Vec2::new(x, to)], speed, "back_and_forth", delay, ""),
         lane: Some((x - 0.5, x + 0.5)),
     }
 }
@@ -212,10 +212,7 @@ fn delayed(rng: &mut Xoshiro256PlusPlus, k: usize) -> Drawn {
     Drawn {
         name: format!("forklift{k}"),
         vertices: rectangle(Vec2::new(x, from), 0.5, 1.0),
-        motion: format!(
-            "[obstacles.motion]\npath = [[{x:.3}, {to:.3}]]\nspeed = {speed:.3}\nmode = \"once\"\nstart_delay_s = \
-             {delay:.3}\n"
-        ),
+        motion: motion_table(&[Vec2::new(x, to)], speed, "once", delay, ""),
         lane: Some((x - 0.5, x + 0.5)),
     }
 }
@@ -230,11 +227,7 @@ fn head_on(rng: &mut Xoshiro256PlusPlus, k: usize) -> Drawn {
     Drawn {
         name: format!("cart{k}"),
         vertices: rectangle(Vec2::new(x0, y), 0.4, 0.25),
-        motion: format!(
-            "[obstacles.motion]\npath = [[{turn:.3}, {y:.3}], [{turn:.3}, {:.3}]]\nspeed = {speed:.3}\nmode = \
-             \"once\"\nstart_delay_s = {delay:.3}\n",
-            AISLE_Y + side * 4.0
-        ),
+        motion: motion_table(&[Vec2::new(turn, y), Vec2::new(turn, AISLE_Y + side * 4.0)], speed, "once", delay, ""),
         lane: Some((turn - 0.4, turn + 0.4)),
     }
 }
@@ -264,6 +257,15 @@ fn draw_statics(movers: &[Drawn], rng: &mut Xoshiro256PlusPlus) -> Vec<Vec<Vec2>
         }
     }
     out.into_iter().map(|(c, hx, hy)| rectangle(c, hx, hy)).collect()
+}
+
+/// A mover's `[obstacles.motion]` table: a path driven at `speed` per `mode` after `delay`, and
+/// `extra` lines.
+fn motion_table(path: &[Vec2], speed: f64, mode: &str, delay: f64, extra: &str) -> String {
+    format!(
+        "[obstacles.motion]\npath = {}\nspeed = {speed:.3}\nmode = \"{mode}\"\nstart_delay_s = {delay:.3}\n{extra}",
+        vertices(path)
+    )
 }
 
 fn rectangle(c: Vec2, hx: f64, hy: f64) -> Vec<Vec2> {

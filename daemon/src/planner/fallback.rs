@@ -9,17 +9,19 @@
 //! `Infeasible`) when it verifies, and when what it fails against stands still (braking short of
 //! a static obstacle is the most the robot can do about it, and no rollout is better informed).
 //!
-//! When a moving obstacle's prediction reaches the braking plan, escapes are rolled out: every
-//! target control of a grid (the top speed and half of it forward, reverse where the box allows,
-//! and stopping while turning; each straight and turning either way at half and full rate: a
-//! stopped robot that turns in place swings its corners out of a sweep), approached at the rate
-//! limits and held over the horizon, or held for half of it and then braking; a swerve at the
-//! top speed for three steps followed by any other target; and MM's own last plan. Each is verified like any plan and scored: one that verifies beats one that does not,
-//! then the larger smallest clearance over the horizon's steps wins, a tie going to the earlier
-//! candidate (braking first). A plan that drives into a predicted contact is thus never chosen
-//! over one that keeps clear. The winner is published as [`PlanStatus::Escape`], its reason
-//! naming the mover, where braking would bring it, the escape taken and what it keeps, or that
-//! no candidate is safe.
+//! When a moving obstacle's prediction reaches the braking plan at a step, escapes are rolled
+//! out: every target control of a grid (the top speed and half of it forward, reverse where the
+//! box allows, and stopping while turning; each straight and turning either way at half and full
+//! rate: a stopped robot that turns in place swings its corners out of a sweep), approached at
+//! the rate limits and held over the horizon, or held for half of it and then braking; a swerve
+//! at the top speed for three steps followed by any other target; and MM's own last plan. Each is
+//! verified like any plan and scored: one that verifies beats one that does not, then the larger
+//! smallest clearance over the horizon's steps wins, a tie going to the earlier candidate
+//! (braking first). A plan that drives into a predicted contact is thus never chosen over one
+//! that keeps clear. The winner is published as [`PlanStatus::Escape`], its reason naming the
+//! mover, where braking would bring it, the escape taken and what it keeps, or that no candidate
+//! is safe. A braking plan that keeps `d_min` to the movers at every step and fails only between
+//! two steps is published as braking: such a dip is millimetres (`between_steps`).
 
 use super::context::Context;
 use super::verify::{braking_controls, clearance_now, required_clearance, verify, Verification};

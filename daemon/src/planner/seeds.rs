@@ -31,13 +31,14 @@
 //! send the guide around where it is, which for a crossing mover is in front of it (racing it
 //! to the crossing); its swept area would wall off an aisle it only crosses for a second. The
 //! timing is the seeds' and MM's business instead, both of which see every mover at each
-//! step's predicted time: when a mover is within reach, two more seeds go in, the guide
+//! step's predicted time: when a mover is within reach, three more seeds go in, the guide
 //! followed at half the nominal speed (`guide-slow`), braking from the applied control
 //! (`brake`: waiting), and the guide followed to a stop short of the first point where its path
-//! meets a mover's predicted sweep (`yield`: waiting outside a crossing, not inside it). Every seed is scored by its true merit against the predicted movers, so
-//! a guide rollout that would meet a mover loses to waiting, and MM, started from waiting,
-//! moves on behind the mover once the rows of later steps allow (passing behind is reachable
-//! because the guide's path through the crossing stays the reference of the follower). On a
+//! meets a mover's predicted sweep (`yield`: waiting outside a crossing, not inside it). Every
+//! seed is scored by its true merit against the predicted movers, so a guide rollout that would
+//! meet a mover loses to waiting, and MM, started from waiting, moves on behind the mover once
+//! the rows of later steps allow (passing behind is reachable because the guide's path through
+//! the crossing stays the reference of the follower). On a
 //! scene without movers nothing changes.
 
 use super::context::Context;

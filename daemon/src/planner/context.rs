@@ -210,8 +210,7 @@ impl<'a> Context<'a> {
         let m = self.snap.mission;
         let robot = &m.robot;
         let states = robot.kinematics.rollout(self.snap.state.pose, controls, self.dt());
-        let rates =
-            m.sensors.iter().map(|s| states[1..].iter().map(|x| s.rate(position(x), &m.link)).collect()).collect();
+        let rates = m.rates_along(&states);
         let clearance = verify::clearances(robot, &states, &self.obstacles);
         let guarded = self.collision.guarded(robot, &states, &self.obstacles, &clearance);
         let eval = Evaluation { states, controls: controls.to_vec(), rates, clearance, guarded };

@@ -26,7 +26,7 @@
 use super::context::Context;
 use super::verify::{braking_controls, clearance_now, required_clearance, verify, Verification};
 use super::{Plan, PlanStatus};
-use crate::model::kinematics::{position, Control, State};
+use crate::model::kinematics::{Control, State};
 
 /// A candidate: its name, controls and exact rollout, and how it verified.
 struct Candidate {
@@ -150,8 +150,7 @@ fn escape_controls(ctx: &Context<'_>) -> Vec<(String, Vec<Control>)> {
 /// applied by the caller) and rates.
 fn plan_of(ctx: &Context<'_>, c: Candidate) -> Plan {
     let m = ctx.snap.mission;
-    let rates =
-        m.sensors.iter().map(|s| c.states.iter().skip(1).map(|x| s.rate(position(x), &m.link)).collect()).collect();
+    let rates = m.rates_along(&c.states);
     Plan { states: c.states, controls: c.controls, clearance: c.verification.clearance, rates }
 }
 

@@ -99,6 +99,15 @@ pub struct Mission {
 }
 
 impl Mission {
+    /// The true spectral efficiency of every sensor at the states `s_1..s_H` of `states`,
+    /// `[sensor][step]`, bit/s/Hz (what a plan's `rates` hold).
+    pub fn rates_along(&self, states: &[crate::model::kinematics::State]) -> Vec<Vec<f64>> {
+        let at = |s: &Sensor| {
+            states.iter().skip(1).map(|x| s.rate(crate::model::kinematics::position(x), &self.link)).collect()
+        };
+        self.sensors.iter().map(at).collect()
+    }
+
     /// Checks the whole mission against [`limits`], with the scenario file's field names: the
     /// robot, the settings, the weights, the reference and goal tolerance, the link budget, the
     /// models and the sensors ([`Mission::validate_reference`] and the functions beside it).

@@ -133,8 +133,7 @@ fn scripted(ctx: &Context<'_>, controls: &[Control]) -> Option<Plan> {
     if !verification.passed() {
         return None;
     }
-    let rates =
-        m.sensors.iter().map(|s| states.iter().skip(1).map(|x| s.rate(position(x), &m.link)).collect()).collect();
+    let rates = m.rates_along(&states);
     Some(Plan { states, controls: controls.to_vec(), clearance: verification.clearance, rates })
 }
 

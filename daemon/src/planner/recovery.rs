@@ -29,7 +29,7 @@ use super::mission::Robot;
 use super::verify::braking_controls;
 use super::{Plan, SeedKind, Snapshot};
 use crate::model::geometry::{separation, ConvexPolygon2, Pose2};
-use crate::model::kinematics::{position, Control, State};
+use crate::model::kinematics::{Control, State};
 
 /// Clearance at or below which the footprint counts as touching an obstacle, metres: below what
 /// a robot's localisation resolves, above the rounding of parry's answers on touching shapes.
@@ -142,7 +142,6 @@ fn plan_of(snap: &Snapshot<'_>, controls: Vec<Control>) -> Plan {
     let m = snap.mission;
     let states: Vec<State> = m.robot.kinematics.rollout(snap.state.pose, &controls, m.settings.step_s);
     let clearance = clearances(&m.robot, &states, snap.obstacles);
-    let rates =
-        m.sensors.iter().map(|s| states.iter().skip(1).map(|x| s.rate(position(x), &m.link)).collect()).collect();
+    let rates = m.rates_along(&states);
     Plan { states, controls, clearance, rates }
 }

@@ -69,7 +69,7 @@ pub fn check(scenario: &Scenario, run: &Run) -> Option<Hindsight> {
     })?;
     let world = World::new(scenario);
     let moving = world.mover(contact.obstacle).is_some();
-    let first = sensed_at(scenario, run, contact.obstacle);
+    let first = sensed_at(&world, scenario, run, contact.obstacle);
     let family = Family::new(scenario);
     let mut tried = 0;
     let mut latest = None;
@@ -101,8 +101,7 @@ pub fn check(scenario: &Scenario, run: &Run) -> Option<Hindsight> {
 /// obstacle). A mover that stands still before its start delay
 /// is, to any planner, a static obstacle: that a person standing beside the aisle will step out is
 /// not something a robot can sense, so the search starts when it does.
-fn sensed_at(scenario: &Scenario, run: &Run, i: usize) -> usize {
-    let world = World::new(scenario);
+fn sensed_at(world: &World<'_>, scenario: &Scenario, run: &Run, i: usize) -> usize {
     let footprint = &scenario.mission.robot.footprint;
     let moving = |t: f64| {
         world.mover(i).is_none_or(|m| {

@@ -19,7 +19,12 @@
 //! - `mixed`: two or three movers of the classes above at once;
 //! - `close-call`: a person steps out 1.2 to 2.5 m from the aisle's centre (from behind a box,
 //!   as it were) at 0.8 to 1.8 m/s, timed within 1.5 s of the robot's arrival: little time to
-//!   react, and some of these are unavoidable for this robot.
+//!   react, and some of these are unavoidable for this robot;
+//! - `clutter`: no movers, and the static world is what is hard: one or two walls across the
+//!   aisle, each with one gap from 0.5 m (narrower than the robot can pass) to 1.3 m, possibly
+//!   tilted, and boxes anywhere off the start, the goal and the sensors. The world has no outer
+//!   wall, so the way round a wall's end always exists; what this class shows is whether a
+//!   planner that cannot pass a gap finds the way round (issue 28, item 9).
 //!
 //! A scene is written as a scenario file (TOML), so that every run of the campaign can be
 //! replayed with `cldnav sim --scenario FILE`. The draws are fixed by the class and the seed.
@@ -47,17 +52,20 @@ pub enum TrafficClass {
     Mixed,
     /// A person stepping out close to the aisle, timed to the robot.
     CloseCall,
+    /// No movers: walls with gaps across the aisle, and boxes.
+    Clutter,
 }
 
 impl TrafficClass {
     /// Every class, in report order.
-    pub const ALL: [TrafficClass; 6] = [
+    pub const ALL: [TrafficClass; 7] = [
         TrafficClass::Crossing,
         TrafficClass::Shuttle,
         TrafficClass::Delayed,
         TrafficClass::HeadOn,
         TrafficClass::Mixed,
         TrafficClass::CloseCall,
+        TrafficClass::Clutter,
     ];
 
     /// The name the command line and the reports use.
@@ -69,6 +77,7 @@ impl TrafficClass {
             TrafficClass::HeadOn => "head-on",
             TrafficClass::Mixed => "mixed",
             TrafficClass::CloseCall => "close-call",
+            TrafficClass::Clutter => "clutter",
         }
     }
 
@@ -102,8 +111,14 @@ struct Drawn {
 pub fn scene_toml(class: TrafficClass, seed: u64) -> String {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ class as u64);
     let reverse = seed % 2 == 1;
-    let movers = draw_movers(class, &mut rng);
-    let statics = draw_statics(&movers, &mut rng);
+    let (movers, statics) = match class {
+        TrafficClass::Clutter => (Vec::new(), draw_clutter(&mut rng)),
+        _ => {
+            let movers = draw_movers(class, &mut rng);
+            let statics = draw_statics(&movers, &mut rng);
+            (movers, statics)
+        }
+    };
     let mut s = header(class, seed, reverse);
     for (k, v) in statics.iter().enumerate() {
         let _ = write!(s, "\n[[obstacles]]\nname = \"box{k}\"\nvertices = {}\n", vertices(v));
@@ -259,6 +274,87 @@ fn draw_statics(movers: &[Drawn], rng: &mut Xoshiro256PlusPlus) -> Vec<Vec<Vec2>
     out.into_iter().map(|(c, hx, hy)| rectangle(c, hx, hy)).collect()
 }
 
+/// The static world of `clutter`: one or two walls across the aisle (0.3 m thick, each with one
+/// gap of 0.5 to 1.3 m somewhere within 2 m of the aisle's centre, reaching 2 to 5 m beyond the
+/// gap on either side, tilted by up to 0.4 rad), then two to five boxes; all of it off the
+/// start, the goal and the sensors, and the boxes off the gaps.
+fn draw_clutter(rng: &mut Xoshiro256PlusPlus) -> Vec<Vec<Vec2>> {
+    let walls = rng.random_range(1..=2);
+    let mut out = Vec::new();
+    let mut gaps: Vec<Vec2> = Vec::new();
+    let mut xs: Vec<f64> = Vec::new();
+    while xs.len() < walls {
+        let x = rng.random_range(5.0..15.0);
+        if xs.iter().all(|other| (other - x).abs() > 3.0) {
+            xs.push(x);
+        }
+    }
+    let sensors: Vec<Vec<Vec2>> = SENSORS.iter().map(|p| rectangle(Vec2::new(p[0], p[1]), 0.2, 0.2)).collect();
+    for x in xs {
+        // A wall piece over a sensor is drawn again (the scenario refuses it).
+        for _ in 0..50 {
+            let gap = rng.random_range(0.5..1.3);
+            let centre = Vec2::new(x, AISLE_Y + rng.random_range(-2.0..2.0));
+            let tilt: f64 = rng.random_range(-0.4..0.4);
+            let along = Vec2::new(-tilt.sin(), tilt.cos());
+            let pieces: Vec<Vec<Vec2>> = [1.0, -1.0]
+                .into_iter()
+                .map(|side| {
+                    let length = rng.random_range(2.0..5.0);
+                    rotated(centre + along * (side * (0.5 * gap + 0.5 * length)), 0.15, 0.5 * length, tilt)
+                })
+                .collect();
+            if pieces.iter().all(|w| sensors.iter().all(|s| !overlaps(w, s, 0.3))) {
+                out.extend(pieces);
+                gaps.push(centre);
+                break;
+            }
+        }
+    }
+    let boxes = rng.random_range(2..=5);
+    let keep_off: Vec<Vec2> = [Vec2::new(START_X, AISLE_Y), Vec2::new(GOAL_X, AISLE_Y)]
+        .into_iter()
+        .chain(SENSORS.iter().map(|p| Vec2::new(p[0], p[1])))
+        .collect();
+    let mut placed = 0;
+    for _ in 0..200 {
+        if placed == boxes {
+            break;
+        }
+        let (hx, hy) = (rng.random_range(0.3..0.8), rng.random_range(0.3..0.8));
+        let c = Vec2::new(rng.random_range(2.5..17.5), AISLE_Y + rng.random_range(-3.0..3.0));
+        let off_points = keep_off.iter().all(|p| (p.x - c.x).abs() > hx + 1.0 || (p.y - c.y).abs() > hy + 1.0);
+        let off_gaps = gaps.iter().all(|g| (g - c).norm() > hx.max(hy) * 1.5 + 1.5);
+        let box_vertices = rectangle(c, hx, hy);
+        let off_walls = out.iter().all(|w: &Vec<Vec2>| !overlaps(w, &box_vertices, 0.6));
+        if off_points && off_gaps && off_walls {
+            out.push(box_vertices);
+            placed += 1;
+        }
+    }
+    out
+}
+
+/// The rectangle of half extents `hx`, `hy` about `c`, turned by `angle`.
+fn rotated(c: Vec2, hx: f64, hy: f64, angle: f64) -> Vec<Vec2> {
+    let (s, co) = angle.sin_cos();
+    rectangle(Vec2::zeros(), hx, hy)
+        .into_iter()
+        .map(|v| c + Vec2::new(co * v.x - s * v.y, s * v.x + co * v.y))
+        .collect()
+}
+
+/// Whether two polygons' bounding boxes come within `gap` of each other.
+fn overlaps(a: &[Vec2], b: &[Vec2], gap: f64) -> bool {
+    let bounds = |p: &[Vec2]| {
+        p.iter().fold([f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY], |m, v| {
+            [m[0].min(v.x), m[1].min(v.y), m[2].max(v.x), m[3].max(v.y)]
+        })
+    };
+    let (p, q) = (bounds(a), bounds(b));
+    p[0] - gap < q[2] && q[0] - gap < p[2] && p[1] - gap < q[3] && q[1] - gap < p[3]
+}
+
 /// A mover's `[obstacles.motion]` table: a path driven at `speed` per `mode` after `delay`, and
 /// `extra` lines.
 fn motion_table(path: &[Vec2], speed: f64, mode: &str, delay: f64, extra: &str) -> String {
@@ -331,7 +427,8 @@ mod tests {
     use crate::scenario::Scenario;
 
     /// Every class draws valid scenes on many seeds, the same scene for the same seed, movers
-    /// clear of the robot's start, and statics off the corridor.
+    /// clear of the robot's start, and statics off the corridor (except in `clutter`, which has
+    /// no movers).
     #[test]
     fn every_class_draws_valid_scenes() {
         for class in TrafficClass::ALL {
@@ -339,11 +436,12 @@ mod tests {
                 let text = scene_toml(class, seed);
                 assert_eq!(text, scene_toml(class, seed), "deterministic");
                 let sc = Scenario::from_toml(&text).unwrap_or_else(|e| panic!("{class:?} {seed}: {e}\n{text}"));
-                assert!(sc.movers.iter().any(Option::is_some), "{class:?} {seed} has a mover");
+                let clutter = class == TrafficClass::Clutter;
+                assert_eq!(sc.movers.iter().any(Option::is_some), !clutter, "{class:?} {seed}: movers");
                 let start = crate::sim::world::World::new(&sc).clearance(&sc.start, 0.0);
                 assert!(start > 0.5, "{class:?} {seed}: the start is {start} m from an obstacle");
                 for (o, m) in sc.obstacles.iter().zip(&sc.movers) {
-                    if m.is_none() {
+                    if m.is_none() && !clutter {
                         let near = o.vertices().iter().map(|v| (v.y - AISLE_Y).abs()).fold(f64::INFINITY, f64::min);
                         assert!(near >= CORRIDOR_HALF_M - 1e-9, "{class:?} {seed}: a static box in the corridor");
                     }

@@ -1,7 +1,9 @@
 //! Random traffic scenes on which the planner before issue 28 drove the robot into a mover (every
 //! shape-accurate scheme: the robot braked in the mover's way and stood there): with braking
 //! verified against the movers, the escapes and the yield seed, each reaches its goal without a
-//! contact. The scenes are the campaign's own (`cldnav campaign`, `sim/traffic.rs`).
+//! contact. And static scenes on which a robot that could not pass a gap stood in front of it:
+//! it now tries another route. The scenes are the campaign's own (`cldnav campaign`,
+//! `sim/traffic.rs`).
 
 use cldnav::planner::scheme::Scheme;
 use cldnav::planner::StatusKind;
@@ -28,4 +30,21 @@ fn scenes_that_ended_in_contact_reach_the_goal() {
         }
     }
     assert!(escapes > 0, "some of these runs escaped a predicted strike");
+}
+
+/// `(seed, scheme)` of the campaign's `clutter` class that reported `Stalled` in front of a gap
+/// before passages could be closed (issue 28, item 9), each with a way round the wall: each
+/// now closes the gap to its guide and reaches the goal by another route.
+const STALLED_WITH_A_ROUTE_LEFT: [(u64, Scheme); 3] = [(27, Scheme::Obca), (42, Scheme::Rda), (25, Scheme::RdaCommu)];
+
+#[test]
+fn a_robot_that_cannot_pass_a_gap_takes_another_route() {
+    for (seed, scheme) in STALLED_WITH_A_ROUTE_LEFT {
+        let mut sc = scene(TrafficClass::Clutter, seed).expect("a valid scene");
+        sc.mission.scheme = scheme;
+        let r = run(&sc, &RunLimits::default(), |_, _, _| {});
+        let closed = r.steps.iter().map(|s| s.blocked_passages).max().unwrap_or(0);
+        assert_eq!(r.end, EndReason::Goal, "{} clutter {seed}: {closed} passages closed", scheme.name());
+        assert!(closed >= 1, "{} clutter {seed}: got there without closing a passage", scheme.name());
+    }
 }

@@ -79,6 +79,7 @@ pub(crate) fn replan(
         seeds: seed.merits,
         obstacles_in_reach: ctx.obstacles.len(),
         detour: seed.detour,
+        blocked_passages: warm.blocked.len(),
         ..Default::default()
     };
     if seed.name == SeedKind::Reverse {

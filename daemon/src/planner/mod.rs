@@ -15,6 +15,7 @@
 //! obstacle skips MM: `recovery` plans its way out ([`PlanStatus::InCollision`]).
 
 pub mod between_steps;
+pub mod blocked_passages;
 mod collision;
 mod context;
 mod deadline;
@@ -109,6 +110,7 @@ pub struct WarmStart {
     monitor: progress::Monitor,
     detour: bool,
     guide: Option<guide::Guide>,
+    blocked: Vec<blocked_passages::BlockedPassage>,
 }
 
 impl WarmStart {
@@ -127,6 +129,7 @@ impl WarmStart {
             progress_log: self.monitor.samples().to_vec(),
             detour: self.detour,
             waiting_since_s: self.monitor.waiting_since_s(),
+            blocked_passages: self.blocked.clone(),
         }
     }
 
@@ -138,6 +141,7 @@ impl WarmStart {
             monitor: progress::Monitor::from_samples(&s.progress_log, s.waiting_since_s),
             detour: s.detour,
             guide: None,
+            blocked: s.blocked_passages.clone(),
         }
     }
 }
@@ -162,6 +166,10 @@ pub struct WarmState {
     /// traces written before the wait had a cap).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub waiting_since_s: Option<f64>,
+    /// Passages the robot failed to pass, closed to the guide (`planner::blocked_passages`;
+    /// absent while there are none, and in traces written before them).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub blocked_passages: Vec<blocked_passages::BlockedPassage>,
 }
 
 /// Solves replans; keeps the program builder's allocations between them, and the estimate of

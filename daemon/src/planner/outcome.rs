@@ -313,6 +313,10 @@ pub struct Diagnostics {
     /// standstill, `planner::seeds`).
     #[serde(default, skip_serializing_if = "is_false")]
     pub detour: bool,
+    /// Passages closed to the guide so far on this mission, because the robot failed to pass
+    /// them (`planner::blocked_passages`; absent while none is).
+    #[serde(default, skip_serializing_if = "is_zero_count")]
+    pub blocked_passages: usize,
     /// The progress monitor's judgement at this replan (`Unknown` in traces written before it).
     #[serde(default)]
     pub progress: Progress,

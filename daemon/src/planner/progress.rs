@@ -246,6 +246,13 @@ impl Monitor {
         since.map_or(0.0, |s| (now.time_s - s.time_s).max(0.0))
     }
 
+    /// What `now` gained on the newest sample at least `span` seconds older (the monitor's
+    /// judgement over a window of `span`); `None` when no sample is that old.
+    pub(crate) fn gained_over(&self, now: &ProgressSample, span: f64) -> Option<f64> {
+        let cutoff = now.time_s - span + 1e-9;
+        self.samples.iter().rev().find(|s| s.time_s <= cutoff).map(|s| now.gained_since(s))
+    }
+
     /// Records the snapshot's state and judges its progress; a wait for movers longer than
     /// `planner.max_wait_s` is a stall ([`StallCause::WaitedTooLong`]).
     pub(crate) fn judge(&mut self, snap: &Snapshot<'_>, judged: &Judged) -> Progress {
@@ -323,7 +330,7 @@ impl Monitor {
 }
 
 /// The nearest moving obstacle within `d_max + radius + v_nom window` of the footprint, if any.
-fn nearby_mover(snap: &Snapshot<'_>) -> Option<usize> {
+pub(crate) fn nearby_mover(snap: &Snapshot<'_>) -> Option<usize> {
     let m = snap.mission;
     let near = m.settings.d_max + m.robot.radius() + m.robot.nominal_speed.abs() * m.settings.stall_window_s;
     nearest(snap, near, |i| motion_of(snap.motions, i).moves()).map(|(i, _)| i)

@@ -82,13 +82,23 @@ struct Route {
 /// Builds the seeds and picks one (see the module documentation). Keeps the guide graph in
 /// `warm` (rebuilt when the obstacles within reach or the inflation change).
 pub(crate) fn choose(ctx: &mut Context<'_>, warm: &mut WarmStart) -> Choice {
-    let route = guide_route(ctx, warm);
+    let mut route = guide_route(ctx, warm);
+    let here = position(&ctx.snap.state.pose);
     // The guide's distance to go from the robot, computed once: the seeds' progress, the
     // progress threshold and the monitor all measure from it.
-    let to_go_here =
-        warm.guide.as_ref().map_or(f64::INFINITY, |g| distance_to_go(g, position(&ctx.snap.state.pose), route.target));
+    let mut to_go_here = warm.guide.as_ref().map_or(f64::INFINITY, |g| distance_to_go(g, here, route.target));
+    let now = sample_now(ctx, Some(to_go_here).filter(|d| d.is_finite()));
+    let (window, threshold) = (ctx.snap.mission.settings.stall_window_s, stall_threshold_m(ctx.snap.mission));
+    let stood_still = warm.monitor.still_for(&now, threshold) >= 0.5 * window;
+    // At the last replan before the monitor would call it a stall (its judgement over the window
+    // less one step), another route is tried.
+    if warm.monitor.gained_over(&now, window - ctx.dt()).is_some_and(|gain| gain < threshold) {
+        if let Some(rerouted) = close_failed_passage(ctx, warm, &route.path) {
+            route = rerouted;
+            to_go_here = warm.guide.as_ref().map_or(f64::INFINITY, |g| distance_to_go(g, here, route.target));
+        }
+    }
     let route_to_go_m = Some(to_go_here).filter(|d| d.is_finite());
-    let stood_still = stood_still(ctx, warm, route_to_go_m);
     warm.detour = (warm.detour || stood_still) && route.bends;
     if warm.detour {
         ctx.detour(&route.path);
@@ -129,6 +139,38 @@ pub(crate) fn choose(ctx: &mut Context<'_>, warm: &mut WarmStart) -> Choice {
     choice
 }
 
+/// Closes the narrowest passage of the guide's `path` ahead of a robot that has stood still
+/// with no mover near (`super::blocked_passages`), and returns the route with it closed; `None`
+/// (nothing closed) when a mover is near, the mission's passages are used up, the last one was
+/// closed less than a stall window ago, or the guide finds no route with it closed.
+fn close_failed_passage(ctx: &Context<'_>, warm: &mut WarmStart, path: &Polyline) -> Option<Route> {
+    use super::blocked_passages::{narrowest_ahead, MAX_BLOCKED_PASSAGES};
+    let snap = ctx.snap;
+    let now = snap.state.time_s;
+    let window = snap.mission.settings.stall_window_s;
+    let recent = warm.blocked.last().is_some_and(|b| now - b.since_s < window);
+    if warm.blocked.len() >= MAX_BLOCKED_PASSAGES || recent || super::progress::nearby_mover(snap).is_some() {
+        return None;
+    }
+    let here = position(&snap.state.pose);
+    let still = ctx.collision.guide_obstacles(&ctx.obstacles);
+    let passage = narrowest_ahead(path, path.project(here, 0.0), &still, now)?;
+    // A robot standing on the bar is not closed in: the guide would let it through a bar it
+    // stands on.
+    if passage.covers(here) {
+        return None;
+    }
+    warm.blocked.push(passage);
+    let route = guide_route(ctx, warm);
+    if !route.routed {
+        warm.blocked.pop();
+        warm.guide = None;
+        return None;
+    }
+    warm.monitor = super::progress::Monitor::default();
+    Some(route)
+}
+
 /// The progress below which a seed makes none: a tenth of what the nominal speed covers over
 /// the horizon or of the distance left to go beyond the goal tolerance, whichever is less, and
 /// at least [`super::progress::MIN_STALL_PROGRESS_M`].
@@ -138,17 +180,16 @@ fn min_progress(ctx: &Context<'_>, to_go: f64) -> f64 {
     (0.1 * drive.min(to_go - m.goal_tolerance)).max(super::progress::MIN_STALL_PROGRESS_M)
 }
 
-/// Whether the robot has gained less than the stall threshold for at least half the window.
-fn stood_still(ctx: &Context<'_>, warm: &WarmStart, route_to_go_m: Option<f64>) -> bool {
+/// The progress sample of the robot now.
+fn sample_now(ctx: &Context<'_>, route_to_go_m: Option<f64>) -> ProgressSample {
     let m = ctx.snap.mission;
     let here = position(&ctx.snap.state.pose);
-    let now = ProgressSample {
+    ProgressSample {
         time_s: ctx.snap.state.time_s,
         along_m: ctx.window.progress,
         to_goal_m: (here - m.goal()).norm(),
         route_to_go_m,
-    };
-    warm.monitor.still_for(&now, stall_threshold_m(m)) >= 0.5 * m.settings.stall_window_s
+    }
 }
 
 /// The guide's collision-free distance from `p` to the target waypoint, plus the reference
@@ -239,7 +280,8 @@ fn follower(ctx: &Context<'_>) -> Follower {
 fn guide_route(ctx: &Context<'_>, warm: &mut WarmStart) -> Route {
     let m = ctx.snap.mission;
     let inflation = ctx.collision.guide_inflation(&m.robot, &m.settings);
-    let guide_obstacles = ctx.collision.guide_obstacles(&ctx.obstacles);
+    let mut guide_obstacles = ctx.collision.guide_obstacles(&ctx.obstacles);
+    guide_obstacles.extend(warm.blocked.iter().filter_map(|b| b.polygon()));
     let fp = fingerprint(&guide_obstacles, inflation);
     if warm.guide.as_ref().is_some_and(|g| g.fingerprint() != fp) {
         warm.guide = None;

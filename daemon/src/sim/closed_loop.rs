@@ -19,7 +19,9 @@
 //! `Stalled` plan within the deadlock window) ends the run as `stalled`; one only the simulator
 //! noticed as `deadlock`: the planner stood still in silence. A robot whose newest plan says it
 //! is `waiting` for a mover is not deadlocked: the world runs on, and a wait longer than the
-//! planner's `max_wait_s` ends as a reported stall.
+//! planner's `max_wait_s` ends as a reported stall. Nor is one whose planner closed a passage to
+//! its guide within the window (`planner::blocked_passages`): it is trying another route, and
+//! has a bounded number of them.
 
 use serde::Serialize;
 
@@ -109,6 +111,8 @@ pub struct StepRecord {
     pub clearance: f64,
     /// The progress monitor's state at the replan.
     pub progress: ProgressKind,
+    /// Passages the planner has closed to its guide so far (`planner::blocked_passages`).
+    pub blocked_passages: usize,
     /// Simulated time at the start of the step, seconds.
     pub time_s: f64,
     /// Closest approach to a static obstacle over the step (continuous check).
@@ -219,6 +223,7 @@ pub fn run_traced(
             mm_iterations: outcome.diagnostics.iterations.len(),
             clearance: next.clearance,
             progress: outcome.diagnostics.progress.kind(),
+            blocked_passages: outcome.diagnostics.blocked_passages,
             time_s: t,
             closest_static: next.closest_static,
             closest_moving: next.closest_moving,
@@ -234,8 +239,11 @@ pub fn run_traced(
         // stopped run would hide a contact a second later) until the wait ends or the planner's
         // wait cap (`planner.max_wait_s`) turns it into a reported stall.
         let waiting = steps.last().is_some_and(|s: &StepRecord| s.progress == ProgressKind::Waiting);
-        if deadlock.stalled(&state) && !waiting {
-            let recent = steps.len().saturating_sub(deadlock.window);
+        // Nor is one whose planner closed a passage within the window and tries another route.
+        let recent = steps.len().saturating_sub(deadlock.window);
+        let rerouting =
+            steps.get(recent).zip(steps.last()).is_some_and(|(a, b)| b.blocked_passages > a.blocked_passages);
+        if deadlock.stalled(&state) && !waiting && !rerouting {
             // Reported: a `Stalled` plan, or a worse status (`Unsafe`, `Infeasible`) whose progress
             // byte says stalled: either way the robot stack was told.
             let reported =

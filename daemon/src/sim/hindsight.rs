@@ -221,6 +221,7 @@ mod tests {
                 mm_iterations: 0,
                 clearance: next.clearance,
                 progress: crate::planner::progress::ProgressKind::Unknown,
+                blocked_passages: 0,
                 time_s: t,
                 closest_static: next.closest_static,
                 closest_moving: next.closest_moving,

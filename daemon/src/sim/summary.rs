@@ -306,6 +306,7 @@ mod tests {
             mm_iterations: 1,
             clearance: 1.0,
             progress: ProgressKind::Advancing,
+            blocked_passages: 0,
             time_s: 0.0,
             closest_static: None,
             closest_moving: None,

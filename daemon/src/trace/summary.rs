@@ -90,7 +90,7 @@ pub fn export(t: &Trace, dir: &Path) -> std::io::Result<(std::path::PathBuf, std
     let solves_path = dir.join("solves.csv");
     let steps_path = dir.join("plan_steps.csv");
     let mut s = std::io::BufWriter::new(std::fs::File::create(&solves_path)?);
-    writeln!(s, "plan_sequence,state_sequence,stamp_ns,config_version,status,x,y,theta,solve_ms,mm_iterations,c0,c1,c2,c3,speed,smoothness,total,min_clearance_m")?;
+    writeln!(s, "plan_sequence,state_sequence,stamp_ns,config_version,status,x,y,theta,solve_ms,mm_iterations,c0,c1,c2,c3,speed,smoothness,total,min_clearance_m,seed,progress,detour,blocked_passages")?;
     let mut p = std::io::BufWriter::new(std::fs::File::create(&steps_path)?);
     writeln!(p, "plan_sequence,step,x,y,theta,v,psi,clearance_m")?;
     for r in &t.solves {
@@ -101,7 +101,7 @@ pub fn export(t: &Trace, dir: &Path) -> std::io::Result<(std::path::PathBuf, std
         let min_c = o.plan.clearance.iter().copied().fold(f64::INFINITY, f64::min);
         writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.plan_sequence,
             r.state_sequence,
             r.stamp_ns,
@@ -119,7 +119,11 @@ pub fn export(t: &Trace, dir: &Path) -> std::io::Result<(std::path::PathBuf, std
             ob.speed,
             ob.smoothness,
             ob.total,
-            min_c
+            min_c,
+            d.seed.name(),
+            d.progress.kind().name(),
+            d.detour,
+            d.blocked_passages
         )?;
         for (h, st) in o.plan.states.iter().enumerate() {
             let u = o.plan.controls.get(h).copied().unwrap_or([f64::NAN; 2]);

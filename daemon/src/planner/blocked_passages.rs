@@ -14,9 +14,11 @@
 //! through another gap or round the end of a wall. A passage is closed only if the robot does
 //! not stand on the bar and the guide still finds a route with it closed, at most
 //! [`MAX_BLOCKED_PASSAGES`] per mission, and not within a stall window of the last one (the
-//! robot needs that long to turn round). Closing one restarts the progress monitor, which
-//! judges the new route from there: a stall is reported once a window passes without progress
-//! on a route that cannot be replaced.
+//! robot needs that long to turn round). The progress monitor goes on judging, its samples
+//! measured by the new route: it reports `Stalled` while the robot turns round to take it (no
+//! progress over the window is the truth), and `Advancing` once the robot drives it. A
+//! `Stalled` plan is therefore final only once `Diagnostics::blocked_passages` has stopped
+//! rising; the simulator ends a run as a stall only then.
 //!
 //! The closed passages are part of the warm start and of its recorded state (replay sees the
 //! same guide); a new mission forgets them.

@@ -246,6 +246,16 @@ impl Monitor {
         since.map_or(0.0, |s| (now.time_s - s.time_s).max(0.0))
     }
 
+    /// Moves every sample's route still to go by `offset` metres: the guide's route changed by
+    /// that much where the robot stands (a passage closed, `planner::blocked_passages`), and
+    /// the window goes on, measured by the new route. A non-finite offset drops the measure
+    /// from the samples.
+    pub(crate) fn rebase_route(&mut self, offset: f64) {
+        for s in &mut self.samples {
+            s.route_to_go_m = s.route_to_go_m.map(|r| r + offset).filter(|r| offset.is_finite() && r.is_finite());
+        }
+    }
+
     /// What `now` gained on the newest sample at least `span` seconds older (the monitor's
     /// judgement over a window of `span`); `None` when no sample is that old.
     pub(crate) fn gained_over(&self, now: &ProgressSample, span: f64) -> Option<f64> {
@@ -585,5 +595,23 @@ mod tests {
                 assert!(b.is_stalled(), "step {k}: without the route {b:?}");
             }
         }
+    }
+
+    /// A route that changes under the robot (a passage closed) is measured anew: rebased by the
+    /// change, a sample that stood on the old route is neither progress nor loss on the new one;
+    /// a non-finite change drops the route measure.
+    #[test]
+    fn a_rebased_route_measures_the_samples_by_the_new_route() {
+        let sample =
+            |t: f64, route: f64| ProgressSample { time_s: t, along_m: 1.0, to_goal_m: 8.0, route_to_go_m: Some(route) };
+        let mut monitor = Monitor::from_samples(&[sample(0.0, 9.0), sample(1.0, 9.0)], None);
+        // The robot turned back: behind on the reference, farther from the goal.
+        let now = ProgressSample { along_m: 0.5, to_goal_m: 8.5, ..sample(2.8, 14.0) };
+        assert_eq!(monitor.gained_over(&now, 2.8), Some(-0.5), "the longer route looks like a loss");
+        monitor.rebase_route(5.0);
+        assert_eq!(monitor.gained_over(&now, 2.8), Some(0.0));
+        assert_eq!(monitor.gained_over(&now, 3.0), None, "no sample is 3 s old");
+        monitor.rebase_route(f64::INFINITY);
+        assert!(monitor.samples().iter().all(|s| s.route_to_go_m.is_none()));
     }
 }

@@ -95,7 +95,10 @@ pub(crate) fn choose(ctx: &mut Context<'_>, warm: &mut WarmStart) -> Choice {
     if warm.monitor.gained_over(&now, window - ctx.dt()).is_some_and(|gain| gain < threshold) {
         if let Some(rerouted) = close_failed_passage(ctx, warm, &route.path) {
             route = rerouted;
+            let before = to_go_here;
             to_go_here = warm.guide.as_ref().map_or(f64::INFINITY, |g| distance_to_go(g, here, route.target));
+            // The monitor measures the samples it holds by the new route from here on.
+            warm.monitor.rebase_route(to_go_here - before);
         }
     }
     let route_to_go_m = Some(to_go_here).filter(|d| d.is_finite());
@@ -167,7 +170,6 @@ fn close_failed_passage(ctx: &Context<'_>, warm: &mut WarmStart, path: &Polyline
         warm.guide = None;
         return None;
     }
-    warm.monitor = super::progress::Monitor::default();
     Some(route)
 }
 

@@ -451,6 +451,10 @@ impl<'a, O: FnMut(&SolveEvent<'_>)> Daemon<'a, O> {
         tracing::debug!(plan = seq, "published");
         self.log_stall(&outcome, seq);
         self.log_escape(&outcome, seq);
+        if outcome.diagnostics.blocked_passages > warm_before.blocked_passages.len() {
+            let closed = outcome.diagnostics.blocked_passages;
+            info!(plan = seq, closed, "a passage the robot could not pass is closed to the guide: another route");
+        }
         self.observe(Some(robot), warm_before, &outcome, seq, state.sequence);
         Ok(())
     }

@@ -1,0 +1,274 @@
+//! Clusters followed over time: a constant-velocity Kalman filter per track.
+//!
+//! Each track's state is its cluster's hull-vertex centroid and velocity, `[x, y, vx, vy]`,
+//! propagated with white acceleration noise of spectral density `accel_noise^2` and corrected by
+//! the centroid measured in each scan (noise `centroid_sigma`). Association is greedy on the
+//! Mahalanobis distance of the measured centroid to each track's prediction, nearest pair
+//! first, gated at the 99 % level of two degrees of freedom (9.21). A centroid no track takes
+//! starts a tentative track; a track is confirmed after `confirm_hits` associations, and
+//! dropped when it has gone unseen for `max_unseen_s` (a tentative one at its first miss).
+//! A confirmed track is moving once its speed exceeds `moving_speed` and static again below
+//! half of it (hysteresis: a walking person who pauses is not flipped every scan). A moving
+//! track's growth is twice the velocity's standard deviation (largest axis), so the planner's
+//! margin covers what the filter does not know; a static one is published as standing still.
+
+use nalgebra::{Matrix2, Matrix2x4, Matrix4, Vector2, Vector4};
+
+/// Chi-square gate of two degrees of freedom at 99 %.
+const GATE: f64 = 9.21;
+
+/// Settings of the tracker.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackerSettings {
+    /// Acceleration noise, m/s^2 (spectral density `accel_noise^2`).
+    pub accel_noise: f64,
+    /// Noise of a measured centroid, metres.
+    pub centroid_sigma: f64,
+    /// Velocity uncertainty of a new track, m/s.
+    pub initial_speed_sigma: f64,
+    /// Associations before a track is confirmed.
+    pub confirm_hits: u32,
+    /// How long a confirmed track may go unseen before it is dropped, seconds.
+    pub max_unseen_s: f64,
+    /// Speed above which a track is moving (static again below half of it), m/s.
+    pub moving_speed: f64,
+}
+
+impl Default for TrackerSettings {
+    fn default() -> Self {
+        Self {
+            accel_noise: 0.5,
+            centroid_sigma: 0.05,
+            initial_speed_sigma: 1.5,
+            confirm_hits: 3,
+            max_unseen_s: 0.5,
+            moving_speed: 0.25,
+        }
+    }
+}
+
+/// One followed cluster.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Track {
+    /// Stable identity while the track lives.
+    pub id: u64,
+    x: Vector4<f64>,
+    p: Matrix4<f64>,
+    hits: u32,
+    last_seen_s: f64,
+    moving: bool,
+}
+
+impl Track {
+    /// Whether it has been associated often enough to be trusted.
+    pub fn confirmed(&self, s: &TrackerSettings) -> bool {
+        self.hits >= s.confirm_hits
+    }
+
+    /// Whether it is classified as moving.
+    pub fn moving(&self) -> bool {
+        self.moving
+    }
+
+    /// The estimated velocity, m/s.
+    pub fn velocity(&self) -> [f64; 2] {
+        [self.x[2], self.x[3]]
+    }
+
+    /// The velocity's standard deviation along its most uncertain axis, m/s.
+    pub fn speed_sigma(&self) -> f64 {
+        let v = self.p.fixed_view::<2, 2>(2, 2).into_owned();
+        v.symmetric_eigenvalues().max().max(0.0).sqrt()
+    }
+}
+
+/// The tracks, and the clock they were last updated at.
+#[derive(Debug, Clone, Default)]
+pub struct Tracker {
+    tracks: Vec<Track>,
+    next_id: u64,
+    time_s: Option<f64>,
+}
+
+impl Tracker {
+    /// The live tracks.
+    pub fn tracks(&self) -> &[Track] {
+        &self.tracks
+    }
+
+    /// Predicts every track to `time_s`, associates the measured `centroids`, corrects,
+    /// starts and drops tracks; returns the track index of each centroid. A clock that runs
+    /// backwards or jumps by more than `max_unseen_s` starts afresh.
+    pub fn update(&mut self, time_s: f64, centroids: &[[f64; 2]], s: &TrackerSettings) -> Vec<usize> {
+        let dt = self.time_s.map_or(0.0, |t| time_s - t);
+        if !(0.0..=s.max_unseen_s).contains(&dt) {
+            self.tracks.clear();
+        }
+        let dt = dt.clamp(0.0, s.max_unseen_s);
+        self.time_s = Some(time_s);
+        for t in &mut self.tracks {
+            predict(t, dt, s);
+        }
+        let assigned = self.associate(centroids, s);
+        let mut out = vec![usize::MAX; centroids.len()];
+        for (c, slot) in assigned.iter().enumerate() {
+            match slot {
+                Some(k) => {
+                    correct(&mut self.tracks[*k], centroids[c], s);
+                    self.tracks[*k].last_seen_s = time_s;
+                    out[c] = *k;
+                }
+                None => {
+                    self.tracks.push(new_track(self.next_id, centroids[c], time_s, s));
+                    self.next_id += 1;
+                    out[c] = self.tracks.len() - 1;
+                }
+            }
+        }
+        for t in &mut self.tracks {
+            classify(t, s);
+        }
+        self.drop_unseen(time_s, s, &mut out);
+        out
+    }
+
+    /// Greedy association, nearest gated pair first.
+    fn associate(&self, centroids: &[[f64; 2]], s: &TrackerSettings) -> Vec<Option<usize>> {
+        let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+        for (c, z) in centroids.iter().enumerate() {
+            for (k, t) in self.tracks.iter().enumerate() {
+                let d2 = mahalanobis2(t, *z, s);
+                if d2 <= GATE {
+                    pairs.push((d2, c, k));
+                }
+            }
+        }
+        pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut by_centroid = vec![None; centroids.len()];
+        let mut taken = vec![false; self.tracks.len()];
+        for (_, c, k) in pairs {
+            if by_centroid[c].is_none() && !taken[k] {
+                by_centroid[c] = Some(k);
+                taken[k] = true;
+            }
+        }
+        by_centroid
+    }
+
+    /// Drops tentative tracks not seen now and confirmed ones unseen for too long, renumbering
+    /// `out`.
+    fn drop_unseen(&mut self, time_s: f64, s: &TrackerSettings, out: &mut [usize]) {
+        let keep: Vec<bool> = self
+            .tracks
+            .iter()
+            .map(|t| {
+                let unseen = time_s - t.last_seen_s;
+                if t.confirmed(s) {
+                    unseen <= s.max_unseen_s
+                } else {
+                    unseen <= 0.0
+                }
+            })
+            .collect();
+        let mut index = vec![usize::MAX; self.tracks.len()];
+        let mut next = 0;
+        for (k, kept) in keep.iter().enumerate() {
+            if *kept {
+                index[k] = next;
+                next += 1;
+            }
+        }
+        let mut k = 0;
+        self.tracks.retain(|_| {
+            k += 1;
+            keep[k - 1]
+        });
+        for o in out.iter_mut() {
+            *o = index.get(*o).copied().unwrap_or(usize::MAX);
+        }
+    }
+}
+
+fn new_track(id: u64, z: [f64; 2], time_s: f64, s: &TrackerSettings) -> Track {
+    let (pos, vel) = (s.centroid_sigma.powi(2), s.initial_speed_sigma.powi(2));
+    Track {
+        id,
+        x: Vector4::new(z[0], z[1], 0.0, 0.0),
+        p: Matrix4::from_diagonal(&Vector4::new(pos, pos, vel, vel)),
+        hits: 1,
+        last_seen_s: time_s,
+        moving: false,
+    }
+}
+
+fn predict(t: &mut Track, dt: f64, s: &TrackerSettings) {
+    if dt == 0.0 {
+        return;
+    }
+    let mut f = Matrix4::identity();
+    f[(0, 2)] = dt;
+    f[(1, 3)] = dt;
+    let q = s.accel_noise.powi(2);
+    let (a, b, c) = (q * dt.powi(3) / 3.0, q * dt.powi(2) / 2.0, q * dt);
+    let qm = Matrix4::new(a, 0.0, b, 0.0, 0.0, a, 0.0, b, b, 0.0, c, 0.0, 0.0, b, 0.0, c);
+    t.x = f * t.x;
+    t.p = f * t.p * f.transpose() + qm;
+}
+
+fn h() -> Matrix2x4<f64> {
+    Matrix2x4::new(1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0)
+}
+
+fn innovation(t: &Track, z: [f64; 2], s: &TrackerSettings) -> (Vector2<f64>, Matrix2<f64>) {
+    let y = Vector2::new(z[0] - t.x[0], z[1] - t.x[1]);
+    let cov = h() * t.p * h().transpose() + Matrix2::identity() * s.centroid_sigma.powi(2);
+    (y, cov)
+}
+
+fn mahalanobis2(t: &Track, z: [f64; 2], s: &TrackerSettings) -> f64 {
+    let (y, cov) = innovation(t, z, s);
+    cov.try_inverse().map_or(f64::INFINITY, |inv| (y.transpose() * inv * y)[0])
+}
+
+fn correct(t: &mut Track, z: [f64; 2], s: &TrackerSettings) {
+    let (y, cov) = innovation(t, z, s);
+    let Some(inv) = cov.try_inverse() else { return };
+    let k = t.p * h().transpose() * inv;
+    t.x += k * y;
+    t.p = (Matrix4::identity() - k * h()) * t.p;
+    t.p = 0.5 * (t.p + t.p.transpose());
+    t.hits = t.hits.saturating_add(1);
+}
+
+fn classify(t: &mut Track, s: &TrackerSettings) {
+    let speed = Vector2::new(t.x[2], t.x[3]).norm();
+    t.moving = if t.moving { speed >= 0.5 * s.moving_speed } else { speed > s.moving_speed };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_constant_velocity_is_recovered_and_a_still_point_stays_static() {
+        let s = TrackerSettings::default();
+        let mut tr = Tracker::default();
+        for k in 0..30 {
+            let t = k as f64 * 0.1;
+            // A mover at (0.8, -0.3) m/s with +-2 cm of alternating noise, a post at (5, 5).
+            let e = if k % 2 == 0 { 0.02 } else { -0.02 };
+            tr.update(t, &[[1.0 + 0.8 * t + e, 2.0 - 0.3 * t - e], [5.0 + e, 5.0]], &s);
+        }
+        assert_eq!(tr.tracks().len(), 2);
+        let mover = &tr.tracks()[0];
+        let v = mover.velocity();
+        assert!((v[0] - 0.8).abs() < 0.08 && (v[1] + 0.3).abs() < 0.08, "{v:?}");
+        assert!(mover.moving() && mover.confirmed(&s), "{mover:?}");
+        assert!(mover.speed_sigma() < 0.5, "{}", mover.speed_sigma());
+        assert!(!tr.tracks()[1].moving());
+        // Unseen for longer than max_unseen_s: gone.
+        tr.update(3.0, &[], &s);
+        tr.update(3.6, &[], &s);
+        assert!(tr.tracks().is_empty());
+    }
+}

@@ -83,8 +83,9 @@ pub(crate) fn narrowest_ahead(
     time_s: f64,
 ) -> Option<BlockedPassage> {
     let end = (start + LOOK_AHEAD_M).min(path.length());
+    // NaN (a non-finite start) and fewer than one sample both give none.
     let samples = ((end - start) / SAMPLE_M).floor();
-    if !(samples >= 1.0) {
+    if samples.is_nan() || samples < 1.0 {
         return None;
     }
     let (from, to) = (1..=samples as usize)

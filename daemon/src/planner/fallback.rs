@@ -15,37 +15,44 @@
 //! rate: a stopped robot that turns in place swings its corners out of a sweep), approached at
 //! the rate limits and held over the horizon, or held for half of it and then braking; a swerve
 //! at the top speed for three steps followed by any other target; and MM's own last plan. Each is
-//! verified like any plan and scored: one that verifies beats one that does not, then the larger
-//! smallest clearance over the horizon's steps wins, a tie going to the earlier candidate
-//! (braking first). A plan that drives into a predicted contact is thus never chosen over one
+//! verified like any plan and scored: one that verifies beats one that does not, then one that
+//! touches nothing standing still beats one that does (a contact with a static obstacle is
+//! certain, one with a mover's prediction and its uncertainty margin is not: with a poorly known
+//! mover every candidate may fail against it, and the largest clearance alone then chose a plan
+//! through a wall), then the larger smallest clearance over the horizon's steps wins, a tie
+//! going to the earlier candidate (braking first). A plan that drives into a predicted contact is thus never chosen over one
 //! that keeps clear. The winner is published as [`PlanStatus::Escape`], its reason naming the
 //! mover, where braking would bring it, the escape taken and what it keeps, or that no candidate
 //! is safe. A braking plan that keeps `d_min` to the movers at every step and fails only between
 //! two steps is published as braking: such a dip is millimetres (`between_steps`).
 
 use super::context::Context;
+use super::recovery::CONTACT_TOLERANCE;
 use super::verify::{braking_controls, clearance_now, required_clearance, verify, Verification};
 use super::{Plan, PlanStatus};
 use crate::model::kinematics::{Control, State};
 
-/// A candidate: its name, controls and exact rollout, and how it verified.
+/// A candidate: its name, controls and exact rollout, how it verified, and whether it keeps
+/// clear of every obstacle that stands still.
 struct Candidate {
     name: String,
     controls: Vec<Control>,
     states: Vec<State>,
     verification: Verification,
+    clear_of_still: bool,
 }
 
 impl Candidate {
-    /// Passed first, then the smallest clearance (NaN last).
-    fn score(&self) -> (bool, f64) {
+    /// Passed first; then clear of what stands still (a contact there is certain, one with a
+    /// mover's prediction and its margin is not); then the smallest clearance (NaN last).
+    fn score(&self) -> (bool, bool, f64) {
         let c = self.verification.min_clearance();
-        (self.verification.passed(), if c.is_nan() { f64::NEG_INFINITY } else { c })
+        (self.verification.passed(), self.clear_of_still, if c.is_nan() { f64::NEG_INFINITY } else { c })
     }
 
     fn beats(&self, other: &Candidate) -> bool {
         let (a, b) = (self.score(), other.score());
-        (a.0 && !b.0) || (a.0 == b.0 && a.1 > b.1)
+        (a.0, a.1) > (b.0, b.1) || ((a.0, a.1) == (b.0, b.1) && a.2 > b.2)
     }
 }
 
@@ -56,13 +63,14 @@ pub(crate) fn fallback(ctx: &Context<'_>, status: PlanStatus, optimised: Option<
     let m = snap.mission;
     let (horizon, dt) = (ctx.horizon(), ctx.dt());
     let threshold = required_clearance(m.settings.d_min, clearance_now(&m.robot, snap.state.pose, &ctx.all));
+    let moving = |i: usize| ctx.all.get(i).is_some_and(|t| t.moves());
     let candidate = |name: String, controls: Vec<Control>| {
         let states = m.robot.kinematics.rollout(snap.state.pose, &controls, dt);
         let verification = verify(&m.robot, &states, &controls, dt, &ctx.all, threshold);
-        Candidate { name, controls, states, verification }
+        let clear_of_still = verification.closest(|i| !moving(i)).is_none_or(|(_, _, c)| c > CONTACT_TOLERANCE);
+        Candidate { name, controls, states, verification, clear_of_still }
     };
     let brake = candidate("braking".into(), braking_controls(&m.robot, snap.state.control, horizon, dt));
-    let moving = |i: usize| ctx.all.get(i).is_some_and(|t| t.moves());
     let threat = brake.verification.closest(moving).filter(|(_, _, c)| *c < threshold);
     let Some((track, step, reached)) = threat.filter(|_| !brake.verification.passed()) else {
         return (status, plan_of(ctx, brake));

@@ -58,6 +58,19 @@ pub struct RunLimits {
     /// obstacle as static at its current pose while the world still moves them
     /// (`--no-prediction`).
     pub prediction: bool,
+    /// Where the planner's obstacles come from (default the truth; `--perception lidar`).
+    pub sensing: Sensing,
+}
+
+/// Where the planner's obstacles come from in closed loop.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Sensing {
+    /// Every obstacle's true shape, and the movers' reported motions.
+    #[default]
+    Truth,
+    /// The static map, and what the perception crate makes of a simulated lidar's scan
+    /// (`sim/lidar.rs`).
+    Lidar(super::lidar::LidarSpec),
 }
 
 impl Default for RunLimits {
@@ -69,6 +82,7 @@ impl Default for RunLimits {
             deadlock_motion_m: 1.5,
             wall_clock_deadline: false,
             prediction: true,
+            sensing: Sensing::Truth,
         }
     }
 }
@@ -177,14 +191,35 @@ pub fn run_traced(
     let mut deadlock = DeadlockMonitor::new(&m.reference, limits, dt);
     let mut steps = Vec::new();
     let mut end = EndReason::StepCap;
+    let mut lidar = match limits.sensing {
+        Sensing::Truth => None,
+        Sensing::Lidar(spec) => match super::lidar::LidarSensing::new(scenario, spec) {
+            Ok(l) => Some(l),
+            // A lidar the perception front refuses plans nothing: the run ends at once.
+            Err(_) => {
+                return Run {
+                    steps,
+                    final_state: state,
+                    ledger,
+                    end: EndReason::BadInput,
+                    prediction: limits.prediction,
+                }
+            }
+        },
+    };
     for i in 0..limits.max_steps {
         if world.at_goal(&state) {
             end = EndReason::Goal;
             break;
         }
         let t = i as f64 * dt;
-        let obstacles = world.obstacles_at(t);
-        let motions = if limits.prediction { world.reported_motions(t) } else { Vec::new() };
+        let (obstacles, mut motions) = match lidar.as_mut() {
+            Some(l) => l.sense(&world, t, state),
+            None => (world.obstacles_at(t), world.reported_motions(t)),
+        };
+        if !limits.prediction {
+            motions.clear();
+        }
         let snapshot = Snapshot::new(RobotState { pose: state, control, time_s: t }, &obstacles, m, &ledger)
             .with_motions(&motions, t);
         let warm_before = trace.map(|_| warm.state());

@@ -10,6 +10,7 @@ pub(crate) mod figures;
 mod figures_movers;
 pub mod hindsight;
 mod learning_report;
+pub mod lidar;
 pub mod report;
 pub mod summary;
 pub mod sweep;

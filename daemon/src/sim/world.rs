@@ -176,6 +176,13 @@ fn noise_seed(seed: u64, i: usize, t: f64) -> u64 {
     seed ^ (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ ms.wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
 }
 
+/// A draw of the standard normal distribution (Box-Muller; `1 - u` keeps the logarithm's
+/// argument in (0, 1]).
+pub(crate) fn standard_normal(rng: &mut Xoshiro256PlusPlus) -> f64 {
+    let (u1, u2) = (1.0 - rng.random::<f64>(), rng.random::<f64>());
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
 /// `motion` with Gaussian noise of standard deviation `sigma` on each velocity component, its
 /// speed capped at the wire's [`MAX_OBSTACLE_SPEED`] (the report stays valid).
 fn with_noise(motion: ObstacleMotion, sigma: f64, seed: u64) -> ObstacleMotion {
@@ -183,11 +190,7 @@ fn with_noise(motion: ObstacleMotion, sigma: f64, seed: u64) -> ObstacleMotion {
         return motion;
     }
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let mut normal = || {
-        // Box-Muller; 1 - u keeps the logarithm's argument in (0, 1].
-        let (u1, u2) = (1.0 - rng.random::<f64>(), rng.random::<f64>());
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    };
+    let mut normal = || standard_normal(&mut rng);
     let mut velocity = motion.velocity + crate::model::geometry::Vec2::new(sigma * normal(), sigma * normal());
     let speed = velocity.norm();
     if speed > MAX_OBSTACLE_SPEED {

@@ -223,6 +223,17 @@ struct DemoArgs {
     trace_mode: u32,
 }
 
+/// `sim --perception`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum PerceptionArg {
+    /// True shapes and reported motions.
+    Truth,
+    /// A simulated lidar through the perception crate, the scenario's static obstacles its map.
+    Lidar,
+    /// The same without a map: walls and racks too are what perception makes of the scan.
+    LidarUnmapped,
+}
+
 #[derive(Args)]
 struct SimArgs {
     /// A scenario file, or the name of a built-in scenario (factory, warehouse, factory-traffic).
@@ -232,6 +243,11 @@ struct SimArgs {
     /// current pose, while the simulated world still moves them.
     #[arg(long)]
     no_prediction: bool,
+    /// Where the planner's obstacles come from: `truth` (true shapes and reported motions),
+    /// `lidar` (the static map plus what the perception crate makes of a simulated 720-beam
+    /// lidar's scan; docs/perception.md) or `lidar-unmapped` (the scan only).
+    #[arg(long, value_enum, default_value = "truth")]
+    perception: PerceptionArg,
     /// Keep a wall-clock deadline of this many ms per replan, as the daemon would (the runs then
     /// depend on this machine's speed and load). Default: no deadline, the runs in simulated
     /// time the same everywhere.

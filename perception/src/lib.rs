@@ -23,6 +23,7 @@
 //! assert_eq!(out.motions[0], cldnav_schema::motion::MotionWire::STATIC); // not yet confirmed moving
 //! ```
 
+mod outline;
 mod pieces;
 mod scan;
 mod segment;
@@ -189,6 +190,14 @@ impl Perception {
             .collect();
         let centroids: Vec<[f64; 2]> = shaped.iter().filter_map(|(_, c)| *c).collect();
         let assigned = self.tracker.update(scan.stamp_s, &centroids, &s.tracker);
+        let tracked: Vec<&Vec<Vector>> =
+            kept.iter().zip(&shaped).filter(|(_, (_, c))| c.is_some()).map(|(c, _)| c).collect();
+        let tolerance = 3.0 * std::f64::consts::SQRT_2 * s.range_sigma + 0.01;
+        for (k, points) in assigned.iter().zip(tracked) {
+            if let Some(t) = self.tracker.track_mut(*k) {
+                t.observe_outline(points.clone(), tolerance, &s.tracker);
+            }
+        }
         let mut next = assigned.iter();
         let mut all: Vec<(f64, Vec<[f64; 2]>, MotionWire)> = Vec::new();
         for (pieces, centroid) in shaped {

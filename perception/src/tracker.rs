@@ -7,8 +7,12 @@
 //! first, gated at the 99 % level of two degrees of freedom (9.21). A centroid no track takes
 //! starts a tentative track; a track is confirmed after `confirm_hits` associations, and
 //! dropped when it has gone unseen for `max_unseen_s` (a tentative one at its first miss).
-//! A confirmed track is moving once its speed exceeds `moving_speed` and static again below
-//! half of it (hysteresis: a walking person who pauses is not flipped every scan). A moving
+//! A confirmed track is fast once its speed exceeds `moving_speed` and slow again below half of
+//! it (hysteresis: a walking person who pauses is not flipped every scan). It is published as
+//! moving only when it is fast and its newest returns lie off the outline it drew three
+//! associations before (`outline.rs`): a static box seen from a moving robot slides its centroid
+//! along its face, but its returns stay on its surface; a still track's velocity restarts from
+//! zero. A moving
 //! track's growth is twice the velocity's standard deviation (largest axis), so the planner's
 //! margin covers what the filter does not know; a static one is published as standing still.
 
@@ -57,6 +61,12 @@ pub struct Track {
     hits: u32,
     last_seen_s: f64,
     moving: bool,
+    /// The returns of the last associations, newest last (at most `outline::LOOK_BACK + 1`).
+    outlines: std::collections::VecDeque<Vec<parry2d_f64::math::Vector>>,
+    /// Whether the newest returns lay on the outline of `LOOK_BACK` associations before.
+    still: bool,
+    /// Whether that comparison has been made (the track has been seen `LOOK_BACK + 1` times).
+    judged: bool,
 }
 
 impl Track {
@@ -65,9 +75,53 @@ impl Track {
         self.hits >= s.confirm_hits
     }
 
-    /// Whether it is classified as moving.
+    /// Whether it is classified as moving: fast enough, and its newest returns compared with
+    /// the outline it drew `outline::LOOK_BACK` associations before and found off it
+    /// (`outline.rs`).
     pub fn moving(&self) -> bool {
+        self.moving && self.judged && !self.still
+    }
+
+    /// Whether its speed alone classifies it as moving (the hysteresis on the speed).
+    pub fn fast(&self) -> bool {
         self.moving
+    }
+
+    /// Records the returns of this association and whether they lie on the outline of
+    /// [`crate::outline::LOOK_BACK`] associations before, within `tolerance`; a still track's
+    /// velocity restarts from zero (what it showed was its outline sliding).
+    pub(crate) fn observe_outline(
+        &mut self,
+        points: Vec<parry2d_f64::math::Vector>,
+        tolerance: f64,
+        s: &TrackerSettings,
+    ) {
+        use crate::outline::{on_outline, LOOK_BACK};
+        self.judged = self.outlines.len() >= LOOK_BACK;
+        self.still = self.judged
+            && self
+                .outlines
+                .get(self.outlines.len() - LOOK_BACK)
+                .is_some_and(|old| on_outline(&points, old, tolerance));
+        if self.still {
+            self.x[2] = 0.0;
+            self.x[3] = 0.0;
+            let v = s.initial_speed_sigma.powi(2);
+            for i in 0..4 {
+                for j in 0..4 {
+                    if (i >= 2 || j >= 2) && i != j {
+                        self.p[(i, j)] = 0.0;
+                    }
+                }
+            }
+            self.p[(2, 2)] = v;
+            self.p[(3, 3)] = v;
+            self.moving = false;
+        }
+        self.outlines.push_back(points);
+        while self.outlines.len() > LOOK_BACK + 1 {
+            self.outlines.pop_front();
+        }
     }
 
     /// The estimated velocity, m/s.
@@ -94,6 +148,11 @@ impl Tracker {
     /// The live tracks.
     pub fn tracks(&self) -> &[Track] {
         &self.tracks
+    }
+
+    /// Track `k`, to record what it was seen as.
+    pub(crate) fn track_mut(&mut self, k: usize) -> Option<&mut Track> {
+        self.tracks.get_mut(k)
     }
 
     /// Predicts every track to `time_s`, associates the measured `centroids`, corrects,
@@ -198,6 +257,9 @@ fn new_track(id: u64, z: [f64; 2], time_s: f64, s: &TrackerSettings) -> Track {
         hits: 1,
         last_seen_s: time_s,
         moving: false,
+        outlines: std::collections::VecDeque::new(),
+        still: false,
+        judged: false,
     }
 }
 
@@ -263,9 +325,10 @@ mod tests {
         let mover = &tr.tracks()[0];
         let v = mover.velocity();
         assert!((v[0] - 0.8).abs() < 0.08 && (v[1] + 0.3).abs() < 0.08, "{v:?}");
-        assert!(mover.moving() && mover.confirmed(&s), "{mover:?}");
+        assert!(mover.fast() && mover.confirmed(&s), "{mover:?}");
+        assert!(!mover.moving(), "no outline compared yet: not published as moving");
         assert!(mover.speed_sigma() < 0.5, "{}", mover.speed_sigma());
-        assert!(!tr.tracks()[1].moving());
+        assert!(!tr.tracks()[1].fast());
         // Unseen for longer than max_unseen_s: gone.
         tr.update(3.0, &[], &s);
         tr.update(3.6, &[], &s);

@@ -139,6 +139,8 @@ pub struct Obstacles {
     pub noise: usize,
     /// Pieces beyond the wire's 64 obstacles, dropped farthest first.
     pub dropped: usize,
+    /// Pieces the wire's polygon check refused (none has been seen; counted, not published).
+    pub refused: usize,
 }
 
 /// A cluster's pieces, and its centroid when it is tracked.
@@ -212,8 +214,15 @@ impl Perception {
                 }
             });
             for p in pieces {
+                let vertices: Vec<[f64; 2]> = p.iter().map(|v| [v.x, v.y]).collect();
+                // Convex by construction; a piece the wire's check still refuses (rounding on a
+                // tiny polygon) is dropped and counted rather than published.
+                if cldnav_schema::validate::check_convex(&vertices).is_err() {
+                    out.refused += 1;
+                    continue;
+                }
                 let far = p.iter().map(|v| (*v - Vector::new(pose.x, pose.y)).length()).fold(f64::INFINITY, f64::min);
-                all.push((far, p.iter().map(|v| [v.x, v.y]).collect(), motion));
+                all.push((far, vertices, motion));
             }
         }
         all.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -226,14 +235,14 @@ impl Perception {
     /// Drops the returns on the known map; returns how many.
     fn drop_map(&self, returns: &mut Returns) -> usize {
         let tol = self.settings.map_tolerance_m;
-        let keep: Vec<bool> = returns.points.iter().map(|p| !self.map.holds(*p, tol)).collect();
         let before = returns.points.len();
-        let mut k = 0;
-        returns.points.retain(|_| (keep[k], k += 1).0);
-        let mut k = 0;
-        returns.beams.retain(|_| (keep[k], k += 1).0);
-        let mut k = 0;
-        returns.ranges.retain(|_| (keep[k], k += 1).0);
+        let mut kept = Returns { no_return: returns.no_return, ..Returns::default() };
+        for k in (0..before).filter(|&k| !self.map.holds(returns.points[k], tol)) {
+            kept.points.push(returns.points[k]);
+            kept.beams.push(returns.beams[k]);
+            kept.ranges.push(returns.ranges[k]);
+        }
+        *returns = kept;
         before - returns.points.len()
     }
 }

@@ -23,7 +23,7 @@ pub fn pieces(points: &[Vector], blob_m: f64, split_m: f64, inflation: f64) -> V
     if points.is_empty() {
         return Vec::new();
     }
-    let runs: Vec<std::ops::Range<usize>> = if diameter(points) <= blob_m {
+    let runs: Vec<std::ops::Range<usize>> = if width(points) <= blob_m {
         std::iter::once(0..points.len()).collect()
     } else {
         split_and_merge(points, split_m)
@@ -39,13 +39,9 @@ pub fn hull_of(points: &[Vector]) -> Vec<Vector> {
     parry2d_f64::transformation::convex_hull(points)
 }
 
-/// The widest extent of `points`: the largest distance between two of them.
+/// The widest extent of `points`: the largest distance between two of them (over their hull's
+/// vertices).
 pub fn width(points: &[Vector]) -> f64 {
-    diameter(points)
-}
-
-/// The largest distance between two points, over their hull's vertices.
-fn diameter(points: &[Vector]) -> f64 {
     let hull = hull_of(points);
     let mut d: f64 = 0.0;
     for (i, a) in hull.iter().enumerate() {

@@ -104,18 +104,12 @@ impl Track {
                 .get(self.outlines.len() - LOOK_BACK)
                 .is_some_and(|old| on_outline(&points, old, tolerance));
         if self.still {
-            self.x[2] = 0.0;
-            self.x[3] = 0.0;
-            let v = s.initial_speed_sigma.powi(2);
-            for i in 0..4 {
-                for j in 0..4 {
-                    if (i >= 2 || j >= 2) && i != j {
-                        self.p[(i, j)] = 0.0;
-                    }
-                }
-            }
-            self.p[(2, 2)] = v;
-            self.p[(3, 3)] = v;
+            // Velocity zero, with a new track's uncertainty and no correlation with the position.
+            self.x.fixed_rows_mut::<2>(2).fill(0.0);
+            self.p.fixed_view_mut::<2, 4>(2, 0).fill(0.0);
+            self.p.fixed_view_mut::<4, 2>(0, 2).fill(0.0);
+            self.p[(2, 2)] = s.initial_speed_sigma.powi(2);
+            self.p[(3, 3)] = s.initial_speed_sigma.powi(2);
             self.moving = false;
         }
         self.outlines.push_back(points);

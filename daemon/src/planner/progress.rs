@@ -63,6 +63,13 @@ pub struct ProgressSample {
 }
 
 impl ProgressSample {
+    /// The sample of the snapshot's state: its time, `along_m` along the reference, its distance
+    /// to the goal and the guide's `route_to_go_m`.
+    pub(crate) fn of(snap: &Snapshot<'_>, along_m: f64, route_to_go_m: Option<f64>) -> Self {
+        let to_goal_m = (position(&snap.state.pose) - snap.mission.goal()).norm();
+        Self { time_s: snap.state.time_s, along_m, to_goal_m, route_to_go_m }
+    }
+
     /// How much `self` improved on `earlier` by the best of the three measures, metres.
     pub fn gained_since(&self, earlier: &ProgressSample) -> f64 {
         let route = match (earlier.route_to_go_m, self.route_to_go_m) {
@@ -283,13 +290,7 @@ impl Monitor {
     /// The judgement of the robot's motion over the window (waits not capped).
     fn judge_motion(&mut self, snap: &Snapshot<'_>, judged: &Judged) -> Progress {
         let m = snap.mission;
-        let here = position(&snap.state.pose);
-        let now = ProgressSample {
-            time_s: snap.state.time_s,
-            along_m: judged.along_m,
-            to_goal_m: (here - m.goal()).norm(),
-            route_to_go_m: judged.route_to_go_m,
-        };
+        let now = ProgressSample::of(snap, judged.along_m, judged.route_to_go_m);
         let top_speed = m.robot.limits.max[0].abs().max(m.robot.limits.min[0].abs());
         let anchor = self.record(now, m.settings.stall_window_s, m.settings.step_s, top_speed);
         if now.to_goal_m <= m.goal_tolerance {

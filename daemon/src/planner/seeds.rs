@@ -87,7 +87,7 @@ pub(crate) fn choose(ctx: &mut Context<'_>, warm: &mut WarmStart) -> Choice {
     // The guide's distance to go from the robot, computed once: the seeds' progress, the
     // progress threshold and the monitor all measure from it.
     let mut to_go_here = warm.guide.as_ref().map_or(f64::INFINITY, |g| distance_to_go(g, here, route.target));
-    let now = sample_now(ctx, Some(to_go_here).filter(|d| d.is_finite()));
+    let now = ProgressSample::of(ctx.snap, ctx.window.progress, Some(to_go_here).filter(|d| d.is_finite()));
     let (window, threshold) = (ctx.snap.mission.settings.stall_window_s, stall_threshold_m(ctx.snap.mission));
     let stood_still = warm.monitor.still_for(&now, threshold) >= 0.5 * window;
     // At the last replan before the monitor would call it a stall (its judgement over the window
@@ -180,18 +180,6 @@ fn min_progress(ctx: &Context<'_>, to_go: f64) -> f64 {
     let m = ctx.snap.mission;
     let drive = m.robot.nominal_speed.abs() * ctx.horizon() as f64 * ctx.dt();
     (0.1 * drive.min(to_go - m.goal_tolerance)).max(super::progress::MIN_STALL_PROGRESS_M)
-}
-
-/// The progress sample of the robot now.
-fn sample_now(ctx: &Context<'_>, route_to_go_m: Option<f64>) -> ProgressSample {
-    let m = ctx.snap.mission;
-    let here = position(&ctx.snap.state.pose);
-    ProgressSample {
-        time_s: ctx.snap.state.time_s,
-        along_m: ctx.window.progress,
-        to_goal_m: (here - m.goal()).norm(),
-        route_to_go_m,
-    }
 }
 
 /// The guide's collision-free distance from `p` to the target waypoint, plus the reference

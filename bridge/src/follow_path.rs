@@ -1,0 +1,259 @@
+//! Nav2's `FollowPath` action, served so that a Nav2 behaviour tree can point at the bridge.
+//!
+//! The action's protocol runs on a thread of its own (ros2-client's asynchronous server); the
+//! bridge's loop owns the daemon, so the two talk over channels: the action thread asks the loop
+//! to start or cancel a goal ([`Request`]), the loop answers and sends feedback and the end of
+//! the goal ([`Update`]). One goal at a time: a new goal preempts the one in progress (it ends
+//! aborted, "preempted"), as Nav2's controller server replaces its goal.
+//!
+//! A goal ends succeeded when the daemon reports the robot at the goal; aborted with
+//! `TF_ERROR` for a path in another frame, `INVALID_PATH` for one the bridge or the daemon
+//! refuses (empty, not finite, into an obstacle), `FAILED_TO_MAKE_PROGRESS` when the robot has
+//! been held as stalled for `abort_after_s`, `NO_VALID_CONTROL` when it has been held for any
+//! other reason that long; canceled on a cancel request.
+
+use std::sync::mpsc;
+use std::time::Instant;
+
+use futures::channel::mpsc as async_mpsc;
+use futures::{FutureExt, StreamExt};
+use ros2_client::action::{AsyncActionServer, ExecutingGoalHandle, GoalEndStatus, GoalId};
+use tracing::{info, warn};
+
+use crate::command::{Command, HeldPlan};
+use crate::msg::nav2_msgs::{FollowPathFeedback, FollowPathGoal, FollowPathResult};
+use crate::msg::nav_msgs::Path;
+
+/// How a goal ends.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// Succeeded, aborted or canceled.
+    pub status: GoalEndStatus,
+    /// Nav2's error code and message.
+    pub result: FollowPathResult,
+}
+
+impl Outcome {
+    fn aborted(code: u16, message: String) -> Self {
+        Self { status: GoalEndStatus::Aborted, result: FollowPathResult::with(code, message) }
+    }
+
+    /// A path in another frame.
+    pub fn tf_error(message: String) -> Self {
+        Self::aborted(FollowPathResult::TF_ERROR, message)
+    }
+
+    /// A path that cannot be followed.
+    pub fn invalid_path(message: String) -> Self {
+        Self::aborted(FollowPathResult::INVALID_PATH, message)
+    }
+}
+
+/// From the action thread to the loop.
+#[derive(Debug)]
+pub enum Request {
+    /// Follow `path` for goal `id`.
+    Start {
+        /// The goal.
+        id: GoalId,
+        /// Its path.
+        path: Path,
+    },
+    /// Stop following goal `id`.
+    Cancel {
+        /// The goal.
+        id: GoalId,
+    },
+}
+
+/// From the loop to the action thread.
+#[derive(Debug)]
+pub enum Update {
+    /// Progress on goal `id`.
+    Feedback(GoalId, FollowPathFeedback),
+    /// Goal `id` ended.
+    Ended(GoalId, Outcome),
+}
+
+/// The goal the loop follows.
+struct Active {
+    id: GoalId,
+    end: [f64; 2],
+    held_since: Option<Instant>,
+}
+
+/// The loop's end of the action.
+pub struct FollowLink {
+    requests: mpsc::Receiver<Request>,
+    updates: async_mpsc::UnboundedSender<Update>,
+    active: Option<Active>,
+    pending_end: Option<[f64; 2]>,
+}
+
+/// The action thread's end.
+pub struct ActionEnd {
+    requests: mpsc::Sender<Request>,
+    updates: async_mpsc::UnboundedReceiver<Update>,
+}
+
+/// A connected pair of ends.
+pub fn link() -> (FollowLink, ActionEnd) {
+    let (req_tx, req_rx) = mpsc::channel();
+    let (up_tx, up_rx) = async_mpsc::unbounded();
+    (
+        FollowLink { requests: req_rx, updates: up_tx, active: None, pending_end: None },
+        ActionEnd { requests: req_tx, updates: up_rx },
+    )
+}
+
+impl FollowLink {
+    /// The next request from the action thread, if one waits.
+    pub fn next_request(&mut self) -> Option<Request> {
+        let r = self.requests.try_recv().ok();
+        if let Some(Request::Start { path, .. }) = &r {
+            self.pending_end = path.poses.last().map(|p| [p.pose.position.x, p.pose.position.y]);
+        }
+        r
+    }
+
+    /// The loop's answer to a start: following, or the goal's end at once.
+    pub fn started(&mut self, id: GoalId, outcome: Result<(), Outcome>) {
+        if let Some(old) = self.active.take() {
+            let preempted = Outcome::aborted(FollowPathResult::UNKNOWN, "preempted by a new goal".into());
+            let _ = self.updates.unbounded_send(Update::Ended(old.id, preempted));
+        }
+        match (outcome, self.pending_end.take()) {
+            (Ok(()), Some(end)) => {
+                self.active = Some(Active { id, end, held_since: None });
+            }
+            (Ok(()), None) => {
+                let _ = self
+                    .updates
+                    .unbounded_send(Update::Ended(id, Outcome::invalid_path("the path has no poses".into())));
+            }
+            (Err(outcome), _) => {
+                let _ = self.updates.unbounded_send(Update::Ended(id, outcome));
+            }
+        }
+    }
+
+    /// Goal `id` was canceled.
+    pub fn stop(&mut self, id: GoalId) {
+        if self.active.as_ref().is_some_and(|a| a.id == id) {
+            self.active = None;
+        }
+        let canceled = Outcome {
+            status: GoalEndStatus::Canceled,
+            result: FollowPathResult::with(FollowPathResult::NONE, "canceled"),
+        };
+        let _ = self.updates.unbounded_send(Update::Ended(id, canceled));
+    }
+
+    /// Feedback for the active goal, and its end when it has one; true when it ended.
+    pub fn update(
+        &mut self,
+        robot: crate::odometry::RobotState,
+        plan: &HeldPlan,
+        cmd: &Command,
+        at_goal: bool,
+        abort_after_s: f64,
+    ) -> bool {
+        let Some(active) = self.active.as_mut() else { return false };
+        let distance = (active.end[0] - robot.pose[0]).hypot(active.end[1] - robot.pose[1]);
+        let feedback = FollowPathFeedback { distance_to_goal: distance as f32, speed: robot.control[0] as f32 };
+        let _ = self.updates.unbounded_send(Update::Feedback(active.id, feedback));
+        let outcome = if at_goal {
+            Some(Outcome {
+                status: GoalEndStatus::Succeeded,
+                result: FollowPathResult::with(FollowPathResult::NONE, ""),
+            })
+        } else if let Some(why) = &cmd.held {
+            let since = *active.held_since.get_or_insert_with(Instant::now);
+            (since.elapsed().as_secs_f64() > abort_after_s).then(|| {
+                let stalled = plan.status == Some(cldnav_schema::PlanStatusCode::Stalled);
+                let code = if stalled {
+                    FollowPathResult::FAILED_TO_MAKE_PROGRESS
+                } else {
+                    FollowPathResult::NO_VALID_CONTROL
+                };
+                Outcome::aborted(code, why.clone())
+            })
+        } else {
+            active.held_since = None;
+            None
+        };
+        let Some(outcome) = outcome else { return false };
+        let _ = self.updates.unbounded_send(Update::Ended(active.id, outcome));
+        self.active = None;
+        true
+    }
+}
+
+type Server = AsyncActionServer<FollowPathGoal, FollowPathResult, FollowPathFeedback>;
+
+/// Serves the action until the loop's end is dropped.
+pub async fn serve(server: Server, mut end: ActionEnd) {
+    let mut executing: Vec<ExecutingGoalHandle<FollowPathGoal>> = Vec::new();
+    loop {
+        futures::select! {
+            goal = server.receive_new_goal().fuse() => {
+                let Ok(handle) = goal else { continue };
+                let id = handle.goal_id();
+                let Some(goal) = server.get_new_goal(handle.clone()) else { continue };
+                let Ok(accepted) = server.accept_goal(handle).await else { continue };
+                let Ok(running) = server.start_executing_goal(accepted).await else { continue };
+                info!(goal = ?id, poses = goal.path.poses.len(), controller = %goal.controller_id, "FollowPath goal accepted");
+                executing.push(running);
+                if end.requests.send(Request::Start { id, path: goal.path }).is_err() {
+                    return;
+                }
+            }
+            cancel = server.receive_cancel_request().fuse() => {
+                let Ok(cancel) = cancel else { continue };
+                let ids: Vec<GoalId> = executing.iter().map(|h| h.goal_id()).filter(|id| cancel.contains_goal(id)).collect();
+                if server.respond_to_cancel_requests(&cancel, ids.iter().copied()).await.is_err() {
+                    warn!("FollowPath cancel response not sent");
+                }
+                for id in ids {
+                    if end.requests.send(Request::Cancel { id }).is_err() {
+                        return;
+                    }
+                }
+            }
+            update = end.updates.next() => {
+                let Some(update) = update else { return };
+                match update {
+                    Update::Feedback(id, feedback) => {
+                        if let Some(h) = executing.iter().find(|h| h.goal_id() == id) {
+                            let _ = server.publish_feedback(h.clone(), feedback).await;
+                        }
+                    }
+                    Update::Ended(id, outcome) => {
+                        let Some(k) = executing.iter().position(|h| h.goal_id() == id) else { continue };
+                        let h = executing.swap_remove(k);
+                        info!(goal = ?id, code = outcome.result.error_code, message = %outcome.result.error_msg, "FollowPath goal ended");
+                        // The server answers the client's result request; a client that never asks
+                        // must not stop the action: 5 s, as ros2-client's examples wait.
+                        let sent = server.send_result_response(h, outcome.status, outcome.result).fuse();
+                        let timeout = after(std::time::Duration::from_secs(5)).fuse();
+                        futures::pin_mut!(sent, timeout);
+                        futures::select! {
+                            r = sent => if r.is_err() { warn!(goal = ?id, "FollowPath result not sent") },
+                            _ = timeout => warn!(goal = ?id, "FollowPath result not requested within 5 s"),
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Completes after `d` (a sleeping thread: the action needs no timer runtime for this one wait).
+fn after(d: std::time::Duration) -> futures::channel::oneshot::Receiver<()> {
+    let (tx, rx) = futures::channel::oneshot::channel();
+    std::thread::spawn(move || {
+        std::thread::sleep(d);
+        let _ = tx.send(());
+    });
+    rx
+}

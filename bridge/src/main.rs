@@ -98,8 +98,8 @@ struct Args {
     /// Switch the daemon to a scheme: pmm-commu, obca, rda, rda-commu, cld.
     #[arg(long)]
     scheme: Option<String>,
-    /// Log filter (tracing's env-filter syntax).
-    #[arg(long, default_value = "info")]
+    /// Log filter (tracing's env-filter syntax; DDS's own chatter is kept at warn).
+    #[arg(long, default_value = "info,rustdds=warn,ros2_client=warn")]
     log_level: String,
 }
 
@@ -163,7 +163,8 @@ fn settings(a: Args) -> anyhow::Result<Settings> {
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     let filter = tracing_subscriber::EnvFilter::try_new(&args.log_level).context("--log-level")?;
-    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).init();
+    let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_ansi(ansi).init();
     let mut bridge = cldnav_bridge::start(settings(args)?)?;
     bridge.run()?;
     Ok(())

@@ -15,6 +15,6 @@ pub mod report;
 pub mod summary;
 pub mod sweep;
 pub mod traffic;
-pub(crate) mod world;
+pub mod world;
 
 pub use figures::FigureError;

@@ -23,12 +23,14 @@ use crate::follow_path::{FollowLink, Outcome};
 use crate::local_plan::local_plan;
 use crate::markers::{markers, Scene};
 use crate::msg::geometry_msgs::{Twist, TwistStamped};
+use crate::msg::nav2_msgs::FollowPathResult;
 use crate::msg::std_msgs::Header;
 use crate::obstacle_set::{merged, Shapes};
 use crate::odometry::{robot_state, PoseHistory};
 use crate::ros_ports::{CmdVel, Ports};
 use crate::settings::Settings;
 use crate::{obstacle_array, route, scan_in};
+use ros2_client::action::GoalId;
 
 /// How long the loop waits for a plan before it looks at ROS again.
 const POLL: Duration = Duration::from_millis(1);
@@ -72,7 +74,20 @@ pub struct Bridge {
     logged: Vec<(&'static str, Instant)>,
     params: Receiver<(String, ParameterValue)>,
     follow: FollowLink,
+    pending: Option<PendingRoute>,
 }
+
+/// A route that came before any odometry: it waits for the first (the daemon starts a route
+/// where the robot is) for [`ROUTE_WAIT`].
+struct PendingRoute {
+    waypoints: Vec<[f64; 2]>,
+    /// The FollowPath goal it belongs to, and the path's end.
+    goal: Option<(GoalId, [f64; 2])>,
+    until: Instant,
+}
+
+/// How long a route waits for the first odometry.
+const ROUTE_WAIT: Duration = Duration::from_secs(5);
 
 /// What the bridge is made of (built by `node.rs`).
 pub struct Parts {
@@ -126,13 +141,18 @@ impl Bridge {
             logged: Vec::new(),
             params,
             follow,
+            pending: None,
         })
     }
 
-    /// Runs until SIGINT or SIGTERM (the daemon's client reports it), then sends zero cmd_vel.
+    /// Runs until SIGINT or SIGTERM, then sends zero cmd_vel.
     pub fn run(&mut self) -> Result<(), RunError> {
         self.apply_scheme();
         loop {
+            // iceoryx2's handler records SIGINT and SIGTERM; its first call installs it.
+            if self.client.node().wait(Duration::ZERO).is_err() {
+                break;
+            }
             self.take_inputs();
             match self.client.next_plan(POLL) {
                 Ok(Some(plan)) => {
@@ -183,6 +203,7 @@ impl Bridge {
                 Err(e) => self.refused("odometry", e.to_string()),
             }
         }
+        self.try_pending_route();
         if Instant::now() >= self.next_replan {
             self.send_state();
         }
@@ -209,17 +230,13 @@ impl Bridge {
         }
         while let Ok(Some((goal, _))) = self.ports.goal.take() {
             match route::goal_reference(&goal, &self.s.frame_id) {
-                Ok(waypoints) => {
-                    let _ = self.set_route(&waypoints);
-                }
+                Ok(waypoints) => self.request_route(waypoints, None),
                 Err(e) => self.refused("goal_pose", e.to_string()),
             }
         }
         while let Ok(Some((path, _))) = self.ports.path.take() {
             match route::path_reference(&path, &self.s.frame_id) {
-                Ok(waypoints) => {
-                    let _ = self.set_route(&waypoints);
-                }
+                Ok(waypoints) => self.request_route(waypoints, None),
                 Err(e) => self.refused("path", e.to_string()),
             }
         }
@@ -233,6 +250,8 @@ impl Bridge {
 
     fn apply_parameter(&mut self, name: &str, value: &ParameterValue) {
         match self.s.with(name, value) {
+            // The parameter services also report the values declared at start.
+            Ok(s) if s == self.s => {}
             Ok(s) => {
                 let scheme_changed = s.scheme != self.s.scheme;
                 self.s = s;
@@ -261,13 +280,41 @@ impl Bridge {
         }
     }
 
+    /// Makes `waypoints` the route, now or once the first odometry came; a route still waiting
+    /// is replaced (its FollowPath goal, if any, ends preempted).
+    fn request_route(&mut self, waypoints: Vec<[f64; 2]>, goal: Option<(GoalId, [f64; 2])>) {
+        if let Some((id, end)) = self.pending.take().and_then(|p| p.goal) {
+            let preempted = Outcome::aborted(FollowPathResult::UNKNOWN, "preempted by a new goal".into());
+            self.follow.started(id, end, Err(preempted));
+        }
+        self.pending = Some(PendingRoute { waypoints, goal, until: Instant::now() + ROUTE_WAIT });
+        self.try_pending_route();
+    }
+
+    fn try_pending_route(&mut self) {
+        let Some(p) = &self.pending else { return };
+        let expired = Instant::now() >= p.until;
+        if self.poses.newest().is_none() && !expired {
+            return;
+        }
+        let Some(p) = self.pending.take() else { return };
+        let outcome = if expired && self.poses.newest().is_none() {
+            let why = format!("no odometry within {ROUTE_WAIT:?}: the daemon starts a route where the robot is");
+            self.refused("route", why.clone());
+            Err(Outcome::aborted(FollowPathResult::NO_VALID_CONTROL, why))
+        } else {
+            self.set_route(&p.waypoints).map_err(Outcome::invalid_path)
+        };
+        if let Some((id, end)) = p.goal {
+            self.follow.started(id, end, outcome);
+        }
+    }
+
     /// Makes `waypoints` the daemon's reference; `Err` holds the daemon's refusal.
     fn set_route(&mut self, waypoints: &[[f64; 2]]) -> Result<(), String> {
         // The daemon starts a reference where the newest state it took puts the robot.
-        if self.sent.is_empty() && !self.prime_daemon() {
-            let why = "no odometry yet: the daemon starts a route where the robot is".to_string();
-            self.refused("route", why.clone());
-            return Err(why);
+        if self.sent.is_empty() {
+            self.prime_daemon();
         }
         let mut request = cldnav_client::control_request(ControlKind::SetReference);
         let n = waypoints.len().min(request.waypoints.len());
@@ -295,20 +342,17 @@ impl Bridge {
     }
 
     /// Sends the newest odometry as a state so that the daemon knows where the robot is, and
-    /// waits (up to 1 s) for the daemon to take it; false without odometry.
-    fn prime_daemon(&mut self) -> bool {
-        if self.poses.newest().is_none() {
-            return false;
-        }
+    /// waits (up to 1 s) for the plan that shows the daemon took it (not driven: it answers the
+    /// scenario's own reference).
+    fn prime_daemon(&mut self) {
         self.send_obstacles();
         self.publish_state();
         let deadline = Instant::now() + Duration::from_secs(1);
         while Instant::now() < deadline {
             if let Ok(Some(_)) = self.client.next_plan(Duration::from_millis(50)) {
-                return true;
+                return;
             }
         }
-        true
     }
 
     fn send_state(&mut self) {
@@ -423,12 +467,14 @@ impl Bridge {
         use crate::follow_path::Request;
         match request {
             Request::Start { id, path } => {
-                let outcome = match route::path_reference(&path, &self.s.frame_id) {
-                    Err(route::RouteError::Frame(e)) => Err(Outcome::tf_error(e.to_string())),
-                    Err(e) => Err(Outcome::invalid_path(e.to_string())),
-                    Ok(waypoints) => self.set_route(&waypoints).map_err(Outcome::invalid_path),
-                };
-                self.follow.started(id, outcome);
+                let end = path.poses.last().map_or([0.0; 2], |p| [p.pose.position.x, p.pose.position.y]);
+                match route::path_reference(&path, &self.s.frame_id) {
+                    Ok(waypoints) => self.request_route(waypoints, Some((id, end))),
+                    Err(route::RouteError::Frame(e)) => {
+                        self.follow.started(id, end, Err(Outcome::tf_error(e.to_string())))
+                    }
+                    Err(e) => self.follow.started(id, end, Err(Outcome::invalid_path(e.to_string()))),
+                }
             }
             Request::Cancel { id } => {
                 self.follow.stop(id);

@@ -34,7 +34,8 @@ pub struct Outcome {
 }
 
 impl Outcome {
-    fn aborted(code: u16, message: String) -> Self {
+    /// Aborted with Nav2's `code`.
+    pub fn aborted(code: u16, message: String) -> Self {
         Self { status: GoalEndStatus::Aborted, result: FollowPathResult::with(code, message) }
     }
 
@@ -87,7 +88,6 @@ pub struct FollowLink {
     requests: mpsc::Receiver<Request>,
     updates: async_mpsc::UnboundedSender<Update>,
     active: Option<Active>,
-    pending_end: Option<[f64; 2]>,
 }
 
 /// The action thread's end.
@@ -100,38 +100,24 @@ pub struct ActionEnd {
 pub fn link() -> (FollowLink, ActionEnd) {
     let (req_tx, req_rx) = mpsc::channel();
     let (up_tx, up_rx) = async_mpsc::unbounded();
-    (
-        FollowLink { requests: req_rx, updates: up_tx, active: None, pending_end: None },
-        ActionEnd { requests: req_tx, updates: up_rx },
-    )
+    (FollowLink { requests: req_rx, updates: up_tx, active: None }, ActionEnd { requests: req_tx, updates: up_rx })
 }
 
 impl FollowLink {
     /// The next request from the action thread, if one waits.
     pub fn next_request(&mut self) -> Option<Request> {
-        let r = self.requests.try_recv().ok();
-        if let Some(Request::Start { path, .. }) = &r {
-            self.pending_end = path.poses.last().map(|p| [p.pose.position.x, p.pose.position.y]);
-        }
-        r
+        self.requests.try_recv().ok()
     }
 
-    /// The loop's answer to a start: following, or the goal's end at once.
-    pub fn started(&mut self, id: GoalId, outcome: Result<(), Outcome>) {
+    /// The loop's answer to a start: following towards `end`, or the goal's end at once.
+    pub fn started(&mut self, id: GoalId, end: [f64; 2], outcome: Result<(), Outcome>) {
         if let Some(old) = self.active.take() {
             let preempted = Outcome::aborted(FollowPathResult::UNKNOWN, "preempted by a new goal".into());
             let _ = self.updates.unbounded_send(Update::Ended(old.id, preempted));
         }
-        match (outcome, self.pending_end.take()) {
-            (Ok(()), Some(end)) => {
-                self.active = Some(Active { id, end, held_since: None });
-            }
-            (Ok(()), None) => {
-                let _ = self
-                    .updates
-                    .unbounded_send(Update::Ended(id, Outcome::invalid_path("the path has no poses".into())));
-            }
-            (Err(outcome), _) => {
+        match outcome {
+            Ok(()) => self.active = Some(Active { id, end, held_since: None }),
+            Err(outcome) => {
                 let _ = self.updates.unbounded_send(Update::Ended(id, outcome));
             }
         }

@@ -51,7 +51,14 @@ fn cases() -> Vec<Case> {
         pose: PoseWithCovariance { pose: pose(1.5, -2.0, 0.7), covariance: covariance(0.01) },
         twist: TwistWithCovariance { twist, covariance: covariance(-0.02) },
     };
-    let path = Path { header: header("map"), poses: vec![stamped("map", pose(0.0, 1.0, 0.1)), stamped("", pose(2.0, 3.0, -2.0)), stamped("odom_x", pose(4.0, 5.0, 3.0))] };
+    let path = Path {
+        header: header("map"),
+        poses: vec![
+            stamped("map", pose(0.0, 1.0, 0.1)),
+            stamped("", pose(2.0, 3.0, -2.0)),
+            stamped("odom_x", pose(4.0, 5.0, 3.0)),
+        ],
+    };
     let scan = LaserScan {
         header: header("base_scan"),
         angle_min: -3.1,
@@ -86,7 +93,10 @@ fn cases() -> Vec<Case> {
         name: "cldnav: plan".into(),
         message: "escape".into(),
         hardware_id: "cldnav".into(),
-        values: vec![KeyValue { key: "status".into(), value: "escape".into() }, KeyValue { key: "k".into(), value: String::new() }],
+        values: vec![
+            KeyValue { key: "status".into(), value: "escape".into() },
+            KeyValue { key: "k".into(), value: String::new() },
+        ],
     };
     vec![
         case("builtin_interfaces/msg/Time", &Time { sec: 7, nanosec: 9 }),
@@ -99,15 +109,24 @@ fn cases() -> Vec<Case> {
         case("geometry_msgs/msg/PoseStamped", &stamped("map", pose(5.0, -1.0, 2.0))),
         case("geometry_msgs/msg/PoseWithCovariance", &odom.pose),
         case("geometry_msgs/msg/TwistWithCovariance", &odom.twist),
-        case("geometry_msgs/msg/Polygon", &Polygon { points: vec![Point32 { x: 1.0, y: 2.0, z: 0.0 }, Point32 { x: -1.0, y: 0.5, z: 0.0 }] }),
+        case(
+            "geometry_msgs/msg/Polygon",
+            &Polygon { points: vec![Point32 { x: 1.0, y: 2.0, z: 0.0 }, Point32 { x: -1.0, y: 0.5, z: 0.0 }] },
+        ),
         case("nav_msgs/msg/Odometry", &odom),
         case("nav_msgs/msg/Path", &path),
         case("nav_msgs/msg/Path", &Path { header: header("m"), poses: vec![] }),
         case("sensor_msgs/msg/LaserScan", &scan),
         case("visualization_msgs/msg/Marker", &marker),
-        case("visualization_msgs/msg/MarkerArray", &MarkerArray { markers: vec![marker.clone(), Marker { ns: "p".into(), ..marker }] }),
+        case(
+            "visualization_msgs/msg/MarkerArray",
+            &MarkerArray { markers: vec![marker.clone(), Marker { ns: "p".into(), ..marker }] },
+        ),
         case("diagnostic_msgs/msg/DiagnosticStatus", &status),
-        case("diagnostic_msgs/msg/DiagnosticArray", &DiagnosticArray { header: header(""), status: vec![status.clone(), status] }),
+        case(
+            "diagnostic_msgs/msg/DiagnosticArray",
+            &DiagnosticArray { header: header(""), status: vec![status.clone(), status] },
+        ),
     ]
 }
 

@@ -67,10 +67,28 @@ pub fn ros_python() -> PathBuf {
 }
 
 /// A command run inside a fresh network namespace (loopback only, multicast on), so that no DDS
-/// traffic reaches an interface of the host. `run_in_netns.sh` fails, naming what is missing,
+/// traffic reaches an interface of the host, beside a daemon on `scenario` and the bridge with
+/// `map` (`with_bridge.sh`; logs in `logs`). `run_in_netns.sh` fails, naming what is missing,
 /// where the namespace cannot be made.
-pub fn in_netns(program: &Path) -> Command {
+pub fn with_bridge(scenario: &str, map: &Path, logs: &Path) -> Command {
+    let prefix = format!(
+        "cldnav-bridge-test-{}-{}",
+        std::process::id(),
+        logs.file_name().and_then(|n| n.to_str()).unwrap_or("x")
+    );
     let mut c = Command::new(ros_dir().join("run_in_netns.sh"));
-    c.arg(program);
+    c.arg(ros_dir().join("with_bridge.sh"))
+        .arg(cldnav_bin())
+        .arg(bridge_bin())
+        .args([scenario, &prefix])
+        .arg(map)
+        .arg(logs);
     c
+}
+
+/// The last `n` lines of the log `name` in `dir`.
+pub fn log_tail(dir: &Path, name: &str, n: usize) -> String {
+    let text = std::fs::read_to_string(dir.join(name)).unwrap_or_default();
+    let lines: Vec<&str> = text.lines().collect();
+    lines[lines.len().saturating_sub(n)..].join("\n")
 }

@@ -1,7 +1,11 @@
 """A simulated robot for the bridge's closed-loop test: an rclpy node that drives
 a unicycle from /cmd_vel and publishes /odom, /scan and /goal_pose.
 
-Usage: robot_sim.py WORLD.json RESULT.json [--stamped]
+Usage: robot_sim.py WORLD.json RESULT.json [--stamped] [--no-goal]
+
+With --no-goal nothing is published on /goal_pose: the goal reaches the bridge another way
+(a FollowPath action client). With --linger S the robot is simulated for S seconds more once it
+reached the goal (contacts still end the run), so that the bridge sees it there.
 
 WORLD.json: frame_id, base_frame, laser_frame, table_dt, static (convex
 polygons), movers ({"polygons": table of one convex polygon per table_dt,
@@ -450,13 +454,15 @@ class GoalPublisher:
             self.next = t + GOAL_REPUBLISH_S
 
 
-def run(sim, stop):
-    """Steps, publishes and spins until the goal, a contact, timeout_s or stop[0]."""
+def run(sim, stop, send_goal=True, linger_s=0.0):
+    """Steps, publishes and spins until the goal (then linger_s more), a contact, timeout_s or
+    stop[0]."""
     w = sim.world
     odom = Periodic(1.0 / w.odom_rate_hz)
     scan = Periodic(1.0 / w.scan_rate_hz)
     progress = Periodic(PROGRESS_S)
     goal = GoalPublisher(sim)
+    reached_at = None
     sim.start_clock()
     if sim.check_contact():
         return False, EXIT_CONTACT
@@ -465,7 +471,9 @@ def run(sim, stop):
         while sim.t + STEP_S <= now:
             if sim.step():
                 return False, EXIT_CONTACT
-            if sim.goal_reached():
+            if reached_at is None and sim.goal_reached():
+                reached_at = sim.t
+            if reached_at is not None and sim.t >= reached_at + linger_s:
                 return True, EXIT_REACHED
             if sim.t >= w.timeout_s:
                 return False, EXIT_TIMEOUT
@@ -475,7 +483,8 @@ def run(sim, stop):
             sim.publish_scan()
         if progress.due(now):
             sim.progress()
-        goal.poll(now)
+        if send_goal:
+            goal.poll(now)
         wake = min(odom.next, scan.next, sim.t + STEP_S)
         sim.executor.spin_once(timeout_sec=max(0.0, min(wake - sim.now(), STEP_S)))
     return False, EXIT_SIGNAL
@@ -505,6 +514,10 @@ def main():
     parser.add_argument("result")
     parser.add_argument("--stamped", action="store_true",
                         help="/cmd_vel is geometry_msgs/TwistStamped")
+    parser.add_argument("--no-goal", action="store_true",
+                        help="publish nothing on /goal_pose")
+    parser.add_argument("--linger", type=float, default=0.0, metavar="S",
+                        help="seconds simulated on after the goal is reached")
     args = parser.parse_args()
     try:
         world = load_world(args.world)
@@ -526,7 +539,7 @@ def main():
         rclpy.init(args=["--ros-args", "--disable-external-lib-logs"],
                    signal_handler_options=SignalHandlerOptions.NO)
         sim = RobotSim(world, args.stamped)
-        reached, code = run(sim, stop)
+        reached, code = run(sim, stop, send_goal=not args.no_goal, linger_s=args.linger)
     except Exception:
         traceback.print_exc()
     finally:

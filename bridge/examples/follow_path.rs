@@ -18,7 +18,7 @@ use cldnav_bridge::msg::geometry_msgs::{Pose, PoseStamped, Quaternion};
 use cldnav_bridge::msg::nav2_msgs::{FollowPathFeedback, FollowPathGoal, FollowPathResult};
 use cldnav_bridge::msg::nav_msgs::Path;
 use cldnav_bridge::msg::std_msgs::Header;
-use cldnav_bridge::ros_ports::name;
+use cldnav_bridge::ros_name;
 use ros2_client::action::{ActionClient, ActionClientQosPolicies};
 use ros2_client::qos::{Durability, History};
 use ros2_client::{ActionTypeName, Context as Ros, NodeName, NodeOptions, QosProfile, ServiceMapping};
@@ -59,7 +59,7 @@ fn qos() -> ActionClientQosPolicies {
 }
 
 fn goal(args: &Args) -> anyhow::Result<FollowPathGoal> {
-    if args.path.len() < 2 || args.path.len() % 2 != 0 {
+    if args.path.len() < 2 || !args.path.len().is_multiple_of(2) {
         bail!("--path takes x0,y0,x1,y1,...");
     }
     let header = Header { frame_id: args.frame.clone(), ..Header::default() };
@@ -109,7 +109,7 @@ fn main() -> anyhow::Result<()> {
     let mut node = context.new_node(node_name, NodeOptions::new().enable_rosout(false))?;
     let client: Client = node.create_action_client(
         ServiceMapping::Enhanced,
-        &name(&args.action)?,
+        &ros_name(&args.action)?,
         &ActionTypeName::new("nav2_msgs", "FollowPath"),
         qos(),
     )?;

@@ -63,11 +63,14 @@ pub struct Command {
     pub control: [f64; 2],
     /// Why the robot is held (`None`: the plan is followed).
     pub held: Option<String>,
+    /// Whether it is held because the planner reports a stall.
+    pub stalled: bool,
 }
 
 impl Command {
-    fn hold(why: impl Into<String>) -> Self {
-        Self { control: [0.0, 0.0], held: Some(why.into()) }
+    /// Zero, for `why`.
+    pub fn hold(why: impl Into<String>) -> Self {
+        Self { control: [0.0, 0.0], held: Some(why.into()), stalled: false }
     }
 }
 
@@ -106,7 +109,7 @@ pub fn command(plan: Option<&HeldPlan>, clock: Clock, settings: &Settings) -> Co
         Some(PlanStatusCode::Stalled) => {
             let stalled = clock.stalled_since.map_or(0.0, |t| clock.now.saturating_duration_since(t).as_secs_f64());
             if stalled > settings.stalled_grace_s {
-                return Command::hold(reason(&format!("stalled for {stalled:.1} s")));
+                return Command { stalled: true, ..Command::hold(reason(&format!("stalled for {stalled:.1} s"))) };
             }
         }
         _ => {}
@@ -114,7 +117,7 @@ pub fn command(plan: Option<&HeldPlan>, clock: Clock, settings: &Settings) -> Co
     let Some(last) = plan.controls.last() else { return Command::hold(reason("empty plan")) };
     let since = clock.now_ns.saturating_sub(plan.answered_ns) as f64 * 1e-9;
     let k = (since / settings.plan_step_s).floor() as usize;
-    Command { control: *plan.controls.get(k).unwrap_or(last), held: None }
+    Command { control: *plan.controls.get(k).unwrap_or(last), held: None, stalled: false }
 }
 
 #[cfg(test)]

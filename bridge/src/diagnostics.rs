@@ -5,8 +5,12 @@
 use cldnav_schema::PlanStatusCode;
 
 use crate::command::{Command, HeldPlan};
+use crate::latency::{AddedLatency, Part};
 use crate::msg::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::msg::std_msgs::Header;
+
+/// Why the robot is held when no route was given: idle, not a fault.
+pub const IDLE: &str = "no goal or path yet";
 
 /// Counters the bridge keeps, reported with every status.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -30,6 +34,7 @@ pub struct Counters {
 /// The level for a plan's status and the command sent.
 fn level(plan: Option<&HeldPlan>, command: &Command) -> u8 {
     match plan.and_then(|p| p.status) {
+        _ if command.held.as_deref() == Some(IDLE) => DiagnosticStatus::OK,
         _ if command.held.is_some() => DiagnosticStatus::ERROR,
         Some(PlanStatusCode::Ok) => DiagnosticStatus::OK,
         _ => DiagnosticStatus::WARN,
@@ -43,6 +48,7 @@ pub fn diagnostics(
     plan: Option<&HeldPlan>,
     command: &Command,
     c: &Counters,
+    latency: &AddedLatency,
 ) -> DiagnosticArray {
     let status = plan.map_or("none", HeldPlan::status_name);
     let message = match &command.held {
@@ -70,6 +76,9 @@ pub fn diagnostics(
         values.push(kv(key, n.to_string()));
     }
     values.push(kv("last_refusal", c.last_refusal.clone()));
+    for (key, q) in [("added_latency_p50_us", 0.5), ("added_latency_p99_us", 0.99)] {
+        values.push(kv(key, latency.quantile(Part::Total, q).map_or(String::new(), |v| format!("{v:.0}"))));
+    }
     let status = DiagnosticStatus {
         level: level(plan, command),
         name: "cldnav: plan".into(),
@@ -86,8 +95,9 @@ mod tests {
 
     #[test]
     fn a_held_robot_is_an_error_that_says_why() {
-        let held = Command { control: [0.0; 2], held: Some("no plan yet".into()) };
-        let d = diagnostics(Header::at(1, "map"), "cldnav", None, &held, &Counters::default());
+        let held = Command::hold("no plan yet");
+        let d =
+            diagnostics(Header::at(1, "map"), "cldnav", None, &held, &Counters::default(), &AddedLatency::default());
         let s = &d.status[0];
         assert_eq!(s.level, DiagnosticStatus::ERROR);
         assert_eq!(s.message, "none; robot held: no plan yet");

@@ -16,6 +16,7 @@ use std::sync::mpsc;
 use std::time::Instant;
 
 use futures::channel::mpsc as async_mpsc;
+use futures::stream::FuturesUnordered;
 use futures::{FutureExt, StreamExt};
 use ros2_client::action::{AsyncActionServer, ExecutingGoalHandle, GoalEndStatus, GoalId};
 use tracing::{info, warn};
@@ -23,6 +24,7 @@ use tracing::{info, warn};
 use crate::command::{Command, HeldPlan};
 use crate::msg::nav2_msgs::{FollowPathFeedback, FollowPathGoal, FollowPathResult};
 use crate::msg::nav_msgs::Path;
+use crate::odometry::RobotState;
 
 /// How a goal ends.
 #[derive(Debug, Clone, PartialEq)]
@@ -123,9 +125,19 @@ impl FollowLink {
         }
     }
 
+    /// Whether goal `id` is the one followed.
+    pub fn is_active(&self, id: GoalId) -> bool {
+        self.active.as_ref().is_some_and(|a| a.id == id)
+    }
+
+    /// Whether a goal is followed.
+    pub fn any_active(&self) -> bool {
+        self.active.is_some()
+    }
+
     /// Goal `id` was canceled.
     pub fn stop(&mut self, id: GoalId) {
-        if self.active.as_ref().is_some_and(|a| a.id == id) {
+        if self.is_active(id) {
             self.active = None;
         }
         let canceled = Outcome {
@@ -135,19 +147,29 @@ impl FollowLink {
         let _ = self.updates.unbounded_send(Update::Ended(id, canceled));
     }
 
-    /// Feedback for the active goal, and its end when it has one; true when it ended.
+    /// Ends the followed goal, if any, with `outcome`.
+    pub fn end_active(&mut self, outcome: Outcome) {
+        if let Some(a) = self.active.take() {
+            let _ = self.updates.unbounded_send(Update::Ended(a.id, outcome));
+        }
+    }
+
+    /// Feedback for the active goal, and its end when it has one; true when it ended. Without
+    /// odometry no feedback is sent, but the goal still ends once the robot is held too long.
     pub fn update(
         &mut self,
-        robot: crate::odometry::RobotState,
-        plan: &HeldPlan,
+        robot: Option<RobotState>,
+        plan: Option<&HeldPlan>,
         cmd: &Command,
-        at_goal: bool,
         abort_after_s: f64,
     ) -> bool {
         let Some(active) = self.active.as_mut() else { return false };
-        let distance = (active.end[0] - robot.pose[0]).hypot(active.end[1] - robot.pose[1]);
-        let feedback = FollowPathFeedback { distance_to_goal: distance as f32, speed: robot.control[0] as f32 };
-        let _ = self.updates.unbounded_send(Update::Feedback(active.id, feedback));
+        if let Some(robot) = robot {
+            let distance = (active.end[0] - robot.pose[0]).hypot(active.end[1] - robot.pose[1]);
+            let feedback = FollowPathFeedback { distance_to_goal: distance as f32, speed: robot.control[0] as f32 };
+            let _ = self.updates.unbounded_send(Update::Feedback(active.id, feedback));
+        }
+        let at_goal = plan.is_some_and(|p| p.progress == Some(cldnav_schema::ProgressCode::AtGoal));
         let outcome = if at_goal {
             Some(Outcome {
                 status: GoalEndStatus::Succeeded,
@@ -156,8 +178,7 @@ impl FollowLink {
         } else if let Some(why) = &cmd.held {
             let since = *active.held_since.get_or_insert_with(Instant::now);
             (since.elapsed().as_secs_f64() > abort_after_s).then(|| {
-                let stalled = plan.status == Some(cldnav_schema::PlanStatusCode::Stalled);
-                let code = if stalled {
+                let code = if cmd.stalled {
                     FollowPathResult::FAILED_TO_MAKE_PROGRESS
                 } else {
                     FollowPathResult::NO_VALID_CONTROL
@@ -180,14 +201,26 @@ type Server = AsyncActionServer<FollowPathGoal, FollowPathResult, FollowPathFeed
 /// Serves the action until the loop's end is dropped.
 pub async fn serve(server: Server, mut end: ActionEnd) {
     let mut executing: Vec<ExecutingGoalHandle<FollowPathGoal>> = Vec::new();
+    // Results wait for the client's result request (up to 5 s, as ros2-client's examples do)
+    // beside new goals and cancels, not in front of them.
+    let mut finishing = FuturesUnordered::new();
     loop {
         futures::select! {
             goal = server.receive_new_goal().fuse() => {
-                let Ok(handle) = goal else { continue };
+                let handle = match goal {
+                    Ok(h) => h,
+                    Err(e) => { warn!(error = %e, "FollowPath goal not read"); continue }
+                };
                 let id = handle.goal_id();
                 let Some(goal) = server.get_new_goal(handle.clone()) else { continue };
-                let Ok(accepted) = server.accept_goal(handle).await else { continue };
-                let Ok(running) = server.start_executing_goal(accepted).await else { continue };
+                let running = match server.accept_goal(handle).await {
+                    Ok(accepted) => server.start_executing_goal(accepted).await,
+                    Err(e) => Err(e),
+                };
+                let running = match running {
+                    Ok(r) => r,
+                    Err(e) => { warn!(goal = ?id, error = ?e, "FollowPath goal could not be accepted"); continue }
+                };
                 info!(goal = ?id, poses = goal.path.poses.len(), controller = %goal.controller_id, "FollowPath goal accepted");
                 executing.push(running);
                 if end.requests.send(Request::Start { id, path: goal.path }).is_err() {
@@ -195,7 +228,10 @@ pub async fn serve(server: Server, mut end: ActionEnd) {
                 }
             }
             cancel = server.receive_cancel_request().fuse() => {
-                let Ok(cancel) = cancel else { continue };
+                let cancel = match cancel {
+                    Ok(c) => c,
+                    Err(e) => { warn!(error = %e, "FollowPath cancel not read"); continue }
+                };
                 let ids: Vec<GoalId> = executing.iter().map(|h| h.goal_id()).filter(|id| cancel.contains_goal(id)).collect();
                 if server.respond_to_cancel_requests(&cancel, ids.iter().copied()).await.is_err() {
                     warn!("FollowPath cancel response not sent");
@@ -218,18 +254,20 @@ pub async fn serve(server: Server, mut end: ActionEnd) {
                         let Some(k) = executing.iter().position(|h| h.goal_id() == id) else { continue };
                         let h = executing.swap_remove(k);
                         info!(goal = ?id, code = outcome.result.error_code, message = %outcome.result.error_msg, "FollowPath goal ended");
-                        // The server answers the client's result request; a client that never asks
-                        // must not stop the action: 5 s, as ros2-client's examples wait.
-                        let sent = server.send_result_response(h, outcome.status, outcome.result).fuse();
-                        let timeout = after(std::time::Duration::from_secs(5)).fuse();
-                        futures::pin_mut!(sent, timeout);
-                        futures::select! {
-                            r = sent => if r.is_err() { warn!(goal = ?id, "FollowPath result not sent") },
-                            _ = timeout => warn!(goal = ?id, "FollowPath result not requested within 5 s"),
-                        }
+                        let server = &server;
+                        finishing.push(async move {
+                            let sent = server.send_result_response(h, outcome.status, outcome.result).fuse();
+                            let timeout = after(std::time::Duration::from_secs(5)).fuse();
+                            futures::pin_mut!(sent, timeout);
+                            futures::select! {
+                                r = sent => if r.is_err() { warn!(goal = ?id, "FollowPath result not sent") },
+                                _ = timeout => warn!(goal = ?id, "FollowPath result not requested within 5 s"),
+                            }
+                        });
                     }
                 }
             }
+            () = finishing.select_next_some() => {}
         }
     }
 }

@@ -14,25 +14,28 @@
 //! topics, parameters and what the robot does on each status.
 #![deny(missing_docs)]
 
-pub mod bridge;
+mod bridge;
 pub mod cdr;
-pub mod command;
-pub mod diagnostics;
-pub mod follow_path;
-pub mod frames;
-pub mod local_plan;
+mod command;
+mod diagnostics;
+mod follow_path;
+mod frames;
+mod latency;
+mod local_plan;
 pub mod map_file;
-pub mod markers;
+mod markers;
 pub mod msg;
-pub mod node;
-pub mod obstacle_array;
-pub mod obstacle_set;
-pub mod odometry;
-pub mod ros_ports;
-pub mod route;
-pub mod scan_in;
+mod node;
+mod obstacle_array;
+mod obstacle_set;
+mod odometry;
+mod ros_ports;
+mod route;
+mod scan_in;
 pub mod settings;
+mod stamps;
 
 pub use bridge::{Bridge, RunError};
 pub use node::{start, StartError};
+pub use ros_ports::{name as ros_name, PortError};
 pub use settings::{Settings, SettingsError, Topics};

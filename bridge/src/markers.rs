@@ -10,6 +10,10 @@ use crate::msg::std_msgs::{ColorRGBA, Header};
 use crate::msg::visualization_msgs::{Marker, MarkerArray};
 use crate::obstacle_set::Shapes;
 
+/// Points of the `predicted` layer drawn at most (64 movers over a 64-step horizon would be 3 MB
+/// per plan): the nearest movers' first.
+const MAX_PREDICTED_POINTS: usize = 8192;
+
 /// What the markers show.
 pub struct Scene<'a> {
     /// Stamp and frame.
@@ -38,7 +42,7 @@ pub fn markers(scene: &Scene<'_>) -> MarkerArray {
     let mut predicted = Vec::new();
     for (p, m) in scene.obstacles.polygons.iter().zip(&scene.obstacles.motions) {
         outline(p, &mut obstacles);
-        if *m != MotionWire::STATIC {
+        if *m != MotionWire::STATIC && predicted.len() < MAX_PREDICTED_POINTS {
             for k in 1..scene.states.len() {
                 let t = k as f64 * scene.step_s;
                 let moved: Vec<[f64; 2]> = p.iter().map(|v| [v[0] + m.vx * t, v[1] + m.vy * t]).collect();

@@ -78,6 +78,9 @@ pub enum StartError {
         #[source]
         source: ros2_client::CreateError,
     },
+    /// The loop's wait on its sources (epoll) could not be set up.
+    #[error("cannot set up the loop's wait on DDS and the daemon's plan event")]
+    Wait(#[source] std::io::Error),
     /// A thread could not be started.
     #[error("cannot start the {what} thread")]
     Thread {

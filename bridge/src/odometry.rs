@@ -73,19 +73,22 @@ pub struct PoseHistory {
     samples: VecDeque<RobotState>,
 }
 
-/// Samples kept: 2 s at 50 Hz, more than any scan waits.
-const KEPT: usize = 100;
+/// How much history is kept, ns: more than any scan waits (a scan older than 1 s is refused).
+const KEPT_NS: u64 = 2_000_000_000;
+/// Most samples kept (2 s at 1 kHz).
+const MOST: usize = 2000;
 
 impl PoseHistory {
-    /// Adds a sample; one not newer than the newest is ignored (odometry out of order).
-    pub fn push(&mut self, s: RobotState) {
+    /// Adds a sample; one not newer than the newest is refused (odometry out of order): false.
+    pub fn push(&mut self, s: RobotState) -> bool {
         if self.samples.back().is_some_and(|b| b.stamp_ns >= s.stamp_ns) {
-            return;
+            return false;
         }
-        if self.samples.len() == KEPT {
+        while self.samples.front().is_some_and(|f| s.stamp_ns - f.stamp_ns > KEPT_NS) || self.samples.len() >= MOST {
             self.samples.pop_front();
         }
         self.samples.push_back(s);
+        true
     }
 
     /// The newest sample.
@@ -161,7 +164,7 @@ mod tests {
         assert_eq!(h.pose_at(5), None);
         h.push(RobotState { stamp_ns: 100, pose: [0.0, 0.0, 3.0], control: [0.0; 2] });
         h.push(RobotState { stamp_ns: 200, pose: [1.0, 2.0, -3.0], control: [0.0; 2] });
-        h.push(RobotState { stamp_ns: 150, pose: [9.0, 9.0, 0.0], control: [0.0; 2] }); // out of order: ignored
+        assert!(!h.push(RobotState { stamp_ns: 150, pose: [9.0, 9.0, 0.0], control: [0.0; 2] }), "out of order");
         let p = h.pose_at(150).unwrap();
         assert!((p[0] - 0.5).abs() < 1e-12 && (p[1] - 1.0).abs() < 1e-12);
         // Half-way from 3.0 to -3.0 the short way round (through pi), not through zero.

@@ -3,7 +3,7 @@
 //! reader matches both kinds of writer) and reliably for goals and routes (RViz and planners
 //! publish them reliably, and a lost goal is not repeated); outputs are reliable, newest first.
 
-use ros2_client::qos::{Durability, History};
+use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{MessageTypeName, Name, Node, Publisher, QosProfile, Subscription};
 use thiserror::Error;
 
@@ -84,6 +84,12 @@ fn command_qos() -> QosProfile {
     QosProfile::publisher_default().durability(Durability::Volatile).history(History::KeepLast { depth: 10 })
 }
 
+/// Outputs: reliable (so that reliable readers, diagnostic aggregators among them, match), but a
+/// full send window drops the message rather than block the loop that sends cmd_vel.
+fn output_qos() -> QosProfile {
+    command_qos().reliability_reliable(WhenFull::Fail)
+}
+
 fn subscribe<M: 'static>(
     node: &mut Node,
     topic: &str,
@@ -97,7 +103,7 @@ fn subscribe<M: 'static>(
 
 fn advertise<M: serde::Serialize>(node: &mut Node, topic: &str, kind: (&str, &str)) -> Result<Publisher<M>, PortError> {
     let create = |source| PortError::Create { name: topic.into(), source };
-    let qos = command_qos();
+    let qos = output_qos();
     let t = node.create_topic(&name(topic)?, MessageTypeName::new(kind.0, kind.1), &qos).map_err(create)?;
     node.create_publisher(&t, Some(qos)).map_err(create)
 }

@@ -1,7 +1,7 @@
 //! Scans in: a `sensor_msgs/LaserScan` from the laser frame, placed where the robot was at its
 //! stamp, through the perception crate into obstacles.
 
-use cldnav_perception::{Obstacles, Perception, Scan, ScanError, SensorPose};
+use cldnav_perception::{Obstacles, Perception, Scan, ScanError, SensorPose, MAX_BEAMS};
 use thiserror::Error;
 
 use crate::frames::{check_frame, FrameError};
@@ -28,6 +28,9 @@ pub enum ScanInError {
     /// Perception refused its layout.
     #[error("scan refused: {0}")]
     Layout(#[from] ScanError),
+    /// Its stamp is out of the window.
+    #[error(transparent)]
+    Window(#[from] crate::stamps::StampError),
 }
 
 /// Where the laser sits on the robot: `(x, y, yaw)` in the body frame.
@@ -40,17 +43,32 @@ pub fn sensor_pose(robot: [f64; 3], mounting: Mounting) -> SensorPose {
     SensorPose { x: robot[0] + c * mx - s * my, y: robot[1] + s * mx + c * my, theta: robot[2] + mt }
 }
 
+/// Where the scan is taken from and when it is processed.
+pub struct Placing<'a> {
+    /// The laser's frame.
+    pub laser_frame: &'a str,
+    /// The laser's pose on the robot.
+    pub mounting: Mounting,
+    /// The robot's recent poses.
+    pub poses: &'a PoseHistory,
+    /// Now, ns since the Unix epoch.
+    pub now_ns: u64,
+}
+
 /// One scan through perception: its stamp (ns) and what perception made of it.
 pub fn perceive(
     perception: &mut Perception,
     scan: &LaserScan,
-    laser_frame: &str,
-    mounting: Mounting,
-    poses: &PoseHistory,
+    at: &Placing<'_>,
 ) -> Result<(u64, Obstacles), ScanInError> {
-    check_frame("scan", &scan.header.frame_id, laser_frame)?;
+    check_frame("scan", &scan.header.frame_id, at.laser_frame)?;
+    if scan.ranges.len() > MAX_BEAMS {
+        return Err(ScanError::TooManyBeams(scan.ranges.len()).into());
+    }
     let stamp = scan.header.stamp;
     let stamp_ns = stamp.to_ns().ok_or(ScanInError::Stamp { sec: stamp.sec, nanosec: stamp.nanosec })?;
+    crate::stamps::check("scan", stamp_ns, at.now_ns)?;
+    let (mounting, poses) = (at.mounting, at.poses);
     let robot = poses.pose_at(stamp_ns).ok_or(ScanInError::NoPose)?;
     let ranges: Vec<f64> = scan.ranges.iter().map(|&r| f64::from(r)).collect();
     let view = Scan {
@@ -70,6 +88,10 @@ mod tests {
     use crate::msg::builtin_interfaces::Time;
     use crate::odometry::RobotState;
     use cldnav_perception::PerceptionSettings;
+
+    fn at(poses: &PoseHistory, mounting: Mounting) -> Placing<'_> {
+        Placing { laser_frame: "laser", mounting, poses, now_ns: 100_000_000_000 }
+    }
 
     /// A full-turn scan from the origin of a 1 m box whose near face is 2 m ahead.
     fn scan_of_box(frame: &str) -> LaserScan {
@@ -105,7 +127,7 @@ mod tests {
         let mut poses = PoseHistory::default();
         let mut perception = Perception::new(PerceptionSettings::default()).unwrap();
         let scan = scan_of_box("laser");
-        assert_eq!(perceive(&mut perception, &scan, "laser", [0.0; 3], &poses), Err(ScanInError::NoPose));
+        assert_eq!(perceive(&mut perception, &scan, &at(&poses, [0.0; 3])), Err(ScanInError::NoPose));
         // The robot at (10, 0) facing +y, the laser 0.5 m ahead of its origin: the box face is
         // 2.5 m ahead of the robot, along +y.
         poses.push(RobotState {
@@ -118,7 +140,7 @@ mod tests {
             pose: [10.0, 0.0, std::f64::consts::FRAC_PI_2],
             control: [0.0; 2],
         });
-        let (stamp, seen) = perceive(&mut perception, &scan, "laser", [0.5, 0.0, 0.0], &poses).unwrap();
+        let (stamp, seen) = perceive(&mut perception, &scan, &at(&poses, [0.5, 0.0, 0.0])).unwrap();
         assert_eq!(stamp, 100_000_000_000);
         assert_eq!(seen.polygons.len(), 1, "{seen:?}");
         let ys: Vec<f64> = seen.polygons[0].iter().map(|v| v[1]).collect();
@@ -133,7 +155,11 @@ mod tests {
         let mut poses = PoseHistory::default();
         poses.push(RobotState { stamp_ns: 1, pose: [0.0; 3], control: [0.0; 2] });
         let mut perception = Perception::new(PerceptionSettings::default()).unwrap();
-        let r = perceive(&mut perception, &scan_of_box("base_link"), "laser", [0.0; 3], &poses);
+        let at = Placing { laser_frame: "laser", mounting: [0.0; 3], poses: &poses, now_ns: 100_000_000_000 };
+        let r = perceive(&mut perception, &scan_of_box("base_link"), &at);
         assert!(matches!(r, Err(ScanInError::Frame(_))), "{r:?}");
+        let late = Placing { now_ns: 200_000_000_000, ..at };
+        let r = perceive(&mut perception, &scan_of_box("laser"), &late);
+        assert!(matches!(r, Err(ScanInError::Window(_))), "{r:?}");
     }
 }

@@ -2,8 +2,8 @@
 //! names as ROS parameters (readable and settable through the parameter services) and as
 //! command-line flags (`frame_id` is `--frame-id`).
 //!
-//! Parameters that shape the node (the prefix, topic names, message types, the map) take effect
-//! at start only: setting one to another value is refused with that reason. The rest take
+//! Parameters that shape the node (the prefix, topic names, message types, the map and its
+//! frame) take effect at start only: setting one to another value is refused with that reason. The rest take
 //! effect at once.
 
 use ros2_client::ParameterValue;
@@ -145,8 +145,9 @@ fn error(name: &str, why: impl Into<String>) -> SettingsError {
 pub const SCHEMES: [&str; 5] = ["pmm-commu", "obca", "rda", "rda-commu", "cld"];
 
 /// Parameters applied at start only.
-const AT_START: [&str; 15] = [
+const AT_START: [&str; 16] = [
     "prefix",
+    "frame_id",
     "node_name",
     "domain_id",
     "odom_topic",
@@ -179,6 +180,10 @@ impl Settings {
             if !(value >= low && value <= high) {
                 return Err(error(name, format!("{value} is not in [{low}, {high}]")));
             }
+        }
+        // RustDDS's ports are 7400 + 250 domain + ...: 232 is the last domain that fits.
+        if self.domain_id > 232 {
+            return Err(error("domain_id", format!("{} is not in [0, 232]", self.domain_id)));
         }
         if self.laser_pose.iter().any(|v| !v.is_finite() || v.abs() > 100.0) {
             return Err(error("laser_pose", "three finite numbers (x, y, yaw), each within 100"));
@@ -248,7 +253,6 @@ impl Settings {
         }
         let kind = || error(name, format!("wrong type: {value:?}, want one like {current:?}"));
         match (name, value) {
-            ("frame_id", ParameterValue::String(v)) => s.frame_id = v.clone(),
             ("base_frame", ParameterValue::String(v)) => s.base_frame = v.clone(),
             ("laser_frame", ParameterValue::String(v)) => s.laser_frame = v.clone(),
             ("scheme", ParameterValue::String(v)) => s.scheme = v.clone(),

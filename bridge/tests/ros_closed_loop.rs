@@ -6,46 +6,34 @@
 
 mod common;
 
-use cldnav::scenario::Scenario;
-use serde_json::Value;
+use common::closed_loop;
 
 /// Seconds the simulator may take before it gives up (the runs take about 30 s).
 const TIMEOUT_S: f64 = 90.0;
+/// The goal sent on `/goal_pose`: not the scenario's (19, 5), so that the robot gets there only
+/// if the bridge's route reached the daemon. The first static obstacle (the crate across the
+/// straight line) is left out of the bridge's map: only the scan shows it.
+const GOAL: [f64; 2] = [18.0, 2.5];
 
-#[path = "common/world.rs"]
-mod world_json;
-
-fn closed_loop(name: &str) -> Value {
-    let scenario = Scenario::load(name).expect("built-in scenario");
-    let python = common::ros_python();
-    let dir = common::profile_dir().join(format!("ros-closed-loop-{name}"));
-    std::fs::create_dir_all(&dir).expect("output dir");
-    let (world, map) = world_json::world(&scenario, TIMEOUT_S);
-    let (world_path, map_path, result_path) = (dir.join("world.json"), dir.join("map.json"), dir.join("result.json"));
-    std::fs::write(&world_path, world.to_string()).expect("world written");
-    std::fs::write(&map_path, map.to_string()).expect("map written");
-    let _ = std::fs::remove_file(&result_path);
-    let status = common::with_bridge(name, &map_path, &dir)
-        .arg(&python)
-        .arg(common::ros_dir().join("robot_sim.py"))
-        .args([&world_path, &result_path])
-        .stderr(std::fs::File::create(dir.join("robot.log")).expect("robot log"))
-        .status()
-        .expect("the closed loop runs");
-    let logs = || {
-        let t = |f| common::log_tail(&dir, f, 30);
-        format!("robot:\n{}\nbridge:\n{}\ndaemon:\n{}", t("robot.log"), t("bridge.log"), t("daemon.log"))
-    };
-    let result: Value = std::fs::read_to_string(&result_path)
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok())
-        .unwrap_or_else(|| panic!("no result ({status}); {}", logs()));
+fn closed_loop(name: &str) -> serde_json::Value {
+    let run = closed_loop::run("ros-closed-loop", name, GOAL, 1, TIMEOUT_S);
+    let result = &run.result;
+    assert!(!result.is_null(), "no result ({}); {}", run.status, run.logs());
     assert!(
-        status.success() && result["reached"] == true && result["contact"] == false,
-        "{name}: {status}, {result}\n{}",
-        logs()
+        run.status.success() && result["reached"] == true && result["contact"] == false,
+        "{name}: {}, {result}\n{}",
+        run.status,
+        run.logs()
     );
-    result
+    // The simulator publishes its goal again after 2 s without motion: the first sample can be
+    // lost to discovery (Fast DDS's writer matched the bridge's reader before the reader knew the
+    // writer; its repair waits for the writer's heartbeat, 3 s). One route, nothing refused.
+    let bridge = std::fs::read_to_string(run.dir.join("bridge.log")).unwrap_or_default();
+    let routes = bridge.lines().filter(|l| l.contains("route set:")).count();
+    assert_eq!(routes, 1, "{name}: the goal made {routes} routes: {result}\n{}", run.logs());
+    let stop = run.bridge_stop_line().unwrap_or_else(|| panic!("no clean stop in the bridge's log:\n{}", run.logs()));
+    assert!(stop.contains(" refused=0") && !stop.contains(" scans=0"), "{stop}");
+    run.result
 }
 
 /// One test for both scenes: the runs are real time, and run one at a time they leave the

@@ -8,9 +8,6 @@ mod common;
 use cldnav::scenario::Scenario;
 use serde_json::Value;
 
-#[path = "common/world.rs"]
-mod world_json;
-
 fn flat(points: &[[f64; 2]]) -> String {
     points.iter().flat_map(|p| [p[0].to_string(), p[1].to_string()]).collect::<Vec<_>>().join(",")
 }
@@ -22,14 +19,14 @@ fn follow_path_succeeds_cancels_and_refuses_a_path_into_an_obstacle() {
     let python = common::ros_python();
     let dir = common::profile_dir().join("ros-follow-path");
     std::fs::create_dir_all(&dir).expect("output dir");
-    let (world, map) = world_json::world(&scenario, 120.0);
+    let goal = scenario.mission.goal();
+    let (world, map) = common::world::world(&scenario, 120.0, [goal.x, goal.y], 0);
     let (world_path, map_path, result_path) = (dir.join("world.json"), dir.join("map.json"), dir.join("result.json"));
     std::fs::write(&world_path, world.to_string()).expect("world written");
     std::fs::write(&map_path, map.to_string()).expect("map written");
     for f in ["result.json", "fp-bad.json", "fp-cancel.json", "fp-good.json"] {
         let _ = std::fs::remove_file(dir.join(f));
     }
-    let goal = scenario.mission.goal();
     let start = scenario.start;
     // Ends in the crate, [3.4, 4.6] x [4.7, 5.7].
     let bad = flat(&[[start[0], start[1]], [4.0, 5.2]]);

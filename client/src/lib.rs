@@ -395,6 +395,16 @@ impl Client {
         Ok(self.obstacle_sequence)
     }
 
+    /// The descriptor that becomes readable when the daemon signals a plan, for a robot stack
+    /// that waits on its own poll loop (epoll, mio, ...) for several sources at once. When it
+    /// fires, take the plan with [`Client::next_plan`] with a zero timeout, which also clears
+    /// it. Valid while the client lives.
+    pub fn plan_ready_fd(&self) -> std::os::fd::BorrowedFd<'_> {
+        // SAFETY: the listener owns the descriptor and keeps it open, unchanged, for its
+        // lifetime, which the borrow of `self` bounds.
+        unsafe { std::os::fd::BorrowedFd::borrow_raw(self.plan_ready.file_descriptor().native_handle()) }
+    }
+
     /// The newest plan already received, if any (drains older ones).
     pub fn latest_plan(&mut self) -> Result<Option<PlanView>, ReceiveError> {
         let mut newest = None;

@@ -30,6 +30,9 @@ mod segment;
 mod static_map;
 mod tracker;
 
+/// The convex hull of points (duplicates and fewer than three distinct points handled), as the
+/// pieces are made: for other convex outlines a robot stack builds (the ROS bridge's).
+pub use pieces::hull_of as convex_hull;
 pub use scan::{Returns, Scan, ScanError, SensorPose, MAX_BEAMS};
 pub use static_map::{MapError, StaticMap};
 pub use tracker::{Track, Tracker, TrackerSettings};

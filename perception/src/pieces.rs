@@ -31,8 +31,13 @@ pub fn pieces(points: &[Vector], blob_m: f64, split_m: f64, inflation: f64) -> V
     runs.into_iter().filter_map(|r| piece(&points[r], inflation)).collect()
 }
 
-/// The convex hull of `points` (parry's, which needs at least two; fewer are their own hull).
+/// The convex hull of `points` (parry's, which asserts two distinct points: fewer distinct
+/// points are their own hull, duplicates dropped).
 pub fn hull_of(points: &[Vector]) -> Vec<Vector> {
+    let Some(first) = points.first() else { return Vec::new() };
+    if points.iter().all(|p| p == first) {
+        return vec![*first];
+    }
     if points.len() < 3 {
         return points.to_vec();
     }
@@ -181,6 +186,14 @@ fn inflated(p: &[Vector], r: f64) -> Vec<Vector> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn coincident_points_are_their_own_hull_not_a_panic() {
+        let p = Vector::new(1.0, 2.0);
+        assert_eq!(hull_of(&[p, p, p]), vec![p]);
+        assert!(hull_of(&[]).is_empty());
+        assert_eq!(hull_of(&[p, p, Vector::new(2.0, 2.0)]).len(), 2);
+    }
 
     fn contains(poly: &[Vector], q: Vector) -> bool {
         let n = poly.len();

@@ -108,7 +108,9 @@ impl Scan<'_> {
             }
         }
         let span = self.angle_increment.abs() * (n - 1) as f64;
-        if self.angle_increment == 0.0 && n > 1 || span > std::f64::consts::TAU + 1e-9 {
+        // A driver that computes the increment as (max - min) / (n - 1) in f32 overshoots a turn
+        // by rounding (4.8e-7 rad at 720 beams): a micro-radian is allowed.
+        if self.angle_increment == 0.0 && n > 1 || span > std::f64::consts::TAU + 1e-6 {
             return Err(ScanError::BadIncrement { increment: self.angle_increment, beams: n });
         }
         if !(self.range_min >= 0.0 && self.range_min < self.range_max) {
@@ -134,7 +136,7 @@ impl Scan<'_> {
         }
         let mut out = Returns::default();
         for (i, &r) in self.ranges.iter().enumerate() {
-            if !(r.is_finite() && r >= self.range_min && r <= self.range_max) {
+            if !(r.is_finite() && r > 0.0 && r >= self.range_min && r <= self.range_max) {
                 out.no_return += 1;
                 continue;
             }

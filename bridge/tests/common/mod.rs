@@ -2,6 +2,9 @@
 //! the binaries, and the network namespace every DDS process of a test runs in.
 #![allow(dead_code)]
 
+pub mod closed_loop;
+pub mod world;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

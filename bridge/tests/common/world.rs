@@ -12,8 +12,9 @@ fn vertices(p: &cldnav::model::geometry::ConvexPolygon2) -> Value {
     json!(p.vertices().iter().map(|v| [v.x, v.y]).collect::<Vec<_>>())
 }
 
-/// The simulator's world for a run of at most `timeout_s`, and the bridge's map.
-pub fn world(scenario: &Scenario, timeout_s: f64) -> (Value, Value) {
+/// The simulator's world for a run of at most `timeout_s` to `goal`, and the bridge's map: the
+/// static polygons but the first `unmapped` (those only the scan shows the bridge).
+pub fn world(scenario: &Scenario, timeout_s: f64, goal: [f64; 2], unmapped: usize) -> (Value, Value) {
     let w = World::new(scenario);
     let still: Vec<Value> = scenario
         .obstacles
@@ -32,14 +33,13 @@ pub fn world(scenario: &Scenario, timeout_s: f64) -> (Value, Value) {
         })
         .collect();
     let m = &scenario.mission;
-    let goal = m.goal();
     let world = json!({
         "frame_id": "map", "base_frame": "base_link", "laser_frame": "base_scan",
         "table_dt": TABLE_DT,
         "static": still,
         "movers": movers,
         "start": scenario.start,
-        "goal": [goal.x, goal.y, 0.0],
+        "goal": [goal[0], goal[1], 0.0],
         "goal_tolerance_m": m.goal_tolerance,
         "footprint": vertices(&m.robot.footprint),
         "lidar": { "beams": 720, "range_max": 30.0, "range_sigma": 0.01, "rate_hz": 10.0 },
@@ -47,5 +47,6 @@ pub fn world(scenario: &Scenario, timeout_s: f64) -> (Value, Value) {
         "timeout_s": timeout_s,
         "cmd_timeout_s": 0.5,
     });
-    (world, json!({ "frame_id": "map", "polygons": still }))
+    let map = &still[unmapped.min(still.len())..];
+    (world, json!({ "frame_id": "map", "polygons": map }))
 }

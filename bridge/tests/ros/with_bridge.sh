@@ -2,7 +2,8 @@
 # Runs CMD with a cldnav daemon and the bridge behind it, inside run_in_netns.sh: the daemon on
 # SCENARIO under PREFIX, the bridge on that prefix (with the map file MAP, or none for "-"),
 # then CMD in the foreground. Both are stopped (SIGINT, then SIGKILL after 5 s) when CMD ends;
-# the status is CMD's. Logs: LOGDIR/daemon.log, LOGDIR/bridge.log.
+# the status is CMD's. Logs: LOGDIR/daemon.log, LOGDIR/bridge.log; the daemon's solves, for a
+# failure's post-mortem: LOGDIR/trace.mcap (`cldnav trace summary`, `cldnav trace export`).
 #
 # Usage: with_bridge.sh CLDNAV BRIDGE SCENARIO PREFIX MAP LOGDIR CMD [ARGS...]
 set -euo pipefail
@@ -21,7 +22,7 @@ stop() {
     for p in "${pids[@]}"; do kill -KILL "$p" 2>/dev/null || true; done
 }
 trap stop EXIT
-"$cldnav" daemon --scenario "$scenario" --prefix "$prefix" --log-level warn 2>"$logs/daemon.log" &
+"$cldnav" daemon --scenario "$scenario" --prefix "$prefix" --log-level warn --trace "$logs/trace.mcap" 2>"$logs/daemon.log" &
 pids+=($!)
 map_args=()
 [[ "$map" == "-" ]] || map_args=(--map-file "$map")

@@ -26,7 +26,6 @@ depth 10); the parameter values go as typed rcl_interfaces/ParameterValue, so th
 step 5 is sent as PARAMETER_INTEGER.
 """
 
-import argparse
 import json
 import os
 import signal
@@ -41,6 +40,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter, parameter_value_to_python  # noqa: E402
 from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
+from script_io import ArgumentParser, write_result  # noqa: E402
 
 SERVICE_WAIT_S = 20.0
 CALL_TIMEOUT_S = 5.0
@@ -189,26 +189,8 @@ class Checker:
                 "steps": self.steps, "ok": code == EXIT_OK, "outcome": OUTCOMES[code]}
 
 
-def write_result(path, result):
-    """Atomically, so that a reader never sees half a file."""
-    tmp = f"{path}.tmp"
-    with open(tmp, "w") as f:
-        json.dump(result, f, indent=2)
-        f.write("\n")
-    os.replace(tmp, path)
-
-
-class ArgumentParser(argparse.ArgumentParser):
-    """Usage errors exit EXIT_ERROR, not argparse's 2 (which means timeout here)."""
-
-    def error(self, message):
-        self.print_usage(sys.stderr)
-        print(f"params: {message}", file=sys.stderr)
-        sys.exit(EXIT_ERROR)
-
-
 def main():
-    parser = ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = ArgumentParser(prog="params", description=__doc__.split("\n\n")[0])
     parser.add_argument("node", help="the bridge's node name, e.g. /cldnav_bridge")
     parser.add_argument("result", help="where to write RESULT.json")
     args = parser.parse_args()

@@ -31,7 +31,6 @@ best-effort subscribers); /cmd_vel best effort (matches either publisher);
 reaches a late one).
 """
 
-import argparse
 import array
 import json
 import math
@@ -52,6 +51,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
 from sensor_msgs.msg import LaserScan  # noqa: E402
+from script_io import ArgumentParser, write_result  # noqa: E402
 
 STEP_S = 0.01
 GOAL_REPUBLISH_S = 2.0
@@ -490,26 +490,8 @@ def run(sim, stop, send_goal=True, linger_s=0.0):
     return False, EXIT_SIGNAL
 
 
-def write_result(path, result):
-    """Atomically, so that a reader never sees half a file."""
-    tmp = f"{path}.tmp"
-    with open(tmp, "w") as f:
-        json.dump(result, f, indent=2)
-        f.write("\n")
-    os.replace(tmp, path)
-
-
-class ArgumentParser(argparse.ArgumentParser):
-    """Usage errors exit EXIT_ERROR, not argparse's 2 (which means timeout here)."""
-
-    def error(self, message):
-        self.print_usage(sys.stderr)
-        print(f"robot_sim: {message}", file=sys.stderr)
-        sys.exit(EXIT_ERROR)
-
-
 def main():
-    parser = ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = ArgumentParser(prog="robot_sim", description=__doc__.split("\n\n")[0])
     parser.add_argument("world")
     parser.add_argument("result")
     parser.add_argument("--stamped", action="store_true",

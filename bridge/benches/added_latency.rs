@@ -15,11 +15,6 @@ use std::process::ExitCode;
 /// As in the closed-loop test: the scenario's goal, the crate across the way only in the scan.
 const TIMEOUT_S: f64 = 90.0;
 
-fn goal(name: &str) -> [f64; 2] {
-    let g = cldnav::scenario::Scenario::load(name).expect("built-in scenario").mission.goal();
-    [g.x, g.y]
-}
-
 /// The figures of one run, microseconds.
 #[derive(Debug)]
 struct Figures {
@@ -65,7 +60,13 @@ fn main() -> ExitCode {
     let mut failed = 0;
     for k in 0..runs {
         for name in ["factory", "factory-traffic"] {
-            let run = common::closed_loop::run("bench-added-latency", name, goal(name), 1, TIMEOUT_S);
+            let run = common::closed_loop::run(
+                "bench-added-latency",
+                name,
+                common::closed_loop::scenario_goal(name),
+                1,
+                TIMEOUT_S,
+            );
             let reached = run.result["reached"] == true && run.result["contact"] == false;
             match run.bridge_stop_line().as_deref().and_then(figures) {
                 Some(f) if reached => {

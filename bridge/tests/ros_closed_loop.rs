@@ -6,27 +6,21 @@
 
 mod common;
 
-use cldnav::scenario::Scenario;
 use common::closed_loop;
 
 /// Seconds the simulator may take before it gives up (the runs take about 30 s).
 const TIMEOUT_S: f64 = 90.0;
 
-/// The scenario's own goal, sent on `/goal_pose`. The robot moves only on a route the bridge
-/// gave the daemon (no state is sent before one), and the route's goal is checked in the
+/// One run to the scenario's own goal, sent on `/goal_pose`. The robot moves only on a route the
+/// bridge gave the daemon (no state is sent before one), and the route's goal is checked in the
 /// bridge's log. The first static obstacle (the crate across the straight line) is left out of
 /// the bridge's map: only the scan shows it.
 ///
 /// Not (18, 2.5), tried first: its crossing of the person's lane lies 1.9 m from where the
 /// person turns round, and the planner's constant-velocity prediction cannot foresee the turn
 /// (contact in 6 of 13 runs; docs/ros2.md).
-fn goal(name: &str) -> [f64; 2] {
-    let g = Scenario::load(name).expect("built-in scenario").mission.goal();
-    [g.x, g.y]
-}
-
 fn closed_loop(name: &str) -> serde_json::Value {
-    let goal = goal(name);
+    let goal = closed_loop::scenario_goal(name);
     let run = closed_loop::run("ros-closed-loop", name, goal, 1, TIMEOUT_S);
     let result = &run.result;
     assert!(!result.is_null(), "no result ({}); {}", run.status, run.logs());

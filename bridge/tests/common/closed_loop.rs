@@ -33,6 +33,12 @@ impl Run {
     }
 }
 
+/// The built-in scenario `name`'s goal.
+pub fn scenario_goal(name: &str) -> [f64; 2] {
+    let g = Scenario::load(name).expect("built-in scenario").mission.goal();
+    [g.x, g.y]
+}
+
 /// Runs the robot on scenario `name` to `goal` for at most `timeout_s`, the first `unmapped`
 /// static obstacles left off the bridge's map; logs under `target/<profile>/<tag>-<name>`.
 pub fn run(tag: &str, name: &str, goal: [f64; 2], unmapped: usize, timeout_s: f64) -> Run {

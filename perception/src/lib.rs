@@ -35,7 +35,7 @@ mod tracker;
 pub use pieces::hull_of as convex_hull;
 pub use scan::{Returns, Scan, ScanError, SensorPose, MAX_BEAMS};
 pub use static_map::{MapError, StaticMap};
-pub use tracker::{Track, Tracker, TrackerSettings};
+pub use tracker::{Sighting, Track, Tracker, TrackerSettings};
 
 use cldnav_schema::capacity::MAX_OBSTACLES;
 use cldnav_schema::motion::{MotionWire, MAX_OBSTACLE_GROWTH};
@@ -146,8 +146,8 @@ pub struct Obstacles {
     pub refused: usize,
 }
 
-/// A cluster's pieces, and its centroid when it is tracked.
-type Shaped = (Vec<Vec<Vector>>, Option<[f64; 2]>);
+/// A cluster's pieces, and its sighting when it is tracked.
+type Shaped = (Vec<Vec<Vector>>, Option<Sighting>);
 
 /// The perception front: settings, the known map and the tracker's state between scans.
 #[derive(Debug, Clone)]
@@ -189,18 +189,18 @@ impl Perception {
             .iter()
             .map(|c| {
                 let pieces = pieces::pieces(c, s.blob_m, s.split_m, 3.0 * s.range_sigma);
-                let tracked = pieces::width(c) <= s.max_tracked_m;
-                (pieces, tracked.then(|| vertex_centroid(c)))
+                let width = pieces::width(c);
+                (pieces, (width <= s.max_tracked_m).then(|| Sighting { centroid: vertex_centroid(c), width }))
             })
             .collect();
-        let centroids: Vec<[f64; 2]> = shaped.iter().filter_map(|(_, c)| *c).collect();
-        let assigned = self.tracker.update(scan.stamp_s, &centroids, &s.tracker);
+        let sighted: Vec<Sighting> = shaped.iter().filter_map(|(_, c)| *c).collect();
+        let assigned = self.tracker.update(scan.stamp_s, &sighted, &s.tracker);
         let tracked: Vec<&Vec<Vector>> =
             kept.iter().zip(&shaped).filter(|(_, (_, c))| c.is_some()).map(|(c, _)| c).collect();
         let tolerance = 3.0 * std::f64::consts::SQRT_2 * s.range_sigma + 0.01;
         for (k, points) in assigned.iter().zip(tracked) {
             if let Some(t) = self.tracker.track_mut(*k) {
-                t.observe_outline(points.clone(), tolerance, &s.tracker);
+                t.observe_outline(points.clone(), scan.stamp_s, tolerance, &s.tracker);
             }
         }
         let mut next = assigned.iter();

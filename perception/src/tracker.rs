@@ -1,25 +1,38 @@
 //! Clusters followed over time: a constant-velocity Kalman filter per track.
 //!
 //! Each track's state is its cluster's hull-vertex centroid and velocity, `[x, y, vx, vy]`,
-//! propagated with white acceleration noise of spectral density `accel_noise^2` and corrected by
-//! the centroid measured in each scan (noise `centroid_sigma`). Association is greedy on the
-//! Mahalanobis distance of the measured centroid to each track's prediction, nearest pair
-//! first, gated at the 99 % level of two degrees of freedom (9.21). A centroid no track takes
-//! starts a tentative track; a track is confirmed after `confirm_hits` associations, and
-//! dropped when it has gone unseen for `max_unseen_s` (a tentative one at its first miss).
-//! A confirmed track is fast once its speed exceeds `moving_speed` and slow again below half of
-//! it (hysteresis: a walking person who pauses is not flipped every scan). It is published as
-//! moving only when it is fast and its newest returns lie off the outline it drew three
-//! associations before (`outline.rs`): a static box seen from a moving robot slides its centroid
-//! along its face, but its returns stay on its surface; a still track's velocity restarts from
-//! zero. A moving
-//! track's growth is twice the velocity's standard deviation (largest axis), so the planner's
-//! margin covers what the filter does not know; a static one is published as standing still.
+//! propagated with white acceleration noise of spectral density `accel_noise^2`. Two
+//! measurements correct it:
+//! - the centroid measured in each scan (noise `centroid_sigma` and a quarter of the cluster's
+//!   width, [`Sighting`]), for the position and for association;
+//! - once the track has an outline 0.6 s old, the velocity of its surface: the translation that
+//!   lays the new returns best on that outline (`outline.rs`), over the time between, its noise
+//!   from the fit (a face constrains its normal; a face sliding along itself says nothing along
+//!   it except at its ends). The centroid is of the part in view and moves whenever the view
+//!   changes; the surface does not. With the centroid alone a forklift passing side-on was
+//!   estimated at 1.0 m/s for 1.2, 0.16 m/s off sideways.
+//!
+//! Association is greedy on the Mahalanobis distance of the measured centroid to each track's
+//! prediction, nearest pair first, gated at the 99 % level of two degrees of freedom (9.21). A
+//! centroid no track takes starts a tentative track; a track is confirmed after `confirm_hits`
+//! associations, and dropped when it has gone unseen for `max_unseen_s` (a tentative one at its
+//! first miss). A confirmed track is fast once its speed exceeds `moving_speed` and slow again
+//! below half of it (hysteresis: a walking person who pauses is not flipped every scan). It is
+//! published as moving only when it is fast and its newest returns are not still against the
+//! outline it drew 0.6 s before (`outline.rs`): a static box seen from a moving robot slides
+//! its centroid along its face, but its returns stay on its surface; a still track's velocity
+//! restarts from zero. A moving track's growth is twice the velocity's standard deviation
+//! (largest axis), so the planner's margin covers what the filter does not know; a static one
+//! is published as standing still.
 
 use nalgebra::{Matrix2, Matrix2x4, Matrix4, Vector2, Vector4};
 
 /// Chi-square gate of two degrees of freedom at 99 %.
 const GATE: f64 = 9.21;
+/// Consecutive judgements that find a track not still before it is published as moving.
+const UNSTILL_JUDGEMENTS: u32 = 2;
+/// Most outlines a track keeps (a scan rate beyond 100 Hz compares with a younger outline).
+const MAX_OUTLINES: usize = 64;
 
 /// Settings of the tracker.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -61,11 +74,14 @@ pub struct Track {
     hits: u32,
     last_seen_s: f64,
     moving: bool,
-    /// The returns of the last associations, newest last (at most `outline::LOOK_BACK + 1`).
-    outlines: std::collections::VecDeque<Vec<parry2d_f64::math::Vector>>,
-    /// Whether the newest returns lay on the outline of `LOOK_BACK` associations before.
+    /// The returns of the associations since the newest one at least `outline::LOOK_BACK_S`
+    /// old, with their times, newest last.
+    outlines: std::collections::VecDeque<(f64, Vec<parry2d_f64::math::Vector>)>,
+    /// Whether the newest returns were found still against that earlier outline.
     still: bool,
-    /// Whether that comparison has been made (the track has been seen `LOOK_BACK + 1` times).
+    /// Consecutive judgements, up to the newest, that found it not still.
+    unstill: u32,
+    /// Whether that comparison has been made (the track is `LOOK_BACK_S` old).
     judged: bool,
 }
 
@@ -76,10 +92,9 @@ impl Track {
     }
 
     /// Whether it is classified as moving: fast enough, and its newest returns compared with
-    /// the outline it drew `outline::LOOK_BACK` associations before and found off it
-    /// (`outline.rs`).
+    /// the outline it drew `outline::LOOK_BACK_S` before and not found still (`outline.rs`).
     pub fn moving(&self) -> bool {
-        self.moving && self.judged && !self.still
+        self.moving && self.judged && self.unstill >= UNSTILL_JUDGEMENTS
     }
 
     /// Whether its speed alone classifies it as moving (the hysteresis on the speed).
@@ -87,35 +102,53 @@ impl Track {
         self.moving
     }
 
-    /// Records the returns of this association and whether they lie on the outline of
-    /// [`crate::outline::LOOK_BACK`] associations before, within `tolerance`; a still track's
-    /// velocity restarts from zero (what it showed was its outline sliding).
+    /// Records the returns of this association, at `time_s`, and whether they are still
+    /// against the outline of [`crate::outline::LOOK_BACK_S`] before, within `tolerance`
+    /// (`outline::still`, weighed against the track's velocity); a still track's velocity
+    /// restarts from zero (what it showed was its outline sliding).
     pub(crate) fn observe_outline(
         &mut self,
         points: Vec<parry2d_f64::math::Vector>,
+        time_s: f64,
         tolerance: f64,
         s: &TrackerSettings,
     ) {
-        use crate::outline::{on_outline, LOOK_BACK};
-        self.judged = self.outlines.len() >= LOOK_BACK;
-        self.still = self.judged
-            && self
-                .outlines
-                .get(self.outlines.len() - LOOK_BACK)
-                .is_some_and(|old| on_outline(&points, old, tolerance));
-        if self.still {
-            // Velocity zero, with a new track's uncertainty and no correlation with the position.
-            self.x.fixed_rows_mut::<2>(2).fill(0.0);
-            self.p.fixed_view_mut::<2, 4>(2, 0).fill(0.0);
-            self.p.fixed_view_mut::<4, 2>(0, 2).fill(0.0);
-            self.p[(2, 2)] = s.initial_speed_sigma.powi(2);
-            self.p[(3, 3)] = s.initial_speed_sigma.powi(2);
-            self.moving = false;
-        }
-        self.outlines.push_back(points);
-        while self.outlines.len() > LOOK_BACK + 1 {
+        use crate::outline::{compare, LOOK_BACK_S};
+        // Outlines that a newer one at least LOOK_BACK_S old replaces are not needed again.
+        let old_enough = |t: f64| time_s - t >= LOOK_BACK_S - 1e-6;
+        while self.outlines.get(1).is_some_and(|(t, _)| old_enough(*t)) || self.outlines.len() >= MAX_OUTLINES {
             self.outlines.pop_front();
         }
+        let earlier = self.outlines.front().filter(|(t, _)| old_enough(*t));
+        let velocity = parry2d_f64::math::Vector::new(self.x[2], self.x[3]);
+        let judged = earlier.and_then(|(t, old)| {
+            let dt = time_s - t;
+            compare(&points, old, velocity * dt, tolerance).map(|c| (dt, c))
+        });
+        self.judged = judged.is_some();
+        self.still = judged.is_some_and(|(_, c)| c.still);
+        self.unstill = match judged {
+            Some((_, c)) if !c.still => self.unstill.saturating_add(1),
+            _ => 0,
+        };
+        match judged {
+            Some((_, c)) if c.still => {
+                // Velocity zero, with a new track's uncertainty and no correlation with the
+                // position.
+                self.x.fixed_rows_mut::<2>(2).fill(0.0);
+                self.p.fixed_view_mut::<2, 4>(2, 0).fill(0.0);
+                self.p.fixed_view_mut::<4, 2>(0, 2).fill(0.0);
+                self.p[(2, 2)] = s.initial_speed_sigma.powi(2);
+                self.p[(3, 3)] = s.initial_speed_sigma.powi(2);
+                self.moving = false;
+            }
+            Some((dt, c)) if dt > 0.0 => {
+                correct_velocity(self, c.shift / dt, c.information, dt);
+                classify(self, s);
+            }
+            _ => {}
+        }
+        self.outlines.push_back((time_s, points));
     }
 
     /// The estimated velocity, m/s.
@@ -127,6 +160,26 @@ impl Track {
     pub fn speed_sigma(&self) -> f64 {
         let v = self.p.fixed_view::<2, 2>(2, 2).into_owned();
         v.symmetric_eigenvalues().max().max(0.0).sqrt()
+    }
+}
+
+/// A cluster as the tracker measures it: its centroid and how wide it is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sighting {
+    /// The hull-vertex centroid of its returns, metres.
+    pub centroid: [f64; 2],
+    /// The largest distance between two of its returns, metres.
+    pub width: f64,
+}
+
+impl Sighting {
+    /// The centroid's noise: `centroid_sigma`, and a quarter of the width. The centroid is of
+    /// the part in view, which changes as the view does: a face that comes into view or goes
+    /// out of it moves the centroid by up to half the width, two sigma of this. Without it a
+    /// forklift seen side-on, then corner-on, jumped out of its track's gate and was born
+    /// again, standing, every second or so.
+    fn sigma(&self, s: &TrackerSettings) -> f64 {
+        s.centroid_sigma.hypot(0.25 * self.width)
     }
 }
 
@@ -149,10 +202,10 @@ impl Tracker {
         self.tracks.get_mut(k)
     }
 
-    /// Predicts every track to `time_s`, associates the measured `centroids`, corrects,
-    /// starts and drops tracks; returns the track index of each centroid. A clock that runs
-    /// backwards or jumps by more than `max_unseen_s` starts afresh.
-    pub fn update(&mut self, time_s: f64, centroids: &[[f64; 2]], s: &TrackerSettings) -> Vec<usize> {
+    /// Predicts every track to `time_s`, associates the `sighted` clusters, corrects, starts
+    /// and drops tracks; returns the track index of each sighting. A clock that runs backwards
+    /// or jumps by more than `max_unseen_s` starts afresh.
+    pub fn update(&mut self, time_s: f64, sighted: &[Sighting], s: &TrackerSettings) -> Vec<usize> {
         let dt = self.time_s.map_or(0.0, |t| time_s - t);
         if !(0.0..=s.max_unseen_s).contains(&dt) {
             self.tracks.clear();
@@ -162,17 +215,17 @@ impl Tracker {
         for t in &mut self.tracks {
             predict(t, dt, s);
         }
-        let assigned = self.associate(centroids, s);
-        let mut out = vec![usize::MAX; centroids.len()];
+        let assigned = self.associate(sighted, s);
+        let mut out = vec![usize::MAX; sighted.len()];
         for (c, slot) in assigned.iter().enumerate() {
             match slot {
                 Some(k) => {
-                    correct(&mut self.tracks[*k], centroids[c], s);
+                    correct(&mut self.tracks[*k], &sighted[c], s);
                     self.tracks[*k].last_seen_s = time_s;
                     out[c] = *k;
                 }
                 None => {
-                    self.tracks.push(new_track(self.next_id, centroids[c], time_s, s));
+                    self.tracks.push(new_track(self.next_id, &sighted[c], time_s, s));
                     self.next_id += 1;
                     out[c] = self.tracks.len() - 1;
                 }
@@ -186,18 +239,18 @@ impl Tracker {
     }
 
     /// Greedy association, nearest gated pair first.
-    fn associate(&self, centroids: &[[f64; 2]], s: &TrackerSettings) -> Vec<Option<usize>> {
+    fn associate(&self, sighted: &[Sighting], s: &TrackerSettings) -> Vec<Option<usize>> {
         let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
-        for (c, z) in centroids.iter().enumerate() {
+        for (c, z) in sighted.iter().enumerate() {
             for (k, t) in self.tracks.iter().enumerate() {
-                let d2 = mahalanobis2(t, *z, s);
+                let d2 = mahalanobis2(t, z, s);
                 if d2 <= GATE {
                     pairs.push((d2, c, k));
                 }
             }
         }
         pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let mut by_centroid = vec![None; centroids.len()];
+        let mut by_centroid = vec![None; sighted.len()];
         let mut taken = vec![false; self.tracks.len()];
         for (_, c, k) in pairs {
             if by_centroid[c].is_none() && !taken[k] {
@@ -242,17 +295,18 @@ impl Tracker {
     }
 }
 
-fn new_track(id: u64, z: [f64; 2], time_s: f64, s: &TrackerSettings) -> Track {
-    let (pos, vel) = (s.centroid_sigma.powi(2), s.initial_speed_sigma.powi(2));
+fn new_track(id: u64, z: &Sighting, time_s: f64, s: &TrackerSettings) -> Track {
+    let (pos, vel) = (z.sigma(s).powi(2), s.initial_speed_sigma.powi(2));
     Track {
         id,
-        x: Vector4::new(z[0], z[1], 0.0, 0.0),
+        x: Vector4::new(z.centroid[0], z.centroid[1], 0.0, 0.0),
         p: Matrix4::from_diagonal(&Vector4::new(pos, pos, vel, vel)),
         hits: 1,
         last_seen_s: time_s,
         moving: false,
         outlines: std::collections::VecDeque::new(),
         still: false,
+        unstill: 0,
         judged: false,
     }
 }
@@ -275,18 +329,18 @@ fn h() -> Matrix2x4<f64> {
     Matrix2x4::new(1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0)
 }
 
-fn innovation(t: &Track, z: [f64; 2], s: &TrackerSettings) -> (Vector2<f64>, Matrix2<f64>) {
-    let y = Vector2::new(z[0] - t.x[0], z[1] - t.x[1]);
-    let cov = h() * t.p * h().transpose() + Matrix2::identity() * s.centroid_sigma.powi(2);
+fn innovation(t: &Track, z: &Sighting, s: &TrackerSettings) -> (Vector2<f64>, Matrix2<f64>) {
+    let y = Vector2::new(z.centroid[0] - t.x[0], z.centroid[1] - t.x[1]);
+    let cov = h() * t.p * h().transpose() + Matrix2::identity() * z.sigma(s).powi(2);
     (y, cov)
 }
 
-fn mahalanobis2(t: &Track, z: [f64; 2], s: &TrackerSettings) -> f64 {
+fn mahalanobis2(t: &Track, z: &Sighting, s: &TrackerSettings) -> f64 {
     let (y, cov) = innovation(t, z, s);
     cov.try_inverse().map_or(f64::INFINITY, |inv| (y.transpose() * inv * y)[0])
 }
 
-fn correct(t: &mut Track, z: [f64; 2], s: &TrackerSettings) {
+fn correct(t: &mut Track, z: &Sighting, s: &TrackerSettings) {
     let (y, cov) = innovation(t, z, s);
     let Some(inv) = cov.try_inverse() else { return };
     let k = t.p * h().transpose() * inv;
@@ -294,6 +348,29 @@ fn correct(t: &mut Track, z: [f64; 2], s: &TrackerSettings) {
     t.p = (Matrix4::identity() - k * h()) * t.p;
     t.p = 0.5 * (t.p + t.p.transpose());
     t.hits = t.hits.saturating_add(1);
+}
+
+/// One sigma of a return's distance to the earlier outline once fitted, metres: the range
+/// noise of both scans, the beam spacing on the outline's polyline and its corners.
+const FIT_SIGMA_M: f64 = 0.03;
+/// The smallest one sigma of a fitted shift along any direction, metres: the fits of
+/// consecutive scans share their earlier outline and so are not independent.
+const FIT_FLOOR_M: f64 = 0.03;
+
+/// Corrects the velocity with the surface's own: `measured`, the fitted shift over `dt`, its
+/// noise from the fit's `information` (a direction no pair constrained tells nothing).
+fn correct_velocity(t: &mut Track, measured: parry2d_f64::math::Vector, information: Matrix2<f64>, dt: f64) {
+    let Some(shift_cov) = (information / FIT_SIGMA_M.powi(2) + Matrix2::identity() * 1e-9).try_inverse() else {
+        return;
+    };
+    let r = (shift_cov + Matrix2::identity() * FIT_FLOOR_M.powi(2)) / (dt * dt);
+    let hv = Matrix2x4::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0);
+    let y = Vector2::new(measured.x - t.x[2], measured.y - t.x[3]);
+    let Some(inv) = (hv * t.p * hv.transpose() + r).try_inverse() else { return };
+    let k = t.p * hv.transpose() * inv;
+    t.x += k * y;
+    t.p = (Matrix4::identity() - k * hv) * t.p;
+    t.p = 0.5 * (t.p + t.p.transpose());
 }
 
 fn classify(t: &mut Track, s: &TrackerSettings) {
@@ -313,7 +390,8 @@ mod tests {
             let t = k as f64 * 0.1;
             // A mover at (0.8, -0.3) m/s with +-2 cm of alternating noise, a post at (5, 5).
             let e = if k % 2 == 0 { 0.02 } else { -0.02 };
-            tr.update(t, &[[1.0 + 0.8 * t + e, 2.0 - 0.3 * t - e], [5.0 + e, 5.0]], &s);
+            let at = |x, y| Sighting { centroid: [x, y], width: 0.0 };
+            tr.update(t, &[at(1.0 + 0.8 * t + e, 2.0 - 0.3 * t - e), at(5.0 + e, 5.0)], &s);
         }
         assert_eq!(tr.tracks().len(), 2);
         let mover = &tr.tracks()[0];

@@ -6,12 +6,11 @@
 use cldnav::planner::scheme::Scheme;
 use cldnav::scenario::Scenario;
 use cldnav::sim::closed_loop::{run, EndReason, RunLimits, Sensing};
-use cldnav::sim::lidar::LidarSpec;
 
 #[test]
 fn factory_traffic_from_lidar_reaches_the_goal_without_contact() {
     let base = Scenario::load("factory-traffic").expect("built in");
-    let limits = RunLimits { sensing: Sensing::Lidar(LidarSpec::default()), ..RunLimits::default() };
+    let limits = RunLimits { sensing: Sensing::Lidar { mapped: true }, ..RunLimits::default() };
     for scheme in [Scheme::Obca, Scheme::Rda, Scheme::RdaCommu, Scheme::Cld] {
         let mut sc = base.clone();
         sc.mission.scheme = scheme;

@@ -25,6 +25,21 @@ pub fn run(args: &[&str]) -> Output {
     Command::new(cldnav_bin()).args(args).output().expect("cldnav runs")
 }
 
+/// Runs `cldnav demo` with `args` and `--out OUT`, and returns the text of OUT/summary.json with
+/// its JSON; panics with the demo's output when it wrote none.
+pub fn demo_summary(args: &[&str], out: &std::path::Path) -> (String, serde_json::Value) {
+    let output = run(&[&["demo"], args, &["--out", out.to_str().expect("utf-8")]].concat());
+    let text = std::fs::read_to_string(out.join("summary.json")).unwrap_or_else(|e| {
+        panic!(
+            "no summary.json ({e}): {}\n{}",
+            String::from_utf8_lossy(&output.stdout),
+            String::from_utf8_lossy(&output.stderr)
+        )
+    });
+    let summary = serde_json::from_str(&text).expect("summary.json is JSON");
+    (text, summary)
+}
+
 /// The built-in factory scenario's TOML text, for tests that derive broken variants of it.
 pub const FACTORY_TOML: &str = include_str!("../../daemon/scenarios/factory.toml");
 

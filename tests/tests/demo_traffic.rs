@@ -2,22 +2,14 @@
 //! the scene's movers: the robot publishes them every tick where they are, so the daemon's trace
 //! holds them moving; the demo's summary reports the clearance to them (between the poses too).
 
-use cldnav_tests::{run, unique_prefix};
+use cldnav_tests::{demo_summary, unique_prefix};
 
 #[test]
 fn the_demo_publishes_the_movers_every_tick() {
     let dir = std::env::temp_dir().join(unique_prefix("demo-traffic"));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let out = dir.join("out");
-    let output = run(&["demo", "--scenario", "factory-traffic", "--fast", "--out", out.to_str().expect("utf-8")]);
-    let text = std::fs::read_to_string(out.join("summary.json")).unwrap_or_else(|e| {
-        panic!(
-            "no summary.json ({e}): {}\n{}",
-            String::from_utf8_lossy(&output.stdout),
-            String::from_utf8_lossy(&output.stderr)
-        )
-    });
-    let summary: serde_json::Value = serde_json::from_str(&text).expect("summary.json is JSON");
+    let (text, summary) = demo_summary(&["--scenario", "factory-traffic", "--fast"], &out);
     assert!(summary["min_clearance_moving_m"].is_number(), "{text}");
     assert!(summary["steps"].as_u64().unwrap() > 10, "{text}");
     let trace = cldnav::trace::read(&out.join("trace.mcap")).expect("the daemon's trace");

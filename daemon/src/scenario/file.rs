@@ -88,6 +88,9 @@ pub struct RobotSpec {
     pub turn_rate: f64,
     /// Cruising speed, m/s.
     pub nominal_speed: f64,
+    /// The simulated lidar (`[robot.lidar]`; every key optional).
+    #[serde(default)]
+    pub lidar: super::lidar::LidarFileSpec,
 }
 
 /// The mission as written.

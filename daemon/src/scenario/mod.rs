@@ -16,6 +16,7 @@ use crate::planner::mission::Mission;
 use crate::planner::RobotState;
 
 mod file;
+pub mod lidar;
 pub mod mover;
 mod validate;
 mod validate_motion;
@@ -85,6 +86,8 @@ pub struct Scenario {
     /// The sensors as the simulated world has them (same order as `mission.sensors`): the
     /// planner's sensors with the `[truth]` overrides applied.
     pub truth_sensors: Vec<Sensor>,
+    /// The robot's simulated lidar (`[robot.lidar]`), for the simulator's `--perception lidar`.
+    pub lidar: lidar::LidarSpec,
 }
 
 /// The TOML text of a built-in scenario by name, or else of the file at that path.

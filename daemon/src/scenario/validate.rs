@@ -257,6 +257,7 @@ impl ScenarioFile {
     /// Validates every section, in file order, and builds the scenario.
     pub fn validate(&self) -> Result<Scenario, ScenarioError> {
         let robot = robot(&self.robot)?;
+        let lidar = self.robot.lidar.validate()?;
         self.planner.validate()?;
         self.weights.validate().map_err(limits::LimitError::from)?;
         let (scheme, reference) = mission(&self.mission)?;
@@ -286,6 +287,7 @@ impl ScenarioFile {
             movers,
             seed: self.seed,
             truth_sensors,
+            lidar,
         })
     }
 }

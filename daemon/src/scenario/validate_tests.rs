@@ -267,3 +267,22 @@ fn a_waypoint_inside_an_obstacle_is_refused() {
     assert_eq!(field, "mission.waypoints[1]");
     assert!(message.contains("crate"), "{message}");
 }
+
+/// `[robot.lidar]` (appended: a TOML table may stand anywhere): its keys over the defaults, an
+/// unknown key refused by name, a value out of range refused with its field.
+#[test]
+fn lidar_table() {
+    let (_, text) = BUILT_IN.iter().find(|(n, _)| *n == "factory").expect("built in");
+    let with = |table: &str| ScenarioFile::parse(&format!("{text}\n[robot.lidar]\n{table}\n"));
+    let sc = with("beams = 360\nrate_hz = 15.0\nmounting = [0.2, 0.0, 0.0]").and_then(|f| f.validate()).expect("valid");
+    let expected =
+        super::super::lidar::LidarSpec { beams: 360, rate_hz: 15.0, mounting: [0.2, 0.0, 0.0], ..Default::default() };
+    assert_eq!(sc.lidar, expected);
+    assert_eq!(factory().validate().expect("valid").lidar, super::super::lidar::LidarSpec::default());
+    match with("range = 3.0") {
+        Err(ScenarioError::Parse(m)) => assert!(m.contains("range"), "{m}"),
+        other => panic!("unknown key taken: {:?}", other.map(|_| ())),
+    }
+    assert_eq!(refused(&with("beams = 0").expect("parses")).0, "robot.lidar.beams");
+    assert_eq!(refused(&with("rate_hz = 0.0").expect("parses")).0, "robot.lidar.rate_hz");
+}

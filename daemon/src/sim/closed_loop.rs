@@ -25,6 +25,7 @@
 
 use serde::Serialize;
 
+use super::lidar::{LidarReport, LidarSensing};
 use super::world::{deepest_contact, Approach, World};
 use crate::model::kinematics::{position, Control, State};
 use crate::model::learning::DataLedger;
@@ -68,9 +69,14 @@ pub enum Sensing {
     /// Every obstacle's true shape, and the movers' reported motions.
     #[default]
     Truth,
-    /// The static map, and what the perception crate makes of a simulated lidar's scan
-    /// (`sim/lidar.rs`).
-    Lidar(super::lidar::LidarSpec),
+    /// What the perception crate makes of the scans of the scenario's simulated lidar
+    /// (`[robot.lidar]`, `sim/lidar.rs`), with the scenario's static obstacles as the robot's
+    /// known map when `mapped` (the planner then gets the map too).
+    Lidar {
+        /// Whether the robot knows the static obstacles (`--perception lidar`) or sees only
+        /// the scan (`--perception lidar-unmapped`).
+        mapped: bool,
+    },
 }
 
 impl Default for RunLimits {
@@ -160,6 +166,8 @@ pub struct Run {
     pub end: EndReason,
     /// Whether the planner was told how the obstacles move ([`RunLimits::prediction`]).
     pub prediction: bool,
+    /// What the lidar's scans came to (lidar runs only).
+    pub lidar: Option<LidarReport>,
 }
 
 /// Runs the scenario's mission in closed loop; `observe` is called after every step with its
@@ -187,13 +195,15 @@ pub fn run_traced(
     let world = World::new(scenario);
     let mut ledger = world.empty_ledger();
     let mut state = scenario.start;
+    let mut state_before = state;
+    let kinematics = scenario.mission.robot.kinematics;
     let mut control: Control = [0.0, 0.0];
     let mut deadlock = DeadlockMonitor::new(&m.reference, limits, dt);
     let mut steps = Vec::new();
     let mut end = EndReason::StepCap;
     let mut lidar = match limits.sensing {
         Sensing::Truth => None,
-        Sensing::Lidar(spec) => match super::lidar::LidarSensing::new(scenario, spec) {
+        Sensing::Lidar { mapped } => match LidarSensing::new(scenario, mapped) {
             Ok(l) => Some(l),
             // A lidar the perception front refuses plans nothing: the run ends at once.
             Err(_) => {
@@ -203,6 +213,7 @@ pub fn run_traced(
                     ledger,
                     end: EndReason::BadInput,
                     prediction: limits.prediction,
+                    lidar: None,
                 }
             }
         },
@@ -213,15 +224,20 @@ pub fn run_traced(
             break;
         }
         let t = i as f64 * dt;
-        let (obstacles, mut motions) = match lidar.as_mut() {
-            Some(l) => l.sense(&world, t, state),
-            None => (world.obstacles_at(t), world.reported_motions(t)),
+        let (obstacles, mut motions, seen_at) = match lidar.as_mut() {
+            Some(l) => {
+                // The scans since the last replan, the robot where the control it held took it.
+                let (from, u, t_from) = (state_before, control, t - dt);
+                l.scan_until(&world, t, |ts| kinematics.step(from, u, (ts - t_from).max(0.0)));
+                l.obstacles(t)
+            }
+            None => (world.obstacles_at(t), world.reported_motions(t), t),
         };
         if !limits.prediction {
             motions.clear();
         }
         let snapshot = Snapshot::new(RobotState { pose: state, control, time_s: t }, &obstacles, m, &ledger)
-            .with_motions(&motions, t);
+            .with_motions(&motions, seen_at);
         let warm_before = trace.map(|_| warm.state());
         let outcome = planner.plan(&snapshot, &mut warm);
         if let (Some(t), Some(warm)) = (trace, warm_before) {
@@ -265,6 +281,7 @@ pub fn run_traced(
         };
         observe(&record, &outcome, world.distance_to_goal(&next.state));
         steps.push(record);
+        state_before = state;
         state = next.state;
         if next.collided() {
             end = EndReason::Collision;
@@ -290,7 +307,8 @@ pub fn run_traced(
     if end == EndReason::StepCap && world.at_goal(&state) {
         end = EndReason::Goal;
     }
-    Run { steps, final_state: state, ledger, end, prediction: limits.prediction }
+    let lidar = lidar.map(|l| l.report());
+    Run { steps, final_state: state, ledger, end, prediction: limits.prediction, lidar }
 }
 
 /// Progress along the reference over the run, for the deadlock end: the robot's projection onto

@@ -21,9 +21,13 @@ use cldnav_schema::PlanSample;
 use serde::Serialize;
 use thiserror::Error;
 
+use super::closed_loop::Sensing;
+use super::lidar::{LidarReport, LidarSensing};
 use super::world::World;
+use crate::model::geometry::ConvexPolygon2;
 use crate::model::kinematics::{Control, State};
 use crate::model::learning::DataLedger;
+use crate::model::motion::ObstacleMotion;
 use crate::scenario::Scenario;
 use crate::stats::Percentiles;
 
@@ -45,6 +49,10 @@ pub struct RobotSettings {
     pub duration: Option<Duration>,
     /// The daemon's process id, for its memory figures.
     pub daemon_pid: Option<u32>,
+    /// Where the obstacles it publishes come from: the truth, or what the perception crate
+    /// makes of the scenario's simulated lidar (`sim/lidar.rs`; no true mover shape and no true
+    /// velocity is published then, every tick publishes the newest scan's).
+    pub sensing: Sensing,
 }
 
 /// Why the demo robot could not drive.
@@ -79,6 +87,9 @@ pub enum DemoError {
     /// Receiving a plan failed.
     #[error("cannot receive a plan")]
     Receive(#[source] ReceiveError),
+    /// The perception front refused the scenario's lidar.
+    #[error("the scenario's lidar is not one the perception front takes")]
+    Perception(#[source] cldnav_perception::SettingsError),
 }
 
 fn publish_error(what: &'static str) -> impl FnOnce(PublishError) -> DemoError {
@@ -184,6 +195,9 @@ pub struct DemoSummary {
     pub daemon_rss_kb: RssKb,
     /// The robot's (this process's) resident memory.
     pub robot_rss_kb: RssKb,
+    /// What the lidar's scans came to (`--perception lidar` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lidar: Option<LidarReport>,
 }
 
 impl DemoSummary {
@@ -213,6 +227,7 @@ impl DemoSummary {
             max_plan_gap_ms: 0.0,
             daemon_rss_kb: RssKb::default(),
             robot_rss_kb: RssKb::default(),
+            lidar: None,
         }
     }
 
@@ -265,11 +280,20 @@ impl DemoSummary {
 /// with the motions perception reports for them ([`World::reported_motions`]; none for a static
 /// scene).
 fn publish_scene(client: &mut Client, world: &World<'_>, t: f64, stamp_ns: u64) -> Result<u64, DemoError> {
+    publish_obstacles(client, &world.obstacles_at(t), &world.reported_motions(t), stamp_ns)
+}
+
+/// Publishes `obstacles` moving as `motions`, stamped `stamp_ns`.
+fn publish_obstacles(
+    client: &mut Client,
+    obstacles: &[ConvexPolygon2],
+    motions: &[ObstacleMotion],
+    stamp_ns: u64,
+) -> Result<u64, DemoError> {
     let polygons: Vec<Vec<[f64; 2]>> =
-        world.obstacles_at(t).iter().map(|o| o.vertices().iter().map(|v| [v.x, v.y]).collect()).collect();
+        obstacles.iter().map(|o| o.vertices().iter().map(|v| [v.x, v.y]).collect()).collect();
     // The demo's robot is a client: it writes its samples as any robot stack would.
-    let motions: Vec<cldnav_schema::MotionWire> = world
-        .reported_motions(t)
+    let motions: Vec<cldnav_schema::MotionWire> = motions
         .iter()
         .map(|m| cldnav_schema::MotionWire {
             vx: m.velocity.x,
@@ -453,11 +477,19 @@ pub fn drive(
     let world = World::new(scenario);
     let t0 = scenario.mission.settings.step_s;
     let sim_epoch = cldnav_schema::now_ns();
-    publish_scene(client, &world, 0.0, sim_epoch)?;
+    let mut lidar = match settings.sensing {
+        Sensing::Truth => None,
+        Sensing::Lidar { mapped } => Some(LidarSensing::new(scenario, mapped).map_err(DemoError::Perception)?),
+    };
+    if lidar.is_none() {
+        publish_scene(client, &world, 0.0, sim_epoch)?;
+    }
     let lockstep = (settings.rate_hz * t0 - 1.0).abs() < 1e-9;
     let dt = if lockstep { t0 } else { 1.0 / settings.rate_hz };
     let mut ledger = world.empty_ledger();
     let mut state = scenario.start;
+    let mut state_before = state;
+    let kinematics = scenario.mission.robot.kinematics;
     let mut control = [0.0, 0.0];
     let wall_start = Instant::now();
     let mut s = DemoSummary::empty();
@@ -482,13 +514,20 @@ pub fn drive(
             }
             // Soak: the next lap from the start; the plans in hand answer the old lap.
             state = scenario.start;
+            state_before = state;
             control = [0.0, 0.0];
             book.current = None;
             book.lap_start_sequence = u64::MAX;
         }
         let sim_time = step as f64 * dt;
         let stamp_ns = sim_epoch + (sim_time * 1e9) as u64;
-        if world.has_movers() {
+        if let Some(l) = lidar.as_mut() {
+            // The scans since the last tick, the robot where the control it held took it.
+            let (from, u, t_from) = (state_before, control, sim_time - dt);
+            l.scan_until(&world, sim_time, |ts| kinematics.step(from, u, (ts - t_from).max(0.0)));
+            let (obstacles, motions, seen_at) = l.obstacles(sim_time);
+            publish_obstacles(client, &obstacles, &motions, sim_epoch + (seen_at.max(0.0) * 1e9) as u64)?;
+        } else if world.has_movers() {
             // Perception reports the movers every tick, stamped like the state.
             publish_scene(client, &world, sim_time, stamp_ns)?;
         }
@@ -510,6 +549,7 @@ pub fn drive(
         }
         control = book.control_at(sim_time, t0);
         let next = world.step(&mut ledger, &state, control, sim_time, dt);
+        state_before = state;
         state = next.state;
         s.steps = step + 1;
         s.min_clearance_m = s.min_clearance_m.min(next.clearance);
@@ -536,6 +576,7 @@ pub fn drive(
     s.time_s = s.steps as f64 * dt;
     s.wall_s = wall_start.elapsed().as_secs_f64();
     s.finish(scenario, &ledger, &book.latencies);
+    s.lidar = lidar.map(|l| l.report());
     Ok(s)
 }
 

@@ -230,7 +230,7 @@ mod tests {
                 break;
             }
         }
-        Run { steps, final_state: sc.start, ledger, end: EndReason::Collision, prediction: true }
+        Run { steps, final_state: sc.start, ledger, end: EndReason::Collision, prediction: true, lidar: None }
     }
 
     /// A person walking slowly into a robot that stands in its way: the robot could have driven

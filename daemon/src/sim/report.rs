@@ -319,7 +319,10 @@ pub fn comparison_markdown(scenario: &Scenario, runs: &[SchemeRun]) -> String {
     md += "\n## What we measured\n\n";
     md += &conditions(scenario);
     if scenario.movers.iter().any(Option::is_some) {
-        md += if summaries.iter().all(|r| r.prediction) {
+        md += if summaries.iter().any(|r| r.lidar.is_some()) {
+            " The planner was told how the movers move only as perception estimated it from the \
+             lidar (below)."
+        } else if summaries.iter().all(|r| r.prediction) {
             " The planner was told each mover's current velocity (and growth)."
         } else {
             " `--no-prediction`: the planner was told nothing about how the obstacles move (each \
@@ -343,6 +346,7 @@ pub fn comparison_markdown(scenario: &Scenario, runs: &[SchemeRun]) -> String {
     }
     md += &time_note(&owned);
     md += &learning_markdown(&scenario.mission.models, &summaries);
+    md += &super::lidar_report::lidar_markdown(scenario, &summaries);
     md
 }
 
@@ -567,6 +571,7 @@ mod tests {
             statuses: BTreeMap::new(),
             stalled_plans: 0,
             stall_report_delay_s: None,
+            lidar: None,
         }
     }
 

@@ -21,6 +21,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use super::closed_loop::{EndReason, Run, StepRecord};
+use super::lidar::LidarReport;
 use super::world::Approach;
 use crate::model::kinematics::{position, State};
 use crate::planner::progress::{stall_threshold_m, ProgressKind};
@@ -112,6 +113,10 @@ pub struct RunSummary {
     pub stalled_plans: usize,
     /// Seconds from the standstill to the first `Stalled` plan (none without one).
     pub stall_report_delay_s: Option<f64>,
+    /// What the lidar's scans came to, with each mover's velocity estimate error (lidar runs
+    /// only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lidar: Option<LidarReport>,
 }
 
 /// The closest approach of the run picked by `pick` from each step.
@@ -210,6 +215,7 @@ impl RunSummary {
             statuses,
             stalled_plans: run.steps.iter().filter(|s| s.status == StatusKind::Stalled).count(),
             stall_report_delay_s: stall_report_delay(scenario, run),
+            lidar: run.lidar.clone(),
         }
     }
 }
@@ -318,6 +324,7 @@ mod tests {
             ledger: sc.mission.empty_ledger(),
             end: EndReason::StepCap,
             prediction: true,
+            lidar: None,
         };
         let s = RunSummary::of(&sc, Scheme::Cld, &run);
         assert!((s.waiting_time_s - 4.0 * 0.2).abs() < 1e-12, "{}", s.waiting_time_s);

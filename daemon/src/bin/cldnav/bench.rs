@@ -1,11 +1,12 @@
 //! `cldnav bench` and its subcommands: replan timing (default), the trace writer's overhead,
-//! the IPC round trip, a per-replan profile, solver settings on dumped programs.
+//! the IPC round trip, a per-replan profile, solver settings on dumped programs, the perception
+//! front's cost per scan.
 
 use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::{anyhow, Context, Result};
-use cldnav::bench::{ipc, profile, replan, solver_settings};
+use cldnav::bench::{ipc, perception, profile, replan, solver_settings};
 use cldnav::planner::settings::Deadline;
 use cldnav::planner::Planner;
 
@@ -23,6 +24,13 @@ pub fn bench(args: BenchArgs, out: &mut dyn Write) -> Result<bool> {
             profile_replans(&scenario, scheme, rows, case, out)
         }
         Some(BenchCommand::SolverSettings { files }) => compare_solver_settings(&files, out),
+        Some(BenchCommand::Perception { scenario, max_scans }) => {
+            let sc = edge::load(&scenario)?;
+            eprintln!("benchmarking perception on {scenario} (the closed loop first, then every scan) ...");
+            let report = perception::measure(&sc, max_scans)?;
+            writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
+            Ok(true)
+        }
         None => match args.trace_overhead {
             Some(path) => {
                 let report = replan::trace_overhead(&path, args.repeats.clamp(2, 10))?;

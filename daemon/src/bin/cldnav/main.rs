@@ -190,6 +190,32 @@ struct DaemonArgs {
     /// Permissions of the trace file, octal (it holds the site's map and sensor positions).
     #[arg(long, value_parser = cldnav::trace::writer::parse_mode, default_value = "600")]
     trace_mode: u32,
+    /// What the daemon plans around until the first obstacle sample arrives: the scenario's
+    /// obstacles, only its static ones (its movers are perception's to report), or none.
+    #[arg(long, value_enum, default_value = "scenario")]
+    initial_obstacles: InitialObstacles,
+}
+
+/// `daemon --initial-obstacles`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum InitialObstacles {
+    /// Every obstacle of the scenario, movers at their time-0 poses (standing).
+    Scenario,
+    /// The scenario's static obstacles.
+    Static,
+    /// None.
+    None,
+}
+
+impl InitialObstacles {
+    /// The flag's value.
+    fn name(self) -> &'static str {
+        match self {
+            InitialObstacles::Scenario => "scenario",
+            InitialObstacles::Static => "static",
+            InitialObstacles::None => "none",
+        }
+    }
 }
 
 #[derive(Args)]
@@ -221,17 +247,35 @@ struct DemoArgs {
     /// Permissions of the trace file, octal (it holds the site's map and sensor positions).
     #[arg(long, value_parser = cldnav::trace::writer::parse_mode, default_value = "600")]
     trace_mode: u32,
+    /// Where the obstacles the robot publishes come from: `truth` (true shapes and reported
+    /// motions), `lidar` (the static map plus what the perception crate makes of the
+    /// scenario's simulated lidar's scans) or `lidar-unmapped` (the scans only).
+    #[arg(long, value_enum, default_value = "truth")]
+    perception: PerceptionArg,
 }
 
-/// `sim --perception`.
+/// `sim --perception` and `demo --perception`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum PerceptionArg {
     /// True shapes and reported motions.
     Truth,
-    /// A simulated lidar through the perception crate, the scenario's static obstacles its map.
+    /// The scenario's simulated lidar (`[robot.lidar]`) through the perception crate, the
+    /// scenario's static obstacles its map.
     Lidar,
     /// The same without a map: walls and racks too are what perception makes of the scan.
     LidarUnmapped,
+}
+
+impl PerceptionArg {
+    /// Where the planner's obstacles come from.
+    fn sensing(self) -> cldnav::sim::closed_loop::Sensing {
+        use cldnav::sim::closed_loop::Sensing;
+        match self {
+            PerceptionArg::Truth => Sensing::Truth,
+            PerceptionArg::Lidar => Sensing::Lidar { mapped: true },
+            PerceptionArg::LidarUnmapped => Sensing::Lidar { mapped: false },
+        }
+    }
 }
 
 #[derive(Args)]
@@ -244,8 +288,9 @@ struct SimArgs {
     #[arg(long)]
     no_prediction: bool,
     /// Where the planner's obstacles come from: `truth` (true shapes and reported motions),
-    /// `lidar` (the static map plus what the perception crate makes of a simulated 720-beam
-    /// lidar's scan; docs/perception.md) or `lidar-unmapped` (the scan only).
+    /// `lidar` (the static map plus what the perception crate makes of the scans of the
+    /// scenario's simulated lidar, `[robot.lidar]`; docs/perception.md) or `lidar-unmapped` (the
+    /// scans only).
     #[arg(long, value_enum, default_value = "truth")]
     perception: PerceptionArg,
     /// Keep a wall-clock deadline of this many ms per replan, as the daemon would (the runs then
@@ -353,6 +398,16 @@ enum BenchCommand {
         /// Instead of the table: replan CASE's whole outcome as JSON (0 is the first replan).
         #[arg(long)]
         case: Option<usize>,
+    },
+    /// The perception front's cost per scan of the scenario's lidar along its closed loop,
+    /// with the static map and without it, alternated scan by scan; printed as JSON.
+    Perception {
+        /// A scenario file, or the name of a built-in scenario.
+        #[arg(long, default_value = "factory-traffic")]
+        scenario: String,
+        /// Most scans to time.
+        #[arg(long, default_value_t = 10_000)]
+        max_scans: usize,
     },
     /// Re-solve dumped programs (CLDNAV_DUMP_PROGRAMS) under Clarabel setting variants: IP
     /// iterations, solver time, unsolved programs, largest change of the optimal value.

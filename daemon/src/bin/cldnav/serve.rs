@@ -11,7 +11,7 @@ use anyhow::{anyhow, Context, Result};
 use cldnav::scenario::Scenario;
 use cldnav::sim::demo as robot;
 
-use crate::{edge, DaemonArgs, DemoArgs};
+use crate::{edge, DaemonArgs, DemoArgs, InitialObstacles, PerceptionArg};
 
 /// Serves until SIGINT or SIGTERM, with the trace (if asked for) finished at shutdown.
 pub fn daemon(args: DaemonArgs) -> Result<bool> {
@@ -43,7 +43,12 @@ pub fn daemon(args: DaemonArgs) -> Result<bool> {
         )?)),
         None => None,
     };
-    let served = cldnav::service::serve(claimed, sc.mission, sc.obstacles, &settings, |e| {
+    let initial = match args.initial_obstacles {
+        InitialObstacles::Scenario => sc.obstacles,
+        InitialObstacles::Static => cldnav::sim::lidar::static_map(&sc, true),
+        InitialObstacles::None => Vec::new(),
+    };
+    let served = cldnav::service::serve(claimed, sc.mission, initial, &settings, |e| {
         if let Some(t) = tracer.as_mut() {
             t.observe(e);
         }
@@ -77,7 +82,15 @@ pub fn demo(args: DemoArgs, out: &mut dyn Write) -> Result<bool> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let prefix = format!("cldnav-demo-{}", std::process::id());
     let trace_path = (!args.no_trace).then(|| dir.join("trace.mcap"));
-    let mut child = spawn_daemon(&args.scenario, &prefix, dir, trace_path.as_deref().map(|p| (p, args.trace_mode)))?;
+    // A robot that sees through its lidar tells the daemon every mover itself: the daemon starts
+    // from the scenario's static obstacles (or none, unmapped), never from the movers' truth.
+    let initial = match args.perception {
+        PerceptionArg::Truth => InitialObstacles::Scenario,
+        PerceptionArg::Lidar => InitialObstacles::Static,
+        PerceptionArg::LidarUnmapped => InitialObstacles::None,
+    };
+    let trace = trace_path.as_deref().map(|p| (p, args.trace_mode));
+    let mut child = spawn_daemon(&args.scenario, &prefix, initial, dir, trace)?;
     let result = drive(&sc, &prefix, rate_hz, &args, child.id());
     // SIGINT: the daemon's iceoryx2 signal handling stops its loop and it shuts down cleanly.
     let _ = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status();
@@ -99,15 +112,24 @@ pub fn demo(args: DemoArgs, out: &mut dyn Write) -> Result<bool> {
     Ok(summary.succeeded())
 }
 
-/// `cldnav daemon --scenario S --prefix P [--trace FILE --trace-mode MODE]`, this binary, logging
-/// into DIR/daemon.log.
-fn spawn_daemon(scenario: &str, prefix: &str, dir: &Path, trace: Option<(&Path, u32)>) -> Result<Child> {
+/// `cldnav daemon --scenario S --prefix P --initial-obstacles I [--trace FILE --trace-mode MODE]`,
+/// this binary, logging into DIR/daemon.log.
+fn spawn_daemon(
+    scenario: &str,
+    prefix: &str,
+    initial: InitialObstacles,
+    dir: &Path,
+    trace: Option<(&Path, u32)>,
+) -> Result<Child> {
     let log_path = dir.join("daemon.log");
     let log = std::fs::File::create(&log_path).with_context(|| format!("creating {}", log_path.display()))?;
     let exe = std::env::current_exe().context("locating the cldnav binary")?;
     eprintln!("starting the daemon (prefix {prefix}, log {})", log_path.display());
     let mut args: Vec<std::ffi::OsString> =
-        ["daemon", "--scenario", scenario, "--prefix", prefix].iter().map(Into::into).collect();
+        ["daemon", "--scenario", scenario, "--prefix", prefix, "--initial-obstacles", initial.name()]
+            .iter()
+            .map(Into::into)
+            .collect();
     if let Some((path, mode)) = trace {
         args.push("--trace".into());
         args.push(PathBuf::from(path).into());
@@ -134,6 +156,7 @@ fn drive(sc: &Scenario, prefix: &str, rate_hz: f64, args: &DemoArgs, daemon_pid:
         spin: args.spin,
         duration: args.duration.map(Duration::from_secs_f64),
         daemon_pid: Some(daemon_pid),
+        sensing: args.perception.sensing(),
     };
     eprintln!(
         "driving {} at {rate_hz} Hz{}{} ...",

@@ -9,7 +9,6 @@ use cldnav::planner::scheme::Scheme;
 use cldnav::planner::settings::Deadline;
 use cldnav::scenario::Scenario;
 use cldnav::sim::closed_loop::{self, RunLimits};
-use cldnav::sim::lidar::LidarSpec;
 use cldnav::sim::report::{self, SchemeRun, SweepRun};
 use cldnav::sim::summary::{trajectory, RunSummary};
 use cldnav::sim::sweep::SweepSpec;
@@ -26,13 +25,7 @@ pub fn sim(args: SimArgs, out: &mut dyn Write) -> Result<bool> {
     }
     let single = args.scheme.single();
     let trace = args.trace.as_deref();
-    let sensing = match args.perception {
-        crate::PerceptionArg::Truth => closed_loop::Sensing::Truth,
-        crate::PerceptionArg::Lidar => closed_loop::Sensing::Lidar(LidarSpec::default()),
-        crate::PerceptionArg::LidarUnmapped => {
-            closed_loop::Sensing::Lidar(LidarSpec { mapped: false, ..LidarSpec::default() })
-        }
-    };
+    let sensing = args.perception.sensing();
     let limits = RunLimits {
         prediction: !args.no_prediction,
         wall_clock_deadline: args.deadline_ms.is_some(),

@@ -24,6 +24,7 @@
 //! ```
 
 mod outline;
+mod outline_grid;
 mod pieces;
 mod scan;
 mod segment;

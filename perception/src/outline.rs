@@ -23,6 +23,8 @@
 use nalgebra::{Matrix2, Vector2};
 use parry2d_f64::math::Vector;
 
+use crate::outline_grid::OutlineGrid;
+
 /// Age of the earlier outline a cluster is compared with, at least, seconds.
 pub const LOOK_BACK_S: f64 = 0.6;
 /// Share of a cluster's returns on the earlier outline from which it can be still.
@@ -50,8 +52,9 @@ pub fn compare(points: &[Vector], earlier: &[Vector], predicted: Vector, toleran
     if points.is_empty() || earlier.is_empty() {
         return None;
     }
-    let on = |offset: Vector| points.iter().filter(|p| distance_to_outline(**p - offset, earlier) <= tolerance).count();
-    let (shift, information) = refined(points, earlier, predicted);
+    let grid = OutlineGrid::new(earlier, JOIN_M, REACH_M.max(tolerance));
+    let on = |offset: Vector| points.iter().filter(|p| grid.nearest_within(**p - offset, tolerance).is_some()).count();
+    let (shift, information) = refined(points, &grid, predicted);
     let standing = on(Vector::ZERO);
     let still = standing as f64 >= STILL_SHARE * points.len() as f64 && standing >= on(shift);
     Some(Comparison { still, shift, information })
@@ -75,16 +78,17 @@ const REFINE_STEPS: usize = 8;
 /// that no pair constrains (a face sliding along itself, neither of its ends in reach) keeps
 /// `start`'s component. Without it, a velocity 0.16 m/s off across a forklift's face put the
 /// moved outline 0.1 m beside the face, and the forklift was found still.
-fn refined(points: &[Vector], earlier: &[Vector], start: Vector) -> (Vector, Matrix2<f64>) {
+fn refined(points: &[Vector], earlier: &OutlineGrid, start: Vector) -> (Vector, Matrix2<f64>) {
     let mut shift = start;
     let mut information = Matrix2::zeros();
     for _ in 0..REFINE_STEPS {
         let (mut h, mut g) = (Matrix2::zeros(), Vector2::zeros());
         for p in points {
             let moved = *p - shift;
-            let r = moved - nearest_on_outline(moved, earlier);
+            let Some(q) = earlier.nearest_within(moved, REACH_M) else { continue };
+            let r = moved - q;
             let len = r.length();
-            if !(1e-12..=REACH_M).contains(&len) {
+            if len < 1e-12 {
                 continue;
             }
             let u = Vector2::new(r.x, r.y) / len;
@@ -100,23 +104,6 @@ fn refined(points: &[Vector], earlier: &[Vector], start: Vector) -> (Vector, Mat
         }
     }
     (shift, information)
-}
-
-/// Distance from `p` to the polyline through `outline`.
-fn distance_to_outline(p: Vector, outline: &[Vector]) -> f64 {
-    (p - nearest_on_outline(p, outline)).length()
-}
-
-/// The point of the polyline through `outline` nearest to `p` (segments longer than [`JOIN_M`]
-/// left out, the points themselves always in; `p` itself for an empty outline).
-fn nearest_on_outline(p: Vector, outline: &[Vector]) -> Vector {
-    let points = outline.iter().copied();
-    let segments = outline.windows(2).filter(|w| (w[1] - w[0]).length() <= JOIN_M).map(|w| {
-        let (a, d) = (w[0], w[1] - w[0]);
-        let t = ((p - a).dot(d) / d.length_squared().max(1e-18)).clamp(0.0, 1.0);
-        a + d * t
-    });
-    points.chain(segments).min_by(|a, b| (p - *a).length().total_cmp(&(p - *b).length())).unwrap_or(p)
 }
 
 #[cfg(test)]

@@ -56,13 +56,13 @@ fn an_rclpy_robot_reaches_the_goal_through_the_bridge_on_factory() {
     report("factory");
 }
 
-/// Not run by the test command: the loop from scans alone is not yet safe among factory-traffic's
-/// movers. Through the bridge, contact in 1 of 3 runs with the scenario's goal (the forklift at
-/// 5.6 s) and in 6 of 13 with the goal (18, 2.5) (the person turning round near the crossing);
-/// in process, without the bridge, `cldnav sim --perception lidar` collides with that goal too
-/// (docs/ros2.md). `cargo test -p cldnav-bridge -- --ignored` runs it.
+/// Not run by the test command: the loop from scans alone is not yet reliable among
+/// factory-traffic's movers. With the tracker of 2026-12-21, 15 of 17 runs reached the goal with
+/// no contact; one was struck by the forklift coming back down its lane (the robot inside it;
+/// constant-velocity prediction cannot foresee the shuttle's turn), one stood before the crate
+/// until the timeout (docs/ros2.md). `cargo test -p cldnav-bridge -- --ignored` runs it.
 #[test]
-#[ignore = "perception-fed movers are not yet safe on factory-traffic (docs/ros2.md)"]
+#[ignore = "perception-fed movers: 2 of 17 runs fail on factory-traffic (docs/ros2.md)"]
 fn an_rclpy_robot_reaches_the_goal_through_the_bridge_on_factory_traffic() {
     report("factory-traffic");
 }

@@ -196,7 +196,6 @@ pub fn run_traced(
     let mut ledger = world.empty_ledger();
     let mut state = scenario.start;
     let mut state_before = state;
-    let kinematics = scenario.mission.robot.kinematics;
     let mut control: Control = [0.0, 0.0];
     let mut deadlock = DeadlockMonitor::new(&m.reference, limits, dt);
     let mut steps = Vec::new();
@@ -226,9 +225,7 @@ pub fn run_traced(
         let t = i as f64 * dt;
         let (obstacles, mut motions, seen_at) = match lidar.as_mut() {
             Some(l) => {
-                // The scans since the last replan, the robot where the control it held took it.
-                let (from, u, t_from) = (state_before, control, t - dt);
-                l.scan_until(&world, t, |ts| kinematics.step(from, u, (ts - t_from).max(0.0)));
+                l.scan_through_step(&world, t, state_before, control, dt);
                 l.obstacles(t)
             }
             None => (world.obstacles_at(t), world.reported_motions(t), t),

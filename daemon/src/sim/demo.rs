@@ -489,7 +489,6 @@ pub fn drive(
     let mut ledger = world.empty_ledger();
     let mut state = scenario.start;
     let mut state_before = state;
-    let kinematics = scenario.mission.robot.kinematics;
     let mut control = [0.0, 0.0];
     let wall_start = Instant::now();
     let mut s = DemoSummary::empty();
@@ -522,9 +521,7 @@ pub fn drive(
         let sim_time = step as f64 * dt;
         let stamp_ns = sim_epoch + (sim_time * 1e9) as u64;
         if let Some(l) = lidar.as_mut() {
-            // The scans since the last tick, the robot where the control it held took it.
-            let (from, u, t_from) = (state_before, control, sim_time - dt);
-            l.scan_until(&world, sim_time, |ts| kinematics.step(from, u, (ts - t_from).max(0.0)));
+            l.scan_through_step(&world, sim_time, state_before, control, dt);
             let (obstacles, motions, seen_at) = l.obstacles(sim_time);
             publish_obstacles(client, &obstacles, &motions, sim_epoch + (seen_at.max(0.0) * 1e9) as u64)?;
         } else if world.has_movers() {

@@ -23,7 +23,7 @@ use serde::Serialize;
 use super::estimate_error::{EstimateLog, MoverEstimate, Phantoms};
 use super::world::{standard_normal, World};
 use crate::model::geometry::{ConvexPolygon2, Vec2};
-use crate::model::kinematics::State;
+use crate::model::kinematics::{Control, Kinematics, State};
 use crate::model::motion::ObstacleMotion;
 use crate::scenario::lidar::LidarSpec;
 use crate::scenario::Scenario;
@@ -133,6 +133,8 @@ pub struct LidarReport {
 /// What the planner is told of the obstacles, from the lidar.
 pub struct LidarSensing {
     lidar: Lidar,
+    /// The robot's, for where it is between replans.
+    kinematics: Kinematics,
     perception: Perception,
     map: Vec<ConvexPolygon2>,
     /// The index of the next scan (taken at `next / rate_hz`).
@@ -152,6 +154,7 @@ impl LidarSensing {
     pub fn new(scenario: &Scenario, mapped: bool) -> Result<Self, SettingsError> {
         Ok(Self {
             lidar: Lidar::of(scenario),
+            kinematics: scenario.mission.robot.kinematics,
             perception: perception_for(scenario, mapped)?,
             map: static_map(scenario, mapped),
             next: 0,
@@ -160,6 +163,13 @@ impl LidarSensing {
             refused_scans: 0,
             estimates: EstimateLog::new(scenario),
         })
+    }
+
+    /// Takes the scans of a step of `dt` seconds that ends at `t`, the robot having held
+    /// `control` from `from`: each where that took it by the scan's time.
+    pub fn scan_through_step(&mut self, world: &World<'_>, t: f64, from: State, control: Control, dt: f64) {
+        let kinematics = self.kinematics;
+        self.scan_until(world, t, |ts| kinematics.step(from, control, (ts - (t - dt)).max(0.0)));
     }
 
     /// Takes every scan due by time `t` (a millisecond's slack for the clock's rounding), the

@@ -55,6 +55,9 @@ impl Bridge {
                     self.seen = Source { shapes: Shapes::moving(seen.polygons, seen.motions), stamp_ns: Some(stamp) };
                     self.send_obstacles();
                 }
+                // A scan before the first odometry is early, not bad: dropped, not counted as
+                // refused (DDS discovery can match the scan's publisher first).
+                Err(e @ scan_in::ScanInError::NoPose) => self.warn_limited("scan", &e.to_string()),
                 Err(e) => self.refused("scan", e.to_string()),
             }
         }

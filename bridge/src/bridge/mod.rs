@@ -216,6 +216,11 @@ impl Bridge {
     fn refused(&mut self, kind: &'static str, why: String) {
         self.counters.refused_inputs += 1;
         self.counters.last_refusal = why.clone();
+        self.warn_limited(kind, &why);
+    }
+
+    /// Logs `why` about input `kind` as a warning, at most once every [`LOG_EVERY`] per kind.
+    fn warn_limited(&mut self, kind: &'static str, why: &str) {
         let now = Instant::now();
         let due = match self.logged.iter_mut().find(|(k, _)| *k == kind) {
             Some((_, at)) if now.duration_since(*at) < LOG_EVERY => false,

@@ -77,8 +77,6 @@ pub struct Track {
     /// The returns of the associations since the newest one at least `outline::LOOK_BACK_S`
     /// old, with their times, newest last.
     outlines: std::collections::VecDeque<(f64, Vec<parry2d_f64::math::Vector>)>,
-    /// Whether the newest returns were found still against that earlier outline.
-    still: bool,
     /// Consecutive judgements, up to the newest, that found it not still.
     unstill: u32,
     /// Whether that comparison has been made (the track is `LOOK_BACK_S` old).
@@ -104,7 +102,7 @@ impl Track {
 
     /// Records the returns of this association, at `time_s`, and whether they are still
     /// against the outline of [`crate::outline::LOOK_BACK_S`] before, within `tolerance`
-    /// (`outline::still`, weighed against the track's velocity); a still track's velocity
+    /// (`outline::compare`, weighed against the track's velocity); a still track's velocity
     /// restarts from zero (what it showed was its outline sliding).
     pub(crate) fn observe_outline(
         &mut self,
@@ -126,13 +124,9 @@ impl Track {
             compare(&points, old, velocity * dt, tolerance).map(|c| (dt, c))
         });
         self.judged = judged.is_some();
-        self.still = judged.is_some_and(|(_, c)| c.still);
-        self.unstill = match judged {
-            Some((_, c)) if !c.still => self.unstill.saturating_add(1),
-            _ => 0,
-        };
         match judged {
             Some((_, c)) if c.still => {
+                self.unstill = 0;
                 // Velocity zero, with a new track's uncertainty and no correlation with the
                 // position.
                 self.x.fixed_rows_mut::<2>(2).fill(0.0);
@@ -142,11 +136,14 @@ impl Track {
                 self.p[(3, 3)] = s.initial_speed_sigma.powi(2);
                 self.moving = false;
             }
-            Some((dt, c)) if dt > 0.0 => {
-                correct_velocity(self, c.shift / dt, c.information, dt);
-                classify(self, s);
+            Some((dt, c)) => {
+                self.unstill = self.unstill.saturating_add(1);
+                if dt > 0.0 {
+                    correct_velocity(self, c.shift / dt, c.information, dt);
+                    classify(self, s);
+                }
             }
-            _ => {}
+            None => self.unstill = 0,
         }
         self.outlines.push_back((time_s, points));
     }
@@ -305,7 +302,6 @@ fn new_track(id: u64, z: &Sighting, time_s: f64, s: &TrackerSettings) -> Track {
         last_seen_s: time_s,
         moving: false,
         outlines: std::collections::VecDeque::new(),
-        still: false,
         unstill: 0,
         judged: false,
     }

@@ -100,6 +100,11 @@ pub fn load_text(name_or_path: &str) -> Result<String, ScenarioError> {
 }
 
 impl Scenario {
+    /// The obstacles that do not move, in file order: a site's map.
+    pub fn static_obstacles(&self) -> Vec<ConvexPolygon2> {
+        self.obstacles.iter().zip(&self.movers).filter(|(_, m)| m.is_none()).map(|(o, _)| o.clone()).collect()
+    }
+
     /// The robot at the mission's start, at rest, at time 0: where a cold replan starts.
     pub fn start_state(&self) -> RobotState {
         RobotState { pose: self.start, control: [0.0, 0.0], time_s: 0.0 }

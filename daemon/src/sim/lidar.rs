@@ -99,20 +99,13 @@ impl Lidar {
 /// `mapped`; refused when the range noise is not a valid perception setting.
 pub fn perception_for(scenario: &Scenario, mapped: bool) -> Result<Perception, SettingsError> {
     let raw: Vec<Vec<[f64; 2]>> =
-        static_map(scenario, mapped).iter().map(|o| o.vertices().iter().map(|v| [v.x, v.y]).collect()).collect();
+        known_map(scenario, mapped).iter().map(|o| o.vertices().iter().map(|v| [v.x, v.y]).collect()).collect();
     // The scenario's polygons passed the same check when the scenario was loaded.
     let known = StaticMap::new(&raw).unwrap_or_default();
     // A noiseless simulated lidar still needs pieces of some thickness (perception's range).
     let settings =
         PerceptionSettings { range_sigma: scenario.lidar.range_noise.max(1e-4), ..PerceptionSettings::default() };
     Ok(Perception::new(settings)?.with_map(known))
-}
-
-/// What the robot knows before it has scanned: the scenario's static obstacles when `mapped`,
-/// else nothing.
-pub fn static_map(scenario: &Scenario, mapped: bool) -> Vec<ConvexPolygon2> {
-    let statics = scenario.obstacles.iter().zip(&scenario.movers).filter(|(_, m)| m.is_none());
-    statics.filter(|_| mapped).map(|(o, _)| o.clone()).collect()
 }
 
 /// What a lidar run's scans came to.
@@ -128,6 +121,15 @@ pub struct LidarReport {
     pub movers: Vec<MoverEstimate>,
     /// Pieces published as moving that lie on no mover.
     pub phantoms: Phantoms,
+}
+
+/// The robot's known map: the scenario's static obstacles when `mapped`, else nothing.
+fn known_map(scenario: &Scenario, mapped: bool) -> Vec<ConvexPolygon2> {
+    if mapped {
+        scenario.static_obstacles()
+    } else {
+        Vec::new()
+    }
 }
 
 /// What the planner is told of the obstacles, from the lidar.
@@ -156,7 +158,7 @@ impl LidarSensing {
             lidar: Lidar::of(scenario),
             kinematics: scenario.mission.robot.kinematics,
             perception: perception_for(scenario, mapped)?,
-            map: static_map(scenario, mapped),
+            map: known_map(scenario, mapped),
             next: 0,
             seen: (Vec::new(), Vec::new(), 0.0),
             refused: 0,

@@ -45,7 +45,7 @@ pub fn daemon(args: DaemonArgs) -> Result<bool> {
     };
     let initial = match args.initial_obstacles {
         InitialObstacles::Scenario => sc.obstacles,
-        InitialObstacles::Static => cldnav::sim::lidar::static_map(&sc, true),
+        InitialObstacles::Static => sc.static_obstacles(),
         InitialObstacles::None => Vec::new(),
     };
     let served = cldnav::service::serve(claimed, sc.mission, initial, &settings, |e| {

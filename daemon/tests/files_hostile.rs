@@ -211,7 +211,9 @@ fn trace_bytes() -> &'static (Vec<u8>, usize) {
                 obstacles_time_s: None,
                 ledger: ledger.clone(),
                 warm: before,
-                outcome,
+                warm_controls_from: None,
+                brief: cldnav::trace::OutcomeBrief::of(&outcome),
+                outcome: Some(outcome),
             });
             state = RobotState { pose: m.robot.kinematics.step(state.pose, u, 0.2), control: u, time_s: 0.2 };
         }

@@ -137,7 +137,9 @@ fn replay_is_exact_with_movers() {
             obstacles_time_s: Some(t_obs),
             ledger: ledger.clone(),
             warm: before,
-            outcome,
+            warm_controls_from: None,
+            brief: cldnav::trace::OutcomeBrief::of(&outcome),
+            outcome: Some(outcome),
         });
         state =
             RobotState { pose: m.robot.kinematics.step(state.pose, u, 0.2), control: u, time_s: state.time_s + 0.2 };
@@ -153,16 +155,18 @@ fn replay_is_exact_with_movers() {
     w.finish().unwrap();
     let t = read(&path).unwrap();
     assert_eq!(t.solves[3].motions, motions);
-    let report = cldnav::trace::replay::replay(&t, |_| {});
+    let report = cldnav::trace::replay::replay(&t, None);
     assert_eq!(report.replayed, 6);
     assert_eq!(report.max_abs_diff, 0.0, "replay with movers is exact");
+    assert_eq!(report.exact, 6, "every plan bit for bit, the regenerated ones too");
     assert_eq!(report.status_changes, 0);
     // Without the motions the same records plan differently: replay does use them.
     let mut blind = t.clone();
     for r in &mut blind.solves {
         r.motions.clear();
     }
-    assert!(cldnav::trace::replay::replay(&blind, |_| {}).max_abs_diff > 1e-3);
+    let blind = cldnav::trace::replay::replay(&blind, None);
+    assert!(blind.exact < blind.replayed, "{} of {} the same without the motions", blind.exact, blind.replayed);
 }
 
 /// Part 3 on a static scene: a robot turning on the spot at 1.5 rad/s swings its front-left

@@ -2,11 +2,14 @@
 //! and a changed weight changes them; a file cut at any byte is read up to its last complete
 //! chunk without a panic; foreign files get clear errors.
 
+use cldnav::planner::mission::Mission;
 use cldnav::planner::{Planner, RobotState, Snapshot, WarmStart};
 use cldnav::scenario::Scenario;
 use cldnav::trace::reader::read_bytes;
 use cldnav::trace::writer::{parse_mode, DEFAULT_MODE};
-use cldnav::trace::{read, ConfigRecord, SolveRecord, TraceOptions, TraceReadError, TraceWriter};
+use cldnav::trace::{
+    read, ConfigRecord, OutcomeBrief, RecordPolicy, Rotation, SolveRecord, TraceOptions, TraceReadError, TraceWriter,
+};
 
 /// Drives `steps` closed-loop replans on factory and returns their records.
 fn records(steps: usize) -> (Scenario, Vec<SolveRecord>) {
@@ -33,7 +36,9 @@ fn records(steps: usize) -> (Scenario, Vec<SolveRecord>) {
             obstacles_time_s: None,
             ledger: ledger.clone(),
             warm: before,
-            outcome,
+            warm_controls_from: None,
+            brief: cldnav::trace::OutcomeBrief::of(&outcome),
+            outcome: Some(outcome),
         });
         state =
             RobotState { pose: m.robot.kinematics.step(state.pose, u, 0.2), control: u, time_s: (i + 1) as f64 * 0.2 };
@@ -42,7 +47,11 @@ fn records(steps: usize) -> (Scenario, Vec<SolveRecord>) {
 }
 
 fn write(path: &std::path::Path, sc: &Scenario, recs: &[SolveRecord]) {
-    let w = TraceWriter::create(path, 4096).unwrap();
+    write_with(path, sc, recs, &TraceOptions { queue: 4096, ..TraceOptions::default() });
+}
+
+fn write_with(path: &std::path::Path, sc: &Scenario, recs: &[SolveRecord], options: &TraceOptions) {
+    let w = TraceWriter::create_with(path, &TraceOptions { queue: 4096, ..*options }).unwrap();
     w.config(ConfigRecord { version: 1, mission: sc.mission.clone() });
     for r in recs {
         assert!(w.solve(r.clone()));
@@ -84,27 +93,150 @@ fn tmp(name: &str) -> TmpFile {
     TmpFile(dir.join(name))
 }
 
+/// What a written record reads back as: the same record, its warm start's controls named by
+/// the plan before it where they are that plan's.
+fn as_read_back(recs: &[SolveRecord], i: usize) -> SolveRecord {
+    let mut r = recs[i].clone();
+    let previous = i.checked_sub(1).and_then(|p| recs[p].outcome.as_ref()).map(|o| &o.plan.controls);
+    if previous.is_some_and(|c| !c.is_empty() && *c == r.warm.previous_controls) {
+        r.warm.previous_controls.clear();
+        r.warm_controls_from = Some(recs[i - 1].plan_sequence);
+    }
+    r
+}
+
 #[test]
 fn records_read_back_field_for_field_and_replay_exactly() {
     let (sc, recs) = records(8);
     let path = tmp("roundtrip.mcap");
-    write(&path, &sc, &recs);
+    let options = TraceOptions { policy: RecordPolicy::EVERYTHING, ..TraceOptions::default() };
+    write_with(&path, &sc, &recs, &options);
     let t = read(&path).unwrap();
     assert!(!t.cut_short);
     assert_eq!(t.stats.unwrap().solves_written, 8);
+    assert_eq!(t.stats.unwrap().plans_kept, 8);
     assert_eq!(t.solves.len(), recs.len());
-    for (a, b) in recs.iter().zip(&t.solves) {
+    for (i, b) in t.solves.iter().enumerate() {
         // Every field, compared through its full serialized form (floats round-trip exactly).
-        assert_eq!(serde_json::to_value(a).unwrap(), serde_json::to_value(b).unwrap());
+        let a = as_read_back(&recs, i);
+        assert_eq!(serde_json::to_value(&a).unwrap(), serde_json::to_value(b).unwrap());
         assert_eq!(a.outcome, b.outcome);
     }
+    assert!(t.solves[1..].iter().all(|r| r.warm_controls_from.is_some()), "the warm start is the plan before");
     assert_eq!(serde_json::to_value(&t.configs[&1]).unwrap(), serde_json::to_value(&sc.mission).unwrap());
 
-    let same = cldnav::trace::replay::replay(&t, |_| {});
-    assert_eq!(same.replayed, 8);
-    assert!(same.max_abs_diff <= 1e-9, "unchanged replay differs by {}", same.max_abs_diff);
-    let changed = cldnav::trace::replay::replay(&t, |m| m.weights.rate = 1.0);
+    let same = cldnav::trace::replay::replay(&t, None);
+    assert_eq!((same.replayed, same.compared, same.exact), (8, 8, 8));
+    assert_eq!(same.max_abs_diff, 0.0, "unchanged replay differs by {}", same.max_abs_diff);
+    let changed = cldnav::trace::replay::replay(&t, Some(&|m: &mut Mission| m.weights.rate = 1.0));
     assert!(changed.max_abs_diff > 1e-3, "a changed weight changes the plans: {}", changed.max_abs_diff);
+}
+
+/// The default policy keeps the full outcome of the first record and of every one not `Ok`;
+/// replay regenerates the others bit for bit, says so, and catches a plan that differs.
+#[test]
+fn omitted_plans_are_regenerated_bit_for_bit() {
+    let (sc, recs) = records(40);
+    let path = tmp("compact.mcap");
+    write(&path, &sc, &recs);
+    let t = read(&path).unwrap();
+    let kept: Vec<usize> = (0..40).filter(|i| t.solves[*i].outcome.is_some()).collect();
+    assert_eq!(kept.len(), 1 + recs[1..].iter().filter(|r| r.brief.status != cldnav::planner::PlanStatus::Ok).count());
+    assert!(kept.len() < 40 && kept[0] == 0, "{kept:?}");
+    for (i, r) in t.solves.iter().enumerate() {
+        assert_eq!(r.brief, recs[i].brief, "every record keeps its brief");
+    }
+    let report = cldnav::trace::replay::replay(&t, None);
+    assert_eq!((report.replayed, report.regenerated, report.exact), (40, 40 - kept.len(), 40));
+
+    // A regenerated plan that differs from the recorded one is caught by its digest.
+    let mut tampered = t.clone();
+    let victim = (0..40).find(|i| !kept.contains(i)).unwrap();
+    tampered.solves[victim].brief.plan_digest = "0123456789abcdef".into();
+    let report = cldnav::trace::replay::replay(&tampered, None);
+    assert_eq!(report.exact, 39);
+    assert!(report.records.iter().any(|d| d.plan_sequence == victim as u64 + 1 && d.regenerated && !d.exact));
+
+    // A warm start that names a plan the replay does not have is refused, not guessed.
+    let mut gap = t.clone();
+    let later = (victim + 1..40).find(|i| gap.solves[*i].warm_controls_from.is_some()).unwrap();
+    gap.solves.remove(later - 1);
+    let report = cldnav::trace::replay::replay(&gap, None);
+    // (Records after it that lean on it in turn are refused too, up to the next kept plan.)
+    assert!(report.refused >= 1 && report.exact + report.refused == 39, "{report:?}");
+    assert!(report.refusals[0].contains(&format!("plan {}: its warm start", later + 1)), "{:?}", report.refusals);
+}
+
+/// A record written before briefs existed (the whole outcome, no brief) reads with the brief
+/// made from its outcome.
+#[test]
+fn a_record_from_before_briefs_reads_with_its_brief() {
+    let (sc, recs) = records(2);
+    let old = tmp("old.mcap");
+    {
+        let mut w = mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(&old).unwrap())).unwrap();
+        let s = w.add_schema("x", "jsonschema", b"{}").unwrap();
+        let config = w.add_channel(s, "/cldnav/config", "json", &Default::default()).unwrap();
+        let solve = w.add_channel(s, "/cldnav/solve", "json", &Default::default()).unwrap();
+        let h = |channel_id| mcap::records::MessageHeader { channel_id, sequence: 0, log_time: 1, publish_time: 1 };
+        let c = serde_json::to_vec(&ConfigRecord { version: 1, mission: sc.mission.clone() }).unwrap();
+        w.write_to_known_channel(&h(config), &c).unwrap();
+        for r in &recs {
+            let mut v = serde_json::to_value(r).unwrap();
+            v.as_object_mut().unwrap().remove("brief");
+            w.write_to_known_channel(&h(solve), &serde_json::to_vec(&v).unwrap()).unwrap();
+        }
+        w.finish().unwrap();
+    }
+    let t = read(&old).unwrap();
+    assert_eq!(t.solves.len(), 2);
+    for (a, b) in recs.iter().zip(&t.solves) {
+        assert_eq!(b.brief, OutcomeBrief::of(a.outcome.as_ref().unwrap()));
+    }
+    assert_eq!(cldnav::trace::replay::replay(&t, None).exact, 2);
+}
+
+/// A directory rotates at its size limit, every closed file complete and starting with its
+/// configuration, the oldest removed beyond the total, and replay over the files left is exact.
+#[test]
+fn a_trace_directory_rotates_keeps_its_total_and_replays_across_files() {
+    let (sc, recs) = records(200);
+    let dir = tmp("rotated");
+    let rotation = Rotation { max_bytes: Some(64 << 10), max_age: None, keep_bytes: Some(160 << 10) };
+    let w = TraceWriter::create_in(&dir, &TraceOptions::default(), &rotation).unwrap();
+    w.config(ConfigRecord { version: 1, mission: sc.mission.clone() });
+    for r in &recs {
+        assert!(w.solve(r.clone()));
+    }
+    let stats = w.finish().unwrap();
+    assert_eq!(stats.solves_written, 200);
+    assert!(stats.files >= 3, "{stats:?}");
+    assert!(stats.files_removed >= 1, "{stats:?}");
+    let files = cldnav::trace::trace_dir::trace_files(&dir).unwrap();
+    assert_eq!(files.len() as u64, stats.files - stats.files_removed);
+    // Within the total, give or take the chunk a file's size is checked after (256 KiB before
+    // compression).
+    assert!(files.iter().map(|(_, b)| b).sum::<u64>() <= (160 << 10) + (128 << 10), "{files:?}");
+    let mut next = None;
+    let mut replayed = 0;
+    for (path, bytes) in &files[..files.len() - 1] {
+        assert!(*bytes >= 64 << 10 && *bytes < (64 << 10) + (128 << 10), "{path:?}: {bytes} bytes");
+    }
+    for (path, _) in &files {
+        let t = read(path).unwrap();
+        assert!(!t.cut_short, "{path:?} is complete");
+        assert!(t.configs.contains_key(&1), "{path:?} has its configuration");
+        let first = t.solves[0].plan_sequence;
+        assert!(next.is_none_or(|n| n == first), "{path:?} continues where the one before ended");
+        assert!(t.solves[0].warm_controls_from.is_none(), "a file does not lean on the one before");
+        next = Some(t.solves.last().unwrap().plan_sequence + 1);
+        let r = cldnav::trace::replay::replay(&t, None);
+        assert_eq!((r.exact, r.refused), (t.solves.len(), 0), "{path:?}");
+        replayed += r.replayed;
+    }
+    assert_eq!(next, Some(201), "the newest file ends with the last record");
+    assert!(replayed < 200 && replayed > 0);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -215,7 +347,7 @@ fn replay_refuses_a_recorded_mission_the_planner_cannot_take() {
     }
     w.finish().unwrap();
     let t = read(&path).unwrap();
-    let report = cldnav::trace::replay::replay(&t, |_| {});
+    let report = cldnav::trace::replay::replay(&t, None);
     assert_eq!((report.replayed, report.refused), (1, 1));
     assert!(report.refusals[0].contains("models[0].b"), "{:?}", report.refusals);
 }

@@ -378,7 +378,57 @@ fn the_daemons_trace_holds_one_record_per_published_plan() {
         .unwrap();
     let r: serde_json::Value = serde_json::from_slice(&replay.stdout).unwrap();
     assert!(r["max_abs_diff"].as_f64().unwrap() <= 1e-9, "the daemon's solves replay exactly: {}", r["max_abs_diff"]);
+    assert_eq!(r["exact"], r["replayed"], "every plan bit for bit");
     std::fs::remove_file(&path).unwrap();
+}
+
+/// A daemon tracing into a directory rotates its files at the size limit; killed with SIGKILL,
+/// it loses at most the open chunk of its newest file: every earlier file is complete, and
+/// `trace summary` and `trace replay` read the directory as one run, every plan bit for bit.
+#[test]
+fn a_rotated_trace_directory_survives_sigkill_and_replays_exactly() {
+    let prefix = unique_prefix("trace-dir");
+    let dir = std::env::temp_dir().join(&prefix);
+    let mut daemon = Daemon::start_with(
+        &prefix,
+        &["--trace-dir", dir.to_str().unwrap(), "--trace-rotate", "64KiB", "--trace-plan-every", "10"],
+    );
+    let mut client = Client::connect(&prefix).unwrap();
+    let mut pose = START;
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let files = |dir: &std::path::Path| std::fs::read_dir(dir).map_or(0, |d| d.count());
+    // Drive until the fourth file is begun (each holds a hundred-odd solves).
+    while files(&dir) < 4 {
+        assert!(Instant::now() < deadline, "no fourth file after 120 s");
+        let (_, plan) = plan_for(&mut client, pose, Duration::from_secs(20));
+        pose = plan.states()[1];
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    daemon.kill_hard();
+    let summary = Command::new(cldnav_tests::cldnav_bin())
+        .args(["trace", "summary", "--json", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(summary.status.success(), "{}", String::from_utf8_lossy(&summary.stderr));
+    let s: serde_json::Value = serde_json::from_slice(&summary.stdout).unwrap();
+    assert!(s["files"].as_u64().unwrap() >= 4, "{s}");
+    assert_eq!(s["damaged"], false, "cut short is not damage: {s}");
+    let reason = s["cut_reason"].as_str().unwrap_or_default();
+    let mut names: Vec<String> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+    names.sort();
+    assert!(reason.starts_with(names.last().unwrap()), "only the newest file is cut short: {reason}");
+    assert!(s["plans_kept"].as_u64().unwrap() < s["solves"].as_u64().unwrap());
+    let replay = Command::new(cldnav_tests::cldnav_bin())
+        .args(["trace", "replay", "--json", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(replay.status.success(), "{}", String::from_utf8_lossy(&replay.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&replay.stdout).unwrap();
+    assert_eq!(r["replayed"], s["solves"], "every record read is replayed");
+    assert_eq!(r["exact"], r["replayed"], "every plan bit for bit: {}", r["records"]);
+    assert!(r["regenerated"].as_u64().unwrap() > r["compared"].as_u64().unwrap());
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

@@ -42,20 +42,39 @@ def solve_messages(path: str) -> Iterator[dict]:
             print(f"warning: {path} ends early ({type(e).__name__}: {e}); read what came before", file=sys.stderr)
 
 
-def _min_clearance(clearance: list) -> float:
-    """Smallest clearance over the horizon; null entries (no obstacle) count as infinite, an
-    empty plan (refused input) is NaN."""
-    if not clearance:
-        return math.nan
-    return min(math.inf if c is None else c for c in clearance)
+def _min_clearance(rec: dict, brief: dict) -> float:
+    """Smallest clearance over the horizon: infinite with no obstacle in the world, NaN for a
+    refused input (no plan)."""
+    c = brief["min_clearance_m"]
+    if c is not None:
+        return c
+    return math.nan if rec["state"] is None else math.inf
+
+
+def _brief(rec: dict) -> dict:
+    """The record's brief; a record written before briefs existed has only its whole outcome,
+    and gets the same numbers from it."""
+    if "brief" in rec:
+        return rec["brief"]
+    o = rec["outcome"]
+    d = o["diagnostics"]
+    finite = [c for c in o["plan"]["clearance"] if c is not None]
+    return {
+        "status": o["status"], "seed": d["seed"], "objective": d["objective"], "converged": d["converged"],
+        "mm_iterations": len(d["iterations"]), "solve_ms": d["solve_ms"],
+        "solver_ms": sum(it["solver_ms"] for it in d["iterations"]),
+        "obstacles_in_reach": d["obstacles_in_reach"],
+        "min_clearance_m": min(finite) if finite else None,
+    }
 
 
 def row(step: int, rec: dict) -> dict:
-    """One solve record flattened to the columns of the DataFrame."""
-    outcome = rec["outcome"]
-    status = outcome["status"]
-    diag = outcome["diagnostics"]
-    plan = outcome["plan"]
+    """One solve record flattened to the columns of the DataFrame. Every record has its brief
+    (status, times, iterations, objective, smallest clearance); the plan itself is in the
+    records that keep their outcome (`plan_kept`), and `sum_rate` is NaN in the others."""
+    brief = _brief(rec)
+    status = brief["status"]
+    plan = rec["outcome"]["plan"] if rec.get("outcome") else None
     state = rec["state"]
     r = {
         "step": step,
@@ -64,20 +83,21 @@ def row(step: int, rec: dict) -> dict:
         "config_version": rec["config_version"],
         "status": status["status"],
         "reason": status.get("reason", ""),
-        "solve_ms": diag["solve_ms"],
-        "solver_ms": sum(it["solver_ms"] for it in diag["iterations"]),
-        "mm_iterations": len(diag["iterations"]),
-        "converged": diag["converged"],
-        "seed": diag["seed"],
+        "solve_ms": brief["solve_ms"],
+        "solver_ms": brief["solver_ms"],
+        "mm_iterations": brief["mm_iterations"],
+        "converged": brief["converged"],
+        "seed": brief["seed"],
         "obstacles": len(rec["obstacles"]),
-        "obstacles_in_reach": diag["obstacles_in_reach"],
-        "min_clearance_m": _min_clearance(plan["clearance"]),
-        "sum_rate": sum(sum(r) for r in plan["rates"]) / max(1, len(plan["clearance"])),
+        "obstacles_in_reach": brief["obstacles_in_reach"],
+        "min_clearance_m": _min_clearance(rec, brief),
+        "plan_kept": plan is not None,
+        "sum_rate": sum(sum(r) for r in plan["rates"]) / max(1, len(plan["clearance"])) if plan else math.nan,
         "x": state["pose"][0] if state else math.nan,
         "y": state["pose"][1] if state else math.nan,
         "theta": state["pose"][2] if state else math.nan,
     }
-    r.update({f"objective_{t}": diag["objective"].get(t, 0.0) for t in TERMS})
+    r.update({f"objective_{t}": brief["objective"].get(t, 0.0) for t in TERMS})
     return r
 
 

@@ -67,8 +67,10 @@ def test_every_message_validates_against_its_channel_schema(traces):
             )
             counts[topic] += 1
             if topic == "/cldnav/solve":
-                statuses[message["outcome"]["status"]["status"]] += 1
+                statuses[message["brief"]["status"]["status"]] += 1
+                counts["plans kept"] += "outcome" in message
     assert all(counts[t] > 0 for t in TOPICS), counts
+    assert 0 < counts["plans kept"] < counts["/cldnav/solve"], "records with and without their plan, both valid"
     assert counts["/cldnav/config"] >= len(traces) + 1, "the daemon trace has a second configuration"
     # What the recorded runs reach cheaply: plans, degraded plans, refusals and a collision.
     for status in ("Ok", "Degraded", "BadInput", "InCollision"):
@@ -80,11 +82,14 @@ def test_the_daemon_trace_has_what_the_schemas_must_allow(traces):
     """Refusals carry a reason and no state; no obstacles means an infinite clearance (null)."""
     _, messages = read(next(p for p in traces if p.name == "daemon.mcap"))
     solves = [m for t, m in messages if t == "/cldnav/solve"]
-    refused = [s for s in solves if s["outcome"]["status"]["status"] == "BadInput"]
-    assert len(refused) >= 2 and all(s["state"] is None and s["outcome"]["status"]["reason"] for s in refused)
-    assert any("old" in s["outcome"]["status"]["reason"] for s in refused), "the stale state"
-    free = [s for s in solves if s["obstacles"] == [] and s["outcome"]["plan"]["clearance"]]
-    assert free and all(c is None for c in free[-1]["outcome"]["plan"]["clearance"])
+    refused = [s for s in solves if s["brief"]["status"]["status"] == "BadInput"]
+    assert len(refused) >= 2 and all(s["state"] is None and s["brief"]["status"]["reason"] for s in refused)
+    assert all(s["outcome"]["status"] == s["brief"]["status"] for s in refused), "a refusal keeps its outcome"
+    assert any("old" in s["brief"]["status"]["reason"] for s in refused), "the stale state"
+    free = [s for s in solves if s["obstacles"] == [] and s["state"] is not None]
+    assert free and all(s["brief"]["min_clearance_m"] is None for s in free), "no obstacle: no finite clearance"
+    kept = [s for s in free if "outcome" in s]
+    assert all(c is None for s in kept for c in s["outcome"]["plan"]["clearance"])
 
 
 def first(messages, topic, where=lambda m: True):
@@ -121,6 +126,11 @@ MUTATIONS = {
     "an obstacle of two vertices": lambda m: _put(m, [[0.0, 0.0], [1.0, 0.0]], "obstacles", 0),
     "a vertex as an object": lambda m: _put(m, {"x": 0.0, "y": 0.0}, "obstacles", 0, 0),
     "a solver status unknown": lambda m: _put(m, "Sloved", "outcome", "diagnostics", "iterations", 0, "solver_status"),
+    "a brief without its digest": lambda m: _drop(m, "brief", "plan_digest"),
+    "a digest of 15 digits": lambda m: _put(m, "0123456789abcde", "brief", "plan_digest"),
+    "a brief status unknown": lambda m: _put(m, {"status": "Fine"}, "brief", "status"),
+    "a negative MM count": lambda m: _put(m, -1, "brief", "mm_iterations"),
+    "a warm start named by a string": lambda m: _put(m, "7", "warm_controls_from"),
 }
 
 
@@ -131,7 +141,7 @@ def test_the_solve_schema_refuses_what_the_writer_never_writes(daemon_trace, nam
     message = first(
         messages,
         "/cldnav/solve",
-        lambda m: m["state"] is not None and m["obstacles"] and m["outcome"]["diagnostics"]["iterations"],
+        lambda m: m["state"] is not None and m["obstacles"] and m.get("outcome", {}).get("diagnostics", {}).get("iterations"),
     )
     assert v.is_valid(message)
     MUTATIONS[name](message)

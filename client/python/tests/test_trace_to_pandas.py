@@ -43,12 +43,20 @@ def test_the_dataframe_holds_every_solve_as_recorded(traces):
         records = solves(trace)
         frame = trace_to_pandas.load(str(trace))
         assert len(frame) == len(records), trace.name
+        assert frame["plan_kept"].any(), trace.name
         for (_, r), rec in zip(frame.iterrows(), records):
+            brief = rec["brief"]
+            assert r["status"] == brief["status"]["status"]
+            assert r["solve_ms"] == brief["solve_ms"] and r["mm_iterations"] == brief["mm_iterations"]
+            assert r["objective_total"] == brief["objective"]["total"]
+            assert r["objective_c1"] == brief["objective"]["c1"]
+            assert r["plan_kept"] == ("outcome" in rec)
+            if "outcome" not in rec:
+                assert math.isnan(r["sum_rate"])
+                continue
+            # Where the record keeps its plan, the brief says what the plan says.
             diag = rec["outcome"]["diagnostics"]
-            assert r["status"] == rec["outcome"]["status"]["status"]
-            assert r["solve_ms"] == diag["solve_ms"] and r["mm_iterations"] == len(diag["iterations"])
-            assert r["objective_total"] == diag["objective"]["total"]
-            assert r["objective_c1"] == diag["objective"]["c1"]
+            assert r["mm_iterations"] == len(diag["iterations"]) and r["solve_ms"] == diag["solve_ms"]
             clearance = rec["outcome"]["plan"]["clearance"]
             if not clearance:
                 assert math.isnan(r["min_clearance_m"])

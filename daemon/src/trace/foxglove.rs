@@ -11,6 +11,7 @@ use super::record::SolveRecord;
 use crate::model::geometry::ConvexPolygon2;
 use crate::model::motion::motion_of;
 use crate::planner::mission::Mission;
+use crate::planner::Plan;
 
 /// The JSON schema of `foxglove.SceneUpdate` as this file writes it, built here (inlined, no
 /// `$ref`, which Foxglove does not resolve in every version) and written into every trace.
@@ -109,10 +110,10 @@ fn outline(o: &ConvexPolygon2, rgba: [f64; 4], thickness: f64) -> Value {
 }
 
 /// Every fifth plan step's prediction of each moving obstacle, alpha from 0.6 down to 0.1.
-fn predicted(rec: &SolveRecord, mission: &Mission) -> Vec<Value> {
+fn predicted(rec: &SolveRecord, plan: &Plan, mission: &Mission) -> Vec<Value> {
     let Some(state) = rec.state else { return Vec::new() };
     let lead = state.time_s - rec.obstacles_time_s.unwrap_or(state.time_s);
-    let horizon = rec.outcome.plan.controls.len().max(1);
+    let horizon = plan.controls.len().max(1);
     let mut out = Vec::new();
     for (i, o) in rec.obstacles.iter().enumerate() {
         let m = motion_of(&rec.motions, i);
@@ -128,8 +129,8 @@ fn predicted(rec: &SolveRecord, mission: &Mission) -> Vec<Value> {
     out
 }
 
-/// The scene of one solve record.
-pub(crate) fn scene_update(rec: &SolveRecord, mission: &Mission) -> Value {
+/// The scene of one solve record whose plan is `plan`.
+pub(crate) fn scene_update(rec: &SolveRecord, plan: &Plan, mission: &Mission) -> Value {
     let obstacles: Vec<Value> = rec
         .obstacles
         .iter()
@@ -142,7 +143,7 @@ pub(crate) fn scene_update(rec: &SolveRecord, mission: &Mission) -> Value {
             }
         })
         .collect();
-    let states = &rec.outcome.plan.states;
+    let states = &plan.states;
     let path = line(LINE_STRIP, states.iter().map(|s| point(s[0], s[1])).collect(), [0.1, 0.3, 0.9, 1.0], 0.03);
     let footprints: Vec<Value> = states
         .iter()
@@ -175,7 +176,7 @@ pub(crate) fn scene_update(rec: &SolveRecord, mission: &Mission) -> Value {
         "deletions": [],
         "entities": [
             entity("obstacles", rec.stamp_ns, obstacles, vec![]),
-            entity("predicted_obstacles", rec.stamp_ns, predicted(rec, mission), vec![]),
+            entity("predicted_obstacles", rec.stamp_ns, predicted(rec, plan, mission), vec![]),
             entity("plan", rec.stamp_ns, [vec![path], footprints].concat(), vec![]),
             entity("sensors", rec.stamp_ns, reference, sensors),
         ]
@@ -217,7 +218,7 @@ mod tests {
             plan_sequence: 1,
             state_sequence: 1,
         };
-        let scene = scene_update(&SolveRecord::new(&event, 400_000_000), m);
+        let scene = scene_update(&SolveRecord::new(&event, 400_000_000), &outcome.plan, m);
         let entities = scene["entities"].as_array().unwrap();
         let predicted = entities.iter().find(|e| e["id"] == "predicted_obstacles").unwrap();
         let lines = predicted["lines"].as_array().unwrap();
@@ -231,7 +232,8 @@ mod tests {
         assert!(alphas.windows(2).all(|w| w[1] < w[0]), "fading along the horizon: {alphas:?}");
         let obstacles = entities.iter().find(|e| e["id"] == "obstacles").unwrap()["lines"].as_array().unwrap().clone();
         assert_ne!(obstacles[0]["color"], obstacles[1]["color"], "the mover in its own colour");
-        let static_scene = scene_update(&SolveRecord { motions: Vec::new(), ..SolveRecord::new(&event, 0) }, m);
+        let static_scene =
+            scene_update(&SolveRecord { motions: Vec::new(), ..SolveRecord::new(&event, 0) }, &outcome.plan, m);
         let none =
             static_scene["entities"].as_array().unwrap().iter().find(|e| e["id"] == "predicted_obstacles").unwrap();
         assert!(none["lines"].as_array().unwrap().is_empty(), "a static scene predicts nothing");

@@ -13,18 +13,27 @@
 //! - `/cldnav/trace_stats` (`cldnav.TraceStats`): records written and dropped, at shutdown.
 
 pub(crate) mod foxglove;
+mod mcap_file;
+mod outcome_brief;
+mod plan_digest;
 pub mod reader;
 pub mod record;
+mod record_policy;
 pub mod replay;
 mod schema;
 pub mod summary;
+pub mod trace_dir;
 pub mod writer;
 
+pub use outcome_brief::OutcomeBrief;
+pub use plan_digest::plan_digest;
 pub use reader::{read, Trace, TraceReadError};
 pub use record::{
     ConfigRecord, SolveEvent, SolveRecord, TraceStats, TOPIC_CONFIG, TOPIC_SCENE, TOPIC_SOLVE, TOPIC_STATS,
 };
-pub use writer::{TraceError, TraceOptions, TraceWriter};
+pub use record_policy::{RecordPolicy, RecordPolicyError};
+pub use trace_dir::{Rotation, RotationError};
+pub use writer::{TraceCompression, TraceError, TraceOptions, TraceWriter};
 
 /// Feeds a [`TraceWriter`] from the daemon's solve events: a configuration record whenever the
 /// version changes, a solve record per published plan.

@@ -23,8 +23,10 @@ use std::sync::Arc;
 
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
+use super::outcome_brief::OutcomeBrief;
 use super::record::{ConfigRecord, SolveRecord, TraceStats, TOPIC_CONFIG, TOPIC_SOLVE, TOPIC_STATS};
 use crate::planner::mission::Mission;
+use crate::planner::PlanOutcome;
 
 /// The largest record (and the largest chunk, compressed or not) a trace may hold. Our writer
 /// closes chunks at 256 KiB, and one record is a few kB; this bounds what a damaged length field
@@ -120,6 +122,9 @@ pub enum TraceReadError {
     /// Not an MCAP file.
     #[error("{0} is not an MCAP file (bad magic)")]
     NotMcap(String),
+    /// A directory without trace files.
+    #[error("{0} holds no trace files (cldnav-*.mcap)")]
+    EmptyDir(String),
     /// An MCAP file without cldnav records.
     #[error("{0} holds no cldnav records (no {TOPIC_SOLVE} or {TOPIC_CONFIG} messages)")]
     NotCldnav(String),
@@ -291,11 +296,52 @@ fn message(body: &[u8]) -> Result<(u16, &[u8]), DamageKind> {
     Ok((id, body.get(HEADER..).unwrap_or_default()))
 }
 
+/// A solve record; one written before briefs existed (every record then held its whole outcome)
+/// gets its brief made from that outcome.
+fn decode_solve(payload: &[u8]) -> Result<SolveRecord, String> {
+    let first = match serde_json::from_slice::<SolveRecord>(payload) {
+        Ok(rec) => return Ok(rec),
+        Err(e) => e.to_string(),
+    };
+    let mut value: serde_json::Value = serde_json::from_slice(payload).map_err(|e| e.to_string())?;
+    let Some(map) = value.as_object_mut().filter(|m| !m.contains_key("brief")) else { return Err(first) };
+    let outcome: PlanOutcome =
+        serde_json::from_value(map.get("outcome").cloned().ok_or(first)?).map_err(|e| e.to_string())?;
+    map.insert("brief".into(), serde_json::to_value(OutcomeBrief::of(&outcome)).map_err(|e| e.to_string())?);
+    serde_json::from_value(value).map_err(|e| e.to_string())
+}
+
 /// Reads a trace file.
 pub fn read(path: &Path) -> Result<Trace, TraceReadError> {
     let name = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|source| TraceReadError::Io { path: name.clone(), source })?;
     read_bytes(&bytes, &name)
+}
+
+/// The files a trace path stands for: the file itself, or a trace directory's files in time
+/// order (`trace_dir.rs`); a directory without any is an error that names it.
+pub fn trace_paths(path: &Path) -> Result<Vec<std::path::PathBuf>, TraceReadError> {
+    let io = |source| TraceReadError::Io { path: path.display().to_string(), source };
+    if !path.is_dir() {
+        return Ok(vec![path.to_path_buf()]);
+    }
+    let files = super::trace_dir::trace_files(path).map_err(io)?;
+    if files.is_empty() {
+        return Err(TraceReadError::EmptyDir(path.display().to_string()));
+    }
+    Ok(files.into_iter().map(|(p, _)| p).collect())
+}
+
+/// Reads one file of a trace directory: as [`read`], except that a file with no record yet (a
+/// daemon stopped at once, or killed before its first chunk) is an empty trace, not an error.
+pub fn read_dir_file(path: &Path) -> Result<Trace, TraceReadError> {
+    match read(path) {
+        Err(TraceReadError::NotCldnav(_)) => Ok(Trace::default()),
+        Err(TraceReadError::NotMcap(_)) if std::fs::metadata(path).is_ok_and(|m| m.len() < MAGIC.len() as u64) => {
+            Ok(Trace { cut_short: true, cut_reason: Some("the file ends before its magic".into()), ..Trace::default() })
+        }
+        other => other,
+    }
 }
 
 /// Reads a trace from memory (`name` is used in errors).
@@ -381,8 +427,7 @@ pub fn read_bytes(bytes: &[u8], name: &str) -> Result<Trace, TraceReadError> {
                 seen_cldnav = true;
             }
             TOPIC_SOLVE => {
-                let rec: SolveRecord = serde_json::from_slice(payload).map_err(|e| corrupt(e.to_string()))?;
-                trace.solves.push(rec);
+                trace.solves.push(decode_solve(payload).map_err(corrupt)?);
                 seen_cldnav = true;
             }
             TOPIC_STATS => {

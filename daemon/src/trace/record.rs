@@ -5,6 +5,7 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+use super::outcome_brief::OutcomeBrief;
 use crate::model::geometry::ConvexPolygon2;
 use crate::model::learning::DataLedger;
 use crate::model::motion::ObstacleMotion;
@@ -57,7 +58,8 @@ pub struct ConfigRecord {
     pub mission: Mission,
 }
 
-/// One published plan with everything needed to re-run its solve.
+/// One published plan with everything needed to re-run its solve: the inputs, the outcome in
+/// brief, and the outcome in full where the record keeps it.
 #[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct SolveRecord {
     /// The plan's sequence number.
@@ -81,10 +83,22 @@ pub struct SolveRecord {
     pub obstacles_time_s: Option<f64>,
     /// The data ledger the planner saw.
     pub ledger: DataLedger,
-    /// The warm start the planner saw.
+    /// The warm start the planner saw; its `previous_controls` are left empty when
+    /// `warm_controls_from` names the plan they are.
     pub warm: WarmState,
-    /// The outcome: status, plan and diagnostics.
-    pub outcome: PlanOutcome,
+    /// The warm start's previous controls are those of this plan, the record before this one in
+    /// the same file (as almost always: the warm start is the last published plan), and are not
+    /// written twice. `trace replay` takes them from that record's plan, recorded or regenerated.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub warm_controls_from: Option<u64>,
+    /// The outcome in brief: every record has it (in traces written before briefs existed the
+    /// reader makes it from `outcome`).
+    pub brief: OutcomeBrief,
+    /// The outcome in full (status, plan, every diagnostic) when the record keeps it
+    /// ([`RecordPolicy`](super::RecordPolicy)); absent otherwise: `trace replay` regenerates the
+    /// plan from the inputs above and checks it against `brief.plan_digest`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub outcome: Option<PlanOutcome>,
 }
 
 impl SolveRecord {
@@ -102,7 +116,9 @@ impl SolveRecord {
             obstacles_time_s: (!e.motions.is_empty()).then_some(e.obstacles_time_s),
             ledger: e.ledger.clone(),
             warm: e.warm.clone(),
-            outcome: e.outcome.clone(),
+            warm_controls_from: None,
+            brief: OutcomeBrief::of(e.outcome),
+            outcome: Some(e.outcome.clone()),
         }
     }
 }
@@ -116,6 +132,24 @@ pub struct TraceStats {
     pub solves_dropped: u64,
     /// Configuration records written.
     pub configs_written: u64,
-    /// Bytes of the file.
+    /// Solve records written with their full outcome (absent in traces from before briefs,
+    /// where every record had it).
+    #[serde(default)]
+    pub plans_kept: u64,
+    /// Foxglove scene messages written.
+    #[serde(default)]
+    pub scenes_written: u64,
+    /// Bytes of the file (of the files, in the totals of a directory; 0 in the record written
+    /// into a file, which cannot know its own size).
     pub bytes: u64,
+    /// In the totals of a directory: files written and files removed by retention.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub files: u64,
+    /// See `files`.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub files_removed: u64,
+}
+
+fn is_zero(v: &u64) -> bool {
+    *v == 0
 }

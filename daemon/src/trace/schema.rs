@@ -102,8 +102,25 @@ mod tests {
         let text = s.to_string();
         assert!(!text.contains("$ref"), "subschemas are inlined");
         let required: Vec<&str> = s["required"].as_array().unwrap().iter().filter_map(Value::as_str).collect();
-        for field in ["plan_sequence", "state", "obstacles", "ledger", "warm", "outcome"] {
+        for field in ["plan_sequence", "state", "obstacles", "ledger", "warm", "brief"] {
             assert!(required.contains(&field), "{field} is always written");
+        }
+        assert!(!required.contains(&"outcome"), "the full outcome is written where the policy keeps it");
+        assert!(!required.contains(&"warm_controls_from"));
+        let brief: Vec<&str> =
+            s["properties"]["brief"]["required"].as_array().unwrap().iter().filter_map(Value::as_str).collect();
+        for field in [
+            "status",
+            "progress",
+            "objective",
+            "mm_iterations",
+            "ip_iterations",
+            "solve_ms",
+            "deadline",
+            "min_clearance_m",
+            "plan_digest",
+        ] {
+            assert!(brief.contains(&field), "brief.{field} is always written");
         }
         // Every status name appears as a constant of the tagged enum.
         for status in ["Ok", "Degraded", "Infeasible", "Unsafe", "InCollision", "BadInput", "Stalled", "Escape"] {
@@ -134,6 +151,6 @@ mod tests {
         assert_eq!(c["properties"]["mission"]["additionalProperties"], false);
         let t = parsed(stats());
         assert_eq!(t["title"], "cldnav.TraceStats");
-        assert_eq!(t["required"].as_array().map(Vec::len), Some(4));
+        assert_eq!(t["required"].as_array().map(Vec::len), Some(6));
     }
 }

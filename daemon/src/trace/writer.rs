@@ -3,9 +3,11 @@
 //! disk: a solve record that finds the queue full is dropped and counted. Configuration records
 //! go through a separate unbounded queue, because replay needs every one (they are rare).
 //!
-//! The file is chunked and LZ4-compressed; the writer closes a chunk at least every
-//! `FLUSH_EVERY + POLL_EVERY` so that a process killed with SIGKILL loses at most that much, and writes the
-//! index and summary at clean shutdown ([`TraceWriter::finish`]).
+//! The file is chunked and zstd-compressed (level 3 by default, no compression threads of its
+//! own); the writer closes a chunk at least every `FLUSH_EVERY + POLL_EVERY` so that a process
+//! killed with SIGKILL loses at most that much, and writes the index and summary at clean
+//! shutdown ([`TraceWriter::finish`]). What each record keeps is the [`RecordPolicy`]'s; a
+//! directory of rotated files is [`TraceWriter::create_in`]'s (`trace_dir.rs`).
 //!
 //! The file is created owner-only ([`DEFAULT_MODE`], 0600): a trace holds the site's map (every
 //! obstacle), the sensors' positions and powers and the robot's whole path, which is the
@@ -14,7 +16,6 @@
 //! `--trace-mode` on `cldnav daemon`, `sim` and `demo`) for a site that wants a group to read it.
 
 use std::collections::BTreeMap;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{self, Receiver, Sender, SyncSender, TryRecvError, TrySendError};
@@ -22,9 +23,10 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use super::foxglove::{scene_update, scene_update_schema};
-use super::record::{ConfigRecord, SolveRecord, TraceStats, TOPIC_CONFIG, TOPIC_SCENE, TOPIC_SOLVE, TOPIC_STATS};
-use super::schema;
+use super::mcap_file::McapFile;
+use super::record::{ConfigRecord, SolveRecord, TraceStats};
+use super::record_policy::{RecordPolicy, RecordPolicyError, Recorder};
+use super::trace_dir::{self, Rotation, RotationError};
 use crate::planner::mission::Mission;
 
 /// Longest time between two chunk flushes.
@@ -34,18 +36,81 @@ pub const QUEUE: usize = 256;
 /// Default permissions of a trace file: read and write for its owner only.
 pub const DEFAULT_MODE: u32 = 0o600;
 
-/// How a trace file is written.
+/// How a trace file's chunks are compressed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TraceCompression {
+    /// zstd at this level (1 to 19; 3 is zstd's own default).
+    Zstd {
+        /// The level.
+        level: u32,
+    },
+    /// LZ4 (what traces were before zstd; faster, about twice the bytes).
+    Lz4,
+    /// None.
+    None,
+}
+
+impl Default for TraceCompression {
+    fn default() -> Self {
+        TraceCompression::Zstd { level: 3 }
+    }
+}
+
+impl std::str::FromStr for TraceCompression {
+    type Err = String;
+
+    /// `zstd` (level 3), `zstd-N`, `lz4` or `none`.
+    fn from_str(text: &str) -> Result<Self, String> {
+        let bad = || format!("\"{text}\" is not a compression (zstd, zstd-1 ... zstd-19, lz4, none)");
+        match text.trim() {
+            "zstd" => Ok(Self::default()),
+            "lz4" => Ok(Self::Lz4),
+            "none" => Ok(Self::None),
+            t => match t.strip_prefix("zstd-").map(str::parse::<u32>) {
+                Some(Ok(level)) if (1..=19).contains(&level) => Ok(Self::Zstd { level }),
+                _ => Err(bad()),
+            },
+        }
+    }
+}
+
+/// How a trace is written.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TraceOptions {
     /// Capacity of the solve queue.
     pub queue: usize,
     /// Unix permission bits of the file (at most 0o777).
     pub mode: u32,
+    /// How chunks are compressed.
+    pub compression: TraceCompression,
+    /// What each record keeps beyond its inputs and brief, and how often the scene is written.
+    pub policy: RecordPolicy,
 }
 
 impl Default for TraceOptions {
     fn default() -> Self {
-        Self { queue: QUEUE, mode: DEFAULT_MODE }
+        Self {
+            queue: QUEUE,
+            mode: DEFAULT_MODE,
+            compression: TraceCompression::default(),
+            policy: RecordPolicy::default(),
+        }
+    }
+}
+
+impl TraceOptions {
+    /// Refuses a file mode beyond the permission bits, a zstd level outside 1 to 19 and a
+    /// policy [`RecordPolicy::validate`] refuses.
+    pub fn validate(&self) -> Result<(), TraceError> {
+        if self.mode > 0o777 {
+            return Err(TraceError::Mode(self.mode));
+        }
+        if let TraceCompression::Zstd { level } = self.compression {
+            if !(1..=19).contains(&level) {
+                return Err(TraceError::Level(level));
+            }
+        }
+        self.policy.validate().map_err(TraceError::Policy)
     }
 }
 
@@ -67,7 +132,7 @@ pub(crate) const POLL_EVERY: Duration = Duration::from_millis(20);
 /// Why the trace could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum TraceError {
-    /// The file could not be created.
+    /// The file (or the directory) could not be created.
     #[error("cannot create trace {path}")]
     Create {
         /// The path.
@@ -78,6 +143,15 @@ pub enum TraceError {
     /// A file mode beyond the permission bits.
     #[error("trace file mode {0:#o} is not permission bits (at most 0o777)")]
     Mode(u32),
+    /// A zstd level outside 1 to 19.
+    #[error("zstd level {0} is outside 1 to 19")]
+    Level(u32),
+    /// A record policy refused.
+    #[error("invalid trace record policy")]
+    Policy(#[source] RecordPolicyError),
+    /// A rotation refused.
+    #[error("invalid trace rotation")]
+    Rotation(#[source] RotationError),
     /// The MCAP writer failed (disk full, ...).
     #[error("writing the trace failed: {0}")]
     Mcap(String),
@@ -94,162 +168,141 @@ pub struct TraceWriter {
     handle: Option<JoinHandle<Result<TraceStats, TraceError>>>,
 }
 
-fn mcap_err(e: impl std::fmt::Display) -> TraceError {
-    TraceError::Mcap(e.to_string())
+/// Where the writer thread writes.
+enum Destination {
+    /// One file, for as long as the writer runs.
+    File,
+    /// A directory of files begun by start time.
+    Dir { dir: PathBuf, rotation: Rotation },
 }
 
-struct Channels {
-    config: u16,
-    solve: u16,
-    scene: u16,
-    stats: u16,
+/// The writer thread's state.
+struct Thread {
+    destination: Destination,
+    options: TraceOptions,
+    file: McapFile,
+    recorder: Recorder,
+    /// Missions by version, from the oldest a record may still name.
+    missions: BTreeMap<u64, Mission>,
+    totals: Totals,
 }
 
-/// Creates a new file with exactly `mode` as its permissions and moves it to `path`.
-///
-/// Whatever stood at `path` is never opened: the file is created new (`O_EXCL`, not following a
-/// symbolic link) beside it under a temporary name, then renamed over `path`, which replaces a
-/// symbolic link or an earlier trace as a directory entry and leaves what it pointed to, or any
-/// other hard link of it, untouched. A daemon running as root with its trace in a shared
-/// directory can therefore not be made to truncate another file.
-fn create_file(path: &Path, mode: u32) -> Result<std::fs::File, TraceError> {
-    use std::os::unix::fs::{OpenOptionsExt, PermissionsExt};
-    let err = |source| TraceError::Create { path: path.to_path_buf(), source };
-    let name = path.file_name().ok_or_else(|| err(std::io::Error::other("the path names no file")))?;
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let mut attempt = 0u32;
-    let (temp, file) = loop {
-        let temp = dir.join(format!(".{}.{}-{attempt}.tmp", name.to_string_lossy(), std::process::id()));
-        // Created with the mode, so it is never readable by others, not even for a moment.
-        let opened = std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .mode(mode)
-            .custom_flags(libc::O_NOFOLLOW)
-            .open(&temp);
-        match opened {
-            Ok(file) => break (temp, file),
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && attempt < 16 => attempt += 1,
-            Err(e) => return Err(err(e)),
-        }
-    };
-    // Set exactly: the umask may have removed bits.
-    let placed =
-        file.set_permissions(std::fs::Permissions::from_mode(mode)).and_then(|()| std::fs::rename(&temp, path));
-    if let Err(e) = placed {
-        let _ = std::fs::remove_file(&temp);
-        return Err(err(e));
-    }
-    Ok(file)
-}
-
-fn open(file: std::fs::File) -> Result<(mcap::Writer<BufWriter<std::fs::File>>, Channels), TraceError> {
-    let mut w = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Lz4))
-        .chunk_size(Some(256 * 1024))
-        .profile("")
-        .library(concat!("cldnav ", env!("CARGO_PKG_VERSION")))
-        .create(BufWriter::new(file))
-        .map_err(mcap_err)?;
-    let none = BTreeMap::new();
-    let channel = |w: &mut mcap::Writer<_>, schema: &str, data: &[u8], topic: &str| -> Result<u16, TraceError> {
-        let id = w.add_schema(schema, "jsonschema", data).map_err(mcap_err)?;
-        w.add_channel(id, topic, "json", &none).map_err(mcap_err)
-    };
-    let channels = Channels {
-        config: channel(&mut w, "cldnav.Config", &schema::config().map_err(mcap_err)?, TOPIC_CONFIG)?,
-        solve: channel(&mut w, "cldnav.Solve", &schema::solve().map_err(mcap_err)?, TOPIC_SOLVE)?,
-        scene: channel(
-            &mut w,
-            "foxglove.SceneUpdate",
-            &serde_json::to_vec(&scene_update_schema()).map_err(mcap_err)?,
-            TOPIC_SCENE,
-        )?,
-        stats: channel(&mut w, "cldnav.TraceStats", &schema::stats().map_err(mcap_err)?, TOPIC_STATS)?,
-    };
-    Ok((w, channels))
-}
-
-fn write_json<W: std::io::Write + std::io::Seek>(
-    w: &mut mcap::Writer<W>,
-    channel: u16,
-    sequence: u32,
-    time_ns: u64,
-    value: &impl serde::Serialize,
-) -> Result<u64, TraceError> {
-    let data = serde_json::to_vec(value).map_err(mcap_err)?;
-    let header =
-        mcap::records::MessageHeader { channel_id: channel, sequence, log_time: time_ns, publish_time: time_ns };
-    w.write_to_known_channel(&header, &data).map_err(mcap_err)?;
-    Ok(data.len() as u64)
-}
-
-fn run_thread(
-    file: std::fs::File,
-    solves: Receiver<Box<SolveRecord>>,
-    configs: Receiver<Box<ConfigRecord>>,
+/// The counts of the files already closed.
+struct Totals {
     dropped: Arc<AtomicU64>,
-) -> Result<TraceStats, TraceError> {
-    let (mut w, ch) = open(file)?;
-    let mut stats = TraceStats::default();
-    let mut missions: BTreeMap<u64, Mission> = BTreeMap::new();
-    let mut last_flush = Instant::now();
-    let mut last_time = 0u64;
-    let drain_configs = |w: &mut mcap::Writer<_>,
-                         stats: &mut TraceStats,
-                         missions: &mut BTreeMap<u64, Mission>,
-                         t: u64|
-     -> Result<(), TraceError> {
-        while let Ok(rec) = configs.try_recv() {
-            write_json(w, ch.config, stats.configs_written as u32, t, &rec)?;
-            stats.configs_written += 1;
-            missions.insert(rec.version, rec.mission);
-        }
+    /// Drops counted when the open file was begun.
+    dropped_before: u64,
+    closed: TraceStats,
+}
+
+impl Totals {
+    /// Finishes `file`, adding its counts.
+    fn close(&mut self, file: McapFile) -> Result<(), TraceError> {
+        let now = self.dropped.load(Ordering::Relaxed);
+        let s = file.finish(now - self.dropped_before)?;
+        self.dropped_before = now;
+        let c = &mut self.closed;
+        c.solves_written += s.solves_written;
+        c.solves_dropped += s.solves_dropped;
+        c.configs_written += s.configs_written;
+        c.plans_kept += s.plans_kept;
+        c.scenes_written += s.scenes_written;
+        c.bytes += s.bytes;
+        c.files += 1;
         Ok(())
-    };
-    loop {
-        let mut disconnected = false;
-        loop {
-            match solves.try_recv() {
-                Ok(rec) => {
-                    last_time = rec.stamp_ns;
-                    drain_configs(&mut w, &mut stats, &mut missions, last_time)?;
-                    write_json(&mut w, ch.solve, stats.solves_written as u32, rec.stamp_ns, &rec)?;
-                    if let Some(mission) = missions.get(&rec.config_version).or_else(|| missions.values().next_back()) {
-                        write_json(
-                            &mut w,
-                            ch.scene,
-                            stats.solves_written as u32,
-                            rec.stamp_ns,
-                            &scene_update(&rec, mission),
-                        )?;
-                    }
-                    stats.solves_written += 1;
-                }
-                Err(TryRecvError::Empty) => break,
-                Err(TryRecvError::Disconnected) => {
-                    disconnected = true;
-                    break;
-                }
+    }
+}
+
+impl Thread {
+    fn config(&mut self, rec: ConfigRecord) -> Result<(), TraceError> {
+        self.file.config(&rec)?;
+        self.missions.insert(rec.version, rec.mission);
+        Ok(())
+    }
+
+    fn solve(&mut self, mut rec: SolveRecord) -> Result<(), TraceError> {
+        // Versions only grow: older missions are named by no record to come.
+        self.missions = self.missions.split_off(&rec.config_version);
+        self.file.ensure_config(rec.config_version, &self.missions)?;
+        let keep = self.recorder.keep(&rec);
+        let mission = self.missions.get(&rec.config_version).or_else(|| self.missions.values().next_back());
+        if let (true, Some(outcome), Some(mission)) = (keep.scene, rec.outcome.as_ref(), mission) {
+            self.file.scene(&rec, &outcome.plan, mission)?;
+        }
+        let controls = rec.outcome.as_ref().map(|o| o.plan.controls.clone()).unwrap_or_default();
+        if !keep.outcome {
+            rec.outcome = None;
+        }
+        self.file.solve(rec, controls)
+    }
+
+    /// Closes the open chunk, and the file too when its limits say so.
+    fn flush(&mut self) -> Result<(), TraceError> {
+        self.file.flush()?;
+        self.rotate_if_due()
+    }
+
+    /// Closes the file and begins the next when it has reached its size or age limit (its size
+    /// grows chunk by chunk, as the MCAP writer closes them).
+    fn rotate_if_due(&mut self) -> Result<(), TraceError> {
+        let Destination::Dir { dir, rotation } = &self.destination else { return Ok(()) };
+        if !rotation.due(self.file.bytes(), self.file.opened.elapsed()) {
+            return Ok(());
+        }
+        let next = McapFile::create(&trace_dir::next_path(dir), self.options.mode, self.options.compression)?;
+        let done = std::mem::replace(&mut self.file, next);
+        self.totals.close(done)?;
+        if let Some(keep) = rotation.keep_bytes {
+            // Room for the file just begun to grow to its own limit.
+            match trace_dir::sweep(dir, keep.saturating_sub(rotation.max_bytes.unwrap_or(0)), &self.file.path) {
+                Ok(n) => self.totals.closed.files_removed += n,
+                Err(e) => tracing::warn!(dir = %dir.display(), error = %e, "trace retention: cannot remove old files"),
             }
         }
-        drain_configs(&mut w, &mut stats, &mut missions, last_time)?;
-        if last_flush.elapsed() >= FLUSH_EVERY {
-            w.flush().map_err(mcap_err)?;
-            last_flush = Instant::now();
-        }
-        if disconnected {
-            break;
-        }
-        std::thread::sleep(POLL_EVERY);
+        tracing::info!(file = %self.file.path.display(), "trace file begun");
+        Ok(())
     }
-    drain_configs(&mut w, &mut stats, &mut missions, last_time)?;
-    stats.solves_dropped = dropped.load(Ordering::Relaxed);
-    write_json(&mut w, ch.stats, 0, last_time, &stats)?;
-    w.finish().map_err(mcap_err)?;
-    let file = w.into_inner().into_inner().map_err(|e| mcap_err(e.error()))?;
-    stats.bytes = file.metadata().map_or(0, |m| m.len());
-    Ok(stats)
+
+    fn run(
+        mut self,
+        solves: Receiver<Box<SolveRecord>>,
+        configs: Receiver<Box<ConfigRecord>>,
+    ) -> Result<TraceStats, TraceError> {
+        let mut last_flush = Instant::now();
+        loop {
+            let mut disconnected = false;
+            loop {
+                match solves.try_recv() {
+                    Ok(rec) => {
+                        while let Ok(c) = configs.try_recv() {
+                            self.config(*c)?;
+                        }
+                        self.solve(*rec)?;
+                        self.rotate_if_due()?;
+                    }
+                    Err(TryRecvError::Empty) => break,
+                    Err(TryRecvError::Disconnected) => {
+                        disconnected = true;
+                        break;
+                    }
+                }
+            }
+            while let Ok(c) = configs.try_recv() {
+                self.config(*c)?;
+            }
+            if disconnected {
+                break;
+            }
+            if last_flush.elapsed() >= FLUSH_EVERY {
+                self.flush()?;
+                last_flush = Instant::now();
+            }
+            std::thread::sleep(POLL_EVERY);
+        }
+        let Thread { file, mut totals, .. } = self;
+        totals.close(file)?;
+        Ok(totals.closed)
+    }
 }
 
 impl TraceWriter {
@@ -262,22 +315,40 @@ impl TraceWriter {
     /// Creates the file with `options.mode` and starts the writer thread with a solve queue of
     /// `options.queue`.
     pub fn create_with(path: &Path, options: &TraceOptions) -> Result<Self, TraceError> {
-        let mode = options.mode;
-        if mode > 0o777 {
-            return Err(TraceError::Mode(mode));
-        }
+        options.validate()?;
         // Fail here, not in the thread, when the file cannot be created.
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|source| TraceError::Create { path: path.to_path_buf(), source })?;
         }
-        let file = create_file(path, mode)?;
+        let file = McapFile::create(path, options.mode, options.compression)?;
+        Self::start(Destination::File, file, options)
+    }
+
+    /// Writes into the directory `dir` (created if missing): a file per start time, closed and
+    /// begun anew at `rotation`'s limits, the oldest removed beyond its total.
+    pub fn create_in(dir: &Path, options: &TraceOptions, rotation: &Rotation) -> Result<Self, TraceError> {
+        options.validate()?;
+        rotation.validate().map_err(TraceError::Rotation)?;
+        std::fs::create_dir_all(dir).map_err(|source| TraceError::Create { path: dir.to_path_buf(), source })?;
+        let file = McapFile::create(&trace_dir::next_path(dir), options.mode, options.compression)?;
+        Self::start(Destination::Dir { dir: dir.to_path_buf(), rotation: *rotation }, file, options)
+    }
+
+    fn start(destination: Destination, file: McapFile, options: &TraceOptions) -> Result<Self, TraceError> {
         let (solve_tx, solve_rx) = mpsc::sync_channel(options.queue.max(1));
         let (config_tx, config_rx) = mpsc::channel();
         let dropped = Arc::new(AtomicU64::new(0));
-        let d = dropped.clone();
+        let thread = Thread {
+            destination,
+            options: *options,
+            file,
+            recorder: Recorder::new(options.policy),
+            missions: BTreeMap::new(),
+            totals: Totals { dropped: dropped.clone(), dropped_before: 0, closed: TraceStats::default() },
+        };
         let handle = std::thread::Builder::new()
             .name("cldnav-trace".into())
-            .spawn(move || run_thread(file, solve_rx, config_rx, d))
+            .spawn(move || thread.run(solve_rx, config_rx))
             .map_err(|e| TraceError::Mcap(format!("cannot start the writer thread: {e}")))?;
         Ok(Self { solves: Some(solve_tx), configs: Some(config_tx), dropped, handle: Some(handle) })
     }
@@ -308,7 +379,7 @@ impl TraceWriter {
     }
 
     /// Stops the thread after it has written everything queued, writes the summary and index,
-    /// and returns the counts.
+    /// and returns the counts (summed over the files, for a directory).
     pub fn finish(mut self) -> Result<TraceStats, TraceError> {
         self.solves.take();
         self.configs.take();

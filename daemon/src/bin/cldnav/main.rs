@@ -12,6 +12,7 @@ use std::process::ExitCode;
 use clap::builder::{PossibleValue, TypedValueParser};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use cldnav::planner::scheme::Scheme;
+use trace_flags::{TraceDirFlags, TraceFlags};
 
 mod bench;
 mod campaign;
@@ -22,6 +23,7 @@ mod serve;
 mod sim;
 mod solve;
 mod trace;
+mod trace_flags;
 
 #[derive(Parser)]
 #[command(name = "cldnav", version, about = "Communication-and-learning dual-driven navigation planner")]
@@ -187,9 +189,10 @@ struct DaemonArgs {
     /// its place; without it the daemon refuses to start and names the running one.
     #[arg(long)]
     takeover: bool,
-    /// Permissions of the trace file, octal (it holds the site's map and sensor positions).
-    #[arg(long, value_parser = cldnav::trace::writer::parse_mode, default_value = "600")]
-    trace_mode: u32,
+    #[command(flatten)]
+    trace_dir: TraceDirFlags,
+    #[command(flatten)]
+    trace_flags: TraceFlags,
     /// What the daemon plans around until the first obstacle sample arrives: the scenario's
     /// obstacles, only its static ones (its movers are perception's to report), or none.
     #[arg(long, value_enum, default_value = "scenario")]
@@ -236,7 +239,7 @@ struct DemoArgs {
     /// Directory for the daemon's log, the trace and the summary.
     #[arg(long, default_value = "out/demo")]
     out: PathBuf,
-    /// Do not record the MCAP trace (it is on by default: DIR/trace.mcap).
+    /// Do not record the MCAP trace (it is on by default: DIR/trace.mcap, or --trace-dir).
     #[arg(long)]
     no_trace: bool,
     /// Soak mode: drive laps of the mission (back to the start at the goal) for this many
@@ -244,9 +247,10 @@ struct DemoArgs {
     /// largest gap between plans (e.g. --rate-hz 50 --duration 600).
     #[arg(long, value_name = "SECONDS")]
     duration: Option<f64>,
-    /// Permissions of the trace file, octal (it holds the site's map and sensor positions).
-    #[arg(long, value_parser = cldnav::trace::writer::parse_mode, default_value = "600")]
-    trace_mode: u32,
+    #[command(flatten)]
+    trace_dir: TraceDirFlags,
+    #[command(flatten)]
+    trace_flags: TraceFlags,
     /// Where the obstacles the robot publishes come from: `truth` (true shapes and reported
     /// motions), `lidar` (the static map plus what the perception crate makes of the
     /// scenario's simulated lidar's scans) or `lidar-unmapped` (the scans only).
@@ -312,9 +316,8 @@ struct SimArgs {
     /// FILE-<scheme>.mcap (or FILE-<weight>=<value>.mcap for a sweep).
     #[arg(long)]
     trace: Option<PathBuf>,
-    /// Permissions of the trace files, octal (they hold the site's map and sensor positions).
-    #[arg(long, value_parser = cldnav::trace::writer::parse_mode, default_value = "600")]
-    trace_mode: u32,
+    #[command(flatten)]
+    trace_flags: TraceFlags,
 }
 
 #[derive(Args)]
@@ -422,7 +425,7 @@ enum BenchCommand {
 enum TraceCommand {
     /// Counts, time span, statuses, solve-time percentiles, clearance, data, drops.
     Summary {
-        /// The trace.
+        /// The trace: a file, or a --trace-dir directory (its files in time order, as one run).
         file: PathBuf,
         /// One JSON object instead of text.
         #[arg(long)]
@@ -431,7 +434,7 @@ enum TraceCommand {
     /// Re-solve every record with the recorded configuration (or a changed one) and report how
     /// far the new plans are from the recorded ones.
     Replay {
-        /// The trace.
+        /// The trace: a file, or a --trace-dir directory (its files in time order, as one run).
         file: PathBuf,
         /// Plan with this scheme instead.
         #[arg(long, value_parser = SchemeParser::<SchemeArg>::new())]
@@ -445,7 +448,7 @@ enum TraceCommand {
     },
     /// Write DIR/solves.csv and DIR/plan_steps.csv.
     Export {
-        /// The trace.
+        /// The trace: a file, or a --trace-dir directory (its files in time order, as one run).
         file: PathBuf,
         /// Directory to write.
         #[arg(long)]

@@ -2,7 +2,7 @@
 //! process and a simulated robot driving with its plans).
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, ExitStatus};
 use std::time::Duration;
 
@@ -36,13 +36,16 @@ pub fn daemon(args: DaemonArgs) -> Result<bool> {
     // Claim the prefix before the trace file is created: a refused second daemon must not
     // truncate the running one's trace.
     let claimed = cldnav::service::claim(&settings)?;
-    let mut tracer = match &args.trace {
-        Some(path) => Some(cldnav::trace::DaemonTracer::new(cldnav::trace::TraceWriter::create_with(
-            path,
-            &cldnav::trace::TraceOptions { mode: args.trace_mode, ..Default::default() },
-        )?)),
-        None => None,
+    let options = args.trace_flags.options(cldnav::trace::writer::QUEUE)?;
+    let writer = match (&args.trace, &args.trace_dir.trace_dir) {
+        (Some(_), Some(_)) => {
+            return Err(anyhow!("--trace and --trace-dir exclude each other: one file, or a directory"))
+        }
+        (Some(path), None) => Some(cldnav::trace::TraceWriter::create_with(path, &options)?),
+        (None, Some(dir)) => Some(cldnav::trace::TraceWriter::create_in(dir, &options, &args.trace_dir.rotation()?)?),
+        (None, None) => None,
     };
+    let mut tracer = writer.map(cldnav::trace::DaemonTracer::new);
     let initial = match args.initial_obstacles {
         InitialObstacles::Scenario => sc.obstacles,
         InitialObstacles::Static => sc.static_obstacles(),
@@ -57,8 +60,11 @@ pub fn daemon(args: DaemonArgs) -> Result<bool> {
         let stats = t.finish()?;
         tracing::info!(
             written = stats.solves_written,
+            plans_kept = stats.plans_kept,
             dropped = stats.solves_dropped,
             bytes = stats.bytes,
+            files = stats.files,
+            files_removed = stats.files_removed,
             "trace finished"
         );
     }
@@ -81,7 +87,7 @@ pub fn demo(args: DemoArgs, out: &mut dyn Write) -> Result<bool> {
     let dir = &args.out;
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let prefix = format!("cldnav-demo-{}", std::process::id());
-    let trace_path = (!args.no_trace).then(|| dir.join("trace.mcap"));
+    let trace_path = (!args.no_trace && args.trace_dir.trace_dir.is_none()).then(|| dir.join("trace.mcap"));
     // A robot that sees through its lidar tells the daemon every mover itself: the daemon starts
     // from the scenario's static obstacles (or none, unmapped), never from the movers' truth.
     let initial = match args.perception {
@@ -89,8 +95,17 @@ pub fn demo(args: DemoArgs, out: &mut dyn Write) -> Result<bool> {
         PerceptionArg::Lidar => InitialObstacles::Static,
         PerceptionArg::LidarUnmapped => InitialObstacles::None,
     };
-    let trace = trace_path.as_deref().map(|p| (p, args.trace_mode));
-    let mut child = spawn_daemon(&args.scenario, &prefix, initial, dir, trace)?;
+    let mut trace_args = Vec::new();
+    if let Some(p) = &trace_path {
+        trace_args.extend(["--trace".into(), p.into()]);
+    }
+    if !args.no_trace {
+        args.trace_dir.rotation()?;
+        args.trace_flags.options(cldnav::trace::writer::QUEUE)?;
+        trace_args.extend(args.trace_dir.to_args());
+        trace_args.extend(args.trace_flags.to_args());
+    }
+    let mut child = spawn_daemon(&args.scenario, &prefix, initial, dir, &trace_args)?;
     let result = drive(&sc, &prefix, rate_hz, &args, child.id());
     // SIGINT: the daemon's iceoryx2 signal handling stops its loop and it shuts down cleanly.
     let _ = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status();
@@ -104,22 +119,24 @@ pub fn demo(args: DemoArgs, out: &mut dyn Write) -> Result<bool> {
         "  wrote {}, {}{}",
         summary_path.display(),
         dir.join("daemon.log").display(),
-        match &trace_path {
-            Some(p) => format!(" and {} (cldnav trace summary {0})", p.display()),
-            None => String::new(),
+        match (&trace_path, &args.trace_dir.trace_dir) {
+            (Some(p), _) => format!(" and {} (cldnav trace summary {0})", p.display()),
+            (None, Some(d)) if !args.no_trace =>
+                format!(" and the trace in {} (cldnav trace summary {0})", d.display()),
+            _ => String::new(),
         }
     )?;
     Ok(summary.succeeded())
 }
 
-/// `cldnav daemon --scenario S --prefix P --initial-obstacles I [--trace FILE --trace-mode MODE]`,
+/// `cldnav daemon --scenario S --prefix P --initial-obstacles I` with the trace flags `trace`,
 /// this binary, logging into DIR/daemon.log.
 fn spawn_daemon(
     scenario: &str,
     prefix: &str,
     initial: InitialObstacles,
     dir: &Path,
-    trace: Option<(&Path, u32)>,
+    trace: &[std::ffi::OsString],
 ) -> Result<Child> {
     let log_path = dir.join("daemon.log");
     let log = std::fs::File::create(&log_path).with_context(|| format!("creating {}", log_path.display()))?;
@@ -130,12 +147,7 @@ fn spawn_daemon(
             .iter()
             .map(Into::into)
             .collect();
-    if let Some((path, mode)) = trace {
-        args.push("--trace".into());
-        args.push(PathBuf::from(path).into());
-        args.push("--trace-mode".into());
-        args.push(format!("{mode:o}").into());
-    }
+    args.extend(trace.iter().cloned());
     std::process::Command::new(exe)
         .args(&args)
         .stdout(log.try_clone()?)

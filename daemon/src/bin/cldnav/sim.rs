@@ -45,7 +45,7 @@ pub fn sim(args: SimArgs, out: &mut dyn Write) -> Result<bool> {
                     &limits,
                     s.name(),
                     trace_path(trace, s.name(), several).as_deref(),
-                    args.trace_mode,
+                    &args.trace_flags,
                 )?);
             }
             let files = report::write_comparison(&args.out, &base, &runs)?;
@@ -66,7 +66,7 @@ pub fn sim(args: SimArgs, out: &mut dyn Write) -> Result<bool> {
                     &limits,
                     &label,
                     trace_path(trace, &label, true).as_deref(),
-                    args.trace_mode,
+                    &args.trace_flags,
                 )?;
                 runs.push(SweepRun { value, run });
             }
@@ -85,7 +85,7 @@ fn run_with_progress(
     limits: &RunLimits,
     label: &str,
     trace: Option<&Path>,
-    trace_mode: u32,
+    trace_flags: &crate::TraceFlags,
 ) -> Result<SchemeRun> {
     let m = &sc.mission;
     let start = cldnav::model::kinematics::position(&sc.start);
@@ -96,7 +96,7 @@ fn run_with_progress(
             .progress_chars("=> "),
     );
     let mut step = 0usize;
-    let options = cldnav::trace::TraceOptions { queue: 1 << 16, mode: trace_mode };
+    let options = trace_flags.options(1 << 16)?;
     let writer = trace.map(|p| cldnav::trace::TraceWriter::create_with(p, &options)).transpose()?;
     let run = closed_loop::run_traced(sc, limits, writer.as_ref(), |rec, _, to_goal| {
         step += 1;

@@ -51,7 +51,7 @@ fn write(path: &std::path::Path, sc: &Scenario, recs: &[SolveRecord]) {
 }
 
 fn write_with(path: &std::path::Path, sc: &Scenario, recs: &[SolveRecord], options: &TraceOptions) {
-    let w = TraceWriter::create_with(path, &TraceOptions { queue: 4096, ..*options }).unwrap();
+    let w = TraceWriter::create_with(path, &TraceOptions { queue: 4096, ..options.clone() }).unwrap();
     w.config(ConfigRecord { version: 1, mission: sc.mission.clone() });
     for r in recs {
         assert!(w.solve(r.clone()));

@@ -9,7 +9,10 @@ use std::time::Instant;
 use super::foxglove::{scene_update, scene_update_schema};
 use super::record::{ConfigRecord, SolveRecord, TraceStats, TOPIC_CONFIG, TOPIC_SCENE, TOPIC_SOLVE, TOPIC_STATS};
 use super::schema;
-use super::writer::{TraceCompression, TraceError};
+use super::writer::{TraceCompression, TraceError, TraceOptions};
+
+/// Name of the MCAP metadata record that says which robot a file is of.
+pub(crate) const METADATA: &str = "cldnav";
 use crate::model::kinematics::Control;
 use crate::planner::mission::Mission;
 use crate::planner::Plan;
@@ -80,24 +83,29 @@ pub(crate) fn create_file(path: &Path, mode: u32) -> Result<std::fs::File, Trace
 }
 
 impl McapFile {
-    /// Creates `path` (see [`create_file`]) and writes the header, schemas and channels.
-    pub(crate) fn create(path: &Path, mode: u32, compression: TraceCompression) -> Result<Self, TraceError> {
-        let file = create_file(path, mode)?;
+    /// Creates `path` (see [`create_file`]) and writes the header, the robot's metadata, the
+    /// schemas and the channels.
+    pub(crate) fn create(path: &Path, options: &TraceOptions) -> Result<Self, TraceError> {
+        let file = create_file(path, options.mode)?;
         let probe = file.try_clone().map_err(|source| TraceError::Create { path: path.to_path_buf(), source })?;
-        let options = mcap::WriteOptions::new().chunk_size(Some(256 * 1024)).profile("");
-        let options = match compression {
+        let write = mcap::WriteOptions::new().chunk_size(Some(256 * 1024)).profile("");
+        let write = match options.compression {
             // No compression threads of zstd's own: this thread compresses, and on a two-core
             // robot a pool would compete with the solver.
             TraceCompression::Zstd { level } => {
-                options.compression(Some(mcap::Compression::Zstd)).compression_level(level).compression_threads(0)
+                write.compression(Some(mcap::Compression::Zstd)).compression_level(level).compression_threads(0)
             }
-            TraceCompression::Lz4 => options.compression(Some(mcap::Compression::Lz4)),
-            TraceCompression::None => options.compression(None),
+            TraceCompression::Lz4 => write.compression(Some(mcap::Compression::Lz4)),
+            TraceCompression::None => write.compression(None),
         };
-        let mut w = options
+        let mut w = write
             .library(concat!("cldnav ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
             .map_err(mcap_err)?;
+        if let Some(robot) = &options.robot {
+            let metadata = BTreeMap::from([("robot".to_string(), robot.clone())]);
+            w.write_metadata(&mcap::records::Metadata { name: METADATA.into(), metadata }).map_err(mcap_err)?;
+        }
         let none = BTreeMap::new();
         let channel = |w: &mut mcap::Writer<_>, schema: &str, data: &[u8], topic: &str| -> Result<u16, TraceError> {
             let id = w.add_schema(schema, "jsonschema", data).map_err(mcap_err)?;

@@ -15,6 +15,7 @@
 pub(crate) mod foxglove;
 mod mcap_file;
 mod outcome_brief;
+pub mod parquet_export;
 mod plan_digest;
 pub mod reader;
 pub mod record;

@@ -42,6 +42,9 @@ pub struct Trace {
     pub solves: Vec<SolveRecord>,
     /// The writer's counts (absent in a trace cut short).
     pub stats: Option<TraceStats>,
+    /// The robot the file is of, from its `cldnav` metadata record (absent in traces that have
+    /// none: the simulator's, and those written before it existed).
+    pub robot: Option<String>,
     /// Whether the file ends early (no summary, or a damaged record).
     pub cut_short: bool,
     /// What ended the read early, if anything.
@@ -147,6 +150,7 @@ const OP_FOOTER: u8 = 0x02;
 const OP_CHUNK: u8 = 0x06;
 const OP_CHANNEL: u8 = 0x04;
 const OP_MESSAGE: u8 = 0x05;
+const OP_METADATA: u8 = 0x0c;
 /// The opcodes MCAP defines (header 0x01 to data end 0x0f); the mcap crate writes only these.
 const MCAP_OPCODES: std::ops::RangeInclusive<u8> = 0x01..=0x0f;
 /// Opcode and length in front of every record.
@@ -286,6 +290,29 @@ fn channel(body: &[u8]) -> Result<(u16, String), DamageKind> {
     Ok((id, topic.to_string()))
 }
 
+/// A length-prefixed string at the start of `b`, and what follows it.
+fn string(b: &[u8]) -> Option<(String, &[u8])> {
+    let len = le_u32(b)? as usize;
+    let text = b.get(4..)?.get(..len)?;
+    Some((std::str::from_utf8(text).ok()?.to_string(), b.get(4 + len..)?))
+}
+
+/// A `Metadata` record's name and map.
+fn metadata(body: &[u8]) -> Result<(String, BTreeMap<String, String>), DamageKind> {
+    let bad = |reason: &str| DamageKind::Malformed { what: "metadata", reason: reason.to_string() };
+    let (name, rest) = string(body).ok_or_else(|| bad("name runs past the record"))?;
+    let len = le_u32(rest).ok_or_else(|| bad("shorter than its map length"))? as usize;
+    let mut entries = rest.get(4..).and_then(|r| r.get(..len)).ok_or_else(|| bad("map runs past the record"))?;
+    let mut map = BTreeMap::new();
+    while !entries.is_empty() {
+        let (k, r) = string(entries).ok_or_else(|| bad("a key runs past the map"))?;
+        let (v, r) = string(r).ok_or_else(|| bad("a value runs past the map"))?;
+        map.insert(k, v);
+        entries = r;
+    }
+    Ok((name, map))
+}
+
 /// A `Message` record's channel id and data.
 fn message(body: &[u8]) -> Result<(u16, &[u8]), DamageKind> {
     const HEADER: usize = 2 + 4 + 8 + 8;
@@ -394,6 +421,12 @@ pub fn read_bytes(bytes: &[u8], name: &str) -> Result<Trace, TraceReadError> {
         let parsed = match opcode {
             OP_CHANNEL => channel(body).map(|(id, topic)| {
                 topics.entry(id).or_insert(topic);
+                None
+            }),
+            OP_METADATA => metadata(body).map(|(name, map)| {
+                if name == super::mcap_file::METADATA {
+                    trace.robot = map.get("robot").cloned().or(trace.robot.take());
+                }
                 None
             }),
             OP_MESSAGE => message(body).map(Some),
@@ -518,6 +551,17 @@ mod tests {
         assert!(channel(&[1, 0, 0, 0, 255, 255, 255, 255, b'x']).is_err());
         assert!(matches!(channel(&[1, 0, 0, 0, 1, 0, 0, 0, b'x']), Ok((1, t)) if t == "x"));
         assert!(message(&[0; 21]).is_err());
+        let mut m = Vec::new();
+        for part in [&b"cldnav"[..], b"robot", b"r1"] {
+            m.extend_from_slice(&(part.len() as u32).to_le_bytes());
+            m.extend_from_slice(part);
+        }
+        m.splice(10..10, 15u32.to_le_bytes());
+        let (name, map) = metadata(&m).unwrap();
+        assert_eq!((name.as_str(), map.get("robot").map(String::as_str)), ("cldnav", Some("r1")));
+        assert!(metadata(&m[..m.len() - 1]).is_err());
+        m[10] = 200;
+        assert!(metadata(&m).is_err(), "a map longer than the record");
         assert!(matches!(message(&[0; 23]), Ok((0, d)) if d.len() == 1));
     }
 }

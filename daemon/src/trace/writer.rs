@@ -75,7 +75,7 @@ impl std::str::FromStr for TraceCompression {
 }
 
 /// How a trace is written.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct TraceOptions {
     /// Capacity of the solve queue.
     pub queue: usize,
@@ -85,6 +85,9 @@ pub struct TraceOptions {
     pub compression: TraceCompression,
     /// What each record keeps beyond its inputs and brief, and how often the scene is written.
     pub policy: RecordPolicy,
+    /// The robot the trace is of (the daemon's service prefix), written into every file as the
+    /// MCAP metadata record `cldnav` (`robot`), for a fleet's tables.
+    pub robot: Option<String>,
 }
 
 impl Default for TraceOptions {
@@ -94,6 +97,7 @@ impl Default for TraceOptions {
             mode: DEFAULT_MODE,
             compression: TraceCompression::default(),
             policy: RecordPolicy::default(),
+            robot: None,
         }
     }
 }
@@ -249,7 +253,7 @@ impl Thread {
         if !rotation.due(self.file.bytes(), self.file.opened.elapsed()) {
             return Ok(());
         }
-        let next = McapFile::create(&trace_dir::next_path(dir), self.options.mode, self.options.compression)?;
+        let next = McapFile::create(&trace_dir::next_path(dir), &self.options)?;
         let done = std::mem::replace(&mut self.file, next);
         self.totals.close(done)?;
         if let Some(keep) = rotation.keep_bytes {
@@ -320,7 +324,7 @@ impl TraceWriter {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|source| TraceError::Create { path: path.to_path_buf(), source })?;
         }
-        let file = McapFile::create(path, options.mode, options.compression)?;
+        let file = McapFile::create(path, options)?;
         Self::start(Destination::File, file, options)
     }
 
@@ -330,7 +334,7 @@ impl TraceWriter {
         options.validate()?;
         rotation.validate().map_err(TraceError::Rotation)?;
         std::fs::create_dir_all(dir).map_err(|source| TraceError::Create { path: dir.to_path_buf(), source })?;
-        let file = McapFile::create(&trace_dir::next_path(dir), options.mode, options.compression)?;
+        let file = McapFile::create(&trace_dir::next_path(dir), options)?;
         Self::start(Destination::Dir { dir: dir.to_path_buf(), rotation: *rotation }, file, options)
     }
 
@@ -340,7 +344,7 @@ impl TraceWriter {
         let dropped = Arc::new(AtomicU64::new(0));
         let thread = Thread {
             destination,
-            options: *options,
+            options: options.clone(),
             file,
             recorder: Recorder::new(options.policy),
             missions: BTreeMap::new(),

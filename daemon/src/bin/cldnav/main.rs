@@ -453,7 +453,24 @@ enum TraceCommand {
         /// Directory to write.
         #[arg(long)]
         out: PathBuf,
+        /// `csv`: DIR/solves.csv and DIR/plan_steps.csv. `parquet`: DIR/solves/ and
+        /// DIR/plan_steps/, partitioned robot=<id>/date=<yyyy-mm-dd>/ (zstd).
+        #[arg(long, value_enum, default_value = "csv")]
+        format: ExportFormat,
+        /// The robot's id in the Parquet tables (default: the one each trace records, the
+        /// daemon's prefix, or "unknown").
+        #[arg(long)]
+        robot: Option<String>,
     },
+}
+
+/// `trace export --format`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ExportFormat {
+    /// Two CSV files.
+    Csv,
+    /// Two Parquet tables, partitioned Hive-style.
+    Parquet,
 }
 
 #[derive(Subcommand)]

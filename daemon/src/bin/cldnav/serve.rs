@@ -36,7 +36,10 @@ pub fn daemon(args: DaemonArgs) -> Result<bool> {
     // Claim the prefix before the trace file is created: a refused second daemon must not
     // truncate the running one's trace.
     let claimed = cldnav::service::claim(&settings)?;
-    let options = args.trace_flags.options(cldnav::trace::writer::QUEUE)?;
+    let options = cldnav::trace::TraceOptions {
+        robot: Some(args.prefix.clone()),
+        ..args.trace_flags.options(cldnav::trace::writer::QUEUE)?
+    };
     let writer = match (&args.trace, &args.trace_dir.trace_dir) {
         (Some(_), Some(_)) => {
             return Err(anyhow!("--trace and --trace-dir exclude each other: one file, or a directory"))

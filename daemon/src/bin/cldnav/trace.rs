@@ -9,7 +9,9 @@ use cldnav::trace::replay::ReplayReport;
 use cldnav::trace::summary::{CsvExport, SummaryBuilder};
 use cldnav::trace::Trace;
 
-use crate::TraceCommand;
+use cldnav::trace::parquet_export::ParquetExport;
+
+use crate::{ExportFormat, TraceCommand};
 
 /// Runs one trace subcommand; `Ok(false)` (exit code 2) for a damaged file, after reporting
 /// what reads before the damage (a file merely cut short is not a failure). A directory is read
@@ -18,7 +20,10 @@ pub fn trace(what: TraceCommand, out: &mut dyn Write) -> Result<bool> {
     match what {
         TraceCommand::Summary { file, json } => summary(&file, json, out),
         TraceCommand::Replay { file, scheme, set, json } => replay(&file, scheme.map(Into::into), &set, json, out),
-        TraceCommand::Export { file, out: dir } => export(&file, &dir, out),
+        TraceCommand::Export { file, out: dir, format: ExportFormat::Csv, .. } => export(&file, &dir, out),
+        TraceCommand::Export { file, out: dir, format: ExportFormat::Parquet, robot } => {
+            export_parquet(&file, &dir, robot, out)
+        }
     }
 }
 
@@ -51,6 +56,25 @@ fn export(path: &Path, dir: &Path, out: &mut dyn Write) -> Result<bool> {
     })?;
     let (a, b) = csv.finish()?;
     writeln!(out, "wrote {} and {}{}", a.display(), b.display(), if cut { " (the trace was cut short)" } else { "" })?;
+    Ok(intact)
+}
+
+fn export_parquet(path: &Path, dir: &Path, robot: Option<String>, out: &mut dyn Write) -> Result<bool> {
+    let mut pq = ParquetExport::new(dir, robot);
+    let mut cut = false;
+    let intact = for_each_file(path, |p, t| {
+        cut |= t.cut_short;
+        Ok(pq.add(t, &file_name(p))?)
+    })?;
+    writeln!(
+        out,
+        "wrote {} solves and {} plan steps into {} Parquet files under {}{}",
+        pq.rows.0,
+        pq.rows.1,
+        pq.written.len(),
+        dir.display(),
+        if cut { " (the trace was cut short)" } else { "" }
+    )?;
     Ok(intact)
 }
 

@@ -36,6 +36,7 @@ impl TraceFlags {
             mode: self.trace_mode,
             compression: self.trace_compression,
             policy: RecordPolicy { plan_every: self.trace_plan_every, scene_hz: self.trace_scene_hz },
+            robot: None,
         };
         options.validate()?;
         Ok(options)

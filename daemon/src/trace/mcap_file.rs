@@ -141,7 +141,7 @@ impl McapFile {
         sequence: u64,
         time_ns: u64,
         value: &impl serde::Serialize,
-    ) -> Result<(), TraceError> {
+    ) -> Result<Vec<u8>, TraceError> {
         let data = serde_json::to_vec(value).map_err(mcap_err)?;
         let header = mcap::records::MessageHeader {
             channel_id: channel,
@@ -151,38 +151,40 @@ impl McapFile {
         };
         self.w.write_to_known_channel(&header, &data).map_err(mcap_err)?;
         self.last_time = self.last_time.max(time_ns);
-        Ok(())
+        Ok(data)
     }
 
-    /// Writes a configuration record (also one written into an earlier file).
-    pub(crate) fn config(&mut self, rec: &ConfigRecord) -> Result<(), TraceError> {
+    /// Writes a configuration record (also one written into an earlier file); returns its JSON.
+    pub(crate) fn config(&mut self, rec: &ConfigRecord) -> Result<Vec<u8>, TraceError> {
         let time = self.last_time;
-        self.write_json(self.ch.config, self.stats.configs_written, time, rec)?;
+        let data = self.write_json(self.ch.config, self.stats.configs_written, time, rec)?;
         self.stats.configs_written += 1;
         self.configs.insert(rec.version);
-        Ok(())
+        Ok(data)
     }
 
     /// Writes the configuration `version` from `missions` unless this file has it: every record
     /// of a file finds its mission in the same file.
     pub(crate) fn ensure_config(&mut self, version: u64, missions: &BTreeMap<u64, Mission>) -> Result<(), TraceError> {
         match missions.get(&version) {
-            Some(m) if !self.configs.contains(&version) => self.config(&ConfigRecord { version, mission: m.clone() }),
+            Some(m) if !self.configs.contains(&version) => {
+                self.config(&ConfigRecord { version, mission: m.clone() }).map(drop)
+            }
             _ => Ok(()),
         }
     }
 
-    /// Writes the scene of `rec`, whose plan is `plan`.
-    pub(crate) fn scene(&mut self, rec: &SolveRecord, plan: &Plan, mission: &Mission) -> Result<(), TraceError> {
+    /// Writes the scene of `rec`, whose plan is `plan`; returns its JSON.
+    pub(crate) fn scene(&mut self, rec: &SolveRecord, plan: &Plan, mission: &Mission) -> Result<Vec<u8>, TraceError> {
         let scene = scene_update(rec, plan, mission);
-        self.write_json(self.ch.scene, self.stats.scenes_written, rec.stamp_ns, &scene)?;
+        let data = self.write_json(self.ch.scene, self.stats.scenes_written, rec.stamp_ns, &scene)?;
         self.stats.scenes_written += 1;
-        Ok(())
+        Ok(data)
     }
 
     /// Writes a solve record whose plan has `controls`; its warm start's controls are left out
     /// when they are, bit for bit, those of the record before it in this file.
-    pub(crate) fn solve(&mut self, mut rec: SolveRecord, controls: Vec<Control>) -> Result<(), TraceError> {
+    pub(crate) fn solve(&mut self, mut rec: SolveRecord, controls: Vec<Control>) -> Result<Vec<u8>, TraceError> {
         if let Some((sequence, last)) = &self.last_plan {
             let w = &rec.warm.previous_controls;
             let same = !w.is_empty()
@@ -194,10 +196,10 @@ impl McapFile {
             }
         }
         self.last_plan = Some((rec.plan_sequence, controls));
-        self.write_json(self.ch.solve, self.stats.solves_written, rec.stamp_ns, &rec)?;
+        let data = self.write_json(self.ch.solve, self.stats.solves_written, rec.stamp_ns, &rec)?;
         self.stats.solves_written += 1;
         self.stats.plans_kept += u64::from(rec.outcome.is_some());
-        Ok(())
+        Ok(data)
     }
 
     /// Closes the open chunk: everything written so far survives a crash.

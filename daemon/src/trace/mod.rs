@@ -13,6 +13,7 @@
 //! - `/cldnav/trace_stats` (`cldnav.TraceStats`): records written and dropped, at shutdown.
 
 pub(crate) mod foxglove;
+pub mod live_view;
 mod mcap_file;
 mod outcome_brief;
 pub mod parquet_export;
@@ -59,6 +60,11 @@ impl DaemonTracer {
         if !queued {
             tracing::warn!(dropped = self.writer.dropped(), "trace queue full: solve record dropped");
         }
+    }
+
+    /// The writer.
+    pub fn writer(&self) -> &TraceWriter {
+        &self.writer
     }
 
     /// Finishes the file.

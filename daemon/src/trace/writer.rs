@@ -23,6 +23,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use super::live_view::{LiveStats, LiveView, LiveViewError};
 use super::mcap_file::McapFile;
 use super::record::{ConfigRecord, SolveRecord, TraceStats};
 use super::record_policy::{RecordPolicy, RecordPolicyError, Recorder};
@@ -88,6 +89,9 @@ pub struct TraceOptions {
     /// The robot the trace is of (the daemon's service prefix), written into every file as the
     /// MCAP metadata record `cldnav` (`robot`), for a fleet's tables.
     pub robot: Option<String>,
+    /// Serve the scene, solve and configuration messages to Foxglove on this address while
+    /// writing them (`live_view.rs`).
+    pub live: Option<std::net::SocketAddr>,
 }
 
 impl Default for TraceOptions {
@@ -98,6 +102,7 @@ impl Default for TraceOptions {
             compression: TraceCompression::default(),
             policy: RecordPolicy::default(),
             robot: None,
+            live: None,
         }
     }
 }
@@ -156,6 +161,9 @@ pub enum TraceError {
     /// A rotation refused.
     #[error("invalid trace rotation")]
     Rotation(#[source] RotationError),
+    /// The live view could not start.
+    #[error("the live view")]
+    Live(#[source] LiveViewError),
     /// The MCAP writer failed (disk full, ...).
     #[error("writing the trace failed: {0}")]
     Mcap(String),
@@ -170,6 +178,7 @@ pub struct TraceWriter {
     configs: Option<Sender<Box<ConfigRecord>>>,
     dropped: Arc<AtomicU64>,
     handle: Option<JoinHandle<Result<TraceStats, TraceError>>>,
+    live: Option<(Arc<LiveStats>, u16)>,
 }
 
 /// Where the writer thread writes.
@@ -189,6 +198,7 @@ struct Thread {
     /// Missions by version, from the oldest a record may still name.
     missions: BTreeMap<u64, Mission>,
     totals: Totals,
+    live: Option<LiveView>,
 }
 
 /// The counts of the files already closed.
@@ -219,7 +229,10 @@ impl Totals {
 
 impl Thread {
     fn config(&mut self, rec: ConfigRecord) -> Result<(), TraceError> {
-        self.file.config(&rec)?;
+        let data = self.file.config(&rec)?;
+        if let Some(l) = &self.live {
+            l.config(&data);
+        }
         self.missions.insert(rec.version, rec.mission);
         Ok(())
     }
@@ -231,13 +244,20 @@ impl Thread {
         let keep = self.recorder.keep(&rec);
         let mission = self.missions.get(&rec.config_version).or_else(|| self.missions.values().next_back());
         if let (true, Some(outcome), Some(mission)) = (keep.scene, rec.outcome.as_ref(), mission) {
-            self.file.scene(&rec, &outcome.plan, mission)?;
+            let data = self.file.scene(&rec, &outcome.plan, mission)?;
+            if let Some(l) = &self.live {
+                l.scene(&data);
+            }
         }
         let controls = rec.outcome.as_ref().map(|o| o.plan.controls.clone()).unwrap_or_default();
         if !keep.outcome {
             rec.outcome = None;
         }
-        self.file.solve(rec, controls)
+        let data = self.file.solve(rec, controls)?;
+        if let Some(l) = &self.live {
+            l.solve(&data);
+        }
+        Ok(())
     }
 
     /// Closes the open chunk, and the file too when its limits say so.
@@ -339,6 +359,8 @@ impl TraceWriter {
     }
 
     fn start(destination: Destination, file: McapFile, options: &TraceOptions) -> Result<Self, TraceError> {
+        let live = options.live.map(LiveView::start).transpose().map_err(TraceError::Live)?;
+        let live_stats = live.as_ref().map(|l| (l.stats.clone(), l.port()));
         let (solve_tx, solve_rx) = mpsc::sync_channel(options.queue.max(1));
         let (config_tx, config_rx) = mpsc::channel();
         let dropped = Arc::new(AtomicU64::new(0));
@@ -349,12 +371,18 @@ impl TraceWriter {
             recorder: Recorder::new(options.policy),
             missions: BTreeMap::new(),
             totals: Totals { dropped: dropped.clone(), dropped_before: 0, closed: TraceStats::default() },
+            live,
         };
         let handle = std::thread::Builder::new()
             .name("cldnav-trace".into())
             .spawn(move || thread.run(solve_rx, config_rx))
             .map_err(|e| TraceError::Mcap(format!("cannot start the writer thread: {e}")))?;
-        Ok(Self { solves: Some(solve_tx), configs: Some(config_tx), dropped, handle: Some(handle) })
+        Ok(Self { solves: Some(solve_tx), configs: Some(config_tx), dropped, handle: Some(handle), live: live_stats })
+    }
+
+    /// The live view's counts and port, when it runs.
+    pub fn live(&self) -> Option<(&LiveStats, u16)> {
+        self.live.as_ref().map(|(s, p)| (s.as_ref(), *p))
     }
 
     /// Queues a configuration record (never dropped).

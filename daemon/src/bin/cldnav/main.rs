@@ -193,6 +193,11 @@ struct DaemonArgs {
     trace_dir: TraceDirFlags,
     #[command(flatten)]
     trace_flags: TraceFlags,
+    /// Serve the trace's scene, solve and configuration channels to Foxglove over its WebSocket
+    /// protocol on this address while the daemon runs (`--live` alone: 127.0.0.1:8765; port 0
+    /// picks a free one, logged); needs --trace or --trace-dir.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = cldnav::trace::live_view::DEFAULT_ADDR)]
+    live: Option<std::net::SocketAddr>,
     /// What the daemon plans around until the first obstacle sample arrives: the scenario's
     /// obstacles, only its static ones (its movers are perception's to report), or none.
     #[arg(long, value_enum, default_value = "scenario")]
@@ -251,6 +256,9 @@ struct DemoArgs {
     trace_dir: TraceDirFlags,
     #[command(flatten)]
     trace_flags: TraceFlags,
+    /// The daemon's live view for Foxglove on this address (`--live` alone: 127.0.0.1:8765).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = cldnav::trace::live_view::DEFAULT_ADDR)]
+    live: Option<std::net::SocketAddr>,
     /// Where the obstacles the robot publishes come from: `truth` (true shapes and reported
     /// motions), `lidar` (the static map plus what the perception crate makes of the
     /// scenario's simulated lidar's scans) or `lidar-unmapped` (the scans only).

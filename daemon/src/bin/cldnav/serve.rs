@@ -38,8 +38,12 @@ pub fn daemon(args: DaemonArgs) -> Result<bool> {
     let claimed = cldnav::service::claim(&settings)?;
     let options = cldnav::trace::TraceOptions {
         robot: Some(args.prefix.clone()),
+        live: args.live,
         ..args.trace_flags.options(cldnav::trace::writer::QUEUE)?
     };
+    if args.live.is_some() && args.trace.is_none() && args.trace_dir.trace_dir.is_none() {
+        return Err(anyhow!("--live serves what the trace records: give --trace FILE or --trace-dir DIR too"));
+    }
     let writer = match (&args.trace, &args.trace_dir.trace_dir) {
         (Some(_), Some(_)) => {
             return Err(anyhow!("--trace and --trace-dir exclude each other: one file, or a directory"))
@@ -48,6 +52,10 @@ pub fn daemon(args: DaemonArgs) -> Result<bool> {
         (None, Some(dir)) => Some(cldnav::trace::TraceWriter::create_in(dir, &options, &args.trace_dir.rotation()?)?),
         (None, None) => None,
     };
+    if let Some((_, port)) = writer.as_ref().and_then(|w| w.live()) {
+        let host = args.live.map_or_else(String::new, |a| a.ip().to_string());
+        tracing::info!(url = %format!("ws://{host}:{port}"), "live view for Foxglove");
+    }
     let mut tracer = writer.map(cldnav::trace::DaemonTracer::new);
     let initial = match args.initial_obstacles {
         InitialObstacles::Scenario => sc.obstacles,
@@ -60,6 +68,15 @@ pub fn daemon(args: DaemonArgs) -> Result<bool> {
         }
     });
     if let Some(t) = tracer {
+        if let Some((live, _)) = t.writer().live() {
+            let n = |c: &std::sync::atomic::AtomicU64| c.load(std::sync::atomic::Ordering::Relaxed);
+            tracing::info!(
+                solves = n(&live.solves),
+                scenes = n(&live.scenes),
+                configs = n(&live.configs),
+                "live view: messages handed to viewers"
+            );
+        }
         let stats = t.finish()?;
         tracing::info!(
             written = stats.solves_written,
@@ -107,6 +124,9 @@ pub fn demo(args: DemoArgs, out: &mut dyn Write) -> Result<bool> {
         args.trace_flags.options(cldnav::trace::writer::QUEUE)?;
         trace_args.extend(args.trace_dir.to_args());
         trace_args.extend(args.trace_flags.to_args());
+        if let Some(a) = args.live {
+            trace_args.extend(["--live".into(), a.to_string().into()]);
+        }
     }
     let mut child = spawn_daemon(&args.scenario, &prefix, initial, dir, &trace_args)?;
     let result = drive(&sc, &prefix, rate_hz, &args, child.id());

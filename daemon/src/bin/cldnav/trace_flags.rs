@@ -37,6 +37,7 @@ impl TraceFlags {
             compression: self.trace_compression,
             policy: RecordPolicy { plan_every: self.trace_plan_every, scene_hz: self.trace_scene_hz },
             robot: None,
+            live: None,
         };
         options.validate()?;
         Ok(options)

@@ -396,7 +396,11 @@ fn a_rotated_trace_directory_survives_sigkill_and_replays_exactly() {
     let mut client = Client::connect(&prefix).unwrap();
     let mut pose = START;
     let deadline = Instant::now() + Duration::from_secs(120);
-    let files = |dir: &std::path::Path| std::fs::read_dir(dir).map_or(0, |d| d.count());
+    let files = |dir: &std::path::Path| {
+        std::fs::read_dir(dir).map_or(0, |d| {
+            d.filter(|e| e.as_ref().is_ok_and(|e| e.file_name().to_string_lossy().ends_with(".mcap"))).count()
+        })
+    };
     // Drive until the fourth file is begun (each holds a hundred-odd solves).
     while files(&dir) < 4 {
         assert!(Instant::now() < deadline, "no fourth file after 120 s");
@@ -428,6 +432,28 @@ fn a_rotated_trace_directory_survives_sigkill_and_replays_exactly() {
     assert_eq!(r["replayed"], s["solves"], "every record read is replayed");
     assert_eq!(r["exact"], r["replayed"], "every plan bit for bit: {}", r["records"]);
     assert!(r["regenerated"].as_u64().unwrap() > r["compared"].as_u64().unwrap());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Two daemons on one trace directory: the second is refused at start (the first one's
+/// retention would remove its files, and its own the first one's), and the first writes on.
+#[test]
+fn a_second_daemon_on_a_trace_directory_is_refused() {
+    let (pa, pb) = (unique_prefix("dir-a"), unique_prefix("dir-b"));
+    let dir = std::env::temp_dir().join(&pa);
+    let mut first = Daemon::start_with(&pa, &["--trace-dir", dir.to_str().unwrap()]);
+    let mut client = Client::connect(&pa).unwrap();
+    plan_for(&mut client, START, Duration::from_secs(20));
+    let second = Command::new(cldnav_tests::cldnav_bin())
+        .args(["daemon", "--scenario", "factory", "--prefix", &pb, "--trace-dir", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert!(!second.status.success() && err.contains("another cldnav writes into"), "{err}");
+    plan_for(&mut client, START, Duration::from_secs(20));
+    assert!(first.stop());
+    let files: Vec<_> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).collect();
+    assert_eq!(files.iter().filter(|e| e.file_name().to_string_lossy().ends_with(".mcap")).count(), 1);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

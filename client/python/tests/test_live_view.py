@@ -98,11 +98,14 @@ def test_live_needs_a_trace_and_a_free_address(binary, tmp_path):
     run = subprocess.run([str(binary), "daemon", "--prefix", "cldnav-pytest-live-alone", "--live"],
                          capture_output=True, text=True, timeout=30)
     assert run.returncode != 0 and "--trace" in run.stderr, run.stderr
+    kept = tmp_path / "b.mcap"
+    kept.write_bytes(b"an earlier trace")
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         s.listen()
         busy = s.getsockname()[1]
         run = subprocess.run([str(binary), "daemon", "--prefix", "cldnav-pytest-live-busy", "--trace",
-                              str(tmp_path / "b.mcap"), "--live", f"127.0.0.1:{busy}"],
+                              str(kept), "--live", f"127.0.0.1:{busy}"],
                              capture_output=True, text=True, timeout=30)
     assert run.returncode != 0 and "live view" in run.stderr, run.stderr
+    assert kept.read_bytes() == b"an earlier trace", "a refused start leaves the trace as it was"

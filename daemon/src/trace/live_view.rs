@@ -37,7 +37,7 @@ pub enum LiveViewError {
     #[error("the live view's schemas")]
     Schema(#[source] serde_json::Error),
     /// The server refused a channel or could not bind.
-    #[error("cannot serve the live view on {addr}")]
+    #[error("serving on {addr}")]
     Server {
         /// The address.
         addr: SocketAddr,

@@ -34,6 +34,9 @@ pub enum ParquetExportError {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// A `--robot` id that is not a partition value as it stands.
+    #[error("robot id \"{0}\" is not 1 to 128 of A-Z a-z 0-9 . _ - (and not . or ..): a partition directory holds it as given")]
+    Robot(String),
     /// The Parquet writer refused.
     #[error("writing {path} as Parquet")]
     Parquet {
@@ -275,9 +278,14 @@ pub struct ParquetExport {
 }
 
 impl ParquetExport {
-    /// Exports into `out`; `robot` overrides the robot id the traces record.
-    pub fn new(out: &Path, robot: Option<String>) -> Self {
-        Self { out: out.to_path_buf(), robot, written: Vec::new(), rows: (0, 0) }
+    /// Exports into `out`; `robot` overrides the robot id the traces record, and must be a
+    /// partition value as it stands (an id a file records, the daemon's prefix, is written into
+    /// the path with any other character as `_`; its `robot` column keeps it exactly).
+    pub fn new(out: &Path, robot: Option<String>) -> Result<Self, ParquetExportError> {
+        if let Some(r) = robot.as_deref().filter(|r| partition_value(r) != *r || r.len() > 128) {
+            return Err(ParquetExportError::Robot(r.to_string()));
+        }
+        Ok(Self { out: out.to_path_buf(), robot, written: Vec::new(), rows: (0, 0) })
     }
 
     /// Adds one trace file, `file` its name (the `file` column and the Parquet file's stem).

@@ -465,6 +465,7 @@ pub fn read_bytes(bytes: &[u8], name: &str) -> Result<Trace, TraceReadError> {
             }
             TOPIC_STATS => {
                 trace.stats = Some(serde_json::from_slice(payload).map_err(|e| corrupt(e.to_string()))?);
+                seen_cldnav = true;
             }
             _ => {}
         }

@@ -4,9 +4,10 @@
 //! Decisions:
 //! - **Names**: `cldnav-YYYYMMDDTHHMMSS.mmmZ.mcap`, UTC, so that name order is time order (with
 //!   `-1`, `-2`, ... when two files start in the same millisecond). Readers take a directory's
-//!   files in that order ([`trace_files`]); only names of that form are read or removed, so other
-//!   files in the directory are left alone. One daemon per directory: retention counts every
-//!   trace file there.
+//!   files in that order ([`trace_files`], following symbolic links); only names of that form
+//!   are read or removed, so other files in the directory are left alone. One writer per
+//!   directory, held by an exclusive `flock` on `.cldnav-trace.lock` ([`DirLock`]): retention
+//!   counts every trace file there, and would remove another writer's.
 //! - **Limits are checked after every record** (the size grows chunk by chunk, as the MCAP
 //!   writer closes them at 256 KiB before compression or once a second), so a file ends up to
 //!   one chunk past its size limit, or a second past its age limit.
@@ -103,6 +104,59 @@ pub fn parse_rotate(text: &str) -> Result<(Option<u64>, Option<Duration>), Rotat
     Ok((bytes, age))
 }
 
+/// The lock file that keeps a second writer out of a directory.
+const LOCK: &str = ".cldnav-trace.lock";
+
+/// Why a trace directory cannot be taken.
+#[derive(Debug, thiserror::Error)]
+pub enum DirLockError {
+    /// Another writer (a daemon still running) holds it.
+    #[error(
+        "another cldnav writes into {0} (one writer per trace directory: its retention would remove the other's files)"
+    )]
+    Held(PathBuf),
+    /// The lock file could not be opened.
+    #[error("cannot open {path}")]
+    Open {
+        /// The lock file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+}
+
+/// An exclusive `flock` on the directory's lock file, held while the writer runs and released by
+/// the kernel when the process ends, however it ends.
+#[derive(Debug)]
+pub struct DirLock {
+    /// Held open: the lock lives as long as the descriptor.
+    _file: std::fs::File,
+}
+
+impl DirLock {
+    /// Takes `dir`'s lock, or says who has it.
+    pub fn take(dir: &Path) -> Result<Self, DirLockError> {
+        use std::os::unix::fs::OpenOptionsExt;
+        use std::os::unix::io::AsRawFd;
+        let path = dir.join(LOCK);
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .mode(0o600)
+            .custom_flags(libc::O_NOFOLLOW)
+            .open(&path)
+            .map_err(|source| DirLockError::Open { path: path.clone(), source })?;
+        // SAFETY: flock on a descriptor this function owns; no memory is involved.
+        let taken = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } == 0;
+        if taken {
+            Ok(Self { _file: file })
+        } else {
+            Err(DirLockError::Held(dir.to_path_buf()))
+        }
+    }
+}
+
 const PREFIX: &str = "cldnav-";
 const SUFFIX: &str = ".mcap";
 
@@ -147,9 +201,10 @@ pub fn trace_files(dir: &Path) -> std::io::Result<Vec<(PathBuf, u64)>> {
         let entry = entry?;
         let name = entry.file_name();
         let Some(name) = name.to_str().filter(|n| is_trace_name(n)) else { continue };
-        let meta = entry.metadata()?;
-        if meta.is_file() {
-            files.push((dir.join(name), meta.len()));
+        // Followed: a link to a trace file is read; a dangling one, a loop or a FIFO is not a file.
+        let path = dir.join(name);
+        if let Some(meta) = std::fs::metadata(&path).ok().filter(|m| m.is_file()) {
+            files.push((path, meta.len()));
         }
     }
     files.sort();
@@ -224,6 +279,10 @@ mod tests {
         assert_eq!(left, names[2..].to_vec());
         assert_eq!(sweep(&dir, 0, &names[3]).unwrap(), 1, "the current file stays");
         assert!(names[3].exists() && dir.join("keep-me.txt").exists());
+        let held = DirLock::take(&dir).unwrap();
+        assert!(matches!(DirLock::take(&dir), Err(DirLockError::Held(_))), "one writer per directory");
+        drop(held);
+        assert!(DirLock::take(&dir).is_ok(), "released with its writer");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -162,8 +162,11 @@ pub enum TraceError {
     #[error("invalid trace rotation")]
     Rotation(#[source] RotationError),
     /// The live view could not start.
-    #[error("the live view")]
+    #[error("cannot start the live view")]
     Live(#[source] LiveViewError),
+    /// Another writer holds the trace directory.
+    #[error("cannot write the trace directory")]
+    Dir(#[source] trace_dir::DirLockError),
     /// The MCAP writer failed (disk full, ...).
     #[error("writing the trace failed: {0}")]
     Mcap(String),
@@ -185,8 +188,8 @@ pub struct TraceWriter {
 enum Destination {
     /// One file, for as long as the writer runs.
     File,
-    /// A directory of files begun by start time.
-    Dir { dir: PathBuf, rotation: Rotation },
+    /// A directory of files begun by start time, held by this writer alone.
+    Dir { dir: PathBuf, rotation: Rotation, _lock: trace_dir::DirLock },
 }
 
 /// The writer thread's state.
@@ -269,7 +272,7 @@ impl Thread {
     /// Closes the file and begins the next when it has reached its size or age limit (its size
     /// grows chunk by chunk, as the MCAP writer closes them).
     fn rotate_if_due(&mut self) -> Result<(), TraceError> {
-        let Destination::Dir { dir, rotation } = &self.destination else { return Ok(()) };
+        let Destination::Dir { dir, rotation, .. } = &self.destination else { return Ok(()) };
         if !rotation.due(self.file.bytes(), self.file.opened.elapsed()) {
             return Ok(());
         }
@@ -340,12 +343,14 @@ impl TraceWriter {
     /// `options.queue`.
     pub fn create_with(path: &Path, options: &TraceOptions) -> Result<Self, TraceError> {
         options.validate()?;
+        // The live view first: a port in use must not have replaced the file at `path`.
+        let live = options.live.map(LiveView::start).transpose().map_err(TraceError::Live)?;
         // Fail here, not in the thread, when the file cannot be created.
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|source| TraceError::Create { path: path.to_path_buf(), source })?;
         }
         let file = McapFile::create(path, options)?;
-        Self::start(Destination::File, file, options)
+        Self::start(Destination::File, file, options, live)
     }
 
     /// Writes into the directory `dir` (created if missing): a file per start time, closed and
@@ -354,12 +359,19 @@ impl TraceWriter {
         options.validate()?;
         rotation.validate().map_err(TraceError::Rotation)?;
         std::fs::create_dir_all(dir).map_err(|source| TraceError::Create { path: dir.to_path_buf(), source })?;
+        let lock = trace_dir::DirLock::take(dir).map_err(TraceError::Dir)?;
+        let live = options.live.map(LiveView::start).transpose().map_err(TraceError::Live)?;
         let file = McapFile::create(&trace_dir::next_path(dir), options)?;
-        Self::start(Destination::Dir { dir: dir.to_path_buf(), rotation: *rotation }, file, options)
+        let destination = Destination::Dir { dir: dir.to_path_buf(), rotation: *rotation, _lock: lock };
+        Self::start(destination, file, options, live)
     }
 
-    fn start(destination: Destination, file: McapFile, options: &TraceOptions) -> Result<Self, TraceError> {
-        let live = options.live.map(LiveView::start).transpose().map_err(TraceError::Live)?;
+    fn start(
+        destination: Destination,
+        file: McapFile,
+        options: &TraceOptions,
+        live: Option<LiveView>,
+    ) -> Result<Self, TraceError> {
         let live_stats = live.as_ref().map(|l| (l.stats.clone(), l.port()));
         let (solve_tx, solve_rx) = mpsc::sync_channel(options.queue.max(1));
         let (config_tx, config_rx) = mpsc::channel();

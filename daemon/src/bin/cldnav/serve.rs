@@ -52,9 +52,9 @@ pub fn daemon(args: DaemonArgs) -> Result<bool> {
         (None, Some(dir)) => Some(cldnav::trace::TraceWriter::create_in(dir, &options, &args.trace_dir.rotation()?)?),
         (None, None) => None,
     };
-    if let Some((_, port)) = writer.as_ref().and_then(|w| w.live()) {
-        let host = args.live.map_or_else(String::new, |a| a.ip().to_string());
-        tracing::info!(url = %format!("ws://{host}:{port}"), "live view for Foxglove");
+    if let (Some((_, port)), Some(asked)) = (writer.as_ref().and_then(|w| w.live()), args.live) {
+        let addr = std::net::SocketAddr::new(asked.ip(), port);
+        tracing::info!(url = %format!("ws://{addr}"), "live view for Foxglove");
     }
     let mut tracer = writer.map(cldnav::trace::DaemonTracer::new);
     let initial = match args.initial_obstacles {

@@ -60,7 +60,7 @@ fn export(path: &Path, dir: &Path, out: &mut dyn Write) -> Result<bool> {
 }
 
 fn export_parquet(path: &Path, dir: &Path, robot: Option<String>, out: &mut dyn Write) -> Result<bool> {
-    let mut pq = ParquetExport::new(dir, robot);
+    let mut pq = ParquetExport::new(dir, robot)?;
     let mut cut = false;
     let intact = for_each_file(path, |p, t| {
         cut |= t.cut_short;

@@ -96,6 +96,8 @@ pub struct Timing {
     pub p50_ms_per_mm_iteration: f64,
     /// Share of the replans' wall time spent inside Clarabel (setup and solve), 0 to 1.
     pub clarabel_share: f64,
+    /// Replans that repaired a plan dipping between two steps (`Diagnostics::repair_rounds`).
+    pub repaired: usize,
     /// Replans the deadline cut short (MM stopped early).
     pub deadline_cut_short: usize,
     /// Replans that took longer than the deadline.
@@ -125,6 +127,7 @@ fn timing(outcomes: &[crate::planner::PlanOutcome]) -> Timing {
         p50_ms_per_mm_iteration: quantile(&mut per_it, 0.5),
         // `solver_ms > 0.0`: an empty sum of f64 is -0.0, which printed as "-0%".
         clarabel_share: if wall_ms > 0.0 && solver_ms > 0.0 { solver_ms / wall_ms } else { 0.0 },
+        repaired: outcomes.iter().filter(|o| o.diagnostics.repair_rounds > 0).count(),
         deadline_cut_short: outcomes.iter().filter(|o| o.diagnostics.deadline.cut_short).count(),
         deadline_overran: outcomes.iter().filter(|o| o.diagnostics.deadline.overran).count(),
         deadline_ms: outcomes.first().map_or(f64::NAN, |o| o.diagnostics.deadline.deadline_ms),

@@ -6,7 +6,7 @@ use super::mission::Robot;
 use super::scheme::CollisionModel;
 use super::settings::PlannerSettings;
 use crate::model::geometry::{separation, ConvexPolygon2, Pose2, Vec2};
-use crate::model::kinematics::{position, State};
+use crate::model::kinematics::{angle_diff, position, State};
 use crate::model::motion::ObstacleTrack;
 use crate::problem::terms::{CollisionDual, PointMass};
 use crate::problem::{CollisionPair, SafetySpec, Term};
@@ -84,40 +84,25 @@ impl CollisionModel {
     /// (the disc model: within `required + margin + reach`), with the normal from the obstacle
     /// towards the robot (the disc model: from the centroid; exact shapes: parry's). Each step
     /// meets the obstacle predicted to that step, its planning margin added to the threshold.
+    ///
+    /// With `between` (the step length, seconds) an exact-shape pair also gets the interval
+    /// before its step stamped ([`CollisionPair::between`]) where that interval may dip within
+    /// `required + margin + reach` at the iterate ([`may_dip`]).
     pub(crate) fn pairs(
         self,
         robot: &Robot,
         obstacles: &[ObstacleTrack],
         states: &[State],
         safety: &SafetySpec,
-        reach: f64,
+        (reach, between): (f64, Option<f64>),
         cap: usize,
     ) -> (Vec<CollisionPair>, usize) {
-        let r_max = robot.radius();
         let mut pairs = Vec::new();
         for (i, track) in obstacles.iter().enumerate() {
-            for (h, s) in states.iter().enumerate().skip(1) {
-                let o = track.at(h);
-                let extra = track.planning_margin(h);
-                match self {
-                    CollisionModel::PointMass => {
-                        let c = o.centroid();
-                        let d = position(s) - c;
-                        let gap = d.norm() - r_max - o.radius_about(c) - extra;
-                        if gap <= safety.required + safety.margin + reach {
-                            let normal = if d.norm() > 1e-9 { d / d.norm() } else { Vec2::new(1.0, 0.0) };
-                            pairs.push((gap, CollisionPair { step: h, obstacle: i, normal }));
-                        }
-                    }
-                    CollisionModel::DualFixed | CollisionModel::DualTimeVarying => {
-                        let sep = separation(&robot.footprint, Pose2::new(s[0], s[1], s[2]), o);
-                        if sep.distance - extra <= safety.d_max + safety.margin + reach {
-                            pairs.push((
-                                sep.distance - extra,
-                                CollisionPair { step: h, obstacle: i, normal: sep.normal },
-                            ));
-                        }
-                    }
+            match self {
+                CollisionModel::PointMass => point_mass_pairs(robot, track, i, states, safety, reach, &mut pairs),
+                CollisionModel::DualFixed | CollisionModel::DualTimeVarying => {
+                    dual_pairs(robot, track, i, states, safety, (reach, between), &mut pairs);
                 }
             }
         }
@@ -175,6 +160,86 @@ impl CollisionModel {
     }
 }
 
+/// The disc model's pairs of obstacle `i` (see [`CollisionModel::pairs`]), each with its gap.
+fn point_mass_pairs(
+    robot: &Robot,
+    track: &ObstacleTrack,
+    i: usize,
+    states: &[State],
+    safety: &SafetySpec,
+    reach: f64,
+    pairs: &mut Vec<(f64, CollisionPair)>,
+) {
+    let r_max = robot.radius();
+    for (h, s) in states.iter().enumerate().skip(1) {
+        let o = track.at(h);
+        let c = o.centroid();
+        let d = position(s) - c;
+        let gap = d.norm() - r_max - o.radius_about(c) - track.planning_margin(h);
+        if gap <= safety.required + safety.margin + reach {
+            let normal = if d.norm() > 1e-9 { d / d.norm() } else { Vec2::new(1.0, 0.0) };
+            pairs.push((gap, CollisionPair { step: h, obstacle: i, normal, between: false }));
+        }
+    }
+}
+
+/// The exact shapes' pairs of obstacle `i` (see [`CollisionModel::pairs`]), each with its
+/// clearance less the planning margin.
+fn dual_pairs(
+    robot: &Robot,
+    track: &ObstacleTrack,
+    i: usize,
+    states: &[State],
+    safety: &SafetySpec,
+    (reach, between): (f64, Option<f64>),
+    pairs: &mut Vec<(f64, CollisionPair)>,
+) {
+    let clearance = |h: usize| {
+        let s = states[h];
+        let sep = separation(&robot.footprint, Pose2::new(s[0], s[1], s[2]), track.at(h));
+        (sep.distance - track.planning_margin(h), sep.normal)
+    };
+    let mut before = match (between, states.first()) {
+        (Some(_), Some(_)) => Some(clearance(0).0),
+        _ => None,
+    };
+    for h in 1..states.len() {
+        let (d, normal) = clearance(h);
+        if d <= safety.d_max + safety.margin + reach {
+            let dips = match (between, before) {
+                (Some(dt), Some(b)) => may_dip(
+                    robot,
+                    track,
+                    (&states[h - 1], &states[h]),
+                    (b, d),
+                    dt,
+                    safety.required + safety.margin + reach,
+                ),
+                _ => false,
+            };
+            pairs.push((d, CollisionPair { step: h, obstacle: i, normal, between: dips }));
+        }
+        before = before.map(|_| d);
+    }
+}
+
+/// Whether the clearance between two steps of the iterate may fall to `limit`: the Lipschitz
+/// bound of `planner::between_steps` at the iterate, `(c_a + c_b - L dt) / 2 <= limit`, with
+/// `L dt` what the robot's points moved (`|dp| + r_max |dtheta|`) plus what the obstacle's
+/// points and its margin may move in `dt`.
+fn may_dip(
+    robot: &Robot,
+    track: &ObstacleTrack,
+    (a, b): (&State, &State),
+    (ca, cb): (f64, f64),
+    dt: f64,
+    limit: f64,
+) -> bool {
+    let robot_moved = (position(b) - position(a)).norm() + robot.radius() * angle_diff(b[2], a[2]).abs();
+    let obstacle_moved = (track.point_speed() + track.motion().growth) * dt;
+    0.5 * (ca + cb - robot_moved - obstacle_moved) <= limit
+}
+
 /// The pairs with at most `cap` per step, the nearest of each step (by the gap each was kept
 /// with), in their original order; and how many were left out.
 ///
@@ -219,7 +284,7 @@ mod tests {
     use super::*;
 
     fn pair(step: usize, obstacle: usize) -> CollisionPair {
-        CollisionPair { step, obstacle, normal: Vec2::new(1.0, 0.0) }
+        CollisionPair { step, obstacle, normal: Vec2::new(1.0, 0.0), between: false }
     }
 
     #[test]

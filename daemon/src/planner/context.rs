@@ -158,7 +158,9 @@ impl<'a> Context<'a> {
         let r_max = robot.radius();
         let reach = std::f64::consts::SQRT_2 * trust.position + r_max * trust.heading + st.prune_margin;
         let cap = st.max_pairs_per_step;
-        let (pairs, left_out) = self.collision.pairs(robot, &self.obstacles, &iterate.states, &self.safety, reach, cap);
+        let between = st.between_step_rows.then_some(self.dt());
+        let (pairs, left_out) =
+            self.collision.pairs(robot, &self.obstacles, &iterate.states, &self.safety, (reach, between), cap);
         self.pairs_left_out.set(self.pairs_left_out.get().max(left_out));
         let reference = self
             .window

@@ -475,6 +475,7 @@ fn repair(
     budget: &mut Budget,
 ) -> (PlanStatus, Plan) {
     for round in 1..=REPAIR_ROUNDS {
+        diag.repair_rounds = round;
         for &(i, h, extra) in &dips {
             if let Some(j) = ctx.kept.iter().position(|&k| k == i) {
                 if let Some(track) = ctx.obstacles.get_mut(j) {

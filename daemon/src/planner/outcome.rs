@@ -324,6 +324,10 @@ pub struct Diagnostics {
     /// `max_pairs_per_step` (absent when none was).
     #[serde(default, skip_serializing_if = "is_zero_count")]
     pub pairs_left_out: usize,
+    /// Rounds of repair of a plan that dipped below `d_min` between two steps only (at most 3,
+    /// each of at most 4 MM iterations; absent when none ran).
+    #[serde(default, skip_serializing_if = "is_zero_count")]
+    pub repair_rounds: usize,
     /// What the deadline did (absent from records made before deadlines existed).
     #[serde(default)]
     pub deadline: DeadlineReport,

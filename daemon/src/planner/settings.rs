@@ -308,6 +308,15 @@ pub struct PlannerSettings {
     /// built-in scene comes near it). The rest are left out of the program, not out of the
     /// verification; the diagnostics say how many.
     pub max_pairs_per_step: usize,
+    /// Whether a pair whose interval from the step before may dip near the required clearance
+    /// also holds that interval in the program (default false): the pair's separating direction
+    /// then certifies the step before too, so that the first solve keeps the clearance between
+    /// the steps, not only at them (`problem/terms/collision_dual.rs`). Off, a plan that dips
+    /// between two steps is repaired after the solve, at up to 3 rounds of 4 MM iterations.
+    /// Off by default: on the built-in scenes it removes every repair and the longest replans,
+    /// but changes which way the robots go, and not every outcome of the comparison and the
+    /// traffic campaign holds with it (docs/replan-speed.md has the runs).
+    pub between_step_rows: bool,
     /// Time one replan may take, counted from the call (default: half of T0, see
     /// [`PlannerSettings::deadline`]); set it with [`PlannerSettings::set_deadline`], which
     /// checks it. Written `deadline_ms`: milliseconds, or `"off"`.
@@ -336,6 +345,7 @@ impl Default for PlannerSettings {
             stall_window_s: 3.0,
             max_wait_s: 30.0,
             max_pairs_per_step: 8,
+            between_step_rows: false,
             deadline: Deadline::HalfStep,
         }
     }

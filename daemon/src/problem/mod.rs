@@ -32,6 +32,9 @@ pub struct CollisionPair {
     pub obstacle: usize,
     /// `w*`: unit normal from the obstacle towards the robot at the iterate.
     pub normal: Vec2,
+    /// Whether the interval from step `h - 1` to `h` is stamped too: the same separating
+    /// direction certifies step `h - 1` (see `terms/collision_dual.rs`).
+    pub between: bool,
 }
 
 /// The rate surrogates of one sensor along the horizon.

@@ -45,9 +45,15 @@
 //! `tau = sigma = eps = 0`, certifies exactly the iterate's signed distance, so MM never loses
 //! feasibility; where the shapes overlap, a shorter `w` may certify slightly more than the
 //! (negative) signed distance, never more than zero.
+//!
+//! With `planner.between_step_rows` a pair whose interval from the step before may dip
+//! ([`CollisionPair::between`](crate::problem::CollisionPair::between)) also has the same `w`
+//! certify step `h - 1`, which keeps the clearance over the whole interval (see
+//! `stamp_interval_before`).
 
-use crate::problem::builder::{Affine, ProgramBuilder};
-use crate::problem::{Layout, Stage, Term};
+use crate::model::geometry::{ConvexPolygon2, Vec2};
+use crate::problem::builder::{Affine, ProgramBuilder, Var};
+use crate::problem::{CollisionPair, Layout, Stage, Term};
 
 /// The dual collision rows of every kept pair.
 #[derive(Debug, Clone, Copy, Default)]
@@ -59,8 +65,7 @@ impl Term for CollisionDual {
     }
 
     fn stamp(&self, stage: &Stage, layout: &mut Layout, program: &mut ProgramBuilder) {
-        let fp = &stage.footprint;
-        let r_max = fp.radius_about(nalgebra::Vector2::zeros());
+        let r_max = stage.footprint.radius_about(nalgebra::Vector2::zeros());
         for pair in &stage.pairs {
             let h = pair.step;
             let Some(track) = stage.obstacles.get(pair.obstacle) else {
@@ -68,56 +73,177 @@ impl Term for CollisionDual {
             };
             let obstacle = track.at(h);
             let extra = track.planning_margin(h);
-            let s_star = stage.iterate.states[h];
-            let p_star = stage.local(nalgebra::Vector2::new(s_star[0], s_star[1]));
-            let (sin, cos) = s_star[2].sin_cos();
             let normal_vars = [program.var(), program.var()];
             let reach = program.var();
             let support = program.var();
             let tau = program.var();
-            let sigma = layout.position_error(stage, h, program);
-            let eps = layout.heading_error(stage, h, program);
-            // R'(theta*)^T w*, the first-order turn of the certificate.
-            let n = pair.normal;
-            let turned = [-sin * n.x + cos * n.y, -cos * n.x - sin * n.y];
-            let delta = layout.state(h, 2).plus(-s_star[2]);
-
+            let errors = step_errors(stage, layout, program, h);
+            let w = normal_vars.map(|x| Affine::var(x, 1.0));
             // `reach >= w^T o` at every vertex `o` of the obstacle (program coordinates), `r` of the
             // module documentation (which says why this and not OBCA's `lambda`).
-            let w = normal_vars.map(|x| Affine::var(x, 1.0));
-            for o in obstacle.vertices() {
-                let o = stage.local(*o);
-                program.nonneg(&Affine::var(reach, 1.0).add_scaled(&w[0], -o.x).add_scaled(&w[1], -o.y));
-            }
-            let mut main = Affine::default().add_scaled(&w[0], p_star.x).add_scaled(&w[1], p_star.y).add(reach, -1.0);
-            // `support <= v^T y = w^T R* y + delta (R*'^T w*)^T y` at every vertex `y` of the
-            // footprint (`s` of the module documentation).
-            for y in fp.vertices() {
-                let turned_y = turned[0] * y.x + turned[1] * y.y;
-                let row = Affine::var(normal_vars[0], cos * y.x - sin * y.y)
-                    .add(normal_vars[1], sin * y.x + cos * y.y)
-                    .add_scaled(&delta, turned_y)
-                    .add(support, -1.0);
-                program.nonneg(&row);
-            }
-            main.push(support, 1.0);
+            obstacle_extremes(stage, obstacle, &w, reach, program);
+            let robot = robot_side(stage, layout, program, (pair, &w, support), (h, errors), r_max);
             program.second_order(&[Affine::constant(1.0), w[0].clone(), w[1].clone()]);
             program.square_bound(
                 &Affine::var(tau, 2.0),
                 &[w[0].clone().plus(-pair.normal.x), w[1].clone().plus(-pair.normal.y)],
             );
-            let main = main
-                .add_scaled(&layout.state(h, 0).plus(-p_star.x), pair.normal.x)
-                .add_scaled(&layout.state(h, 1).plus(-p_star.y), pair.normal.y)
-                .add(tau, -(1.0 + r_max))
-                .add(sigma, -1.0)
-                .add(eps, -2.0 * r_max)
-                .add_scaled(&layout.safety_terms(stage, h), 1.0);
+            let main = robot.add(reach, -1.0).add(tau, -(1.0 + r_max)).add_scaled(&layout.safety_terms(stage, h), 1.0);
             // A moving or uncertain obstacle asks its planning margin on top (none for a static one).
-            let main = if extra != 0.0 { main.plus(-extra) } else { main };
-            program.nonneg(&main);
+            program.nonneg(&if extra != 0.0 { main.plus(-extra) } else { main });
+            if pair.between {
+                let ends = (reach, tau, extra);
+                stamp_interval_before(stage, layout, program, (pair, &w), ends, r_max);
+            }
         }
     }
+}
+
+/// `reach >= w^T o` at every vertex `o` of `obstacle` (program coordinates).
+fn obstacle_extremes(
+    stage: &Stage,
+    obstacle: &ConvexPolygon2,
+    w: &[Affine; 2],
+    reach: Var,
+    program: &mut ProgramBuilder,
+) {
+    for o in obstacle.vertices() {
+        let o = stage.local(*o);
+        program.nonneg(&Affine::var(reach, 1.0).add_scaled(&w[0], -o.x).add_scaled(&w[1], -o.y));
+    }
+}
+
+/// `sigma_j` and `eps_j` of the module documentation (none at step 0, the measured state).
+fn step_errors(stage: &Stage, layout: &mut Layout, program: &mut ProgramBuilder, j: usize) -> Option<(Var, Var)> {
+    (j > 0).then(|| (layout.position_error(stage, j, program), layout.heading_error(stage, j, program)))
+}
+
+/// The robot's side of the pair's certificate at step `j`, linearized at the iterate:
+/// `w^T p*_j + w*^T (p_j - p*_j) + s - sigma_j - 2 r_max eps_j`, with the rows
+/// `s <= v^T y = w^T R*_j y + delta_j (R*_j'^T w*)^T y` at every vertex `y` of the footprint
+/// (`s` of the module documentation). Step 0 is the measured state: no error terms.
+fn robot_side(
+    stage: &Stage,
+    layout: &mut Layout,
+    program: &mut ProgramBuilder,
+    (pair, w, support): (&CollisionPair, &[Affine; 2], Var),
+    (j, errors): (usize, Option<(Var, Var)>),
+    r_max: f64,
+) -> Affine {
+    let s_star = stage.iterate.states[j];
+    let p_star = stage.local(Vec2::new(s_star[0], s_star[1]));
+    let (sin, cos) = s_star[2].sin_cos();
+    // R'(theta*)^T w*, the first-order turn of the certificate.
+    let n = pair.normal;
+    let turned = [-sin * n.x + cos * n.y, -cos * n.x - sin * n.y];
+    let delta = layout.state(j, 2).plus(-s_star[2]);
+    for y in stage.footprint.vertices() {
+        let turned_y = turned[0] * y.x + turned[1] * y.y;
+        let row = Affine::default()
+            .add_scaled(&w[0], cos * y.x - sin * y.y)
+            .add_scaled(&w[1], sin * y.x + cos * y.y)
+            .add_scaled(&delta, turned_y)
+            .add(support, -1.0);
+        program.nonneg(&row);
+    }
+    let side = Affine::default()
+        .add_scaled(&w[0], p_star.x)
+        .add_scaled(&w[1], p_star.y)
+        .add(support, 1.0)
+        .add_scaled(&layout.state(j, 0).plus(-p_star.x), n.x)
+        .add_scaled(&layout.state(j, 1).plus(-p_star.y), n.y);
+    match errors {
+        Some((sigma, eps)) => side.add(sigma, -1.0).add(eps, -2.0 * r_max),
+        None => side,
+    }
+}
+
+/// The interval from step `h - 1` to the pair's step `h`: the pair's direction `w` certifies
+/// step `h - 1` too, against the obstacle predicted to `h - 1`, with the clearance `required +
+/// margin - zeta_h - xi_h` (the band and slack of step `h`; not the rewarded `d_h`) plus the
+/// planning margin of step `h`, and the curvature charge of [`curvature_charge`].
+///
+/// Why it holds between the steps: for a fixed `w` the obstacle's extreme `max_o w^T o(t)` of a
+/// translating obstacle is convex in time (a maximum of functions linear in `t`), and the
+/// robot's `min_y w^T q_y(t)` concave up to how far its points leave the straight line between
+/// their two positions. So the certified clearance over the interval is at least the
+/// interpolation of its two ends less that departure, and both ends keep the requirement.
+fn stamp_interval_before(
+    stage: &Stage,
+    layout: &mut Layout,
+    program: &mut ProgramBuilder,
+    (pair, w): (&CollisionPair, &[Affine; 2]),
+    (reach_h, tau, extra): (Var, Var, f64),
+    r_max: f64,
+) {
+    let (h, k) = (pair.step, pair.step - 1);
+    let Some(track) = stage.obstacles.get(pair.obstacle) else {
+        return;
+    };
+    let reach = if track.moves() {
+        let reach = program.var();
+        obstacle_extremes(stage, track.at(k), w, reach, program);
+        reach
+    } else {
+        reach_h
+    };
+    let support = program.var();
+    let errors = step_errors(stage, layout, program, k);
+    let robot = robot_side(stage, layout, program, (pair, w, support), (k, errors), r_max);
+    let margin = stage.safety.margin;
+    let (charge, band_share) = curvature_charge(4.0 * departure(stage, track, h, r_max), margin);
+    let row = robot
+        .add(reach, -1.0)
+        .add(tau, -(1.0 + r_max))
+        .add(layout.band[h - 1], band_share)
+        .add(layout.slack[h - 1], 1.0)
+        .plus(-(stage.safety.required + margin + extra + charge));
+    program.nonneg(&row);
+}
+
+/// What the end at `h - 1` keeps beyond the requirement so that every instant of the interval
+/// keeps what the verification asks, `required - xi_h`, given `charge4 = 4 E` with `E` the
+/// largest departure ([`departure`]): `(constant, coefficient of zeta_h)`.
+///
+/// Between the ends the certified clearance is at least `(1 - l) c_a + l c_b - 4 l (1 - l) E`
+/// (`l` in [0, 1]), with `c_b >= required + margin - zeta_h - xi_h` from the pair's own row. With
+/// `c_a >= required + margin - zeta_h - xi_h + a`, the interior keeps `required - xi_h` when
+/// `margin - zeta_h + (1 - l) a >= 4 l (1 - l) E` for every `l`. With the band unused
+/// (`zeta_h = 0`) and `E <= margin` this holds with `a = 0`; with the band used up
+/// (`zeta_h = margin`) it needs `a = 4 E`. Both are met by `a = 4 E zeta_h / margin`, linear in
+/// `zeta_h` (the condition is linear in `zeta_h`, so the two ends cover what lies between): the
+/// charge is paid out of the band, and a plan that keeps out of it pays nothing. Where `E >
+/// margin` (a hard turn at speed) the whole `4 E` is charged.
+fn curvature_charge(charge4: f64, margin: f64) -> (f64, f64) {
+    if margin > 0.0 && charge4 <= 4.0 * margin {
+        (0.0, 1.0 - charge4 / margin)
+    } else {
+        (charge4, 1.0)
+    }
+}
+
+/// `E`: how far a point of the robot or of the obstacle may leave the straight line between its
+/// positions at the two ends of the interval before step `h`. A point whose path has curvature
+/// `|q''| <= a` departs by at most `a dt^2 l (1 - l) / 2` (the interpolation remainder), so by
+/// `a dt^2 / 8`. For the robot `a = |omega| (|v| + |omega| r_max)`, read at the iterate's interval
+/// (`omega` its heading change over `dt`, `|v|` its displacement over `dt`); for a turning
+/// obstacle `|yaw_rate| (|v_o| + |yaw_rate| r_o)`.
+fn departure(stage: &Stage, track: &crate::model::motion::ObstacleTrack, h: usize, r_max: f64) -> f64 {
+    let dt = stage.dt;
+    let (a, b) = (stage.iterate.states[h - 1], stage.iterate.states[h]);
+    let omega = ((b[2] - a[2]) / dt).abs();
+    let speed = Vec2::new(b[0] - a[0], b[1] - a[1]).norm() / dt;
+    let motion = track.motion();
+    let yaw = motion.yaw_rate.abs();
+    let robot = omega * (speed + omega * r_max);
+    let obstacle = yaw * (motion.velocity.norm() + yaw * r_of(track));
+    (robot + obstacle) * dt * dt / 8.0
+}
+
+/// The radius of a track's shape about its vertex centroid.
+fn r_of(track: &crate::model::motion::ObstacleTrack) -> f64 {
+    let shape = track.at(0);
+    shape.radius_about(shape.centroid())
 }
 
 #[cfg(test)]
@@ -125,7 +251,7 @@ mod tests {
     use super::*;
     use crate::model::geometry::{distance, separation, ConvexPolygon2, Pose2, Vec2};
     use crate::model::kinematics::{ControlLimits, Kinematics};
-    use crate::model::motion::ObstacleTrack;
+    use crate::model::motion::{ObstacleMotion, ObstacleTrack};
     use crate::problem::{CollisionPair, Iterate, SafetySpec, TrustRegion};
     use clarabel::solver::{DefaultSettings, SolverStatus};
 
@@ -152,7 +278,7 @@ mod tests {
             trust: TrustRegion { position: 1.0, heading: 1.0 },
             footprint: fp,
             obstacles: vec![ObstacleTrack::fixed(obstacle.clone())],
-            pairs: vec![CollisionPair { step: 1, obstacle: 0, normal: sep.normal }],
+            pairs: vec![CollisionPair { step: 1, obstacle: 0, normal: sep.normal, between: false }],
             sensors: vec![],
             models: vec![],
             learning_scale: 1.0,
@@ -275,5 +401,114 @@ mod tests {
                 assert!(loss <= 3.0 * r_max * d * d + 1e-6, "turn {d} at {star:?}: loses {loss}");
             }
         }
+    }
+
+    /// A stage of one step from `s0` to `s1` (the iterate; `s1` where `control` takes `s0` in
+    /// `dt`) against `track`, the pair of step 1 stamped with the interval before it or not.
+    fn interval_stage(s0: [f64; 3], control: [f64; 2], track: ObstacleTrack, between: bool, margin: f64) -> Stage {
+        let s1 = Kinematics::Unicycle.step(s0, control, 0.2);
+        let sep = separation(&footprint(), Pose2::new(s1[0], s1[1], s1[2]), track.at(1));
+        let mut st = stage(s1, track.at(1), Vec2::new(s0[0], s0[1]));
+        st.iterate = Iterate { states: vec![s0, s1], controls: vec![control] };
+        st.obstacles = vec![track];
+        st.pairs = vec![CollisionPair { step: 1, obstacle: 0, normal: sep.normal, between }];
+        st.safety = SafetySpec { required: 1.0, d_max: 10.0, margin, band_penalty: 0.0, slack_penalty: 0.0 };
+        st
+    }
+
+    /// The least slack `xi_1` the rows need with the robot at the iterate, `d_1` at the
+    /// required clearance and the band unused: `required - (what the rows certify)`.
+    fn least_slack(stage: &Stage) -> f64 {
+        let mut program = ProgramBuilder::new();
+        let mut layout = Layout::new(stage, &mut program);
+        CollisionDual.stamp(stage, &mut layout, &mut program);
+        let s1 = stage.iterate.states[1];
+        for (i, v) in [s1[0] - stage.origin.x, s1[1] - stage.origin.y, s1[2]].iter().enumerate() {
+            program.zero(&Affine::var(layout.states[0][i], 1.0).plus(-v));
+        }
+        for (v, u) in layout.controls[0].iter().zip(stage.iterate.controls[0]) {
+            program.zero(&Affine::var(*v, 1.0).plus(-u));
+        }
+        program.zero(&Affine::var(layout.band[0], 1.0));
+        program.zero(&Affine::var(layout.safety[0], 1.0).plus(-stage.safety.required));
+        program.nonneg(&Affine::var(layout.slack[0], 1.0));
+        program.linear_cost(layout.slack[0], 1.0);
+        let sol = program.solve(&DefaultSettings { verbose: false, ..DefaultSettings::default() }).unwrap();
+        assert_eq!(sol.status, SolverStatus::Solved);
+        sol.x[layout.slack[0].0]
+    }
+
+    /// The smallest true distance over the interval of `stage` (the held control's arc, the
+    /// obstacle's own motion), sampled at 400 instants.
+    fn interval_minimum(stage: &Stage) -> f64 {
+        let (s0, u) = (stage.iterate.states[0], stage.iterate.controls[0]);
+        let track = &stage.obstacles[0];
+        (0..=400)
+            .map(|i| {
+                let t = 0.2 * i as f64 / 400.0;
+                let s = Kinematics::Unicycle.step(s0, u, t);
+                distance(&footprint(), Pose2::new(s[0], s[1], s[2]), &track.at_time(t))
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn the_interval_row_refuses_a_plan_that_cuts_a_corner_between_two_safe_steps() {
+        // Both steps 0.3 m from the unit box (above its top face, then right of its right face),
+        // the footprint's straight way between them through the box's corner.
+        let obstacle = ConvexPolygon2::rectangle(Vec2::new(0.5, 0.5), Vec2::new(1.0, 1.0), 0.0).unwrap();
+        let at_steps =
+            |between| interval_stage([0.5, 1.5, 0.0], [0.0, 0.0], ObstacleTrack::fixed(obstacle.clone()), between, 0.0);
+        let mut steps_only = at_steps(false);
+        steps_only.iterate.states[1] = [1.5, 0.5, 0.0];
+        steps_only.pairs[0].normal = separation(&footprint(), Pose2::new(1.5, 0.5, 0.0), &obstacle).normal;
+        steps_only.safety.required = 0.2;
+        let mut with_interval = steps_only.clone();
+        with_interval.pairs[0].between = true;
+        assert!(least_slack(&steps_only) < 1e-7, "step 1 keeps 0.3 m: {}", least_slack(&steps_only));
+        // No direction separates both footprints from the box: nothing above zero is certified.
+        assert!(least_slack(&with_interval) > 0.2 - 1e-6, "{}", least_slack(&with_interval));
+    }
+
+    #[test]
+    fn the_interval_row_costs_nothing_where_the_clearance_only_shrinks() {
+        // Standing still while a box comes straight at the robot: the interval's least clearance is
+        // at its end, which the step's own row already asks.
+        let shape = ConvexPolygon2::rectangle(Vec2::new(2.0, 0.0), Vec2::new(0.5, 0.5), 0.0).unwrap();
+        let motion = ObstacleMotion { velocity: Vec2::new(-1.0, 0.0), yaw_rate: 0.0, growth: 0.0 };
+        let track = ObstacleTrack::new(&shape, motion, 0.0, 0.2, 1);
+        let steps_only = interval_stage([0.0, 0.0, 0.0], [0.0, 0.0], track, false, 0.0);
+        let mut with_interval = steps_only.clone();
+        with_interval.pairs[0].between = true;
+        let (a, b) = (least_slack(&steps_only), least_slack(&with_interval));
+        assert!((a - b).abs() < 1e-6 && a > 0.0, "steps only {a}, with the interval {b}");
+    }
+
+    #[test]
+    fn the_interval_row_never_certifies_more_than_the_interval_keeps() {
+        let mut rng = Lcg(23);
+        let mut informative = 0;
+        for (i, (star, obstacle, _)) in scenes(60).into_iter().enumerate() {
+            let control = [0.2 + 0.8 * rng.next().abs(), 1.5 * rng.next()];
+            let motion = ObstacleMotion {
+                velocity: Vec2::new(0.8 * rng.next(), 0.8 * rng.next()),
+                yaw_rate: if i % 3 == 0 { 1.0 * rng.next() } else { 0.0 },
+                growth: 0.0,
+            };
+            let track = if i % 2 == 0 {
+                ObstacleTrack::new(&obstacle, motion, 0.0, 0.2, 1)
+            } else {
+                ObstacleTrack::fixed(obstacle)
+            };
+            // With the band (margin 0.01, here unused) and without it (the whole charge).
+            for margin in [0.0, 0.01] {
+                let stage = interval_stage(star, control, track.clone(), true, margin);
+                let certified = stage.safety.required - least_slack(&stage);
+                let truth = interval_minimum(&stage);
+                assert!(certified <= truth + 1e-6, "scene {i}: certified {certified} > {truth} over the interval");
+                informative += usize::from(certified > 0.0);
+            }
+        }
+        assert!(informative > 60, "only {informative} of 120 certified a positive clearance");
     }
 }

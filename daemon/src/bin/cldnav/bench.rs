@@ -10,7 +10,9 @@ use cldnav::bench::{ipc, perception, profile, replan, solver_settings};
 use cldnav::planner::settings::Deadline;
 use cldnav::planner::Planner;
 
-use crate::{edge, BenchArgs, BenchCommand, SchemeArg};
+use cldnav::sim::demo as robot;
+
+use crate::{edge, serve, BenchArgs, BenchCommand, SchemeArg};
 
 /// The arguments that select `bench ipc`: [`ipc::measure`] starts this binary with them (and
 /// `--echo`) as the echo process.
@@ -51,13 +53,91 @@ fn replan_report(args: &BenchArgs, out: &mut dyn Write) -> Result<bool> {
         }
     }
     eprintln!("benchmarking (closed loop on {}, cold replans x{repeats}, scaling) ...", names.join(" and "));
-    let report = replan::report(repeats.max(1), &scenarios);
+    let mut report = replan::report(repeats.max(1), &scenarios);
+    if let Some(first) = names.first() {
+        eprintln!("the daemon loop on {first}: cldnav daemon and a robot in lockstep ...");
+        report["daemon_loop"] = daemon_loop(first, args.deadline_ms)?;
+    }
     if args.json {
         writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
     } else {
         write_table(&report, out)?;
     }
     Ok(true)
+}
+
+/// The robot's latency: `cldnav daemon` on `scenario` as a child process and a simulated robot
+/// driving it in lockstep, as fast as plans come, blocking on the plan-ready event (the
+/// client's `next_plan`); for every state, from the robot's publish to its plan read. The
+/// deadline is the scenario's, or `deadline_ms` set through the control channel.
+fn daemon_loop(scenario: &str, deadline_ms: Option<f64>) -> Result<serde_json::Value> {
+    let sc = edge::load(scenario)?;
+    let prefix = format!("cldnav-bench-loop-{}", std::process::id());
+    let dir = std::env::temp_dir().join(&prefix);
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let mut child = serve::spawn_daemon(scenario, &prefix, crate::InitialObstacles::Scenario, &dir, &[])?;
+    let settings = robot::RobotSettings {
+        rate_hz: 1.0 / sc.mission.settings.step_s,
+        fast: true,
+        max_steps: 600,
+        plan_timeout: std::time::Duration::from_secs(2),
+        spin: false,
+        duration: None,
+        daemon_pid: Some(child.id()),
+        sensing: cldnav::sim::closed_loop::Sensing::Truth,
+    };
+    let mut first_plan = serde_json::Value::Null;
+    let mut driven = || -> Result<robot::DemoSummary> {
+        let (mut client, first) = first_answer(&prefix, sc.start)?;
+        first_plan = first;
+        if let Some(ms) = deadline_ms {
+            let request = cldnav_client::set_deadline_request(Some(std::time::Duration::from_secs_f64(ms * 1e-3)));
+            client.control(&request, std::time::Duration::from_secs(2)).context("setting the deadline")?;
+        }
+        Ok(robot::drive(&mut client, &sc, &settings, |_, _, _| {})?)
+    };
+    let driven = driven();
+    let _ = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status();
+    let status = child.wait().context("waiting for the daemon")?;
+    let summary = driven.with_context(|| format!("the daemon loop (daemon log in {})", dir.display()))?;
+    if status.success() {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    Ok(serde_json::json!({
+        "scenario": scenario,
+        "end": format!("{:?}", summary.end),
+        "states": summary.states_published,
+        "plans": summary.plans_received,
+        "state_to_plan_ms": summary.round_trip_ms,
+        "solve_ms": summary.solve_ms,
+        "overhead_us": summary.overhead_us,
+        "first_plan": first_plan,
+        "daemon_exit": status.to_string(),
+    }))
+}
+
+/// Connects to the daemon under `prefix` and publishes the start state until it is answered
+/// (the daemon may still be starting): the client and how long the daemon took to solve that
+/// first plan (its first replan since it started) in milliseconds, with the plan's status and MM
+/// iterations.
+fn first_answer(prefix: &str, start: [f64; 3]) -> Result<(cldnav_client::Client, serde_json::Value)> {
+    let mut client = cldnav_client::Client::connect(prefix).with_context(|| format!("connecting to {prefix}"))?;
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    while std::time::Instant::now() < deadline {
+        let seq = client.publish_state(start, [0.0, 0.0]).context("publishing the start state")?;
+        if let Some(plan) = client.next_plan(std::time::Duration::from_millis(200)).context("reading a plan")? {
+            if plan.state_sequence == seq || plan.state_epoch == client.epoch() {
+                let first = serde_json::json!({
+                    "solve_ms": plan.solve_us as f64 * 1e-3,
+                    "status": plan.status_code().map_or("?", |c| c.name()),
+                    "mm_iterations": plan.mm_iterations,
+                });
+                drop(plan);
+                return Ok((client, first));
+            }
+        }
+    }
+    Err(anyhow!("no answer from the daemon under {prefix} within 20 s"))
 }
 
 /// The report as a table: one row per workload.
@@ -75,8 +155,8 @@ fn write_table(report: &serde_json::Value, out: &mut dyn Write) -> Result<()> {
     )?;
     writeln!(
         out,
-        "{:<34} {:>7} {:>8} {:>8} {:>8} {:>8} {:>7} {:>9} {:>9}",
-        "workload", "replans", "p50 ms", "p90 ms", "p99 ms", "max ms", "MM its", "Clarabel", "deadline"
+        "{:<34} {:>7} {:>8} {:>8} {:>8} {:>8} {:>7} {:>8} {:>9} {:>9}",
+        "workload", "replans", "p50 ms", "p90 ms", "p99 ms", "max ms", "MM its", "repaired", "Clarabel", "deadline"
     )?;
     let mut rows: Vec<(String, &serde_json::Value)> = Vec::new();
     for c in report["closed_loop"].as_array().into_iter().flatten() {
@@ -97,20 +177,35 @@ fn write_table(report: &serde_json::Value, out: &mut dyn Write) -> Result<()> {
         rows.push((format!("cold, {} boxes near the path", o["obstacles"]), &o["timing"]));
     }
     writeln!(out, "(deadline: replans cut short / overran, at {} ms)", report["cold_replan"]["timing"]["deadline_ms"])?;
-    for (name, t) in rows {
+    for (name, t) in &rows {
         let f = |k: &str| t[k].as_f64().unwrap_or(f64::NAN);
         writeln!(
             out,
-            "{name:<34} {:>7} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>7.2} {:>8.0}% {:>4}/{:<4}",
+            "{name:<34} {:>7} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>7.2} {:>8} {:>8.0}% {:>4}/{:<4}",
             t["replans"],
             f("p50_ms"),
             f("p90_ms"),
             f("p99_ms"),
             f("max_ms"),
             f("mean_mm_iterations"),
+            t["repaired"].as_u64().unwrap_or(0),
             100.0 * f("clarabel_share"),
             t["deadline_cut_short"].as_u64().unwrap_or(0),
             t["deadline_overran"].as_u64().unwrap_or(0)
+        )?;
+    }
+    let l = &report["daemon_loop"];
+    if let Some(ms) = l["state_to_plan_ms"].as_array() {
+        let q = |i: usize| ms.get(i).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
+        let name = format!("state to plan {} (daemon)", l["scenario"].as_str().unwrap_or("?"));
+        writeln!(out, "{name:<34} {:>7} {:>8.2} {:>8.2} {:>8.2} {:>8.2}", l["plans"], q(0), q(1), q(2), q(3))?;
+        writeln!(
+            out,
+            "(the robot's publish to its plan read, cldnav daemon in lockstep; ended {}; its first plan: {:.2} ms, {}, {} MM iterations)",
+            l["end"].as_str().unwrap_or("?"),
+            l["first_plan"]["solve_ms"].as_f64().unwrap_or(f64::NAN),
+            l["first_plan"]["status"].as_str().unwrap_or("?"),
+            l["first_plan"]["mm_iterations"]
         )?;
     }
     Ok(())

@@ -154,7 +154,7 @@ pub fn demo(args: DemoArgs, out: &mut dyn Write) -> Result<bool> {
 
 /// `cldnav daemon --scenario S --prefix P --initial-obstacles I` with the trace flags `trace`,
 /// this binary, logging into DIR/daemon.log.
-fn spawn_daemon(
+pub(crate) fn spawn_daemon(
     scenario: &str,
     prefix: &str,
     initial: InitialObstacles,

@@ -305,8 +305,30 @@ fn publish_obstacles(
     client.publish_obstacles_at(&polygons, &motions, stamp_ns).map_err(publish_error("obstacles"))
 }
 
+/// The daemon's first answer after [`first_plan_when_ready`] connected: its first replan since
+/// it started (no warm start).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct FirstPlan {
+    /// The daemon's solve time, milliseconds.
+    pub solve_ms: f64,
+    /// The plan's status, by its wire name.
+    pub status: &'static str,
+    /// MM iterations.
+    pub mm_iterations: u32,
+}
+
 /// Connects to the daemon under `prefix` and waits until it answers a state (up to `timeout`).
 pub fn connect_when_ready(prefix: &str, start: [f64; 3], timeout: Duration) -> Result<Client, DemoError> {
+    first_plan_when_ready(prefix, start, timeout).map(|(client, _)| client)
+}
+
+/// [`connect_when_ready`], also saying what the first answer was: `start` (standing) is
+/// published until a plan answers it (the daemon may still be starting).
+pub fn first_plan_when_ready(
+    prefix: &str,
+    start: [f64; 3],
+    timeout: Duration,
+) -> Result<(Client, FirstPlan), DemoError> {
     let mut client =
         Client::connect(prefix).map_err(|source| DemoError::Connect { prefix: prefix.to_string(), source })?;
     let deadline = Instant::now() + timeout;
@@ -314,7 +336,13 @@ pub fn connect_when_ready(prefix: &str, start: [f64; 3], timeout: Duration) -> R
         let seq = client.publish_state(start, [0.0, 0.0]).map_err(publish_error("state"))?;
         if let Some(plan) = client.next_plan(Duration::from_millis(200)).map_err(DemoError::Receive)? {
             if plan.state_sequence == seq || plan.state_epoch == client.epoch() {
-                return Ok(client);
+                let first = FirstPlan {
+                    solve_ms: plan.solve_us as f64 * 1e-3,
+                    status: plan.status_code().map_or("?", |c| c.name()),
+                    mm_iterations: plan.mm_iterations,
+                };
+                drop(plan);
+                return Ok((client, first));
             }
         }
     }

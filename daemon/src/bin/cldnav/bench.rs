@@ -88,8 +88,8 @@ fn daemon_loop(scenario: &str, deadline_ms: Option<f64>) -> Result<serde_json::V
     };
     let mut first_plan = serde_json::Value::Null;
     let mut driven = || -> Result<robot::DemoSummary> {
-        let (mut client, first) = first_answer(&prefix, sc.start)?;
-        first_plan = first;
+        let (mut client, first) = robot::first_plan_when_ready(&prefix, sc.start, std::time::Duration::from_secs(20))?;
+        first_plan = serde_json::to_value(first)?;
         if let Some(ms) = deadline_ms {
             let request = cldnav_client::set_deadline_request(Some(std::time::Duration::from_secs_f64(ms * 1e-3)));
             client.control(&request, std::time::Duration::from_secs(2)).context("setting the deadline")?;
@@ -114,30 +114,6 @@ fn daemon_loop(scenario: &str, deadline_ms: Option<f64>) -> Result<serde_json::V
         "first_plan": first_plan,
         "daemon_exit": status.to_string(),
     }))
-}
-
-/// Connects to the daemon under `prefix` and publishes the start state until it is answered
-/// (the daemon may still be starting): the client and how long the daemon took to solve that
-/// first plan (its first replan since it started) in milliseconds, with the plan's status and MM
-/// iterations.
-fn first_answer(prefix: &str, start: [f64; 3]) -> Result<(cldnav_client::Client, serde_json::Value)> {
-    let mut client = cldnav_client::Client::connect(prefix).with_context(|| format!("connecting to {prefix}"))?;
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
-    while std::time::Instant::now() < deadline {
-        let seq = client.publish_state(start, [0.0, 0.0]).context("publishing the start state")?;
-        if let Some(plan) = client.next_plan(std::time::Duration::from_millis(200)).context("reading a plan")? {
-            if plan.state_sequence == seq || plan.state_epoch == client.epoch() {
-                let first = serde_json::json!({
-                    "solve_ms": plan.solve_us as f64 * 1e-3,
-                    "status": plan.status_code().map_or("?", |c| c.name()),
-                    "mm_iterations": plan.mm_iterations,
-                });
-                drop(plan);
-                return Ok((client, first));
-            }
-        }
-    }
-    Err(anyhow!("no answer from the daemon under {prefix} within 20 s"))
 }
 
 /// The report as a table: one row per workload.

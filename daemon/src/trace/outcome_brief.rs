@@ -46,6 +46,9 @@ pub struct OutcomeBrief {
     /// The most (obstacle, step) pairs a stage left out for `max_pairs_per_step`.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub pairs_left_out: usize,
+    /// Rounds of repair of a plan that dipped between two steps only (absent when none ran).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub repair_rounds: usize,
     /// The plan's digest ([`plan_digest`]): 16 hex digits of FNV-1a 64 over its numbers' bits.
     #[schemars(pattern(r"^[0-9a-f]{16}$"))]
     pub plan_digest: String,
@@ -76,6 +79,7 @@ impl OutcomeBrief {
             detour: d.detour,
             blocked_passages: d.blocked_passages,
             pairs_left_out: d.pairs_left_out,
+            repair_rounds: d.repair_rounds,
             plan_digest: plan_digest(&o.plan),
         }
     }

@@ -199,10 +199,8 @@ fn dual_pairs(
         let sep = separation(&robot.footprint, Pose2::new(s[0], s[1], s[2]), track.at(h));
         (sep.distance - track.planning_margin(h), sep.normal)
     };
-    let mut before = match (between, states.first()) {
-        (Some(_), Some(_)) => Some(clearance(0).0),
-        _ => None,
-    };
+    // The clearance at the step before, tracked only when the intervals are stamped.
+    let mut before = between.filter(|_| !states.is_empty()).map(|_| clearance(0).0);
     for h in 1..states.len() {
         let (d, normal) = clearance(h);
         if d <= safety.d_max + safety.margin + reach {

@@ -233,17 +233,11 @@ fn departure(stage: &Stage, track: &crate::model::motion::ObstacleTrack, h: usiz
     let (a, b) = (stage.iterate.states[h - 1], stage.iterate.states[h]);
     let omega = ((b[2] - a[2]) / dt).abs();
     let speed = Vec2::new(b[0] - a[0], b[1] - a[1]).norm() / dt;
-    let motion = track.motion();
-    let yaw = motion.yaw_rate.abs();
+    let yaw = track.motion().yaw_rate.abs();
     let robot = omega * (speed + omega * r_max);
-    let obstacle = yaw * (motion.velocity.norm() + yaw * r_of(track));
+    // `point_speed` is `|v_o| + |yaw_rate| r_o`.
+    let obstacle = yaw * track.point_speed();
     (robot + obstacle) * dt * dt / 8.0
-}
-
-/// The radius of a track's shape about its vertex centroid.
-fn r_of(track: &crate::model::motion::ObstacleTrack) -> f64 {
-    let shape = track.at(0);
-    shape.radius_about(shape.centroid())
 }
 
 #[cfg(test)]

@@ -3,5 +3,6 @@
 pub mod channel;
 pub mod geometry;
 pub mod kinematics;
+pub mod lanes;
 pub mod learning;
 pub mod motion;

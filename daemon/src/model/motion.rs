@@ -110,6 +110,10 @@ pub struct ObstacleTrack {
     /// Clearance added to the planning margin per step (the planner's repair of a dip between
     /// two steps); empty normally.
     allowance: Vec<f64>,
+    /// A turn the prediction takes (a mover on a lane, `model::lanes`): `(seconds after the
+    /// sample, velocity from then on)`. The shape is carried unturned, as the simulator's path
+    /// movers are.
+    turn: Option<(f64, Vec2)>,
 }
 
 impl ObstacleTrack {
@@ -122,6 +126,7 @@ impl ObstacleTrack {
             shapes: vec![shape],
             sampled: None,
             allowance: Vec::new(),
+            turn: None,
         }
     }
 
@@ -134,10 +139,47 @@ impl ObstacleTrack {
     /// `lead + h * step` seconds after the sample.
     pub fn new(shape: &ConvexPolygon2, motion: ObstacleMotion, lead: f64, step: f64, horizon: usize) -> Self {
         if !motion.moves() {
-            return Self { motion, lead, step, shapes: vec![shape.clone()], sampled: None, allowance: Vec::new() };
+            let shapes = vec![shape.clone()];
+            return Self { motion, lead, step, shapes, sampled: None, allowance: Vec::new(), turn: None };
         }
         let shapes = (0..=horizon).map(|h| motion.predict(shape, lead + h as f64 * step)).collect();
-        Self { motion, lead, step, shapes, sampled: Some(shape.clone()), allowance: Vec::new() }
+        Self { motion, lead, step, shapes, sampled: Some(shape.clone()), allowance: Vec::new(), turn: None }
+    }
+
+    /// `shape` (as sampled) driving at `motion`'s velocity, without turning about itself, for
+    /// `turn.after_m` metres, then on in `turn.direction` at the same speed: one turn a mover on
+    /// a lane may take ([`crate::model::lanes::turns_ahead`]). Its growth is `motion`'s; a
+    /// standing `motion` gives the standing track.
+    pub fn turning(
+        shape: &ConvexPolygon2,
+        motion: ObstacleMotion,
+        turn: crate::model::lanes::Turn,
+        lead: f64,
+        step: f64,
+        horizon: usize,
+    ) -> Self {
+        let motion = ObstacleMotion { yaw_rate: 0.0, ..motion };
+        let speed = motion.velocity.norm();
+        let mut track = Self::new(shape, motion, lead, step, horizon);
+        if !(speed > 0.0 && turn.after_m.is_finite() && turn.direction.norm().is_finite()) {
+            return track;
+        }
+        track.turn = Some((turn.after_m / speed, turn.direction * speed));
+        track.shapes = (0..=horizon).map(|h| track.place(shape, lead + h as f64 * step)).collect();
+        track
+    }
+
+    /// Whether the prediction takes a turn (a lane's, [`Self::turning`]).
+    pub fn turns(&self) -> bool {
+        self.turn.is_some()
+    }
+
+    /// The sampled `shape` predicted `tau` seconds after its sample.
+    fn place(&self, shape: &ConvexPolygon2, tau: f64) -> ConvexPolygon2 {
+        match self.turn {
+            Some((at, after)) if tau > at => shape.translated(self.motion.velocity * at + after * (tau - at)),
+            _ => self.motion.predict(shape, tau),
+        }
     }
 
     /// The motion.
@@ -160,7 +202,7 @@ impl ObstacleTrack {
     /// The shape `t` seconds after step 0 (between the steps too).
     pub fn at_time(&self, t: f64) -> Cow<'_, ConvexPolygon2> {
         match &self.sampled {
-            Some(s) => Cow::Owned(self.motion.predict(s, self.lead + t)),
+            Some(s) => Cow::Owned(self.place(s, self.lead + t)),
             None => Cow::Borrowed(self.at(0)),
         }
     }
@@ -226,7 +268,12 @@ impl ObstacleTrack {
         if !self.moves() {
             return (Cow::Borrowed(self.at(0)), margin);
         }
-        let points: Vec<Vec2> = self.shapes.iter().flat_map(|s| s.vertices().iter().copied()).collect();
+        let mut points: Vec<Vec2> = self.shapes.iter().flat_map(|s| s.vertices().iter().copied()).collect();
+        let end = self.lead + last as f64 * self.step;
+        if let (Some((at, _)), Some(s)) = (self.turn.filter(|(at, _)| *at < end), &self.sampled) {
+            // The corner lies between two steps, outside the chord between them.
+            points.extend(self.place(s, at).vertices().iter().copied());
+        }
         let hull = ConvexPolygon2::hull(&points).unwrap_or_else(|| self.at(0).clone());
         let shape = self.sampled.as_ref().unwrap_or(self.at(0));
         let half_turn = (0.5 * self.motion.yaw_rate.abs() * self.step).min(std::f64::consts::PI);
@@ -247,6 +294,48 @@ mod tests {
 
     fn square() -> ConvexPolygon2 {
         ConvexPolygon2::rectangle(Vec2::new(1.0, 2.0), Vec2::new(2.0, 1.0), 0.0).unwrap()
+    }
+
+    #[test]
+    fn a_turning_track_drives_straight_to_its_corner_then_along_the_new_direction() {
+        let s = square(); // centroid (1, 2)
+        let motion = ObstacleMotion { velocity: Vec2::new(-0.5, 0.0), yaw_rate: 0.2, growth: 0.1 };
+        let turn = crate::model::lanes::Turn { after_m: 1.0, direction: Vec2::new(0.0, -1.0) };
+        // Step 0 is 0.4 s after the sample; steps of 0.5 s; the corner 2 s after the sample.
+        let t = ObstacleTrack::turning(&s, motion, turn, 0.4, 0.5, 8);
+        assert!(t.turns() && t.moves());
+        assert_eq!(t.motion().yaw_rate, 0.0, "carried unturned");
+        let centre = |h: usize| t.at(h).centroid();
+        let close = |a: Vec2, b: Vec2| (a - b).norm() < 1e-12;
+        assert!(close(centre(0), Vec2::new(0.8, 2.0)));
+        assert!(close(centre(3), Vec2::new(0.05, 2.0)), "1.9 s: before the corner");
+        assert!(close(centre(4), Vec2::new(0.0, 1.8)), "2.4 s: 0.4 s past it at 0.5 m/s");
+        assert!(close(centre(8), Vec2::new(0.0, 0.8)));
+        for h in 0..=8 {
+            assert!(close(t.at_time(h as f64 * 0.5).centroid(), centre(h)), "between the steps alike, step {h}");
+        }
+        assert!(close(t.at_time(1.6).centroid(), Vec2::new(0.0, 2.0)), "the corner itself");
+        assert_eq!(t.margin(2), motion.margin(1.4), "the growth is the mover's");
+        assert_eq!(t.point_speed(), 0.5);
+        // A small shape: the corner lies 48 mm off the chord between steps 3 and 4.
+        let dot = ConvexPolygon2::rectangle(Vec2::new(1.0, 2.0), Vec2::new(0.02, 0.02), 0.0).unwrap();
+        let small = ObstacleTrack::turning(&dot, motion, turn, 0.4, 0.5, 8);
+        let (swept, _) = small.swept();
+        assert!(swept.contains(Vec2::new(0.0, 2.0)), "the sweep holds the corner");
+        assert!(swept.contains(Vec2::new(0.0, 0.8)) && swept.contains(Vec2::new(0.8, 2.0)));
+    }
+
+    #[test]
+    fn a_turn_beyond_the_horizon_leaves_the_straight_prediction() {
+        let s = square();
+        let motion = ObstacleMotion { velocity: Vec2::new(-0.5, 0.0), yaw_rate: 0.0, growth: 0.0 };
+        let turn = crate::model::lanes::Turn { after_m: 10.0, direction: Vec2::new(0.0, -1.0) };
+        let t = ObstacleTrack::turning(&s, motion, turn, 0.0, 0.5, 8);
+        let straight = ObstacleTrack::new(&s, motion, 0.0, 0.5, 8);
+        for h in 0..=8 {
+            assert_eq!(Vec::<Vec2>::from(t.at(h).clone()), Vec::<Vec2>::from(straight.at(h).clone()));
+        }
+        assert_eq!(Vec::<Vec2>::from(t.swept().0.into_owned()), Vec::<Vec2>::from(straight.swept().0.into_owned()));
     }
 
     #[test]

@@ -199,7 +199,10 @@ fn dual_pairs(
         let sep = separation(&robot.footprint, Pose2::new(s[0], s[1], s[2]), track.at(h));
         (sep.distance - track.planning_margin(h), sep.normal)
     };
-    // The clearance at the step before, tracked only when the intervals are stamped.
+    // The clearance at the step before, tracked only when the intervals are stamped. A lane
+    // turn's corner may lie inside an interval, where the obstacle's extreme is not convex in
+    // time (what the interval rows rest on): its intervals are left to the repair.
+    let between = between.filter(|_| !track.turns());
     let mut before = between.filter(|_| !states.is_empty()).map(|_| clearance(0).0);
     for h in 1..states.len() {
         let (d, normal) = clearance(h);

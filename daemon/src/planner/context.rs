@@ -4,7 +4,7 @@
 //! of a trajectory, and the surrogate gap.
 
 use super::mission::Mission;
-use super::reach::in_reach;
+use super::reach::{in_reach, InReach};
 use super::reference::{Polyline, ReferenceWindow};
 use super::scheme::CollisionModel;
 use super::settings::PlannerSettings;
@@ -12,6 +12,7 @@ use super::verify;
 use super::{ObjectiveBreakdown, Snapshot};
 use crate::model::geometry::{distance, Pose2};
 use crate::model::kinematics::{angle_diff, position, Control};
+use crate::model::lanes::turns_ahead;
 use crate::model::motion::{motion_of, ObstacleTrack};
 use crate::problem::terms::{
     learning_scale, Dynamics, InputBounds, Learning, LinkRate, Rate, SafetyDistance, Smoothness, Speed, Terminal,
@@ -69,11 +70,12 @@ impl<'a> Context<'a> {
         let v_reach = robot.limits.max[0].abs().max(robot.limits.min[0].abs()) * horizon as f64 * dt;
         let reach = v_reach + st.d_max.max(st.pmm_margin) + robot.radius() + st.prune_margin;
         let near = in_reach(snap, reach);
-        let all = predicted(snap, &near.indices);
+        let (all, all_index) = predicted(snap, &near);
         let kept: Vec<usize> = (0..all.len())
             .filter(|&j| {
                 let (swept, extra) = all[j].swept();
-                !near.repeats[j] && distance(&robot.footprint, pose0, &swept) <= reach + extra
+                let repeat = near.repeats.get(j).copied().unwrap_or(false);
+                !repeat && distance(&robot.footprint, pose0, &swept) <= reach + extra
             })
             .collect();
         let obstacles: Vec<ObstacleTrack> = kept.iter().map(|&i| all[i].clone()).collect();
@@ -85,7 +87,7 @@ impl<'a> Context<'a> {
         Context {
             snap,
             far_clearance: near.far_clearance,
-            all_index: near.indices.clone(),
+            all_index,
             all,
             obstacles,
             kept,
@@ -255,15 +257,36 @@ impl<'a> Context<'a> {
 }
 
 /// The obstacles `indices` of the snapshot with their motions, predicted to the steps `0..=H`:
-/// step `h` is `state.time_s + h T0 - obstacles_time_s` after the obstacles' sample.
-fn predicted(snap: &Snapshot<'_>, indices: &[usize]) -> Vec<ObstacleTrack> {
+/// step `h` is `state.time_s + h T0 - obstacles_time_s` after the obstacles' sample. Then, for
+/// each mover on one of the mission's lanes, one more track per turn it may take within the
+/// horizon (`model::lanes`). Each track comes with its snapshot index.
+fn predicted(snap: &Snapshot<'_>, near: &InReach) -> (Vec<ObstacleTrack>, Vec<usize>) {
+    let indices = &near.indices;
     let st = &snap.mission.settings;
     let lead = snap.state.time_s - snap.obstacles_time_s;
-    let track = |i: usize| {
-        let o = snap.obstacles.get(i)?;
-        Some(ObstacleTrack::new(o, motion_of(snap.motions, i), lead, st.step_s, st.horizon))
-    };
-    indices.iter().filter_map(|&i| track(i)).collect()
+    let (mut tracks, mut index) = (Vec::with_capacity(indices.len()), Vec::with_capacity(indices.len()));
+    for &i in indices {
+        if let Some(o) = snap.obstacles.get(i) {
+            tracks.push(ObstacleTrack::new(o, motion_of(snap.motions, i), lead, st.step_s, st.horizon));
+            index.push(i);
+        }
+    }
+    let lanes = &snap.mission.lanes;
+    if lanes.is_empty() {
+        return (tracks, index);
+    }
+    let look_ahead = lead.max(0.0) + st.horizon as f64 * st.step_s;
+    for (j, &i) in indices.iter().enumerate() {
+        let (Some(o), motion) = (snap.obstacles.get(i), motion_of(snap.motions, i)) else { continue };
+        if near.repeats.get(j).copied().unwrap_or(false) {
+            continue; // a repeat is planned once (`reach.rs`), and so are its turns
+        }
+        for turn in turns_ahead(lanes, o.centroid(), motion.velocity, motion.velocity.norm() * look_ahead) {
+            tracks.push(ObstacleTrack::turning(o, motion, turn, lead, st.step_s, st.horizon));
+            index.push(i);
+        }
+    }
+    (tracks, index)
 }
 
 /// What the learning term needs of each model: its curve, the samples so far (historical plus

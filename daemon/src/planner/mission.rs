@@ -6,6 +6,7 @@ use super::settings::{PlannerSettings, Weights};
 use crate::model::channel::{db_to_linear, dbm_to_watts, power_in_range, LinkBudget, PathLoss, Sensor, POWER_RANGE_W};
 use crate::model::geometry::{ConvexPolygon2, Vec2};
 use crate::model::kinematics::{ControlLimits, Kinematics};
+use crate::model::lanes::Lane;
 use crate::model::learning::{DataLedger, LearningModel};
 
 /// The robot: kinematics, footprint and limits.
@@ -96,6 +97,10 @@ pub struct Mission {
     pub sensors: Vec<Sensor>,
     /// Edge models fed by the sensors.
     pub models: Vec<LearningModel>,
+    /// The site's lanes, along which movers may turn (`model::lanes`; absent in traces written
+    /// before them, and while there are none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub lanes: Vec<Lane>,
 }
 
 impl Mission {
@@ -125,7 +130,7 @@ impl Mission {
         for (i, s) in self.sensors.iter().enumerate() {
             validate_sensor(&format!("sensors[{i}]"), s, self.models.len())?;
         }
-        Ok(())
+        validate_lanes(&self.lanes)
     }
 
     /// The reference (a start and a goal at least, every point within the coordinate bound)
@@ -149,6 +154,25 @@ impl Mission {
     pub fn goal(&self) -> Vec2 {
         *self.reference.last().expect("a validated mission has a reference")
     }
+}
+
+/// The lanes: at most [`limits::SCENARIO_OBSTACLES`], each with two points at least, within the
+/// coordinate bound, consecutive ones distinct.
+pub fn validate_lanes(lanes: &[Lane]) -> Result<(), LimitError> {
+    limits::check_count("lanes", lanes.len(), (0, limits::SCENARIO_OBSTACLES))?;
+    for (i, lane) in lanes.iter().enumerate() {
+        let field = format!("lanes[{i}].path");
+        if lane.path.len() < 2 {
+            return Err(out_of_limits(&field, "a lane needs two points at least"));
+        }
+        for (j, p) in lane.path.iter().enumerate() {
+            check_magnitude(&format!("{field}[{j}]"), &[p.x, p.y], limits::COORDINATE)?;
+        }
+        if lane.path.windows(2).any(|w| w[0] == w[1]) {
+            return Err(out_of_limits(&field, "two consecutive points are the same"));
+        }
+    }
+    Ok(())
 }
 
 /// The link budget: noise power (the dBm range, in watts), bandwidth and antennas.
@@ -227,6 +251,9 @@ mod tests {
         let mut m = sc.mission.clone();
         m.settings.deadline = crate::planner::settings::Deadline::Millis(0.0);
         assert_eq!(field(&m), "planner.deadline_ms");
+        let mut m = sc.mission.clone();
+        m.lanes = vec![Lane { name: "aisle".into(), path: vec![Vec2::new(0.0, 5.0)] }];
+        assert_eq!(field(&m), "lanes[0].path");
         let mut m = sc.mission;
         m.robot.nominal_speed = 50.0;
         assert_eq!(field(&m), "robot.nominal_speed");

@@ -34,6 +34,9 @@ pub struct ScenarioFile {
     /// Edge models.
     #[serde(default)]
     pub models: Vec<ModelSpec>,
+    /// The site's lanes, along which movers may turn (default: none).
+    #[serde(default)]
+    pub lanes: Vec<LaneSpec>,
     /// The channel of the simulated world where it differs from the planner's model (default:
     /// the same).
     #[serde(default)]
@@ -137,6 +140,17 @@ impl Default for ChannelSpec {
     fn default() -> Self {
         Self { noise_dbm: -70.0, bandwidth_hz: 1e5, antennas: 16.0 }
     }
+}
+
+/// A lane as written: the centre line movers drive along, either way.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LaneSpec {
+    /// Name for reports (default `lane<i>`).
+    #[serde(default)]
+    pub name: String,
+    /// The centre line's points, metres: two at least, consecutive ones distinct.
+    pub path: Vec<[f64; 2]>,
 }
 
 /// An obstacle as written.

@@ -10,8 +10,8 @@
 //! `docs/scenario-format.md`; each end is refused with the field named.
 
 use super::file::{
-    ChannelSpec, MissionSpec, ModelSpec, ObstacleSpec, PathLossSpec, RegionSpec, RobotSpec, ScenarioFile, SensorSpec,
-    TruthSpec,
+    ChannelSpec, LaneSpec, MissionSpec, ModelSpec, ObstacleSpec, PathLossSpec, RegionSpec, RobotSpec, ScenarioFile,
+    SensorSpec, TruthSpec,
 };
 use super::mover::Mover;
 use super::validate_motion::mover;
@@ -19,6 +19,7 @@ use super::{invalid, Scenario, ScenarioError};
 use crate::model::channel::{db_to_linear, dbm_to_watts, LinkBudget, PathLoss, Region, Sensor};
 use crate::model::geometry::{separation, ConvexPolygon2, Pose2, Vec2};
 use crate::model::kinematics::{ControlLimits, Kinematics};
+use crate::model::lanes::Lane;
 use crate::model::learning::LearningModel;
 use crate::planner::limits::{self, check_magnitude, check_range};
 use crate::planner::mission::{self as domain, Mission, Robot};
@@ -253,6 +254,17 @@ fn regions(field: &str, specs: &[RegionSpec]) -> Result<Vec<Region>, ScenarioErr
     Ok(regions)
 }
 
+/// The lanes (`[[lanes]]`), checked by [`domain::validate_lanes`].
+fn lanes(specs: &[LaneSpec]) -> Result<Vec<Lane>, ScenarioError> {
+    let mut lanes = Vec::with_capacity(specs.len());
+    for (i, spec) in specs.iter().enumerate() {
+        let name = if spec.name.is_empty() { format!("lane{i}") } else { spec.name.clone() };
+        lanes.push(Lane { name, path: vec2s(&format!("lanes[{i}].path"), &spec.path)? });
+    }
+    domain::validate_lanes(&lanes)?;
+    Ok(lanes)
+}
+
 impl ScenarioFile {
     /// Validates every section, in file order, and builds the scenario.
     pub fn validate(&self) -> Result<Scenario, ScenarioError> {
@@ -267,6 +279,7 @@ impl ScenarioFile {
         let models = models(&self.models)?;
         let sensors = sensors(&self.sensors, &self.models, &obstacles, &obstacle_names, &movers)?;
         let truth_sensors = truth(&self.truth, &sensors)?;
+        let lanes = lanes(&self.lanes)?;
         let mission = Mission {
             name: self.name.clone(),
             robot,
@@ -278,6 +291,7 @@ impl ScenarioFile {
             link,
             sensors,
             models,
+            lanes,
         };
         Ok(Scenario {
             mission,

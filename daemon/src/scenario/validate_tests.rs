@@ -101,6 +101,23 @@ fn obstacles_section() {
 }
 
 #[test]
+fn lanes_section() {
+    let lane = |path: Vec<[f64; 2]>| LaneSpec { name: String::new(), path };
+    let mut f = factory();
+    f.lanes = vec![lane(vec![[0.0, 5.0], [20.0, 5.0]]), lane(vec![[9.0, 1.0], [9.0, 9.0], [12.0, 9.0]])];
+    let sc = f.validate().expect("two lanes");
+    assert_eq!(sc.mission.lanes[1].name, "lane1");
+    f.lanes[1] = lane(vec![[9.0, 1.0]]);
+    assert_eq!(refused(&f).0, "lanes[1].path");
+    f.lanes[1] = lane(vec![[9.0, 1.0], [9.0, 1.0], [9.0, 3.0]]);
+    assert_eq!(refused(&f), ("lanes[1].path".into(), "two consecutive points are the same".into()));
+    f.lanes[1] = lane(vec![[9.0, 1.0], [9.0, f64::NAN]]);
+    assert_eq!(refused(&f).0, "lanes[1].path[1]");
+    f.lanes[1] = lane(vec![[9.0, 1.0], [9.0, 1e12]]);
+    assert_eq!(refused(&f).0, "lanes[1].path[1]");
+}
+
+#[test]
 fn models_section() {
     let mut f = factory();
     f.models[1].name = f.models[0].name.clone();

@@ -105,6 +105,8 @@ struct Drawn {
     motion: String,
     /// The x-interval of the lane it crosses the aisle in, if it does (kept free of statics).
     lane: Option<(f64, f64)>,
+    /// The site's lanes it drives on, as the scene's `[[lanes]]` (name, centre line).
+    lanes: Vec<(String, [Vec2; 2])>,
 }
 
 /// The scenario file of one scene: `class` drawn with `seed`.
@@ -125,6 +127,14 @@ pub fn scene_toml(class: TrafficClass, seed: u64) -> String {
     }
     for m in &movers {
         let _ = write!(s, "\n[[obstacles]]\nname = \"{}\"\nvertices = {}\n{}", m.name, vertices(&m.vertices), m.motion);
+    }
+    let decoys = if movers.iter().any(|m| !m.lanes.is_empty()) {
+        decoy_lanes(class, seed, &movers, &statics)
+    } else {
+        Vec::new()
+    };
+    for (name, path) in movers.iter().flat_map(|m| &m.lanes).chain(&decoys) {
+        let _ = write!(s, "\n[[lanes]]\nname = \"{name}\"\npath = {}\n", vertices(path));
     }
     s.push_str(TAIL);
     s
@@ -201,6 +211,7 @@ fn crossing(rng: &mut Xoshiro256PlusPlus, k: usize, from: (f64, f64), speed: (f6
             &format!("growth = {growth:.3}\nvelocity_noise = {noise:.3}\n"),
         ),
         lane: Some((x - r, x + r)),
+        lanes: Vec::new(),
     }
 }
 
@@ -214,6 +225,7 @@ fn shuttle(rng: &mut Xoshiro256PlusPlus, k: usize) -> Drawn {
         vertices: rectangle(Vec2::new(x, from), 0.5, 1.0),
         motion: motion_table(&[Vec2::new(x, to)], speed, "back_and_forth", delay, ""),
         lane: Some((x - 0.5, x + 0.5)),
+        lanes: vec![cross_lane(format!("shuttle{k}-lane"), x)],
     }
 }
 
@@ -229,6 +241,7 @@ fn delayed(rng: &mut Xoshiro256PlusPlus, k: usize) -> Drawn {
         vertices: rectangle(Vec2::new(x, from), 0.5, 1.0),
         motion: motion_table(&[Vec2::new(x, to)], speed, "once", delay, ""),
         lane: Some((x - 0.5, x + 0.5)),
+        lanes: vec![cross_lane(format!("forklift{k}-lane"), x)],
     }
 }
 
@@ -244,7 +257,38 @@ fn head_on(rng: &mut Xoshiro256PlusPlus, k: usize) -> Drawn {
         vertices: rectangle(Vec2::new(x0, y), 0.4, 0.25),
         motion: motion_table(&[Vec2::new(turn, y), Vec2::new(turn, AISLE_Y + side * 4.0)], speed, "once", delay, ""),
         lane: Some((turn - 0.4, turn + 0.4)),
+        lanes: vec![
+            (format!("cart{k}-aisle"), [Vec2::new(0.0, y), Vec2::new(20.0, y)]),
+            cross_lane(format!("cart{k}-side"), turn),
+        ],
     }
+}
+
+/// A lane across the aisle at `x`, from one side of the hall to the other: a mover on it may
+/// turn either way where it meets another.
+fn cross_lane(name: String, x: f64) -> (String, [Vec2; 2]) {
+    (name, [Vec2::new(x, AISLE_Y - 4.2), Vec2::new(x, AISLE_Y + 4.2)])
+}
+
+/// Two lanes across the aisle that no mover takes, so that a lane map offers a cart more turns
+/// than it takes: each at least 1.5 m from every mover's lane and clear of every box by 0.5 m
+/// (fewer when 50 draws do not find the room). Drawn from a generator of their own, so that the
+/// scene's traffic and boxes are those drawn before the lanes were written.
+fn decoy_lanes(class: TrafficClass, seed: u64, movers: &[Drawn], statics: &[Vec<Vec2>]) -> Vec<(String, [Vec2; 2])> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed.wrapping_mul(0xD1B5_4A32_D192_ED03) ^ 0x1A4E ^ class as u64);
+    let mut xs: Vec<f64> = movers.iter().filter_map(|m| m.lane).map(|(a, b)| 0.5 * (a + b)).collect();
+    let taken = xs.len();
+    for _ in 0..50 {
+        if xs.len() == taken + 2 {
+            break;
+        }
+        let x = rng.random_range(3.0..17.0);
+        let clear_of_boxes = statics.iter().all(|b| b.iter().all(|v| v.x < x - 0.5) || b.iter().all(|v| v.x > x + 0.5));
+        if clear_of_boxes && xs.iter().all(|o| (o - x).abs() >= 1.5) {
+            xs.push(x);
+        }
+    }
+    xs[taken..].iter().enumerate().map(|(k, &x)| cross_lane(format!("lane{k}"), x)).collect()
 }
 
 /// Four to seven static boxes beside the corridor, off every mover's lane (and its start), off

@@ -1,0 +1,268 @@
+//! The site's lanes: the centre lines movers drive along (a factory's marked forklift and cart
+//! lanes), and the turns a mover on one may take ahead of it.
+//!
+//! A mover's measured velocity says where it goes while it drives straight; it cannot say that
+//! a cart will turn off into a side lane where the robot is passing it. A lane map can: a mover
+//! on a lane may turn onto any lane that meets it ahead, either way, or follow its own lane round
+//! a bend. [`turns_ahead`] lists those turns; the planner predicts each as one more track of the
+//! mover beside the straight-on one (`ObstacleTrack::turning`), and keeps clear of all of them.
+//!
+//! Decisions, each a bound on what is predicted:
+//! - a mover is on a lane when its centroid is within [`CAPTURE_M`] of the lane's centre line
+//!   and its heading within [`ALIGN_RAD`] of it (either way along it), at [`MIN_SPEED_MPS`] or
+//!   faster; a mover on none is predicted straight on only;
+//! - one turn per prediction: a turned mover is carried straight along its new lane, and a
+//!   walk ahead ends at its own lane's first bend or end (what a mover does at a lane's end,
+//!   stop or turn round, is not predicted);
+//! - at most [`MAX_TURNS`] turns per mover, the nearest first.
+
+use crate::model::geometry::Vec2;
+use serde::{Deserialize, Serialize};
+
+/// How far from a lane's centre line a mover's centroid may be and still be on it, metres.
+pub const CAPTURE_M: f64 = 0.5;
+
+/// How far a mover's heading may be from its lane's direction, radians (20 degrees); a turn
+/// within this of straight on (or of straight back) is not a turn.
+pub const ALIGN_RAD: f64 = 0.35;
+
+/// Below this speed a mover is not taken to be driving along a lane, m/s.
+pub const MIN_SPEED_MPS: f64 = 0.05;
+
+/// The most turns predicted per mover.
+pub const MAX_TURNS: usize = 4;
+
+/// The angle at a lane's vertex below which it is no bend, radians.
+const BEND_RAD: f64 = 0.05;
+
+/// One lane: a centre line driven either way.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct Lane {
+    /// Name, for reports.
+    pub name: String,
+    /// The centre line's points, at least two, consecutive ones distinct.
+    #[schemars(with = "Vec<[f64; 2]>")] // nalgebra writes a vector as [x, y]
+    pub path: Vec<Vec2>,
+}
+
+/// A turn a mover may take: after `after_m` metres straight on along its velocity it drives on
+/// in `direction` (a unit vector) at the same speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Turn {
+    /// Distance straight on to the turn, metres (at least 0).
+    pub after_m: f64,
+    /// Direction after the turn, unit.
+    pub direction: Vec2,
+}
+
+/// Where a mover is on a lane: the lane, the segment, how far along the segment its centroid
+/// projects, and which way along the lane it drives (+1 towards the last point).
+struct OnLane {
+    lane: usize,
+    segment: usize,
+    along: f64,
+    sense: f64,
+}
+
+/// The turns a mover at `position` driving at `velocity` may take within `reach_m` metres
+/// along its lane, nearest first, at most [`MAX_TURNS`]; none when it is on no lane.
+pub fn turns_ahead(lanes: &[Lane], position: Vec2, velocity: Vec2, reach_m: f64) -> Vec<Turn> {
+    let speed = velocity.norm();
+    if !(speed >= MIN_SPEED_MPS && speed.is_finite() && reach_m.is_finite() && reach_m > 0.0) {
+        return Vec::new();
+    }
+    let heading = velocity / speed;
+    let Some(on) = on_lane(lanes, position, heading) else { return Vec::new() };
+    let mut turns = Vec::new();
+    let mut walked = 0.0;
+    let mut segment = on.segment;
+    let mut from = on.along;
+    let own = &lanes[on.lane].path;
+    while walked <= reach_m {
+        let Some((a, b)) = segment_ends(own, segment, on.sense) else { break };
+        let length = (b - a).norm();
+        if !(length > 0.0) {
+            break; // a lane read back unchecked; a validated one has no empty segment
+        }
+        let dir = (b - a) / length;
+        let start = a + dir * from;
+        crossings(lanes, on.lane, start, b, walked, heading, &mut turns);
+        walked += length - from;
+        let next = if on.sense > 0.0 { segment.checked_add(1) } else { segment.checked_sub(1) };
+        let Some(next) = next else { break };
+        if let Some((c, d)) = segment_ends(own, next, on.sense) {
+            if !((d - c).norm() > 0.0) {
+                break;
+            }
+            let next_dir = (d - c) / (d - c).norm();
+            if !(dir.dot(&next_dir) >= BEND_RAD.cos()) {
+                if walked <= reach_m {
+                    push_turn(&mut turns, walked, next_dir, heading);
+                }
+                break;
+            }
+        }
+        segment = next;
+        from = 0.0;
+    }
+    turns.retain(|t| t.after_m <= reach_m);
+    turns.sort_by(|p, q| p.after_m.total_cmp(&q.after_m));
+    turns.truncate(MAX_TURNS);
+    turns
+}
+
+/// The lane segment nearest `position` that a mover heading `heading` drives along.
+fn on_lane(lanes: &[Lane], position: Vec2, heading: Vec2) -> Option<OnLane> {
+    let mut best: Option<(f64, OnLane)> = None;
+    for (l, lane) in lanes.iter().enumerate() {
+        for (s, w) in lane.path.windows(2).enumerate() {
+            let (a, b) = (w[0], w[1]);
+            let length = (b - a).norm();
+            if !(length > 0.0) {
+                continue;
+            }
+            let dir = (b - a) / length;
+            let along = (position - a).dot(&dir);
+            let lateral = cross(dir, position - a).abs();
+            let aligned = heading.dot(&dir).abs() >= ALIGN_RAD.cos();
+            if !(aligned && lateral <= CAPTURE_M && (0.0..=length).contains(&along)) {
+                continue;
+            }
+            if best.as_ref().is_none_or(|(d, _)| lateral < *d) {
+                let sense = heading.dot(&dir).signum();
+                let along = if sense > 0.0 { along } else { length - along };
+                best = Some((lateral, OnLane { lane: l, segment: s, along, sense }));
+            }
+        }
+    }
+    best.map(|(_, on)| on)
+}
+
+/// Segment `i` of `path` as driven in `sense`: its first and last point.
+fn segment_ends(path: &[Vec2], i: usize, sense: f64) -> Option<(Vec2, Vec2)> {
+    let (a, b) = (*path.get(i)?, *path.get(i + 1)?);
+    Some(if sense > 0.0 { (a, b) } else { (b, a) })
+}
+
+/// The turns onto the other lanes where they cross the stretch from `start` to `end` of lane
+/// `own`, `walked` metres ahead of the mover at `start`.
+fn crossings(lanes: &[Lane], own: usize, start: Vec2, end: Vec2, walked: f64, heading: Vec2, turns: &mut Vec<Turn>) {
+    let stretch = end - start;
+    for (l, lane) in lanes.iter().enumerate() {
+        if l == own {
+            continue;
+        }
+        let last = lane.path.len().saturating_sub(1);
+        for (s, w) in lane.path.windows(2).enumerate() {
+            let (c, d) = (w[0], w[1]);
+            if !((d - c).norm() > 0.0) {
+                continue;
+            }
+            let Some((t, u)) = intersection(start, stretch, c, d - c) else { continue };
+            let dir = (d - c) / (d - c).norm();
+            let at = walked + t * stretch.norm();
+            // Into the other lane either way, except out past its end.
+            if !(s + 1 == last && u >= 1.0 - 1e-9) {
+                push_turn(turns, at, dir, heading);
+            }
+            if !(s == 0 && u <= 1e-9) {
+                push_turn(turns, at, -dir, heading);
+            }
+        }
+    }
+}
+
+/// `p + t r = q + u s` with `t, u` in `[0, 1]`; `None` for parallel or disjoint segments.
+fn intersection(p: Vec2, r: Vec2, q: Vec2, s: Vec2) -> Option<(f64, f64)> {
+    let denom = cross(r, s);
+    if !(denom.abs() > 1e-12) {
+        return None;
+    }
+    let t = cross(q - p, s) / denom;
+    let u = cross(q - p, r) / denom;
+    let inside = |x: f64| (-1e-9..=1.0 + 1e-9).contains(&x);
+    (inside(t) && inside(u)).then_some((t.clamp(0.0, 1.0), u.clamp(0.0, 1.0)))
+}
+
+/// Adds the turn to `direction` after `after_m`, unless it is straight on or straight back, or
+/// repeats one already listed there.
+fn push_turn(turns: &mut Vec<Turn>, after_m: f64, direction: Vec2, heading: Vec2) {
+    if direction.dot(&heading).abs() >= ALIGN_RAD.cos() {
+        return;
+    }
+    let repeat =
+        turns.iter().any(|t| (t.after_m - after_m).abs() < 0.05 && t.direction.dot(&direction) > ALIGN_RAD.cos());
+    if !repeat {
+        turns.push(Turn { after_m: after_m.max(0.0), direction });
+    }
+}
+
+fn cross(a: Vec2, b: Vec2) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lane(points: &[[f64; 2]]) -> Lane {
+        Lane { name: String::new(), path: points.iter().map(|p| Vec2::new(p[0], p[1])).collect() }
+    }
+
+    /// An aisle along y = 5 and a side lane across it at x = 9, both ways.
+    fn junction() -> Vec<Lane> {
+        vec![lane(&[[0.0, 5.0], [20.0, 5.0]]), lane(&[[9.0, 1.0], [9.0, 9.0]])]
+    }
+
+    #[test]
+    fn a_cart_heading_for_a_crossing_may_turn_either_way_there() {
+        let turns = turns_ahead(&junction(), Vec2::new(13.0, 5.2), Vec2::new(-0.5, 0.0), 5.0);
+        assert_eq!(turns.len(), 2, "{turns:?}");
+        for t in &turns {
+            assert!((t.after_m - 4.0).abs() < 1e-9, "{t:?}");
+            assert!(t.direction.x.abs() < 1e-12 && (t.direction.y.abs() - 1.0).abs() < 1e-12);
+        }
+        assert!(turns[0].direction.y * turns[1].direction.y < 0.0, "one north, one south");
+    }
+
+    #[test]
+    fn a_crossing_beyond_reach_or_behind_is_no_turn() {
+        assert!(turns_ahead(&junction(), Vec2::new(13.0, 5.0), Vec2::new(-0.5, 0.0), 3.9).is_empty());
+        assert!(turns_ahead(&junction(), Vec2::new(13.0, 5.0), Vec2::new(0.5, 0.0), 20.0).is_empty());
+    }
+
+    #[test]
+    fn a_mover_off_every_lane_or_across_it_or_standing_has_no_turns() {
+        let lanes = junction();
+        assert!(turns_ahead(&lanes, Vec2::new(13.0, 5.6), Vec2::new(-0.5, 0.0), 5.0).is_empty(), "0.6 m off");
+        assert!(turns_ahead(&lanes, Vec2::new(13.0, 5.0), Vec2::new(-0.3, 0.3), 5.0).is_empty(), "45 degrees");
+        assert!(turns_ahead(&lanes, Vec2::new(13.0, 5.0), Vec2::new(-0.01, 0.0), 5.0).is_empty(), "standing");
+        assert!(turns_ahead(&lanes, Vec2::new(13.0, 5.0), Vec2::new(f64::NAN, 0.0), 5.0).is_empty());
+    }
+
+    #[test]
+    fn a_side_lane_that_ends_at_the_aisle_turns_one_way_only() {
+        let lanes = vec![lane(&[[0.0, 5.0], [20.0, 5.0]]), lane(&[[9.0, 5.0], [9.0, 1.0]])];
+        let turns = turns_ahead(&lanes, Vec2::new(13.0, 5.0), Vec2::new(-0.5, 0.0), 5.0);
+        assert_eq!(turns.len(), 1, "{turns:?}");
+        assert!((turns[0].direction - Vec2::new(0.0, -1.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn a_bend_of_its_own_lane_is_a_turn_and_ends_the_walk() {
+        // The lane bends south at x = 9; a crossing lane beyond the bend is not reached.
+        let lanes = vec![lane(&[[20.0, 5.0], [9.0, 5.0], [9.0, 0.0]]), lane(&[[5.0, 3.0], [12.0, 3.0]])];
+        let turns = turns_ahead(&lanes, Vec2::new(13.0, 5.0), Vec2::new(-0.5, 0.0), 10.0);
+        assert_eq!(turns.len(), 1, "{turns:?}");
+        assert!((turns[0].after_m - 4.0).abs() < 1e-9);
+        assert!((turns[0].direction - Vec2::new(0.0, -1.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn a_mover_driving_against_the_lanes_order_walks_it_backwards() {
+        let lanes = vec![lane(&[[0.0, 5.0], [9.0, 5.0], [20.0, 5.0]]), lane(&[[3.0, 1.0], [3.0, 9.0]])];
+        let turns = turns_ahead(&lanes, Vec2::new(13.0, 5.0), Vec2::new(-1.0, 0.0), 12.0);
+        assert_eq!(turns.len(), 2, "through the straight vertex at x = 9 to the crossing at x = 3: {turns:?}");
+        assert!((turns[0].after_m - 10.0).abs() < 1e-9);
+    }
+}

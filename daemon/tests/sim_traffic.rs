@@ -51,14 +51,16 @@ fn a_robot_that_cannot_pass_a_gap_takes_another_route() {
 
 /// `head-on` 37: the cart comes down the aisle on the robot's line and turns off into a side
 /// lane at 9.33 s, into RDA+Commu passing it at 0.16 m; no escape exists once it turns (the
-/// hindsight check's latest is 9.2 s). With the site's lanes (the scene's `[[lanes]]`) the
-/// planner predicts the turn beside the straight run and reaches the goal; without them the
+/// hindsight check's latest is 9.2 s). With the site's lanes (the scene's `[[lanes]]`, one of
+/// them a lane no mover takes) the planner predicts the turn either way beside the straight run
+/// and reaches the goal; without them the
 /// same scene still ends in the contact, so the lanes are what avoids it.
 #[test]
 fn a_cart_that_may_turn_off_at_a_junction_is_not_passed_there() {
     let mut sc = scene(TrafficClass::HeadOn, 37).expect("a valid scene");
     sc.mission.scheme = Scheme::RdaCommu;
-    assert_eq!(sc.mission.lanes.len(), 2, "the aisle and the side lane");
+    let names: Vec<&str> = sc.mission.lanes.iter().map(|l| l.name.as_str()).collect();
+    assert_eq!(names, ["cart0-aisle", "cart0-side", "lane0"], "the aisle, the side lane and one no mover takes");
     let r = run(&sc, &RunLimits::default(), |_, _, _| {});
     let contact = r.steps.iter().find(|s| s.collided()).map(|s| (s.time_s, s.contact()));
     assert_eq!(r.end, EndReason::Goal, "with the lanes: contact {contact:?}");

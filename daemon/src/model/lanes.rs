@@ -80,10 +80,10 @@ pub fn turns_ahead(lanes: &[Lane], position: Vec2, velocity: Vec2, reach_m: f64)
     let own = &lanes[on.lane].path;
     while walked <= reach_m {
         let Some((a, b)) = segment_ends(own, segment, on.sense) else { break };
-        let length = (b - a).norm();
-        if !(length > 0.0) {
+        if !has_length(b - a) {
             break; // a lane read back unchecked; a validated one has no empty segment
         }
+        let length = (b - a).norm();
         let dir = (b - a) / length;
         let start = a + dir * from;
         crossings(lanes, on.lane, start, b, walked, heading, &mut turns);
@@ -91,11 +91,11 @@ pub fn turns_ahead(lanes: &[Lane], position: Vec2, velocity: Vec2, reach_m: f64)
         let next = if on.sense > 0.0 { segment.checked_add(1) } else { segment.checked_sub(1) };
         let Some(next) = next else { break };
         if let Some((c, d)) = segment_ends(own, next, on.sense) {
-            if !((d - c).norm() > 0.0) {
+            if !has_length(d - c) {
                 break;
             }
             let next_dir = (d - c) / (d - c).norm();
-            if !(dir.dot(&next_dir) >= BEND_RAD.cos()) {
+            if dir.dot(&next_dir) < BEND_RAD.cos() {
                 if walked <= reach_m {
                     push_turn(&mut turns, walked, next_dir, heading);
                 }
@@ -117,10 +117,10 @@ fn on_lane(lanes: &[Lane], position: Vec2, heading: Vec2) -> Option<OnLane> {
     for (l, lane) in lanes.iter().enumerate() {
         for (s, w) in lane.path.windows(2).enumerate() {
             let (a, b) = (w[0], w[1]);
-            let length = (b - a).norm();
-            if !(length > 0.0) {
+            if !has_length(b - a) {
                 continue;
             }
+            let length = (b - a).norm();
             let dir = (b - a) / length;
             let along = (position - a).dot(&dir);
             let lateral = cross(dir, position - a).abs();
@@ -155,7 +155,7 @@ fn crossings(lanes: &[Lane], own: usize, start: Vec2, end: Vec2, walked: f64, he
         let last = lane.path.len().saturating_sub(1);
         for (s, w) in lane.path.windows(2).enumerate() {
             let (c, d) = (w[0], w[1]);
-            if !((d - c).norm() > 0.0) {
+            if !has_length(d - c) {
                 continue;
             }
             let Some((t, u)) = intersection(start, stretch, c, d - c) else { continue };
@@ -175,7 +175,7 @@ fn crossings(lanes: &[Lane], own: usize, start: Vec2, end: Vec2, walked: f64, he
 /// `p + t r = q + u s` with `t, u` in `[0, 1]`; `None` for parallel or disjoint segments.
 fn intersection(p: Vec2, r: Vec2, q: Vec2, s: Vec2) -> Option<(f64, f64)> {
     let denom = cross(r, s);
-    if !(denom.abs() > 1e-12) {
+    if denom.is_nan() || denom.abs() <= 1e-12 {
         return None;
     }
     let t = cross(q - p, s) / denom;
@@ -195,6 +195,11 @@ fn push_turn(turns: &mut Vec<Turn>, after_m: f64, direction: Vec2, heading: Vec2
     if !repeat {
         turns.push(Turn { after_m: after_m.max(0.0), direction });
     }
+}
+
+/// Whether `v` has a length (false for zero and NaN).
+fn has_length(v: Vec2) -> bool {
+    v.norm() > 0.0
 }
 
 fn cross(a: Vec2, b: Vec2) -> f64 {

@@ -113,7 +113,11 @@ fn a_car_that_can_reverse_backs_up_to_reach_a_goal_beside_it() {
 #[test]
 fn a_robot_put_back_at_the_start_after_a_lap_is_not_reported_stalled() {
     use cldnav::planner::{PlanStatus, Planner, RobotState, Snapshot, WarmStart};
-    let sc = Scenario::load("factory").expect("built in");
+    let mut sc = Scenario::load("factory").expect("built in");
+    // What is tested is the progress monitor, not the machine: with the wall-clock deadline a
+    // loaded machine (the test command runs tests in parallel) cut replans short and the first
+    // lap did not end within its 40 s.
+    sc.mission.settings.deadline = cldnav::planner::settings::Deadline::Off;
     let m = &sc.mission;
     let ledger = m.empty_ledger();
     let (mut planner, mut warm) = (Planner::new(), WarmStart::default());

@@ -11,9 +11,14 @@
 //! - a mover is on a lane when its centroid is within [`CAPTURE_M`] of the lane's centre line
 //!   and its heading within [`ALIGN_RAD`] of it (either way along it), at [`MIN_SPEED_MPS`] or
 //!   faster; a mover on none is predicted straight on only;
+//! - a turn's corner is where the mover's centroid is when it reaches the junction, keeping its
+//!   offset from the centre line; it drives there in a straight line;
+//! - a direction within [`ALIGN_RAD`] of straight on (or of straight back) is no turn: the
+//!   straight-on prediction stands for it;
 //! - one turn per prediction: a turned mover is carried straight along its new lane, and a
-//!   walk ahead ends at its own lane's first bend or end (what a mover does at a lane's end,
-//!   stop or turn round, is not predicted);
+//!   walk ahead ends where its own lane bends by more than [`ALIGN_RAD`] from the mover's
+//!   heading (that bend is a turn), at the lane's end (what a mover does there, stop or turn
+//!   round, is not predicted), or after [`MAX_WALK`] segments;
 //! - at most [`MAX_TURNS`] turns per mover, the nearest first.
 
 use crate::model::geometry::Vec2;
@@ -32,8 +37,8 @@ pub const MIN_SPEED_MPS: f64 = 0.05;
 /// The most turns predicted per mover.
 pub const MAX_TURNS: usize = 4;
 
-/// The angle at a lane's vertex below which it is no bend, radians.
-const BEND_RAD: f64 = 0.05;
+/// The most segments of its own lane walked ahead of a mover.
+pub const MAX_WALK: usize = 64;
 
 /// One lane: a centre line driven either way.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -45,23 +50,34 @@ pub struct Lane {
     pub path: Vec<Vec2>,
 }
 
-/// A turn a mover may take: after `after_m` metres straight on along its velocity it drives on
-/// in `direction` (a unit vector) at the same speed.
+/// A turn a mover may take: it drives in a straight line to `corner` (where its centroid is at
+/// the junction), then on in `direction` (a unit vector) at the same speed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Turn {
-    /// Distance straight on to the turn, metres (at least 0).
+    /// Distance along its lane to the junction, metres (at least 0).
     pub after_m: f64,
+    /// The mover's centroid at the junction.
+    pub corner: Vec2,
     /// Direction after the turn, unit.
     pub direction: Vec2,
 }
 
-/// Where a mover is on a lane: the lane, the segment, how far along the segment its centroid
-/// projects, and which way along the lane it drives (+1 towards the last point).
+/// Where a mover is on a lane: the lane, the segment, how far along the segment (as driven) its
+/// centroid projects, which way along the lane it drives (+1 towards the last point), and its
+/// centroid's offset from the centre line.
 struct OnLane {
     lane: usize,
     segment: usize,
     along: f64,
     sense: f64,
+    offset: Vec2,
+}
+
+/// The turns found so far on one walk, and what each new one is measured against.
+struct Walk {
+    heading: Vec2,
+    offset: Vec2,
+    turns: Vec<Turn>,
 }
 
 /// The turns a mover at `position` driving at `velocity` may take within `reach_m` metres
@@ -73,38 +89,32 @@ pub fn turns_ahead(lanes: &[Lane], position: Vec2, velocity: Vec2, reach_m: f64)
     }
     let heading = velocity / speed;
     let Some(on) = on_lane(lanes, position, heading) else { return Vec::new() };
-    let mut turns = Vec::new();
-    let mut walked = 0.0;
-    let mut segment = on.segment;
-    let mut from = on.along;
-    let own = &lanes[on.lane].path;
-    while walked <= reach_m {
-        let Some((a, b)) = segment_ends(own, segment, on.sense) else { break };
-        if !has_length(b - a) {
-            break; // a lane read back unchecked; a validated one has no empty segment
-        }
+    let Some(own) = lanes.get(on.lane).map(|l| l.path.as_slice()) else { return Vec::new() };
+    let boxes: Vec<(Vec2, Vec2)> = lanes.iter().map(|l| bounding_box(&l.path)).collect();
+    let mut walk = Walk { heading, offset: on.offset, turns: Vec::new() };
+    let (mut walked, mut segment, mut from) = (0.0, on.segment, on.along);
+    for _ in 0..MAX_WALK {
+        let Some((a, b)) = segment_ends(own, segment, on.sense).filter(|(a, b)| has_length(b - a)) else { break };
         let length = (b - a).norm();
-        let dir = (b - a) / length;
-        let start = a + dir * from;
-        crossings(lanes, on.lane, start, b, walked, heading, &mut turns);
+        let start = a + (b - a) / length * from;
+        crossings(lanes, &boxes, on.lane, (start, b), walked, &mut walk);
         walked += length - from;
         let next = if on.sense > 0.0 { segment.checked_add(1) } else { segment.checked_sub(1) };
-        let Some(next) = next else { break };
-        if let Some((c, d)) = segment_ends(own, next, on.sense) {
-            if !has_length(d - c) {
-                break;
-            }
-            let next_dir = (d - c) / (d - c).norm();
-            if dir.dot(&next_dir) < BEND_RAD.cos() {
-                if walked <= reach_m {
-                    push_turn(&mut turns, walked, next_dir, heading);
-                }
-                break;
-            }
+        let Some((c, d)) = next.and_then(|n| segment_ends(own, n, on.sense)).filter(|(c, d)| has_length(d - c)) else {
+            break;
+        };
+        let next_dir = (d - c) / (d - c).norm();
+        if walked > reach_m {
+            break;
         }
-        segment = next;
-        from = 0.0;
+        if next_dir.dot(&heading) < ALIGN_RAD.cos() {
+            // Its own lane bends away from the heading here: following it is a turn.
+            walk.push(walked, c, next_dir);
+            break;
+        }
+        (segment, from) = (next.unwrap_or(segment), 0.0);
     }
+    let mut turns = walk.turns;
     turns.retain(|t| t.after_m <= reach_m);
     turns.sort_by(|p, q| p.after_m.total_cmp(&q.after_m));
     turns.truncate(MAX_TURNS);
@@ -130,8 +140,9 @@ fn on_lane(lanes: &[Lane], position: Vec2, heading: Vec2) -> Option<OnLane> {
             }
             if best.as_ref().is_none_or(|(d, _)| lateral < *d) {
                 let sense = heading.dot(&dir).signum();
+                let offset = position - (a + dir * along);
                 let along = if sense > 0.0 { along } else { length - along };
-                best = Some((lateral, OnLane { lane: l, segment: s, along, sense }));
+                best = Some((lateral, OnLane { lane: l, segment: s, along, sense, offset }));
             }
         }
     }
@@ -144,32 +155,46 @@ fn segment_ends(path: &[Vec2], i: usize, sense: f64) -> Option<(Vec2, Vec2)> {
     Some(if sense > 0.0 { (a, b) } else { (b, a) })
 }
 
-/// The turns onto the other lanes where they cross the stretch from `start` to `end` of lane
-/// `own`, `walked` metres ahead of the mover at `start`.
-fn crossings(lanes: &[Lane], own: usize, start: Vec2, end: Vec2, walked: f64, heading: Vec2, turns: &mut Vec<Turn>) {
+/// The turns onto the other lanes where they cross the stretch `(start, end)` of lane `own`,
+/// `walked` metres ahead of the mover at `start`: into each the ways it goes from there (both
+/// ways through it, one way at its end or at one of its vertices).
+fn crossings(
+    lanes: &[Lane],
+    boxes: &[(Vec2, Vec2)],
+    own: usize,
+    (start, end): (Vec2, Vec2),
+    walked: f64,
+    walk: &mut Walk,
+) {
     let stretch = end - start;
+    let (lo, hi) = (start.inf(&end), start.sup(&end));
     for (l, lane) in lanes.iter().enumerate() {
-        if l == own {
+        let apart = boxes.get(l).is_none_or(|(bl, bh)| bh.x < lo.x || bh.y < lo.y || bl.x > hi.x || bl.y > hi.y);
+        if l == own || apart {
             continue;
         }
-        let last = lane.path.len().saturating_sub(1);
-        for (s, w) in lane.path.windows(2).enumerate() {
+        for w in lane.path.windows(2) {
             let (c, d) = (w[0], w[1]);
             if !has_length(d - c) {
                 continue;
             }
             let Some((t, u)) = intersection(start, stretch, c, d - c) else { continue };
             let dir = (d - c) / (d - c).norm();
-            let at = walked + t * stretch.norm();
-            // Into the other lane either way, except out past its end.
-            if !(s + 1 == last && u >= 1.0 - 1e-9) {
-                push_turn(turns, at, dir, heading);
+            let (at, point) = (walked + t * stretch.norm(), start + stretch * t);
+            if u < 1.0 - 1e-9 {
+                walk.push(at, point, dir);
             }
-            if !(s == 0 && u <= 1e-9) {
-                push_turn(turns, at, -dir, heading);
+            if u > 1e-9 {
+                walk.push(at, point, -dir);
             }
         }
     }
+}
+
+/// The smallest box that holds `points`.
+fn bounding_box(points: &[Vec2]) -> (Vec2, Vec2) {
+    let inf = Vec2::new(f64::INFINITY, f64::INFINITY);
+    points.iter().fold((inf, -inf), |(lo, hi), p| (lo.inf(p), hi.sup(p)))
 }
 
 /// `p + t r = q + u s` with `t, u` in `[0, 1]`; `None` for parallel or disjoint segments.
@@ -184,16 +209,20 @@ fn intersection(p: Vec2, r: Vec2, q: Vec2, s: Vec2) -> Option<(f64, f64)> {
     (inside(t) && inside(u)).then_some((t.clamp(0.0, 1.0), u.clamp(0.0, 1.0)))
 }
 
-/// Adds the turn to `direction` after `after_m`, unless it is straight on or straight back, or
-/// repeats one already listed there.
-fn push_turn(turns: &mut Vec<Turn>, after_m: f64, direction: Vec2, heading: Vec2) {
-    if direction.dot(&heading).abs() >= ALIGN_RAD.cos() {
-        return;
-    }
-    let repeat =
-        turns.iter().any(|t| (t.after_m - after_m).abs() < 0.05 && t.direction.dot(&direction) > ALIGN_RAD.cos());
-    if !repeat {
-        turns.push(Turn { after_m: after_m.max(0.0), direction });
+impl Walk {
+    /// Adds the turn to `direction` at `junction` on the centre line, `after_m` ahead, unless it
+    /// is straight on or straight back, or repeats one already listed there.
+    fn push(&mut self, after_m: f64, junction: Vec2, direction: Vec2) {
+        if direction.dot(&self.heading).abs() >= ALIGN_RAD.cos() {
+            return;
+        }
+        let repeat = self
+            .turns
+            .iter()
+            .any(|t| (t.after_m - after_m).abs() < 0.05 && t.direction.dot(&direction) > ALIGN_RAD.cos());
+        if !repeat {
+            self.turns.push(Turn { after_m: after_m.max(0.0), corner: junction + self.offset, direction });
+        }
     }
 }
 
@@ -269,5 +298,42 @@ mod tests {
         let turns = turns_ahead(&lanes, Vec2::new(13.0, 5.0), Vec2::new(-1.0, 0.0), 12.0);
         assert_eq!(turns.len(), 2, "through the straight vertex at x = 9 to the crossing at x = 3: {turns:?}");
         assert!((turns[0].after_m - 10.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_corner_keeps_the_movers_offset_from_the_centre_line() {
+        // 0.3 m north of the aisle's centre line, heading 0.3 rad off it (south-west).
+        let v = Vec2::new(-0.5 * 0.3f64.cos(), -0.5 * 0.3f64.sin());
+        let turns = turns_ahead(&junction(), Vec2::new(13.0, 5.3), v, 5.0);
+        assert_eq!(turns.len(), 2, "{turns:?}");
+        for t in &turns {
+            assert!((t.corner - Vec2::new(9.0, 5.3)).norm() < 1e-12, "{t:?}");
+        }
+    }
+
+    #[test]
+    fn at_another_lanes_vertex_only_the_ways_it_goes_from_there_are_turns() {
+        // The side lane comes up from the south and bends north-east at the aisle.
+        let lanes = vec![lane(&[[0.0, 5.0], [20.0, 5.0]]), lane(&[[9.0, 1.0], [9.0, 5.0], [12.0, 9.0]])];
+        let turns = turns_ahead(&lanes, Vec2::new(13.0, 5.0), Vec2::new(-0.5, 0.0), 5.0);
+        let dirs: Vec<Vec2> = turns.iter().map(|t| t.direction).collect();
+        assert_eq!(dirs.len(), 2, "{turns:?}");
+        assert!(dirs.iter().any(|d| (d - Vec2::new(0.0, -1.0)).norm() < 1e-12), "back down the first leg");
+        assert!(dirs.iter().any(|d| (d - Vec2::new(0.6, 0.8)).norm() < 1e-12), "on along the second");
+    }
+
+    #[test]
+    fn a_gentle_bend_is_followed_and_a_sharp_one_is_a_turn() {
+        // 0.1 rad at x = 11, followed 8 m on: the crossing at x = 4 is reached.
+        let gentle = vec![
+            lane(&[[20.0, 5.0], [11.0, 5.0], [11.0 - 8.0 * 0.1f64.cos(), 5.0 - 8.0 * 0.1f64.sin()]]),
+            lane(&[[4.0, 1.0], [4.0, 9.0]]),
+        ];
+        let turns = turns_ahead(&gentle, Vec2::new(13.0, 5.0), Vec2::new(-1.0, 0.0), 12.0);
+        assert!(!turns.is_empty() && turns.iter().all(|t| t.after_m > 9.0), "{turns:?}");
+        let sharp = vec![lane(&[[20.0, 5.0], [11.0, 5.0], [11.0 - 8.0 * 0.5f64.cos(), 5.0 - 8.0 * 0.5f64.sin()]])];
+        let turns = turns_ahead(&sharp, Vec2::new(13.0, 5.0), Vec2::new(-1.0, 0.0), 12.0);
+        assert_eq!(turns.len(), 1, "0.5 rad at x = 11: {turns:?}");
+        assert!((turns[0].after_m - 2.0).abs() < 1e-12 && (turns[0].corner - Vec2::new(11.0, 5.0)).norm() < 1e-12);
     }
 }

@@ -146,10 +146,10 @@ impl ObstacleTrack {
         Self { motion, lead, step, shapes, sampled: Some(shape.clone()), allowance: Vec::new(), turn: None }
     }
 
-    /// `shape` (as sampled) driving at `motion`'s velocity, without turning about itself, for
-    /// `turn.after_m` metres, then on in `turn.direction` at the same speed: one turn a mover on
-    /// a lane may take ([`crate::model::lanes::turns_ahead`]). Its growth is `motion`'s; a
-    /// standing `motion` gives the standing track.
+    /// `shape` (as sampled) driving at `motion`'s speed, without turning about itself, in a
+    /// straight line until its centroid reaches `turn.corner`, then on in `turn.direction` at the
+    /// same speed: one turn a mover on a lane may take ([`crate::model::lanes::turns_ahead`]).
+    /// Its growth is `motion`'s; a standing `motion` gives the standing track.
     pub fn turning(
         shape: &ConvexPolygon2,
         motion: ObstacleMotion,
@@ -158,13 +158,17 @@ impl ObstacleTrack {
         step: f64,
         horizon: usize,
     ) -> Self {
-        let motion = ObstacleMotion { yaw_rate: 0.0, ..motion };
         let speed = motion.velocity.norm();
+        let to_corner = turn.corner - shape.centroid();
+        let distance = to_corner.norm();
+        let approach = if distance > 0.0 { to_corner * (speed / distance) } else { motion.velocity };
+        let motion = ObstacleMotion { velocity: approach, yaw_rate: 0.0, ..motion };
         let mut track = Self::new(shape, motion, lead, step, horizon);
-        if !(speed > 0.0 && turn.after_m.is_finite() && turn.direction.norm().is_finite()) {
+        let valid = speed > 0.0 && distance.is_finite() && turn.direction.norm().is_finite();
+        if !valid {
             return track;
         }
-        track.turn = Some((turn.after_m / speed, turn.direction * speed));
+        track.turn = Some((distance / speed, turn.direction * speed));
         track.shapes = (0..=horizon).map(|h| track.place(shape, lead + h as f64 * step)).collect();
         track
     }
@@ -270,7 +274,8 @@ impl ObstacleTrack {
         }
         let mut points: Vec<Vec2> = self.shapes.iter().flat_map(|s| s.vertices().iter().copied()).collect();
         let end = self.lead + last as f64 * self.step;
-        if let (Some((at, _)), Some(s)) = (self.turn.filter(|(at, _)| *at < end), &self.sampled) {
+        let within = |at: f64| self.lead < at && at < end;
+        if let (Some((at, _)), Some(s)) = (self.turn.filter(|(at, _)| within(*at)), &self.sampled) {
             // The corner lies between two steps, outside the chord between them.
             points.extend(self.place(s, at).vertices().iter().copied());
         }
@@ -300,7 +305,8 @@ mod tests {
     fn a_turning_track_drives_straight_to_its_corner_then_along_the_new_direction() {
         let s = square(); // centroid (1, 2)
         let motion = ObstacleMotion { velocity: Vec2::new(-0.5, 0.0), yaw_rate: 0.2, growth: 0.1 };
-        let turn = crate::model::lanes::Turn { after_m: 1.0, direction: Vec2::new(0.0, -1.0) };
+        let turn =
+            crate::model::lanes::Turn { after_m: 1.0, corner: Vec2::new(0.0, 2.0), direction: Vec2::new(0.0, -1.0) };
         // Step 0 is 0.4 s after the sample; steps of 0.5 s; the corner 2 s after the sample.
         let t = ObstacleTrack::turning(&s, motion, turn, 0.4, 0.5, 8);
         assert!(t.turns() && t.moves());
@@ -329,7 +335,8 @@ mod tests {
     fn a_turn_beyond_the_horizon_leaves_the_straight_prediction() {
         let s = square();
         let motion = ObstacleMotion { velocity: Vec2::new(-0.5, 0.0), yaw_rate: 0.0, growth: 0.0 };
-        let turn = crate::model::lanes::Turn { after_m: 10.0, direction: Vec2::new(0.0, -1.0) };
+        let turn =
+            crate::model::lanes::Turn { after_m: 10.0, corner: Vec2::new(-9.0, 2.0), direction: Vec2::new(0.0, -1.0) };
         let t = ObstacleTrack::turning(&s, motion, turn, 0.0, 0.5, 8);
         let straight = ObstacleTrack::new(&s, motion, 0.0, 0.5, 8);
         for h in 0..=8 {

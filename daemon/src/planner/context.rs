@@ -70,14 +70,15 @@ impl<'a> Context<'a> {
         let v_reach = robot.limits.max[0].abs().max(robot.limits.min[0].abs()) * horizon as f64 * dt;
         let reach = v_reach + st.d_max.max(st.pmm_margin) + robot.radius() + st.prune_margin;
         let near = in_reach(snap, reach);
-        let (all, all_index) = predicted(snap, &near);
-        let kept: Vec<usize> = (0..all.len())
+        let tracks = predicted(snap, &near);
+        let kept: Vec<usize> = (0..tracks.len())
             .filter(|&j| {
-                let (swept, extra) = all[j].swept();
-                let repeat = near.repeats.get(j).copied().unwrap_or(false);
-                !repeat && distance(&robot.footprint, pose0, &swept) <= reach + extra
+                let (swept, extra) = tracks[j].track.swept();
+                !tracks[j].repeat && distance(&robot.footprint, pose0, &swept) <= reach + extra
             })
             .collect();
+        let all_index: Vec<usize> = tracks.iter().map(|p| p.index).collect();
+        let all: Vec<ObstacleTrack> = tracks.into_iter().map(|p| p.track).collect();
         let obstacles: Vec<ObstacleTrack> = kept.iter().map(|&i| all[i].clone()).collect();
 
         let path = Polyline::new(&m.reference);
@@ -100,6 +101,15 @@ impl<'a> Context<'a> {
             collision,
             pairs_left_out: std::cell::Cell::new(0),
         }
+    }
+
+    /// How many of the snapshot's obstacles the program sees (a mover's lane turns are more
+    /// tracks of one obstacle).
+    pub(crate) fn obstacles_in_reach(&self) -> usize {
+        let mut seen: Vec<usize> = self.kept.iter().filter_map(|&j| self.all_index.get(j).copied()).collect();
+        seen.sort_unstable();
+        seen.dedup();
+        seen.len()
     }
 
     /// `plan` with its clearances no higher than the bound on the obstacles out of reach.
@@ -256,37 +266,44 @@ impl<'a> Context<'a> {
     }
 }
 
-/// The obstacles `indices` of the snapshot with their motions, predicted to the steps `0..=H`:
-/// step `h` is `state.time_s + h T0 - obstacles_time_s` after the obstacles' sample. Then, for
-/// each mover on one of the mission's lanes, one more track per turn it may take within the
-/// horizon (`model::lanes`). Each track comes with its snapshot index.
-fn predicted(snap: &Snapshot<'_>, near: &InReach) -> (Vec<ObstacleTrack>, Vec<usize>) {
-    let indices = &near.indices;
+/// One predicted track of an obstacle of the snapshot.
+struct Predicted {
+    track: ObstacleTrack,
+    /// The snapshot index of the obstacle it predicts.
+    index: usize,
+    /// Whether that obstacle repeats an earlier one (`reach.rs`): verified against, planned once.
+    repeat: bool,
+}
+
+/// The obstacles of the snapshot within reach with their motions, predicted to the steps
+/// `0..=H`: step `h` is `state.time_s + h T0 - obstacles_time_s` after the obstacles' sample.
+/// Then, for each mover on one of the mission's lanes, one more track per turn it may take
+/// within the horizon (`model::lanes`).
+fn predicted(snap: &Snapshot<'_>, near: &InReach) -> Vec<Predicted> {
     let st = &snap.mission.settings;
     let lead = snap.state.time_s - snap.obstacles_time_s;
-    let (mut tracks, mut index) = (Vec::with_capacity(indices.len()), Vec::with_capacity(indices.len()));
-    for &i in indices {
-        if let Some(o) = snap.obstacles.get(i) {
-            tracks.push(ObstacleTrack::new(o, motion_of(snap.motions, i), lead, st.step_s, st.horizon));
-            index.push(i);
-        }
+    let mut out = Vec::with_capacity(near.indices.len());
+    for (j, &index) in near.indices.iter().enumerate() {
+        let Some(o) = snap.obstacles.get(index) else { continue };
+        let motion = motion_of(snap.motions, index);
+        let repeat = near.repeats.get(j).copied().unwrap_or(false);
+        out.push(Predicted { track: ObstacleTrack::new(o, motion, lead, st.step_s, st.horizon), index, repeat });
     }
     let lanes = &snap.mission.lanes;
     if lanes.is_empty() {
-        return (tracks, index);
+        return out;
     }
-    let look_ahead = lead.max(0.0) + st.horizon as f64 * st.step_s;
-    for (j, &i) in indices.iter().enumerate() {
-        let (Some(o), motion) = (snap.obstacles.get(i), motion_of(snap.motions, i)) else { continue };
-        if near.repeats.get(j).copied().unwrap_or(false) {
-            continue; // a repeat is planned once (`reach.rs`), and so are its turns
-        }
+    // The horizon's last step is `lead + H T0` after the sample: no turn beyond it is predicted.
+    let look_ahead = (lead + st.horizon as f64 * st.step_s).max(0.0);
+    let movers: Vec<(usize, bool)> = out.iter().map(|p| (p.index, p.repeat)).collect();
+    for (index, repeat) in movers {
+        let (Some(o), motion) = (snap.obstacles.get(index), motion_of(snap.motions, index)) else { continue };
         for turn in turns_ahead(lanes, o.centroid(), motion.velocity, motion.velocity.norm() * look_ahead) {
-            tracks.push(ObstacleTrack::turning(o, motion, turn, lead, st.step_s, st.horizon));
-            index.push(i);
+            let track = ObstacleTrack::turning(o, motion, turn, lead, st.step_s, st.horizon);
+            out.push(Predicted { track, index, repeat });
         }
     }
-    (tracks, index)
+    out
 }
 
 /// What the learning term needs of each model: its curve, the samples so far (historical plus

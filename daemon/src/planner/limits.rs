@@ -64,6 +64,10 @@ pub const PAIRS_PER_STEP: usize = 64;
 /// Obstacles a scenario may list (a site map's racks and walls; the wire carries at most 64 at a
 /// time, the nearest). Every replan looks at each once, so the bound keeps that cheap.
 pub const SCENARIO_OBSTACLES: usize = 10_000;
+
+/// Most points of a mission's lanes, all lanes together: each replan tests the lanes ahead of
+/// every mover in reach against all of them (`model::lanes`).
+pub const LANE_POINTS: usize = 4_096;
 /// Replan deadline, ms ([`Deadline::Millis`](super::settings::Deadline::Millis)); the top, one
 /// minute, is also what [`Deadline::Off`](super::settings::Deadline::Off) budgets a replan
 /// with: no robot waits that long, so it binds only on a runaway program.

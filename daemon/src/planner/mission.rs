@@ -156,10 +156,12 @@ impl Mission {
     }
 }
 
-/// The lanes: at most [`limits::SCENARIO_OBSTACLES`], each with two points at least, within the
-/// coordinate bound, consecutive ones distinct.
+/// The lanes: at most [`limits::LANE_POINTS`] points in all (what bounds the walk of
+/// `model::lanes` per mover), each lane with two at least, within the coordinate bound,
+/// consecutive ones distinct.
 pub fn validate_lanes(lanes: &[Lane]) -> Result<(), LimitError> {
-    limits::check_count("lanes", lanes.len(), (0, limits::SCENARIO_OBSTACLES))?;
+    let points = lanes.iter().map(|l| l.path.len()).sum();
+    limits::check_count("lanes (points in all)", points, (0, limits::LANE_POINTS))?;
     for (i, lane) in lanes.iter().enumerate() {
         let field = format!("lanes[{i}].path");
         if lane.path.len() < 2 {

@@ -77,7 +77,7 @@ pub(crate) fn replan(
     let mut diag = Diagnostics {
         seed: seed.name,
         seeds: seed.merits,
-        obstacles_in_reach: ctx.obstacles.len(),
+        obstacles_in_reach: ctx.obstacles_in_reach(),
         detour: seed.detour,
         blocked_passages: warm.blocked.len(),
         ..Default::default()

@@ -86,6 +86,7 @@ def row(step: int, rec: dict) -> dict:
         "solve_ms": brief["solve_ms"],
         "solver_ms": brief["solver_ms"],
         "mm_iterations": brief["mm_iterations"],
+        "repair_rounds": brief.get("repair_rounds", 0),  # absent while zero
         "converged": brief["converged"],
         "seed": brief["seed"],
         "obstacles": len(rec["obstacles"]),

@@ -68,7 +68,7 @@ def test_values_match_the_trace(exported):
     con = duckdb.connect()
     table = f"read_parquet('{out}/solves/**/*.parquet', hive_partitioning = true)"
     got = con.sql(
-        f"select plan_sequence, status, solve_ms, mm_iterations, total, min_clearance_m, plan_kept, x "
+        f"select plan_sequence, status, solve_ms, mm_iterations, total, min_clearance_m, plan_kept, x, repair_rounds "
         f"from {table} where robot = 'sim-a' order by plan_sequence"
     ).fetchall()
     recs = records["factory-cld.mcap"]
@@ -80,6 +80,7 @@ def test_values_match_the_trace(exported):
         assert row[2] == b["solve_ms"] and row[3] == b["mm_iterations"] and row[4] == b["objective"]["total"]
         assert row[5] == b["min_clearance_m"] and row[6] == ("outcome" in rec)
         assert row[7] == rec["state"]["pose"][0]
+        assert row[8] == b.get("repair_rounds", 0)  # the brief leaves it out while zero
     # The daemon trace's refusals: no pose (NULL), their reason kept.
     refused = con.sql(f"select x, reason from {table} where status = 'bad_input'").fetchall()
     assert len(refused) == sum(r["brief"]["status"]["status"] == "BadInput" for r in records["daemon.mcap"]) >= 2

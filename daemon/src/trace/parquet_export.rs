@@ -100,7 +100,7 @@ const SOLVES: &str = "message solves {
     REQUIRED DOUBLE c0; REQUIRED DOUBLE c1; REQUIRED DOUBLE c2; REQUIRED DOUBLE c3;
     REQUIRED DOUBLE speed; REQUIRED DOUBLE smoothness; REQUIRED DOUBLE total;
     OPTIONAL DOUBLE min_clearance_m; REQUIRED INT64 obstacles; REQUIRED INT64 obstacles_in_reach;
-    REQUIRED BOOLEAN detour; REQUIRED INT64 blocked_passages;
+    REQUIRED BOOLEAN detour; REQUIRED INT64 blocked_passages; REQUIRED INT64 repair_rounds;
     REQUIRED BOOLEAN deadline_cut_short; REQUIRED BOOLEAN deadline_overran; REQUIRED BOOLEAN plan_kept;
 }";
 
@@ -145,6 +145,7 @@ fn solve_row(r: &&SolveRecord, c: &Context) -> Vec<Value> {
         Value::Int(b.obstacles_in_reach as i64),
         Value::Flag(b.detour),
         Value::Int(b.blocked_passages as i64),
+        Value::Int(b.repair_rounds as i64),
         Value::Flag(b.deadline.cut_short),
         Value::Flag(b.deadline.overran),
         Value::Flag(r.outcome.is_some()),

@@ -155,7 +155,7 @@ impl CsvExport {
         std::fs::create_dir_all(dir)?;
         let paths = (dir.join("solves.csv"), dir.join("plan_steps.csv"));
         let mut solves = std::io::BufWriter::new(std::fs::File::create(&paths.0)?);
-        writeln!(solves, "plan_sequence,state_sequence,stamp_ns,config_version,status,x,y,theta,solve_ms,mm_iterations,c0,c1,c2,c3,speed,smoothness,total,min_clearance_m,seed,progress,detour,blocked_passages,ip_iterations,plan_kept,file")?;
+        writeln!(solves, "plan_sequence,state_sequence,stamp_ns,config_version,status,x,y,theta,solve_ms,mm_iterations,c0,c1,c2,c3,speed,smoothness,total,min_clearance_m,seed,progress,detour,blocked_passages,ip_iterations,plan_kept,repair_rounds,file")?;
         let mut steps = std::io::BufWriter::new(std::fs::File::create(&paths.1)?);
         writeln!(steps, "plan_sequence,step,x,y,theta,v,psi,clearance_m")?;
         Ok(Self { solves, steps, paths })
@@ -169,7 +169,7 @@ impl CsvExport {
             let pose = r.state.map_or([f64::NAN; 3], |s| s.pose);
             writeln!(
                 self.solves,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 r.plan_sequence,
                 r.state_sequence,
                 r.stamp_ns,
@@ -194,6 +194,7 @@ impl CsvExport {
                 b.blocked_passages,
                 b.ip_iterations,
                 r.outcome.is_some(),
+                b.repair_rounds,
                 csv_field(file)
             )?;
             let Some(plan) = r.outcome.as_ref().map(|o| &o.plan) else { continue };

@@ -9,7 +9,11 @@ use cldnav::planner::{PlanOutcome, PlanStatus, Planner, RobotState, SeedKind, Sn
 use cldnav::scenario::Scenario;
 
 fn factory() -> Scenario {
-    Scenario::load("factory").expect("the built-in scenario is valid")
+    let mut sc = Scenario::load("factory").expect("the built-in scenario is valid");
+    // These tests are about the plans, not the machine: with the wall-clock deadline a loaded
+    // machine (the test command runs tests in parallel) can cut a replan short and change them.
+    sc.mission.settings.deadline = cldnav::planner::settings::Deadline::Off;
+    sc
 }
 
 fn plan_from(sc: &Scenario, state: RobotState, obstacles: &[ConvexPolygon2]) -> PlanOutcome {

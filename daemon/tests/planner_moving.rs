@@ -12,7 +12,11 @@ use cldnav::scenario::Scenario;
 use cldnav::trace::{read, ConfigRecord, SolveRecord, TraceWriter};
 
 fn factory() -> Scenario {
-    Scenario::load("factory").expect("the built-in scenario is valid")
+    let mut sc = Scenario::load("factory").expect("the built-in scenario is valid");
+    // These tests are about the plans, not the machine: with the wall-clock deadline a loaded
+    // machine (the test command runs tests in parallel) can cut a replan short and change them.
+    sc.mission.settings.deadline = cldnav::planner::settings::Deadline::Off;
+    sc
 }
 
 fn plan(

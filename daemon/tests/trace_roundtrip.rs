@@ -13,7 +13,10 @@ use cldnav::trace::{
 
 /// Drives `steps` closed-loop replans on factory and returns their records.
 fn records(steps: usize) -> (Scenario, Vec<SolveRecord>) {
-    let sc = Scenario::load("factory").unwrap();
+    let mut sc = Scenario::load("factory").unwrap();
+    // These tests are about the records, not the machine: with the wall-clock deadline a loaded
+    // machine (the test command runs tests in parallel) can cut a replan short and change them.
+    sc.mission.settings.deadline = cldnav::planner::settings::Deadline::Off;
     let m = &sc.mission;
     let mut planner = Planner::new();
     let mut warm = WarmStart::default();

@@ -130,7 +130,9 @@ mod tests {
 
     /// Factory's first solve, at `stamp_ns`.
     fn record() -> SolveRecord {
-        let sc = Scenario::load("factory").unwrap();
+        let mut sc = Scenario::load("factory").unwrap();
+        // Neither cut short nor overrun on a loaded machine: the test sets those flags itself.
+        sc.mission.settings.deadline = crate::planner::settings::Deadline::Off;
         let ledger = sc.mission.empty_ledger();
         let snap = Snapshot::new(sc.start_state(), &sc.obstacles, &sc.mission, &ledger);
         let mut warm = WarmStart::default();

@@ -4,7 +4,7 @@
 //! A mover's measured velocity says where it goes while it drives straight; it cannot say that
 //! a cart will turn off into a side lane where the robot is passing it. A lane map can: a mover
 //! on a lane may turn onto any lane that meets it ahead, either way, or follow its own lane round
-//! a bend. [`turns_ahead`] lists those turns; the planner predicts each as one more track of the
+//! a bend. [`LaneMap::turns_ahead`] lists those turns; the planner predicts each as one more track of the
 //! mover beside the straight-on one (`ObstacleTrack::turning`), and keeps clear of all of them.
 //!
 //! Decisions, each a bound on what is predicted:
@@ -80,45 +80,58 @@ struct Walk {
     turns: Vec<Turn>,
 }
 
-/// The turns a mover at `position` driving at `velocity` may take within `reach_m` metres
-/// along its lane, nearest first, at most [`MAX_TURNS`]; none when it is on no lane.
-pub fn turns_ahead(lanes: &[Lane], position: Vec2, velocity: Vec2, reach_m: f64) -> Vec<Turn> {
-    let speed = velocity.norm();
-    if !(speed >= MIN_SPEED_MPS && speed.is_finite() && reach_m.is_finite() && reach_m > 0.0) {
-        return Vec::new();
+/// The lanes with each one's bounding box: built once per replan, asked once per mover.
+pub struct LaneMap<'a> {
+    lanes: &'a [Lane],
+    boxes: Vec<(Vec2, Vec2)>,
+}
+
+impl<'a> LaneMap<'a> {
+    /// The map of `lanes`.
+    pub fn new(lanes: &'a [Lane]) -> Self {
+        Self { lanes, boxes: lanes.iter().map(|l| bounding_box(&l.path)).collect() }
     }
-    let heading = velocity / speed;
-    let Some(on) = on_lane(lanes, position, heading) else { return Vec::new() };
-    let Some(own) = lanes.get(on.lane).map(|l| l.path.as_slice()) else { return Vec::new() };
-    let boxes: Vec<(Vec2, Vec2)> = lanes.iter().map(|l| bounding_box(&l.path)).collect();
-    let mut walk = Walk { heading, offset: on.offset, turns: Vec::new() };
-    let (mut walked, mut segment, mut from) = (0.0, on.segment, on.along);
-    for _ in 0..MAX_WALK {
-        let Some((a, b)) = segment_ends(own, segment, on.sense).filter(|(a, b)| has_length(b - a)) else { break };
-        let length = (b - a).norm();
-        let start = a + (b - a) / length * from;
-        crossings(lanes, &boxes, on.lane, (start, b), walked, &mut walk);
-        walked += length - from;
-        let next = if on.sense > 0.0 { segment.checked_add(1) } else { segment.checked_sub(1) };
-        let Some((c, d)) = next.and_then(|n| segment_ends(own, n, on.sense)).filter(|(c, d)| has_length(d - c)) else {
-            break;
-        };
-        let next_dir = (d - c) / (d - c).norm();
-        if walked > reach_m {
-            break;
+
+    /// The turns a mover at `position` driving at `velocity` may take within `reach_m` metres
+    /// along its lane, nearest first, at most [`MAX_TURNS`]; none when it is on no lane.
+    pub fn turns_ahead(&self, position: Vec2, velocity: Vec2, reach_m: f64) -> Vec<Turn> {
+        let speed = velocity.norm();
+        if !(speed >= MIN_SPEED_MPS && speed.is_finite() && reach_m.is_finite() && reach_m > 0.0) {
+            return Vec::new();
         }
-        if next_dir.dot(&heading) < ALIGN_RAD.cos() {
-            // Its own lane bends away from the heading here: following it is a turn.
-            walk.push(walked, c, next_dir);
-            break;
+        let heading = velocity / speed;
+        let Some(on) = on_lane(self.lanes, position, heading) else { return Vec::new() };
+        let Some(own) = self.lanes.get(on.lane).map(|l| l.path.as_slice()) else { return Vec::new() };
+        let mut walk = Walk { heading, offset: on.offset, turns: Vec::new() };
+        let (mut walked, mut segment, mut from) = (0.0, on.segment, on.along);
+        for _ in 0..MAX_WALK {
+            let Some((a, b)) = segment_ends(own, segment, on.sense).filter(|(a, b)| has_length(b - a)) else { break };
+            let length = (b - a).norm();
+            let start = a + (b - a) / length * from;
+            crossings(self.lanes, &self.boxes, on.lane, (start, b), walked, &mut walk);
+            walked += length - from;
+            let next = if on.sense > 0.0 { segment.checked_add(1) } else { segment.checked_sub(1) };
+            let Some((c, d)) = next.and_then(|n| segment_ends(own, n, on.sense)).filter(|(c, d)| has_length(d - c))
+            else {
+                break;
+            };
+            let next_dir = (d - c) / (d - c).norm();
+            if walked > reach_m {
+                break;
+            }
+            if next_dir.dot(&heading) < ALIGN_RAD.cos() {
+                // Its own lane bends away from the heading here: following it is a turn.
+                walk.push(walked, c, next_dir);
+                break;
+            }
+            (segment, from) = (next.unwrap_or(segment), 0.0);
         }
-        (segment, from) = (next.unwrap_or(segment), 0.0);
+        let mut turns = walk.turns;
+        turns.retain(|t| t.after_m <= reach_m);
+        turns.sort_by(|p, q| p.after_m.total_cmp(&q.after_m));
+        turns.truncate(MAX_TURNS);
+        turns
     }
-    let mut turns = walk.turns;
-    turns.retain(|t| t.after_m <= reach_m);
-    turns.sort_by(|p, q| p.after_m.total_cmp(&q.after_m));
-    turns.truncate(MAX_TURNS);
-    turns
 }
 
 /// The lane segment nearest `position` that a mover heading `heading` drives along.
@@ -250,7 +263,7 @@ mod tests {
 
     #[test]
     fn a_cart_heading_for_a_crossing_may_turn_either_way_there() {
-        let turns = turns_ahead(&junction(), Vec2::new(13.0, 5.2), Vec2::new(-0.5, 0.0), 5.0);
+        let turns = LaneMap::new(&junction()).turns_ahead(Vec2::new(13.0, 5.2), Vec2::new(-0.5, 0.0), 5.0);
         assert_eq!(turns.len(), 2, "{turns:?}");
         for t in &turns {
             assert!((t.after_m - 4.0).abs() < 1e-9, "{t:?}");
@@ -261,23 +274,32 @@ mod tests {
 
     #[test]
     fn a_crossing_beyond_reach_or_behind_is_no_turn() {
-        assert!(turns_ahead(&junction(), Vec2::new(13.0, 5.0), Vec2::new(-0.5, 0.0), 3.9).is_empty());
-        assert!(turns_ahead(&junction(), Vec2::new(13.0, 5.0), Vec2::new(0.5, 0.0), 20.0).is_empty());
+        assert!(LaneMap::new(&junction()).turns_ahead(Vec2::new(13.0, 5.0), Vec2::new(-0.5, 0.0), 3.9).is_empty());
+        assert!(LaneMap::new(&junction()).turns_ahead(Vec2::new(13.0, 5.0), Vec2::new(0.5, 0.0), 20.0).is_empty());
     }
 
     #[test]
     fn a_mover_off_every_lane_or_across_it_or_standing_has_no_turns() {
         let lanes = junction();
-        assert!(turns_ahead(&lanes, Vec2::new(13.0, 5.6), Vec2::new(-0.5, 0.0), 5.0).is_empty(), "0.6 m off");
-        assert!(turns_ahead(&lanes, Vec2::new(13.0, 5.0), Vec2::new(-0.3, 0.3), 5.0).is_empty(), "45 degrees");
-        assert!(turns_ahead(&lanes, Vec2::new(13.0, 5.0), Vec2::new(-0.01, 0.0), 5.0).is_empty(), "standing");
-        assert!(turns_ahead(&lanes, Vec2::new(13.0, 5.0), Vec2::new(f64::NAN, 0.0), 5.0).is_empty());
+        assert!(
+            LaneMap::new(&lanes).turns_ahead(Vec2::new(13.0, 5.6), Vec2::new(-0.5, 0.0), 5.0).is_empty(),
+            "0.6 m off"
+        );
+        assert!(
+            LaneMap::new(&lanes).turns_ahead(Vec2::new(13.0, 5.0), Vec2::new(-0.3, 0.3), 5.0).is_empty(),
+            "45 degrees"
+        );
+        assert!(
+            LaneMap::new(&lanes).turns_ahead(Vec2::new(13.0, 5.0), Vec2::new(-0.01, 0.0), 5.0).is_empty(),
+            "standing"
+        );
+        assert!(LaneMap::new(&lanes).turns_ahead(Vec2::new(13.0, 5.0), Vec2::new(f64::NAN, 0.0), 5.0).is_empty());
     }
 
     #[test]
     fn a_side_lane_that_ends_at_the_aisle_turns_one_way_only() {
         let lanes = vec![lane(&[[0.0, 5.0], [20.0, 5.0]]), lane(&[[9.0, 5.0], [9.0, 1.0]])];
-        let turns = turns_ahead(&lanes, Vec2::new(13.0, 5.0), Vec2::new(-0.5, 0.0), 5.0);
+        let turns = LaneMap::new(&lanes).turns_ahead(Vec2::new(13.0, 5.0), Vec2::new(-0.5, 0.0), 5.0);
         assert_eq!(turns.len(), 1, "{turns:?}");
         assert!((turns[0].direction - Vec2::new(0.0, -1.0)).norm() < 1e-12);
     }
@@ -286,7 +308,7 @@ mod tests {
     fn a_bend_of_its_own_lane_is_a_turn_and_ends_the_walk() {
         // The lane bends south at x = 9; a crossing lane beyond the bend is not reached.
         let lanes = vec![lane(&[[20.0, 5.0], [9.0, 5.0], [9.0, 0.0]]), lane(&[[5.0, 3.0], [12.0, 3.0]])];
-        let turns = turns_ahead(&lanes, Vec2::new(13.0, 5.0), Vec2::new(-0.5, 0.0), 10.0);
+        let turns = LaneMap::new(&lanes).turns_ahead(Vec2::new(13.0, 5.0), Vec2::new(-0.5, 0.0), 10.0);
         assert_eq!(turns.len(), 1, "{turns:?}");
         assert!((turns[0].after_m - 4.0).abs() < 1e-9);
         assert!((turns[0].direction - Vec2::new(0.0, -1.0)).norm() < 1e-12);
@@ -295,7 +317,7 @@ mod tests {
     #[test]
     fn a_mover_driving_against_the_lanes_order_walks_it_backwards() {
         let lanes = vec![lane(&[[0.0, 5.0], [9.0, 5.0], [20.0, 5.0]]), lane(&[[3.0, 1.0], [3.0, 9.0]])];
-        let turns = turns_ahead(&lanes, Vec2::new(13.0, 5.0), Vec2::new(-1.0, 0.0), 12.0);
+        let turns = LaneMap::new(&lanes).turns_ahead(Vec2::new(13.0, 5.0), Vec2::new(-1.0, 0.0), 12.0);
         assert_eq!(turns.len(), 2, "through the straight vertex at x = 9 to the crossing at x = 3: {turns:?}");
         assert!((turns[0].after_m - 10.0).abs() < 1e-9);
     }
@@ -304,7 +326,7 @@ mod tests {
     fn the_corner_keeps_the_movers_offset_from_the_centre_line() {
         // 0.3 m north of the aisle's centre line, heading 0.3 rad off it (south-west).
         let v = Vec2::new(-0.5 * 0.3f64.cos(), -0.5 * 0.3f64.sin());
-        let turns = turns_ahead(&junction(), Vec2::new(13.0, 5.3), v, 5.0);
+        let turns = LaneMap::new(&junction()).turns_ahead(Vec2::new(13.0, 5.3), v, 5.0);
         assert_eq!(turns.len(), 2, "{turns:?}");
         for t in &turns {
             assert!((t.corner - Vec2::new(9.0, 5.3)).norm() < 1e-12, "{t:?}");
@@ -315,7 +337,7 @@ mod tests {
     fn at_another_lanes_vertex_only_the_ways_it_goes_from_there_are_turns() {
         // The side lane comes up from the south and bends north-east at the aisle.
         let lanes = vec![lane(&[[0.0, 5.0], [20.0, 5.0]]), lane(&[[9.0, 1.0], [9.0, 5.0], [12.0, 9.0]])];
-        let turns = turns_ahead(&lanes, Vec2::new(13.0, 5.0), Vec2::new(-0.5, 0.0), 5.0);
+        let turns = LaneMap::new(&lanes).turns_ahead(Vec2::new(13.0, 5.0), Vec2::new(-0.5, 0.0), 5.0);
         let dirs: Vec<Vec2> = turns.iter().map(|t| t.direction).collect();
         assert_eq!(dirs.len(), 2, "{turns:?}");
         assert!(dirs.iter().any(|d| (d - Vec2::new(0.0, -1.0)).norm() < 1e-12), "back down the first leg");
@@ -329,10 +351,10 @@ mod tests {
             lane(&[[20.0, 5.0], [11.0, 5.0], [11.0 - 8.0 * 0.1f64.cos(), 5.0 - 8.0 * 0.1f64.sin()]]),
             lane(&[[4.0, 1.0], [4.0, 9.0]]),
         ];
-        let turns = turns_ahead(&gentle, Vec2::new(13.0, 5.0), Vec2::new(-1.0, 0.0), 12.0);
+        let turns = LaneMap::new(&gentle).turns_ahead(Vec2::new(13.0, 5.0), Vec2::new(-1.0, 0.0), 12.0);
         assert!(!turns.is_empty() && turns.iter().all(|t| t.after_m > 9.0), "{turns:?}");
         let sharp = vec![lane(&[[20.0, 5.0], [11.0, 5.0], [11.0 - 8.0 * 0.5f64.cos(), 5.0 - 8.0 * 0.5f64.sin()]])];
-        let turns = turns_ahead(&sharp, Vec2::new(13.0, 5.0), Vec2::new(-1.0, 0.0), 12.0);
+        let turns = LaneMap::new(&sharp).turns_ahead(Vec2::new(13.0, 5.0), Vec2::new(-1.0, 0.0), 12.0);
         assert_eq!(turns.len(), 1, "0.5 rad at x = 11: {turns:?}");
         assert!((turns[0].after_m - 2.0).abs() < 1e-12 && (turns[0].corner - Vec2::new(11.0, 5.0)).norm() < 1e-12);
     }

@@ -148,7 +148,7 @@ impl ObstacleTrack {
 
     /// `shape` (as sampled) driving at `motion`'s speed, without turning about itself, in a
     /// straight line until its centroid reaches `turn.corner`, then on in `turn.direction` at the
-    /// same speed: one turn a mover on a lane may take ([`crate::model::lanes::turns_ahead`]).
+    /// same speed: one turn a mover on a lane may take ([`crate::model::lanes::LaneMap::turns_ahead`]).
     /// Its growth is `motion`'s; a standing `motion` gives the standing track.
     pub fn turning(
         shape: &ConvexPolygon2,

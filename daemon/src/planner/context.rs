@@ -12,7 +12,7 @@ use super::verify;
 use super::{ObjectiveBreakdown, Snapshot};
 use crate::model::geometry::{distance, Pose2};
 use crate::model::kinematics::{angle_diff, position, Control};
-use crate::model::lanes::turns_ahead;
+use crate::model::lanes::LaneMap;
 use crate::model::motion::{motion_of, ObstacleTrack};
 use crate::problem::terms::{
     learning_scale, Dynamics, InputBounds, Learning, LinkRate, Rate, SafetyDistance, Smoothness, Speed, Terminal,
@@ -289,16 +289,16 @@ fn predicted(snap: &Snapshot<'_>, near: &InReach) -> Vec<Predicted> {
         let repeat = near.repeats.get(j).copied().unwrap_or(false);
         out.push(Predicted { track: ObstacleTrack::new(o, motion, lead, st.step_s, st.horizon), index, repeat });
     }
-    let lanes = &snap.mission.lanes;
-    if lanes.is_empty() {
+    if snap.mission.lanes.is_empty() {
         return out;
     }
+    let lanes = LaneMap::new(&snap.mission.lanes);
     // The horizon's last step is `lead + H T0` after the sample: no turn beyond it is predicted.
     let look_ahead = (lead + st.horizon as f64 * st.step_s).max(0.0);
     let movers: Vec<(usize, bool)> = out.iter().map(|p| (p.index, p.repeat)).collect();
     for (index, repeat) in movers {
         let (Some(o), motion) = (snap.obstacles.get(index), motion_of(snap.motions, index)) else { continue };
-        for turn in turns_ahead(lanes, o.centroid(), motion.velocity, motion.velocity.norm() * look_ahead) {
+        for turn in lanes.turns_ahead(o.centroid(), motion.velocity, motion.velocity.norm() * look_ahead) {
             let track = ObstacleTrack::turning(o, motion, turn, lead, st.step_s, st.horizon);
             out.push(Predicted { track, index, repeat });
         }
